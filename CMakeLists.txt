@@ -1,0 +1,137 @@
+cmake_minimum_required(VERSION 3.18)
+project(nco VERSION 0.1.0 LANGUAGES CXX)
+
+# nco: neural vehicle-routing solvers (MTPOMO, MVMoE, ReLD, RouteFinder, CaDA) with the
+# PRE / FGE / CARM decoder query strategies, on LibTorch (CPU).
+#
+# Library layering (each links only those above it in this list):
+#   nco_core      torch-free: errors, strings, YAML config engine, atomic files, CSV
+#   nco_io        torch-free: pickle, zip, npy/npz, VRPLIB, Solomon readers and writers
+#   nco_problem   torch-free: variants/protocols, host-side instance sets, dataset formats
+#   nco_run_config torch-free: the schema of run configurations
+#   nco_envs      torch: batched instances, generators, the environment, augmentation, checker
+# Apps in apps/ are thin CLIs over these.
+
+option(NCO_BUILD_TESTS "Build the Catch2 test suite" ON)
+option(NCO_USE_PCH "Precompile <torch/torch.h> once and reuse it in every torch target" ON)
+option(NCO_FUZZ "Build only the torch-free libraries and the libFuzzer targets (needs clang)" OFF)
+option(NCO_WITH_TCMALLOC "Link tcmalloc into executables (glibc malloc page-faults on large tensors)" ON)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+# -g1: line tables only; keeps debug builds of torch TUs small.
+set(CMAKE_CXX_FLAGS_RELEASE "-O2 -g1 -DNDEBUG")
+
+find_program(CCACHE_PROGRAM ccache)
+if(CCACHE_PROGRAM)
+  set(CMAKE_CXX_COMPILER_LAUNCHER "${CCACHE_PROGRAM}")
+endif()
+
+set(NCO_WARNINGS -Wall -Wextra -Wno-unused-parameter -Wno-missing-field-initializers)
+
+find_package(yaml-cpp REQUIRED)
+find_package(ZLIB REQUIRED)
+
+# ---------------------------------------------------------------- torch-free libraries
+add_library(nco_core STATIC
+  src/core/atomic_file.cpp
+  src/core/config.cpp
+  src/core/csv.cpp
+  src/core/strings.cpp)
+target_include_directories(nco_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(nco_core PUBLIC yaml-cpp)
+target_compile_options(nco_core PRIVATE ${NCO_WARNINGS})
+
+add_library(nco_io STATIC
+  src/io/binary.cpp
+  src/io/npy.cpp
+  src/io/pickle_reader.cpp
+  src/io/pickle_writer.cpp
+  src/io/solomon.cpp
+  src/io/vrplib.cpp
+  src/io/zip.cpp)
+target_link_libraries(nco_io PUBLIC nco_core PRIVATE ZLIB::ZLIB)
+target_compile_options(nco_io PRIVATE ${NCO_WARNINGS})
+
+add_library(nco_problem STATIC
+  src/envs/dataset.cpp
+  src/envs/env_config.cpp
+  src/envs/protocol.cpp
+  src/envs/instance_set.cpp
+  src/envs/mvmoe_files.cpp
+  src/envs/rl4co_files.cpp
+  src/envs/solutions.cpp
+  src/envs/variant.cpp)
+target_link_libraries(nco_problem PUBLIC nco_io nco_core)
+target_compile_options(nco_problem PRIVATE ${NCO_WARNINGS})
+
+add_library(nco_run_config STATIC src/train/run_config.cpp)
+target_link_libraries(nco_run_config PUBLIC nco_problem)
+target_compile_options(nco_run_config PRIVATE ${NCO_WARNINGS})
+
+if(NCO_FUZZ)
+  add_subdirectory(tests/fuzz)
+  return()
+endif()
+
+# ---------------------------------------------------------------- torch libraries
+find_package(Torch REQUIRED)
+find_package(spdlog REQUIRED)
+find_package(CLI11 QUIET)
+
+add_library(nco_envs STATIC
+  src/envs/augment.cpp
+  src/envs/checker.cpp
+  src/envs/env.cpp
+  src/envs/generator.cpp
+  src/envs/instance.cpp
+  src/envs/rules_mvmoe.cpp
+  src/envs/rules_routefinder.cpp)
+target_link_libraries(nco_envs PUBLIC nco_problem ${TORCH_LIBRARIES})
+target_compile_options(nco_envs PRIVATE ${NCO_WARNINGS})
+if(NCO_USE_PCH)
+  target_precompile_headers(nco_envs PRIVATE <torch/torch.h>)
+endif()
+
+# Every other torch target reuses the one precompiled header of nco_envs (one .gch, not one per target).
+function(nco_torch_target target)
+  target_compile_options(${target} PRIVATE ${NCO_WARNINGS})
+  if(NCO_USE_PCH)
+    target_precompile_headers(${target} REUSE_FROM nco_envs)
+  endif()
+endfunction()
+
+set(NCO_MALLOC_LIBS "")
+if(NCO_WITH_TCMALLOC)
+  find_library(TCMALLOC_LIB NAMES tcmalloc_minimal tcmalloc)
+  if(TCMALLOC_LIB)
+    set(NCO_MALLOC_LIBS ${TCMALLOC_LIB})
+  else()
+    message(WARNING "tcmalloc not found: large tensors will page-fault on every decoding step "
+                    "(install libgoogle-perftools-dev, see scripts/setup.sh)")
+  endif()
+endif()
+
+add_library(nco_app STATIC apps/app_common.cpp)
+target_include_directories(nco_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(nco_app PUBLIC nco_envs nco_run_config spdlog::spdlog)
+nco_torch_target(nco_app)
+
+function(nco_app name source)
+  add_executable(${name} ${source})
+  target_link_libraries(${name} PRIVATE nco_app ${NCO_MALLOC_LIBS})
+  nco_torch_target(${name})
+endfunction()
+
+nco_app(nco-gen apps/nco_gen.cpp)
+nco_app(nco-check apps/nco_check.cpp)
+
+if(NCO_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,94 @@
+// nco-check: replays reference tours through the environment's rules and reports, per instance,
+// feasibility (first violated rule and position), our cost and the stored cost.
+#include <torch/torch.h>
+
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+
+#include "apps/app_common.h"
+#include "core/csv.h"
+#include "core/error.h"
+#include "core/strings.h"
+#include "envs/checker.h"
+#include "envs/dataset.h"
+#include "envs/env.h"
+
+namespace {
+
+std::string fixed(double v, int decimals = 6) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
+  return buf;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App cli{"nco-check: replay solutions through the env's rules; report feasibility and cost per instance.\n"
+               "The last line reads: checked N: F feasible, I infeasible, mean cost C, mean reference R, max abs diff D.\n"
+               "Exit 0 when the check ran (whatever the verdicts), non-zero on bad input."};
+  std::string data, solutions, protocol, variant, csv;
+  int64_t offset = 0, num = -1;
+  bool quiet = false;
+  int threads = 0;
+  cli.add_option("--data", data, "instance file (.pkl MVMoE layout or .npz RL4CO layout)")->required();
+  cli.add_option("--solutions", solutions, "solution file (.pkl list of (cost, tour) or .npz with actions/costs)")->required();
+  cli.add_option("--protocol", protocol, "mvmoe or routefinder; default: .pkl -> mvmoe, .npz -> routefinder");
+  cli.add_option("--variant", variant, "variant of a .pkl file; default: from its name (e.g. vrptw50_uniform.pkl)");
+  cli.add_option("--offset", offset, "first instance to check")->default_val(0);
+  cli.add_option("--num", num, "number of instances to check; default: all from the offset");
+  cli.add_option("--csv", csv, "write the per-instance results as CSV (written atomically)");
+  cli.add_flag("--quiet", quiet, "print only the summary line");
+  nco::app::add_threads_option(cli, threads);
+
+  return nco::app::run(cli, argc, argv, [&] {
+    nco::app::configure_threads(threads);
+    nco::LoadOptions load;
+    if (!protocol.empty()) load.protocol = nco::parse_protocol(protocol);
+    if (!variant.empty()) load.variant = nco::Variant::parse(variant);
+    load.offset = offset;
+    load.num = num;
+    const nco::InstanceSet set = nco::load_instances(data, load);
+    const nco::SolutionSet sols = nco::load_solutions(solutions, offset, set.num);
+    const nco::Instance instances = nco::Instance::from_set(set);
+    nco::check_servable(instances);
+    const auto records = nco::check_solutions(instances, sols);
+
+    nco::CsvTable table({"index", "feasible", "rule", "step", "node", "prev_node", "excess", "violations", "cost",
+                         "reference", "abs_diff"});
+    int64_t feasible = 0;
+    double sum_cost = 0, sum_ref = 0, max_diff = 0;
+    for (const auto& r : records) {
+      const double diff = std::abs(r.cost - r.reference);
+      feasible += r.feasible;
+      sum_cost += r.cost;
+      sum_ref += r.reference;
+      max_diff = std::max(max_diff, diff);
+      if (!quiet) {
+        std::cout << "instance " << r.index << ": ";
+        if (r.feasible) {
+          std::cout << "feasible";
+        } else if (r.rule == "incomplete") {
+          std::cout << "infeasible: incomplete (not every customer served, or no final return)";
+        } else {
+          std::cout << "infeasible at step " << r.step << " (node " << r.node << " after " << r.prev_node << "): " << r.rule;
+          if (r.excess > 0) std::cout << ", exceeded by " << nco::format_double(r.excess);
+          if (r.violations > 1) std::cout << " (" << r.violations << " infeasible moves)";
+        }
+        std::cout << "; cost " << fixed(r.cost) << ", reference " << fixed(r.reference) << "\n";
+      }
+      table.add_row({std::to_string(r.index), r.feasible ? "1" : "0", r.rule, std::to_string(r.step), std::to_string(r.node),
+                     std::to_string(r.prev_node), nco::format_double(r.excess), std::to_string(r.violations),
+                     nco::format_double(r.cost), nco::format_double(r.reference), nco::format_double(diff)});
+    }
+    if (!csv.empty()) table.write(csv);
+    const auto n = static_cast<double>(records.size());
+    char diff_text[32];
+    std::snprintf(diff_text, sizeof diff_text, "%.3g", max_diff);
+    std::cout << "checked " << records.size() << ": " << feasible << " feasible, " << (records.size() - feasible)
+              << " infeasible, mean cost " << fixed(sum_cost / n) << ", mean reference " << fixed(sum_ref / n)
+              << ", max abs diff " << diff_text << "\n";
+    return 0;
+  });
+}

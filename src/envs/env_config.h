@@ -1,0 +1,26 @@
+// The `env.*` section of a run configuration: which protocol, size and variants a run uses.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "core/config.h"
+#include "envs/variant.h"
+
+namespace nco {
+
+struct EnvConfig {
+  Protocol protocol = Protocol::Mvmoe;
+  int64_t size = 50;
+  std::vector<Variant> variants;
+  int64_t capacity = 0;   ///< 0: the protocol's capacity for `size`
+  int64_t pomo_size = 0;  ///< 0: the protocol's POMO size
+};
+
+/// Declares the env.* keys (with their defaults and help) in `schema`.
+void add_env_keys(ConfigSchema& schema);
+
+/// Reads and checks the env.* keys; errors name the key and where its value came from.
+EnvConfig read_env_config(const Config& config);
+
+}  // namespace nco

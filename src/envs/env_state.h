@@ -1,0 +1,68 @@
+// Internal: the state shared by Env and the protocol rule sets. Not part of the public API.
+#pragma once
+
+#include <vector>
+
+#include <torch/torch.h>
+
+#include "envs/env.h"
+
+namespace nco {
+
+struct EnvState {
+  Instance instance;
+  EnvOptions options;
+  int64_t B = 0, P = 0, N1 = 0;
+
+  // Fixed for the batch.
+  torch::Tensor dist;         ///< [B, N+1, N+1] Euclidean distances (torch norm, as the official envs)
+  torch::Tensor depot_dist;   ///< [B, 1, N+1] distance of each node from the depot
+  torch::Tensor closed;       ///< [B, 1, 1] f32 1 for closed routes, 0 for open
+  torch::Tensor start_nodes;  ///< [B, P] (undefined without multi_start)
+
+  // Dynamic.
+  torch::Tensor current;      ///< [B, P] int64
+  torch::Tensor length;       ///< [B, P] f32 length of the current route
+  torch::Tensor time;         ///< [B, P] f32 time the current node's service ends
+  torch::Tensor visited;      ///< [B, P, N+1] bool, protocol semantics for the depot
+  torch::Tensor finished;     ///< [B, P] bool
+  torch::Tensor feasible;     ///< [B, P, N+1] bool
+  torch::Tensor unvisited;    ///< [B, P, N+1] bool
+  torch::Tensor action_buffer;  ///< [B, P, capacity] int64; the first `steps` columns are valid
+  int64_t steps = 0;
+
+  /// [B, P] distances from each trajectory's node `from` to its node `to`.
+  torch::Tensor pair_distance(const torch::Tensor& from, const torch::Tensor& to) const {
+    return dist.view({B, N1 * N1}).gather(1, (from * N1 + to).view({B, -1})).view({B, P});
+  }
+  /// [B, P, N+1] distances from each trajectory's current node to every node.
+  torch::Tensor row_distances() const { return dist.gather(1, current.unsqueeze(2).expand({B, P, N1})); }
+  /// [B, P] value of a per-node [B, N+1] tensor at each trajectory's node `at`.
+  static torch::Tensor at_node(const torch::Tensor& per_node, const torch::Tensor& at) { return per_node.gather(1, at); }
+};
+
+/// The step rules of one protocol. Implementations own their extra state (load counters).
+class ProtocolRules {
+ public:
+  virtual ~ProtocolRules() = default;
+  /// Trajectories per instance and their start nodes, given the options.
+  virtual void choose_starts(EnvState& s) const = 0;
+  /// Initial state at the depot (including any forced first move), masks computed.
+  virtual void reset(EnvState& s) = 0;
+  /// Applies the move from s.current to `action`, then recomputes the masks.
+  virtual void step(EnvState& s, const torch::Tensor& action) = 0;
+  /// The infeasibility terms of the current state (what the masks are made of).
+  virtual std::vector<MaskTerm> explain(const EnvState& s) const = 0;
+  virtual torch::Tensor context(const EnvState& s, ContextLayout layout) const = 0;
+  /// Why each customer could not be served even by a route of its own: terms [B, 1, N+1], each
+  /// column evaluated in the state where that customer is easiest to serve (see check_servable).
+  virtual std::vector<MaskTerm> unservable(const EnvState& s) const = 0;
+};
+
+std::unique_ptr<ProtocolRules> make_mvmoe_rules();
+std::unique_ptr<ProtocolRules> make_routefinder_rules();
+
+/// Records `action` [B, P] as the next column of the action buffer (grows it as needed).
+void record_action(EnvState& s, const torch::Tensor& action);
+
+}  // namespace nco

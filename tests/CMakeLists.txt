@@ -1,0 +1,45 @@
+find_package(Catch2 REQUIRED)
+find_package(nlohmann_json REQUIRED)  # reads the golden JSON fixtures
+include(Catch)
+
+# One Catch2 main, compiled once.
+add_library(nco_test_main OBJECT unit/main.cpp)
+target_link_libraries(nco_test_main PUBLIC Catch2::Catch2)
+
+set(NCO_TEST_DATA_DIR ${CMAKE_CURRENT_SOURCE_DIR}/data)
+# The published data and golden outputs, when this checkout sits next to them (tests that need
+# them skip with a message otherwise). Override with -DNCO_SHARED_DIR=...
+set(NCO_SHARED_DIR "${CMAKE_SOURCE_DIR}/../shared" CACHE PATH "Folder with data/ and golden/ of the published datasets")
+
+function(nco_test name)
+  cmake_parse_arguments(T "TORCH" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${T_SOURCES} $<TARGET_OBJECTS:nco_test_main>)
+  target_link_libraries(${name} PRIVATE Catch2::Catch2 ${T_LIBS})
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_definitions(${name} PRIVATE
+    NCO_TEST_DATA_DIR="${NCO_TEST_DATA_DIR}"
+    NCO_SHARED_DIR="${NCO_SHARED_DIR}"
+    NCO_BIN_DIR="$<TARGET_FILE_DIR:nco-gen>")
+  if(T_TORCH)
+    nco_torch_target(${name})
+    target_link_libraries(${name} PRIVATE ${NCO_MALLOC_LIBS})
+  else()
+    target_compile_options(${name} PRIVATE ${NCO_WARNINGS})
+  endif()
+  catch_discover_tests(${name} PROPERTIES TIMEOUT 600)
+endfunction()
+
+# Torch-free: fast to build, no libtorch start-up per test.
+nco_test(test_core SOURCES unit/test_strings.cpp unit/test_config.cpp unit/test_files.cpp LIBS nco_run_config)
+nco_test(test_io SOURCES unit/test_pickle.cpp unit/test_npz.cpp unit/test_text_formats.cpp LIBS nco_io)
+nco_test(test_problem SOURCES unit/test_variant.cpp unit/test_datasets.cpp LIBS nco_run_config)
+
+# Torch.
+nco_test(test_envs TORCH SOURCES
+  unit/test_env_mvmoe.cpp unit/test_env_routefinder.cpp unit/test_env_golden.cpp unit/test_generator.cpp
+  unit/test_rollouts.cpp
+  unit/test_checker.cpp
+  LIBS nco_envs nlohmann_json::nlohmann_json)
+nco_test(test_reference TORCH SOURCES unit/test_reference_solutions.cpp LIBS nco_envs nlohmann_json::nlohmann_json)
+nco_test(test_cli SOURCES unit/test_cli.cpp LIBS nco_problem)
+add_dependencies(test_cli nco-gen nco-check)

@@ -1,0 +1,45 @@
+// A scratch directory for one test, removed afterwards.
+#pragma once
+
+#include <cstdlib>
+#include <fstream>
+#include <string>
+
+#include <unistd.h>
+
+namespace nco::test {
+
+class TempDir {
+ public:
+  TempDir() {
+    std::string pattern = "/tmp/nco_test_XXXXXX";
+    if (!::mkdtemp(pattern.data())) throw std::runtime_error("mkdtemp failed");
+    path_ = pattern;
+  }
+  ~TempDir() { std::system(("rm -rf '" + path_ + "'").c_str()); }
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+
+  const std::string& path() const { return path_; }
+  std::string file(const std::string& name) const { return path_ + "/" + name; }
+  std::string write(const std::string& name, const std::string& contents) const {
+    std::ofstream(file(name), std::ios::binary) << contents;
+    return file(name);
+  }
+
+ private:
+  std::string path_;
+};
+
+inline std::string slurp(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+/// Path of a bundled test data file.
+inline std::string data_file(const std::string& relative) { return std::string(NCO_TEST_DATA_DIR) + "/" + relative; }
+
+/// Path inside the shared published-data folder (may not exist on a user's machine).
+inline std::string shared_file(const std::string& relative) { return std::string(NCO_SHARED_DIR) + "/" + relative; }
+
+}  // namespace nco::test

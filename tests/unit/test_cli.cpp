@@ -1,0 +1,182 @@
+// The apps as a user runs them: --help, outputs, exit codes, and one-line errors on bad input.
+#include <catch2/catch.hpp>
+
+#include <sys/wait.h>
+
+#include <cmath>
+#include <cstdio>
+#include <regex>
+
+#include "core/atomic_file.h"
+#include "envs/dataset.h"
+#include "io/pickle.h"
+#include "support/temp_dir.h"
+
+using namespace nco;
+using namespace nco::test;
+
+namespace {
+
+struct Result {
+  int code = -1;
+  std::string output;  // stdout and stderr
+  std::string last_line() const {
+    auto end = output.find_last_not_of('\n');
+    auto start = output.rfind('\n', end);
+    return output.substr(start == std::string::npos ? 0 : start + 1, end - (start == std::string::npos ? 0 : start + 1) + 1);
+  }
+};
+
+Result run(const std::string& command) {
+  Result r;
+  FILE* pipe = ::popen((command + " 2>&1").c_str(), "r");
+  char buf[4096];
+  while (std::size_t n = std::fread(buf, 1, sizeof buf, pipe)) r.output.append(buf, n);
+  const int status = ::pclose(pipe);
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+std::string bin(const std::string& app) { return std::string(NCO_BIN_DIR) + "/" + app; }
+
+bool python_has(const std::string& module) { return run("/usr/bin/python3 -c 'import " + module + "'").code == 0; }
+
+// A bad-input run: the expected exit code and exactly one line, starting with "error: ".
+void check_error(const Result& r, int code, const std::string& needle) {
+  INFO(r.output);
+  CHECK(r.code == code);
+  CHECK(r.output.rfind("error: ", 0) == 0);
+  CHECK(std::count(r.output.begin(), r.output.end(), '\n') == 1);
+  CHECK(r.output.find(needle) != std::string::npos);
+}
+
+const std::string kSlice = std::string(NCO_TEST_DATA_DIR) + "/mvmoe/VRPB/";
+
+}  // namespace
+
+TEST_CASE("every app's --help explains every option") {
+  const Result gen = run(bin("nco-gen") + " --help");
+  CHECK(gen.code == 0);
+  for (const char* opt : {"--protocol", "--variant", "--size", "--num", "--seed", "--capacity", "--out", "--config",
+                          "--dump-config", "--threads", "KEY=VALUE"}) {
+    CHECK(gen.output.find(opt) != std::string::npos);
+  }
+  const Result check = run(bin("nco-check") + " --help");
+  CHECK(check.code == 0);
+  for (const char* opt : {"--data", "--solutions", "--protocol", "--variant", "--offset", "--num", "--csv", "--quiet"}) {
+    CHECK(check.output.find(opt) != std::string::npos);
+  }
+}
+
+TEST_CASE("nco-gen writes the official .pkl layout, deterministically in the seed") {
+  TempDir dir;
+  const std::string args = " --protocol mvmoe --variant VRPTW --size 50 --num 100 --out ";
+  const Result r = run(bin("nco-gen") + args + dir.file("a.pkl") + " --seed 1");
+  INFO(r.output);
+  REQUIRE(r.code == 0);
+  CHECK(r.output.find("wrote 100 instances (VRPTW, N=50, mvmoe protocol, capacity 40, seed 1)") != std::string::npos);
+  REQUIRE(run(bin("nco-gen") + args + dir.file("b.pkl") + " --seed 1").code == 0);
+  REQUIRE(run(bin("nco-gen") + args + dir.file("c.pkl") + " --seed 2").code == 0);
+  CHECK(read_file(dir.file("a.pkl")) == read_file(dir.file("b.pkl")));
+  CHECK(read_file(dir.file("a.pkl")) != read_file(dir.file("c.pkl")));
+  LoadOptions o;
+  o.variant = Variant::parse("VRPTW");
+  const InstanceSet set = load_instances(dir.file("a.pkl"), o);
+  CHECK(set.num == 100);
+  CHECK(set.capacity[0] == 40.0f);
+  if (python_has("pickle")) {
+    // Python reads it with the official field layout: (depot [[x, y]], nodes, demand, capacity, service, tw_start, tw_end).
+    const Result py = run("/usr/bin/python3 -c \"import pickle; d = pickle.load(open('" + dir.file("a.pkl") +
+                          "', 'rb')); r = d[0]; assert len(d) == 100 and len(r) == 7 and len(r[0]) == 1 and len(r[0][0]) == 2; "
+                          "assert len(r[1]) == 50 and len(r[2]) == 50 and r[3] == 40.0 and all(x == int(x) and 1 <= x <= 9 for x in r[2]); "
+                          "assert all(abs(s - 0.2) < 1e-6 for s in r[4]); print('python ok')\"");
+    CHECK(py.output == "python ok\n");
+  }
+}
+
+TEST_CASE("nco-gen writes RouteFinder .npz that numpy reads") {
+  TempDir dir;
+  const std::string out = dir.file("vrpmbltw.npz");
+  const Result r = run(bin("nco-gen") + " --protocol routefinder --variant OVRPMBLTW --size 20 --num 8 --seed 3 --out " + out);
+  INFO(r.output);
+  REQUIRE(r.code == 0);
+  const InstanceSet set = load_instances(out);
+  CHECK(set.variants[0] == Variant::parse("OVRPMBLTW"));
+  if (python_has("numpy")) {
+    const Result py = run("/usr/bin/python3 -c \"import numpy as np; f = np.load('" + out +
+                          "'); assert f['locs'].shape == (8, 21, 2) and f['time_windows'].shape == (8, 21, 2); "
+                          "assert (f['backhaul_class'] == 2).all() and f['open_route'].dtype == bool and f['open_route'].all(); "
+                          "print(sorted(f.keys()))\"");
+    CHECK(py.output ==
+          "['backhaul_class', 'demand_backhaul', 'demand_linehaul', 'distance_limit', 'locs', 'open_route', 'service_time', "
+          "'speed', 'time_windows', 'vehicle_capacity']\n");
+  } else {
+    WARN("numpy not installed: skipping the numpy interop check");
+  }
+}
+
+TEST_CASE("nco-check reports per instance and ends with the summary line") {
+  TempDir dir;
+  const Result r = run(bin("nco-check") + " --data " + kSlice + "vrpb50_uniform.pkl --solutions " + kSlice +
+                       "or_tools_200s_vrpb50_uniform.pkl --csv " + dir.file("out.csv"));
+  INFO(r.output);
+  REQUIRE(r.code == 0);
+  CHECK(std::regex_match(r.last_line(), std::regex("checked 20: 10 feasible, 10 infeasible, mean cost [0-9]+\\.[0-9]{6}, "
+                                                   "mean reference [0-9]+\\.[0-9]{6}, max abs diff [0-9.e+-]+")));
+  CHECK(r.output.find("instance 1: infeasible at step 2 (node 47 after 25): backhaul_capacity") != std::string::npos);
+  const std::string csv = read_file(dir.file("out.csv"));
+  CHECK(std::count(csv.begin(), csv.end(), '\n') == 21);
+  CHECK(csv.rfind("index,feasible,rule,step,node,prev_node,excess,violations,cost,reference,abs_diff\n", 0) == 0);
+  const Result quiet = run(bin("nco-check") + " --quiet --offset 10 --num 5 --data " + kSlice + "vrpb50_uniform.pkl --solutions " +
+                           kSlice + "or_tools_200s_vrpb50_uniform.pkl");
+  CHECK(quiet.code == 0);
+  CHECK(quiet.output.rfind("checked 5: ", 0) == 0);
+}
+
+TEST_CASE("nco-gen --dump-config prints the resolved configuration") {
+  const Result r = run(bin("nco-gen") + " --dump-config --size 100 env.variants=[VRPL]");
+  CHECK(r.code == 0);
+  CHECK(r.output.find("size: 100") != std::string::npos);
+  CHECK(r.output.find("variants: [VRPL]") != std::string::npos);
+  CHECK(r.output.find("protocol: mvmoe") != std::string::npos);
+}
+
+TEST_CASE("bad input gives one line naming the problem and a non-zero exit") {
+  TempDir dir;
+  const std::string gen = bin("nco-gen") + " --num 4 --out " + dir.file("x.pkl");
+  check_error(run(gen + " --variant VRPXX"), 2, "unknown VRP variant 'VRPXX'");
+  const auto cfg = dir.write("typo.yaml", "env:\n  sise: 20\n");
+  check_error(run(gen + " --config " + cfg), 2, cfg + ":2: unknown key 'env.sise' (did you mean 'env.size'?)");
+  check_error(run(gen + " env.size=abc"), 2, "key 'env.size': expected an integer, got 'abc'");
+  check_error(run(gen + " --protocol mvmoe --variant VRPMB"), 2, "does not exist in the mvmoe protocol");
+  check_error(run(bin("nco-gen") + " --num 4 --out " + dir.file("no/dir/x.pkl")), 3, dir.file("no/dir/x.pkl"));
+
+  const std::string check = bin("nco-check");
+  const std::string sols = " --solutions " + kSlice + "or_tools_200s_vrpb50_uniform.pkl";
+  check_error(run(check + " --data " + dir.file("missing_vrpb50.pkl") + sols), 3, "missing_vrpb50.pkl: cannot open");
+  const std::string whole = read_file(kSlice + "vrpb50_uniform.pkl");
+  const auto cut = dir.write("cut_vrpb50.pkl", whole.substr(0, whole.size() / 2));
+  check_error(run(check + " --data " + cut + sols), 3, "truncated");
+  // A solution file with fewer records than instances.
+  io::pickle::Writer few;
+  few.empty_list();
+  const auto short_sols = dir.write("few.pkl", few.finish());
+  check_error(run(check + " --data " + kSlice + "vrpb50_uniform.pkl --solutions " + short_sols), 3,
+              "the file has 0");
+  // NaN coordinates and a demand above capacity.
+  for (const auto& [name, x, demand] : {std::tuple<const char*, double, double>{"nan_cvrp.pkl", std::nan(""), 1.0},
+                                        {"heavy_cvrp.pkl", 0.5, 55.0}}) {
+    io::pickle::Writer w;
+    w.empty_list().mark().mark();
+    const double depot[2] = {0.5, 0.5}, node[2] = {x, 0.25}, d[1] = {demand};
+    w.empty_list().mark().float_list(depot, 2).appends();
+    w.empty_list().mark().float_list(node, 2).appends();
+    w.float_list(d, 1).number(50).tuple().appends();
+    const auto path = dir.write(name, w.finish());
+    check_error(run(check + " --data " + path + " --solutions " + short_sols), 3,
+                std::isnan(x) ? "record 0: node 1: coordinate (nan, 0.25) is not finite" : "exceeds the capacity 50");
+  }
+  const Result missing_arg = run(check);
+  CHECK(missing_arg.code != 0);
+  CHECK(missing_arg.output.find("--data is required") != std::string::npos);
+}
