@@ -34,6 +34,12 @@ endif()
 
 set(NCO_WARNINGS -Wall -Wextra -Wno-unused-parameter -Wno-missing-field-initializers)
 
+if(NCO_FUZZ)
+  # Coverage instrumentation and sanitizers for the torch-free libraries the fuzzers drive.
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 find_package(yaml-cpp REQUIRED)
 find_package(ZLIB REQUIRED)
 

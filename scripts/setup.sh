@@ -1,0 +1,45 @@
+#!/usr/bin/env bash
+# Sets up nco on Debian 12: installs the Debian packages it builds with (only those missing,
+# so running it again is cheap), then configures and builds it in build/.
+#
+#   scripts/setup.sh           the apps
+#   scripts/setup.sh --tests   the apps and the test suite (+ python3-numpy for the interop tests)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+with_tests=OFF
+for arg in "$@"; do
+  case "$arg" in
+    --tests) with_tests=ON ;;
+    *) echo "usage: $0 [--tests]" >&2; exit 2 ;;
+  esac
+done
+
+packages=(
+  build-essential cmake ninja-build ccache
+  libtorch-dev            # LibTorch 1.13 (CPU)
+  libopenblas0-pthread    # without it Debian's libtorch falls back to the reference BLAS (~30x slower products)
+  libgoogle-perftools-dev # tcmalloc: glibc malloc page-faults on every large tensor of the decoding loop
+  libyaml-cpp-dev libspdlog-dev libcli11-dev
+  zlib1g-dev              # inflate for .npz files written by np.savez_compressed
+)
+if [ "$with_tests" = ON ]; then
+  packages+=(catch2 nlohmann-json3-dev python3-numpy)
+fi
+
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ "${#missing[@]}" -gt 0 ]; then
+  sudo=""
+  [ "$(id -u)" -eq 0 ] || sudo="sudo"
+  echo "installing: ${missing[*]}"
+  $sudo apt-get update -q
+  DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -q --no-install-recommends "${missing[@]}"
+fi
+
+# ccache cannot cache through a precompiled header without these.
+export CCACHE_SLOPPINESS=pch_defines,time_macros,include_file_mtime,include_file_ctime
+cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release -DNCO_BUILD_TESTS="$with_tests" > /dev/null
+cmake --build build -j "$(nproc)"
