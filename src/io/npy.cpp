@@ -202,20 +202,23 @@ std::vector<int64_t> NpyArray::as_ints() const {
   return convert<int64_t>(*this);
 }
 
-NpyArray NpyArray::from_floats(const std::vector<float>& values, std::vector<int64_t> shape) {
+namespace {
+template <class T>
+NpyArray from_values(DType dtype, const std::vector<T>& values, std::vector<int64_t> shape) {
   NpyArray a;
-  a.dtype = DType::Float32;
+  a.dtype = dtype;
   a.shape = std::move(shape);
-  a.data.assign(reinterpret_cast<const char*>(values.data()), values.size() * sizeof(float));
+  a.data.assign(reinterpret_cast<const char*>(values.data()), values.size() * sizeof(T));
   return a;
+}
+}  // namespace
+
+NpyArray NpyArray::from_floats(const std::vector<float>& values, std::vector<int64_t> shape) {
+  return from_values(DType::Float32, values, std::move(shape));
 }
 
 NpyArray NpyArray::from_ints(const std::vector<int64_t>& values, std::vector<int64_t> shape) {
-  NpyArray a;
-  a.dtype = DType::Int64;
-  a.shape = std::move(shape);
-  a.data.assign(reinterpret_cast<const char*>(values.data()), values.size() * sizeof(int64_t));
-  return a;
+  return from_values(DType::Int64, values, std::move(shape));
 }
 
 NpyArray NpyArray::from_bools(const std::vector<uint8_t>& values, std::vector<int64_t> shape) {

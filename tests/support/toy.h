@@ -51,6 +51,14 @@ inline Instance make_instance(const Toy& toy, int64_t copies = 1) {
   return Instance::from_set(set);
 }
 
+/// CVRP on the x axis: 1 at 0.1 (delivers 4), 2 at 0.2 (5), 3 at 0.3 (2); capacity 10.
+inline Toy line_cvrp_toy() {
+  Toy t;
+  t.variant = Variant::parse("CVRP");
+  t.nodes = {{0, 0}, {0.1f, 0, 4}, {0.2f, 0, 5}, {0.3f, 0, 2}};
+  return t;
+}
+
 /// Options for replaying one hand-chosen trajectory per instance.
 inline EnvOptions single_trajectory() {
   EnvOptions o;

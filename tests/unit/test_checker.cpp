@@ -20,12 +20,7 @@ using namespace nco::test;
 
 namespace {
 
-Instance toy_cvrp() {
-  Toy t;
-  t.variant = Variant::parse("CVRP");
-  t.nodes = {{0, 0}, {0.1f, 0, 4}, {0.2f, 0, 5}, {0.3f, 0, 2}};
-  return make_instance(t, 5);
-}
+Instance toy_cvrp() { return make_instance(line_cvrp_toy(), 5); }
 
 SolutionSet tours(std::vector<std::vector<int64_t>> t) {
   SolutionSet s;

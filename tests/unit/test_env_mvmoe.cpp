@@ -12,20 +12,8 @@
 using namespace nco;
 using namespace nco::test;
 
-namespace {
-
-// Customers on the x axis: 1 at 0.1 (q 4), 2 at 0.2 (q 5), 3 at 0.3 (q 2); capacity 10.
-Toy capacity_toy() {
-  Toy t;
-  t.variant = Variant::parse("CVRP");
-  t.nodes = {{0, 0}, {0.1f, 0, 4}, {0.2f, 0, 5}, {0.3f, 0, 2}};
-  return t;
-}
-
-}  // namespace
-
 TEST_CASE("mvmoe capacity: a delivery needs load + 1e-5 >= demand") {
-  Env env(make_instance(capacity_toy()), single_trajectory());
+  Env env(make_instance(line_cvrp_toy()), single_trajectory());
   // At the depot after the forced first move: the depot is masked (standing on it), all customers fit.
   CHECK(env.steps() == 1);
   CHECK(feasible_row(env) == std::vector<int>{0, 1, 1, 1});
@@ -49,7 +37,7 @@ TEST_CASE("mvmoe capacity: a delivery needs load + 1e-5 >= demand") {
 }
 
 TEST_CASE("mvmoe capacity: an exact fill is allowed") {
-  Toy t = capacity_toy();
+  Toy t = line_cvrp_toy();
   t.nodes[2].delivery = 6;  // 0.4 + 0.6 = the whole capacity
   Env env(make_instance(t), single_trajectory());
   go(env, 1);
@@ -57,7 +45,7 @@ TEST_CASE("mvmoe capacity: an exact fill is allowed") {
 }
 
 TEST_CASE("mvmoe finished trajectories may only pick the depot, and attend to it") {
-  Env env(make_instance(capacity_toy()), single_trajectory());
+  Env env(make_instance(line_cvrp_toy()), single_trajectory());
   for (int64_t node : {1, 2, 0, 3}) go(env, node);
   CHECK_FALSE(env.finished()[0][0].item<bool>());
   go(env, 0);
@@ -70,7 +58,7 @@ TEST_CASE("mvmoe finished trajectories may only pick the depot, and attend to it
 }
 
 TEST_CASE("mvmoe unvisited mask: visited customers and the depot while standing on it") {
-  Env env(make_instance(capacity_toy()), single_trajectory());
+  Env env(make_instance(line_cvrp_toy()), single_trajectory());
   CHECK(unvisited_row(env) == std::vector<int>{0, 1, 1, 1});
   go(env, 2);
   CHECK(unvisited_row(env) == std::vector<int>{1, 1, 0, 1});
@@ -112,14 +100,14 @@ TEST_CASE("mvmoe backhaul POMO starts are the first 0.8 N linehauls") {
 }
 
 TEST_CASE("mvmoe POMO starts without backhauls: customers 1..P") {
-  Env env(make_instance(capacity_toy()));
+  Env env(make_instance(line_cvrp_toy()));
   CHECK(env.pomo() == 3);
   CHECK(env.start_nodes().equal(torch::tensor({{1, 2, 3}}, torch::kLong)));
   EnvOptions o;
   o.pomo_size = 2;
-  CHECK(Env(make_instance(capacity_toy()), o).start_nodes().equal(torch::tensor({{1, 2}}, torch::kLong)));
+  CHECK(Env(make_instance(line_cvrp_toy()), o).start_nodes().equal(torch::tensor({{1, 2}}, torch::kLong)));
   o.pomo_size = 9;
-  CHECK_THROWS_AS(Env(make_instance(capacity_toy()), o), ConfigError);
+  CHECK_THROWS_AS(Env(make_instance(line_cvrp_toy()), o), ConfigError);
 }
 
 namespace {
@@ -196,7 +184,7 @@ TEST_CASE("mvmoe time windows, open: no return test, the depot exempt") {
 }
 
 TEST_CASE("mvmoe non-TW variants keep time at 0 and open routes pay no return legs") {
-  Toy t = capacity_toy();
+  Toy t = line_cvrp_toy();
   t.variant = Variant::parse("OVRP");
   Env env(make_instance(t), single_trajectory());
   for (int64_t node : {1, 2, 0, 3, 0}) {
@@ -222,7 +210,7 @@ TEST_CASE("mvmoe mixed batches apply each instance's own rules") {
 }
 
 TEST_CASE("the x8 augmentation: the dihedral transforms, block by block") {
-  Toy t = capacity_toy();
+  Toy t = line_cvrp_toy();
   t.nodes[1].x = 0.1f;
   t.nodes[1].y = 0.3f;
   const Instance a = augment8(make_instance(t));
