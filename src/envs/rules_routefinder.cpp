@@ -102,6 +102,9 @@ class RouteFinderRules final : public ProtocolRules {
     depot_end_ = inst.tw_end.slice(1, 0, 1).unsqueeze(1);
     limit_ = inst.route_limit.view({s.B, 1, 1});
     closed_return_ = s.depot_dist * s.closed;
+    any_backhaul_ = inst.has_backhaul.any().item<bool>();
+    any_limit_ = inst.has_limit.any().item<bool>();
+    any_tw_ = inst.has_tw.any().item<bool>();
   }
 
   // The RouteFinder action mask for an arbitrary state, before the depot override. With
@@ -109,46 +112,60 @@ class RouteFinderRules final : public ProtocolRules {
   Tensor mask(const EnvState& s, const Tensor& current, const Tensor& used_lh, const Tensor& used_bh,
               const Tensor& length, const Tensor& time, const Tensor& from_current, const Tensor& visited,
               std::vector<MaskTerm>* explain) const {
-    const auto arrival = time.unsqueeze(2) + from_current;
-    const auto reach_ok = arrival < tw_end_row_;
-    const auto back = (torch::max(arrival, tw_start_row_) + service_row_ + s.depot_dist) * s.closed;
-    const auto return_ok = back < depot_end_;
-    const auto needed = length.unsqueeze(2) + from_current + closed_return_;
-    const auto over_limit = needed > limit_;
+    std::vector<MaskTerm> terms;
+    auto add = [&](const char* rule, const Tensor& blocked, const Tensor& excess) {
+      if (explain) terms.push_back({rule, blocked, excess});
+    };
+    // Constraints no instance of the batch has hold neutral values (window [0, inf], limit inf,
+    // no pickups) under which their tests always pass, so they are skipped.
+    Tensor allowed = ~visited;
+    add("visited", visited, Tensor());
     const auto delivery_over = (delivery_row_ + used_lh.unsqueeze(2)) > 1.0;
-    const auto pickup_over = (pickup_row_ + used_bh.unsqueeze(2)) > 1.0;
-    // B (class 1): no delivery right after a pickup; a delivery needs some delivery left.
-    const auto carrying_pickup = EnvState::at_node(s.instance.backhaul, current).unsqueeze(2) > 0;
-    const auto deliveries_left = (is_delivery_ & ~visited).any(2, true);
-    const auto class1_ok = (is_delivery_ & ~delivery_over & ~carrying_pickup & deliveries_left) | (is_pickup_ & ~pickup_over);
-    // MB (class 2): the relaxed check of the official env (a delivery must fit beside the pickups on board).
-    const auto mixed_over = delivery_row_ > (1.0 - used_bh.unsqueeze(2));
-    const auto class2_ok = ~delivery_over & ~pickup_over & ~mixed_over;
-    const auto demand_ok = torch::where(mixed_, class2_ok, class1_ok);
-    const auto allowed = reach_ok & return_ok & demand_ok & ~over_limit & ~visited;
+    if (any_backhaul_) {
+      const auto pickup_over = (pickup_row_ + used_bh.unsqueeze(2)) > 1.0;
+      // B (class 1): no delivery right after a pickup; a delivery needs some delivery left.
+      const auto carrying_pickup = EnvState::at_node(s.instance.backhaul, current).unsqueeze(2) > 0;
+      const auto deliveries_left = (is_delivery_ & ~visited).any(2, true);
+      const auto class1_ok =
+          (is_delivery_ & ~delivery_over & ~carrying_pickup & deliveries_left) | (is_pickup_ & ~pickup_over);
+      // MB (class 2): the relaxed check of the official env (a delivery must fit beside the pickups on board).
+      const auto mixed_over = delivery_row_ > (1.0 - used_bh.unsqueeze(2));
+      const auto class2_ok = ~delivery_over & ~pickup_over & ~mixed_over;
+      allowed &= torch::where(mixed_, class2_ok, class1_ok);
+      add("capacity", delivery_over & (is_delivery_ | mixed_), delivery_row_ + used_lh.unsqueeze(2) - 1.0);
+      add("backhaul_capacity", pickup_over & (is_pickup_ | mixed_), pickup_row_ + used_bh.unsqueeze(2) - 1.0);
+      add("precedence", ~mixed_ & is_delivery_ & carrying_pickup, Tensor());
+      add("mixed_capacity", mixed_ & mixed_over, delivery_row_ - (1.0 - used_bh.unsqueeze(2)));
+    } else {
+      allowed &= is_delivery_ & ~delivery_over;
+      add("capacity", delivery_over, delivery_row_ + used_lh.unsqueeze(2) - 1.0);
+    }
+    if (any_limit_) {
+      const auto needed = length.unsqueeze(2) + from_current + closed_return_;
+      const auto over_limit = needed > limit_;
+      allowed &= ~over_limit;
+      add("duration_limit", over_limit, needed - limit_);
+    }
+    if (any_tw_) {
+      const auto arrival = time.unsqueeze(2) + from_current;
+      const auto reach_ok = arrival < tw_end_row_;
+      const auto back = (torch::max(arrival, tw_start_row_) + service_row_ + s.depot_dist) * s.closed;
+      const auto return_ok = back < depot_end_;
+      allowed &= reach_ok & return_ok;
+      add("time_window", ~reach_ok, arrival - tw_end_row_);
+      add("tw_return", ~return_ok, back - depot_end_);
+    }
     if (!explain) return allowed;
 
-    std::vector<MaskTerm>& out = *explain;
-    auto add = [&](const char* rule, const Tensor& blocked, const Tensor& excess) { out.push_back({rule, blocked, excess}); };
-    add("visited", visited, Tensor());
-    add("capacity", delivery_over & (is_delivery_ | mixed_),
-        delivery_row_ + used_lh.unsqueeze(2) - 1.0);
-    add("backhaul_capacity", pickup_over & (is_pickup_ | mixed_),
-        pickup_row_ + used_bh.unsqueeze(2) - 1.0);
-    add("precedence", ~mixed_ & is_delivery_ & carrying_pickup, Tensor());
-    add("mixed_capacity", mixed_ & mixed_over, delivery_row_ - (1.0 - used_bh.unsqueeze(2)));
-    add("duration_limit", over_limit, needed - limit_);
-    add("time_window", ~reach_ok, arrival - tw_end_row_);
-    add("tw_return", ~return_ok, back - depot_end_);
     // The depot's own entry of these terms is meaningless: the override decides it.
-    for (auto& t : out) {
+    for (auto& t : terms) {
       t.blocked = t.blocked.clone();
       t.blocked.select(2, 0).fill_(false);
     }
-    const auto at_depot = (current == 0);
     auto depot_blocked = torch::zeros_like(allowed);
-    depot_blocked.select(2, 0).copy_(at_depot & allowed.slice(2, 1).any(2));
-    add("depot", depot_blocked, Tensor());
+    depot_blocked.select(2, 0).copy_((current == 0) & allowed.slice(2, 1).any(2));
+    terms.push_back({"depot", depot_blocked, Tensor()});
+    *explain = std::move(terms);
     return allowed;
   }
 
@@ -165,6 +182,7 @@ class RouteFinderRules final : public ProtocolRules {
   Tensor used_linehaul_, used_backhaul_;
   Tensor delivery_row_, pickup_row_, is_delivery_, is_pickup_, mixed_;
   Tensor tw_start_row_, tw_end_row_, service_row_, depot_end_, limit_, closed_return_;
+  bool any_backhaul_ = false, any_limit_ = false, any_tw_ = false;
 };
 
 }  // namespace
