@@ -10,6 +10,7 @@ project(nco VERSION 0.1.0 LANGUAGES CXX)
 #   nco_problem   torch-free: variants/protocols, host-side instance sets, dataset formats
 #   nco_run_config torch-free: the schema of run configurations
 #   nco_envs      torch: batched instances, generators, the environment, augmentation, checker
+#   nco_models    torch: blocks, encoders, query strategies, decoders, backbones, policy, checkpoints
 # Apps in apps/ are thin CLIs over these.
 
 option(NCO_BUILD_TESTS "Build the Catch2 test suite" ON)
@@ -59,6 +60,7 @@ add_library(nco_io STATIC
   src/io/pickle_reader.cpp
   src/io/pickle_writer.cpp
   src/io/solomon.cpp
+  src/io/torch_archive.cpp
   src/io/vrplib.cpp
   src/io/zip.cpp)
 target_link_libraries(nco_io PUBLIC nco_core PRIVATE ZLIB::ZLIB)
@@ -76,7 +78,7 @@ add_library(nco_problem STATIC
 target_link_libraries(nco_problem PUBLIC nco_io nco_core)
 target_compile_options(nco_problem PRIVATE ${NCO_WARNINGS})
 
-add_library(nco_run_config STATIC src/train/run_config.cpp)
+add_library(nco_run_config STATIC src/train/run_config.cpp src/models/model_config.cpp)
 target_link_libraries(nco_run_config PUBLIC nco_problem)
 target_compile_options(nco_run_config PRIVATE ${NCO_WARNINGS})
 
@@ -104,6 +106,27 @@ if(NCO_USE_PCH)
   target_precompile_headers(nco_envs PRIVATE <torch/torch.h>)
 endif()
 
+add_library(nco_models STATIC
+  src/models/attention_model.cpp
+  src/models/backbones/mtpomo.cpp
+  src/models/backbones/mvmoe.cpp
+  src/models/backbones/mvmoe_light.cpp
+  src/models/backbones/pomo.cpp
+  src/models/backbones/reld.cpp
+  src/models/blocks.cpp
+  src/models/checkpoint.cpp
+  src/models/decoder.cpp
+  src/models/encoder.cpp
+  src/models/model.cpp
+  src/models/moe.cpp
+  src/models/policy.cpp
+  src/models/query.cpp
+  src/models/query/carm.cpp
+  src/models/query/concat.cpp
+  src/models/query/post_linear.cpp
+  src/models/query/pre_linear.cpp)
+target_link_libraries(nco_models PUBLIC nco_envs nco_run_config)
+
 # Every other torch target reuses the one precompiled header of nco_envs (one .gch, not one per target).
 function(nco_torch_target target)
   target_compile_options(${target} PRIVATE ${NCO_WARNINGS})
@@ -111,6 +134,7 @@ function(nco_torch_target target)
     target_precompile_headers(${target} REUSE_FROM nco_envs)
   endif()
 endfunction()
+nco_torch_target(nco_models)
 
 set(NCO_MALLOC_LIBS "")
 if(NCO_WITH_TCMALLOC)
@@ -125,7 +149,7 @@ endif()
 
 add_library(nco_app STATIC apps/app_common.cpp)
 target_include_directories(nco_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(nco_app PUBLIC nco_envs nco_run_config spdlog::spdlog)
+target_link_libraries(nco_app PUBLIC nco_models spdlog::spdlog)
 nco_torch_target(nco_app)
 
 function(nco_app name source)

@@ -1,6 +1,7 @@
 #include "train/run_config.h"
 
 #include "envs/env_config.h"
+#include "models/model_config.h"
 
 namespace nco {
 
@@ -11,6 +12,7 @@ const ConfigSchema& run_config_schema() {
     s.add({"run.name", ValueType::String, "run", "name of the run (used in the run directory name)"});
     s.add({"run.dir", ValueType::String, "~", "run directory; null = runs/<name>", {}, true});
     add_env_keys(s);
+    model::add_model_keys(s);
     return s;
   }();
   return schema;

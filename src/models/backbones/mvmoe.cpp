@@ -1,0 +1,14 @@
+// MVMoE/4E (Zhou et al. 2024): MTPOMO with every encoder FFN a 4-expert top-2 MoE of MLPs and
+// the decoder's head combine a MoE of Linear experts. 3,682,176 parameters at d = 128, L = 6.
+#include "models/backbones/backbones.h"
+
+namespace nco::model {
+
+std::shared_ptr<RoutingModelImpl> make_mvmoe(const ModelConfig& c) {
+  AttentionModelOptions o = pomo_family_options(c, "instance");
+  o.encoder.moe_layers.assign(static_cast<std::size_t>(c.encoder_layers), true);
+  o.decoder.combine = "moe";
+  return std::make_shared<AttentionModelImpl>(o);
+}
+
+}  // namespace nco::model

@@ -1,0 +1,16 @@
+// ReLD-MTL (Huang et al. 2025): MTPOMO without normalisation, and after the decoder's attention
+// the identity mapping h_last + W_idt C_t plus a residual feed-forward (spec/reld.md §1).
+// 1,383,808 parameters at d = 128, L = 6. With CARM, h_M joins the sum before the feed-forward;
+// model.idt = false drops the identity mapping (the paper's "CARM w/o IDT").
+#include "models/backbones/backbones.h"
+
+namespace nco::model {
+
+std::shared_ptr<RoutingModelImpl> make_reld(const ModelConfig& c) {
+  AttentionModelOptions o = pomo_family_options(c, "none");
+  o.decoder.idt = c.idt;
+  o.decoder.feed_forward = true;
+  return std::make_shared<AttentionModelImpl>(o);
+}
+
+}  // namespace nco::model

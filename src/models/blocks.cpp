@@ -1,0 +1,70 @@
+#include "models/blocks.h"
+
+#include <torch/torch.h>
+
+#include <cmath>
+
+#include "core/error.h"
+#include "core/strings.h"
+
+namespace nco::model {
+
+at::Tensor reshape_by_heads(const at::Tensor& x, int64_t heads) {
+  return x.reshape({x.size(0), x.size(1), heads, -1}).transpose(1, 2);
+}
+
+at::Tensor multi_head_attention(const at::Tensor& q, const at::Tensor& k, const at::Tensor& v,
+                                const at::Tensor& additive_mask) {
+  const int64_t b = q.size(0), h = q.size(1), n = q.size(2), d = q.size(3), m = k.size(2);
+  // The official code divides by the float32 tensor sqrt(d); for d = 16 that is exactly 4.
+  const auto scale = torch::sqrt(torch::tensor(static_cast<float>(d)));
+  auto scores = torch::matmul(q, k.transpose(2, 3)) / scale;
+  if (additive_mask.defined()) scores = scores + additive_mask.unsqueeze(1).expand({b, h, n, m});
+  const auto weights = torch::softmax(scores, 3);
+  return torch::matmul(weights, v).transpose(1, 2).reshape({b, n, h * d});
+}
+
+at::Tensor additive_mask(const at::Tensor& allowed) {
+  return torch::zeros(allowed.sizes(), torch::kFloat32).masked_fill_(~allowed, -INFINITY);
+}
+
+NormKind parse_norm(const std::string& name) {
+  if (name == "instance") return NormKind::Instance;
+  if (name == "batch") return NormKind::Batch;
+  if (name == "none") return NormKind::None;
+  throw ConfigError("unknown norm '" + name + "': expected instance, batch or none" +
+                    did_you_mean(name, {"instance", "batch", "none"}));
+}
+
+AddAndNormImpl::AddAndNormImpl(NormKind kind, int64_t dim) : kind_(kind) {
+  if (kind == NormKind::Instance) {
+    instance_ = register_module(
+        "norm", torch::nn::InstanceNorm1d(torch::nn::InstanceNorm1dOptions(dim).affine(true).track_running_stats(false)));
+  } else if (kind == NormKind::Batch) {
+    batch_ = register_module(
+        "norm", torch::nn::BatchNorm1d(torch::nn::BatchNorm1dOptions(dim).affine(true).track_running_stats(true)));
+  }
+}
+
+at::Tensor AddAndNormImpl::forward(const at::Tensor& a, const at::Tensor& b) {
+  const auto added = a + b;
+  switch (kind_) {
+    case NormKind::Instance: return instance_(added.transpose(1, 2)).transpose(1, 2);
+    case NormKind::Batch: return batch_(added.reshape({-1, added.size(2)})).reshape(added.sizes());
+    case NormKind::None: return added;
+  }
+  return added;
+}
+
+FeedForwardImpl::FeedForwardImpl(int64_t dim, int64_t hidden) {
+  W1 = register_module("W1", torch::nn::Linear(dim, hidden));
+  W2 = register_module("W2", torch::nn::Linear(hidden, dim));
+}
+
+at::Tensor FeedForwardImpl::forward(const at::Tensor& x) { return W2(torch::relu(W1(x))); }
+
+torch::nn::Linear linear_no_bias(int64_t in, int64_t out) {
+  return torch::nn::Linear(torch::nn::LinearOptions(in, out).bias(false));
+}
+
+}  // namespace nco::model

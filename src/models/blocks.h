@@ -1,0 +1,61 @@
+// Building blocks of the POMO-family models (MTPOMO, MVMoE, ReLD), written as the official
+// Python code computes them, operation for operation, so that the same weights give the same
+// numbers: multi-head attention, add & norm, the ReLU feed-forward.
+//
+// Module and parameter names are the official ones (spec/mvmoe.md §3.7), so official state
+// dicts map onto these modules name for name.
+#pragma once
+
+#include <string>
+
+#include <torch/nn/module.h>
+#include <torch/nn/modules/batchnorm.h>
+#include <torch/nn/modules/instancenorm.h>
+#include <torch/nn/modules/linear.h>
+
+namespace nco::model {
+
+/// (B, n, H*d) -> (B, H, n, d): head h owns channels [d*h, d*h + d).
+at::Tensor reshape_by_heads(const at::Tensor& x, int64_t heads);
+
+/// softmax(q k^T / sqrt(d) + mask) v over keys, heads concatenated back: q (B, H, n, d),
+/// k and v (B, H, m, d), `additive_mask` (B, n, m) of 0 / -inf or undefined. Returns (B, n, H*d).
+at::Tensor multi_head_attention(const at::Tensor& q, const at::Tensor& k, const at::Tensor& v,
+                                const at::Tensor& additive_mask = at::Tensor());
+
+/// 0 where `allowed`, -inf elsewhere (the official float masks).
+at::Tensor additive_mask(const at::Tensor& allowed);
+
+enum class NormKind { Instance, Batch, None };
+NormKind parse_norm(const std::string& name);
+
+/// Post-norm residual: norm(a + b). Instance norm normalises each channel over the nodes of an
+/// instance (depot included); batch norm over every node of the batch; none is a plain sum.
+/// The official module holds its norm as a child named "norm".
+class AddAndNormImpl : public torch::nn::Module {
+ public:
+  AddAndNormImpl(NormKind kind, int64_t dim);
+  at::Tensor forward(const at::Tensor& a, const at::Tensor& b);
+
+ private:
+  NormKind kind_;
+  torch::nn::InstanceNorm1d instance_{nullptr};
+  torch::nn::BatchNorm1d batch_{nullptr};
+};
+TORCH_MODULE(AddAndNorm);
+
+/// W2(relu(W1 x)), both with bias.
+class FeedForwardImpl : public torch::nn::Module {
+ public:
+  FeedForwardImpl(int64_t dim, int64_t hidden);
+  at::Tensor forward(const at::Tensor& x);
+
+ private:
+  torch::nn::Linear W1{nullptr}, W2{nullptr};
+};
+TORCH_MODULE(FeedForward);
+
+/// A Linear layer without bias (the official Wq/Wk/Wv and pointer projections).
+torch::nn::Linear linear_no_bias(int64_t in, int64_t out);
+
+}  // namespace nco::model

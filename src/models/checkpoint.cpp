@@ -1,0 +1,278 @@
+#include "models/checkpoint.h"
+
+#include <torch/torch.h>
+
+#include <map>
+#include <set>
+
+#include "core/atomic_file.h"
+#include "core/error.h"
+#include "core/strings.h"
+#include "io/torch_archive.h"
+#include "train/run_config.h"
+
+namespace nco::model {
+
+namespace {
+
+struct DtypeMap {
+  io::StorageType storage;
+  at::ScalarType scalar;
+};
+
+const DtypeMap kDtypes[] = {{io::StorageType::Float, at::kFloat},  {io::StorageType::Double, at::kDouble},
+                            {io::StorageType::Long, at::kLong},    {io::StorageType::Int, at::kInt},
+                            {io::StorageType::Bool, at::kBool},    {io::StorageType::Byte, at::kByte},
+                            {io::StorageType::Char, at::kChar},    {io::StorageType::Short, at::kShort},
+                            {io::StorageType::Half, at::kHalf},    {io::StorageType::BFloat16, at::kBFloat16}};
+
+at::Tensor to_tensor(const io::TensorRecord& r) {
+  at::ScalarType type = at::kFloat;
+  for (const auto& d : kDtypes) {
+    if (d.storage == r.type) type = d.scalar;
+  }
+  const auto storage = torch::from_blob(const_cast<char*>(r.bytes.data()), {r.storage_numel}, torch::TensorOptions().dtype(type));
+  return storage.as_strided(r.size, r.stride, r.offset).clone();
+}
+
+void write_tensor(io::TorchArchiveWriter& w, const at::Tensor& t) {
+  const auto c = t.detach().contiguous().cpu();
+  io::StorageType type = io::StorageType::Float;
+  bool known = false;
+  for (const auto& d : kDtypes) {
+    if (d.scalar == c.scalar_type()) type = d.storage, known = true;
+  }
+  if (!known) throw Error("cannot save a tensor of type " + std::string(c.dtype().name()));
+  w.tensor(type, c.sizes().vec(), std::string_view(static_cast<const char*>(c.data_ptr()), c.nbytes()));
+}
+
+void write_state(io::TorchArchiveWriter& w, const NamedTensors& state) {
+  w.pickle().mark();
+  for (const auto& [name, t] : state) {
+    w.pickle().str(name);
+    write_tensor(w, t);
+  }
+  w.pickle().setitems();
+}
+
+NamedTensors tensors_of(const io::TorchArchiveReader& archive, const io::pickle::Value& dict, const std::string& where) {
+  NamedTensors out;
+  for (const auto& [name, value] : archive.items(dict, where)) {
+    if (!io::TorchArchiveReader::is_tensor(*value)) {
+      throw DataError(archive.context() + ": " + where + "['" + name + "'] is not a tensor");
+    }
+    out.emplace_back(name, to_tensor(archive.tensor(*value, where + "['" + name + "']")));
+  }
+  return out;
+}
+
+bool all_tensors(const io::TorchArchiveReader& archive, const io::pickle::Value& dict) {
+  const auto items = archive.items(dict, "top level");
+  if (items.empty()) return false;
+  for (const auto& [name, value] : items) {
+    if (!io::TorchArchiveReader::is_tensor(*value)) return false;
+  }
+  return true;
+}
+
+std::string shape_text(at::IntArrayRef s) {
+  std::vector<std::string> parts;
+  for (auto d : s) parts.push_back(std::to_string(d));
+  return "[" + join(parts, ", ") + "]";
+}
+
+const at::Tensor* find(const NamedTensors& state, const std::string& name) {
+  for (const auto& [n, t] : state) {
+    if (n == name) return &t;
+  }
+  return nullptr;
+}
+
+}  // namespace
+
+NamedTensors state_dict(const torch::nn::Module& model) {
+  // PyTorch's order: each module's own parameters, then its buffers, then its children.
+  NamedTensors out;
+  std::function<void(const torch::nn::Module&, const std::string&)> visit = [&](const torch::nn::Module& m,
+                                                                                 const std::string& prefix) {
+    for (const auto& p : m.named_parameters(false)) out.emplace_back(prefix + p.key(), p.value());
+    for (const auto& b : m.named_buffers(false)) out.emplace_back(prefix + b.key(), b.value());
+    for (const auto& c : m.named_children()) visit(*c.value(), prefix + c.key() + ".");
+  };
+  visit(model, "");
+  return out;
+}
+
+void load_state_dict(torch::nn::Module& model, const NamedTensors& state, const std::string& source) {
+  const NamedTensors ours = state_dict(model);
+  std::vector<std::string> missing, unexpected, misshaped;
+  std::set<std::string> known;
+  for (const auto& [name, target] : ours) {
+    known.insert(name);
+    const at::Tensor* given = find(state, name);
+    if (!given) {
+      missing.push_back(name);
+    } else if (given->sizes() != target.sizes()) {
+      misshaped.push_back(name + " (file " + shape_text(given->sizes()) + ", model " + shape_text(target.sizes()) + ")");
+    }
+  }
+  for (const auto& [name, t] : state) {
+    if (!known.count(name)) unexpected.push_back(name);
+  }
+  if (!missing.empty() || !unexpected.empty() || !misshaped.empty()) {
+    std::string msg = source + ": the checkpoint does not fit the model:";
+    auto list = [&msg](const char* what, const std::vector<std::string>& names) {
+      if (names.empty()) return;
+      msg += std::string(" ") + what + " " + std::to_string(names.size()) + " (" + join(names, ", ") + ");";
+    };
+    list("missing", missing);
+    list("unexpected", unexpected);
+    list("mis-shaped", misshaped);
+    msg.pop_back();
+    throw DataError(msg);
+  }
+  torch::NoGradGuard no_grad;
+  for (const auto& [name, target] : ours) const_cast<at::Tensor&>(target).copy_(*find(state, name));
+}
+
+NamedTensors read_state_dict(const std::string& path) {
+  const io::TorchArchiveReader archive = io::TorchArchiveReader::open(path);
+  const auto& root = archive.root();
+  if (all_tensors(archive, root)) return tensors_of(archive, root, "state dict");
+  for (const char* key : {"model_state_dict", "model"}) {
+    if (const auto* inner = root.find(key)) return tensors_of(archive, *inner, key);
+  }
+  throw DataError(path + ": holds no state dict (neither a dict of tensors nor one under 'model_state_dict' or 'model')");
+}
+
+ModelConfig infer_official_config(const NamedTensors& state, const std::string& backbone, int64_t heads,
+                                  const std::string& source) {
+  auto need = [&](const std::string& name) -> const at::Tensor& {
+    const at::Tensor* t = find(state, name);
+    if (!t) throw DataError(source + ": not a " + backbone + " checkpoint: no tensor '" + name + "'");
+    return *t;
+  };
+  ModelConfig c;
+  c.backbone = backbone;
+  c.heads = heads;
+  c.embedding = need("encoder.embedding_depot.weight").size(0);
+  c.encoder_layers = 0;
+  while (find(state, "encoder.layers." + std::to_string(c.encoder_layers) + ".Wq.weight")) ++c.encoder_layers;
+  if (c.encoder_layers == 0) throw DataError(source + ": no encoder layers (encoder.layers.0.Wq.weight)");
+  const bool moe = find(state, "encoder.layers.0.feedForward.w_gate") != nullptr;
+  if (moe) {
+    c.ff_hidden = need("encoder.layers.0.feedForward.experts.0.fc1.weight").size(0);
+    c.experts = need("encoder.layers.0.feedForward.w_gate").size(1);
+  } else {
+    c.ff_hidden = need("encoder.layers.0.feedForward.W1.weight").size(0);
+  }
+  c.norm = find(state, "encoder.layers.0.addAndNormalization1.norm.weight")
+               ? (find(state, "encoder.layers.0.addAndNormalization1.norm.running_mean") ? "batch" : "instance")
+               : "none";
+  const int64_t query_width = need("decoder.Wq_last.weight").size(1);
+  const int64_t node_features = need("encoder.embedding_node.weight").size(1);
+  const bool want_moe = backbone == "mvmoe" || backbone == "mvmoe_light";
+  if (moe != want_moe) {
+    throw DataError(source + ": " + (moe ? "a mixture-of-experts" : "a dense") + " checkpoint cannot be a " + backbone +
+                    " model (its encoder FFNs are " + (moe ? "MoE" : "dense") + ")");
+  }
+  if (backbone == "mvmoe_light" && !find(state, "decoder.dense_or_moe.weight")) {
+    throw DataError(source + ": not an mvmoe_light checkpoint (no decoder.dense_or_moe.weight; try --backbone mvmoe)");
+  }
+  if (backbone == "mvmoe" && find(state, "decoder.dense_or_moe.weight")) {
+    throw DataError(source + ": an MVMoE-L checkpoint (decoder.dense_or_moe.weight); use --backbone mvmoe_light");
+  }
+  if (backbone != "reld" && find(state, "decoder.feed_forward.W1.weight")) {
+    throw DataError(source + ": a ReLD checkpoint (decoder.feed_forward, decoder.attr_mapping); use --backbone reld");
+  }
+  if (backbone == "reld" && !find(state, "decoder.feed_forward.W1.weight")) {
+    throw DataError(source + ": not a reld checkpoint (no decoder.feed_forward; try --backbone mtpomo)");
+  }
+  if (backbone == "reld") c.idt = find(state, "decoder.attr_mapping.weight") != nullptr;
+  const int64_t context = query_width - c.embedding;
+  if (backbone == "pomo") {
+    // A single-task model's widths name its task's feature and context layout.
+    const bool tw = node_features == 5;
+    if (node_features != 3 && !tw) throw DataError(source + ": embedding_node takes " + std::to_string(node_features) + " features");
+    if (context < 1 || context > 4 || (tw && context < 2)) {
+      throw DataError(source + ": a query width of " + std::to_string(query_width) + " is no single-task context");
+    }
+    // The widths fix TW and the number of flags; which of L/O they are is not visible. Take the
+    // variant with the most constraints of that width, the user may override model.task.
+    Variant v;
+    v.tw = tw;
+    const int64_t extra = context - 1 - (tw ? 1 : 0);
+    v.limit = extra >= 1;
+    v.open = extra >= 2;
+    c.task = v;
+  } else if (node_features != 5 || context != 4) {
+    throw DataError(source + ": " + backbone + " takes 5 node features and a 4-wide context, the checkpoint has " +
+                    std::to_string(node_features) + " and " + std::to_string(context));
+  }
+  return c;
+}
+
+LoadedModel load_official(const std::string& path, const std::string& backbone, int64_t heads) {
+  const NamedTensors state = read_state_dict(path);
+  LoadedModel out;
+  out.config = infer_official_config(state, backbone, heads, path);
+  out.model = build_model(out.config);
+  load_state_dict(*out.model, state, path);
+  return out;
+}
+
+void save_model(const std::string& path, const RoutingModelImpl& model, const ModelConfig& config) {
+  io::TorchArchiveWriter w;
+  auto& p = w.pickle();
+  p.empty_dict().mark();
+  p.str("format").str("nco-model");
+  p.str("version").integer(1);
+  p.str("config").empty_list().mark();
+  for (const auto& a : model_config_assignments(config)) p.str(a);
+  p.appends();
+  p.str("model").empty_dict();
+  write_state(w, state_dict(model));
+  p.setitems();
+  write_file_atomic(path, w.finish("archive"));
+}
+
+LoadedModel load_model(const std::string& path) {
+  const io::TorchArchiveReader archive = io::TorchArchiveReader::open(path);
+  const auto& root = archive.root();
+  const auto* format = root.find("format");
+  if (!format || format->kind != io::pickle::Kind::Str || format->text != "nco-model") {
+    throw DataError(path + ": not an nco model file (no 'format': 'nco-model'); official checkpoints need --from official");
+  }
+  const auto* config_list = root.find("config");
+  const auto* weights = root.find("model");
+  if (!config_list || !weights) throw DataError(path + ": an nco model file without 'config' or 'model'");
+  std::vector<std::string> assignments;
+  for (const auto* item : io::pickle::sequence(*config_list, path + ": config")) {
+    if (item->kind != io::pickle::Kind::Str) throw DataError(path + ": config entries must be strings");
+    assignments.push_back(item->text);
+  }
+  Config config(run_config_schema());
+  for (const auto& a : assignments) config.apply_override(a);
+  LoadedModel out;
+  out.config = read_model_config(config, {});
+  out.model = build_model(out.config);
+  load_state_dict(*out.model, tensors_of(archive, *weights, "model"), path);
+  return out;
+}
+
+void save_official(const std::string& path, const RoutingModelImpl& model, int64_t epoch, const std::string& problem) {
+  io::TorchArchiveWriter w;
+  auto& p = w.pickle();
+  p.empty_dict().mark();
+  p.str("epoch").integer(epoch);
+  p.str("problem").str(problem);
+  p.str("model_state_dict");
+  w.ordered_dict();
+  write_state(w, state_dict(model));
+  p.setitems();
+  std::string stem = path.substr(path.find_last_of('/') + 1);
+  if (const auto dot = stem.rfind('.'); dot != std::string::npos) stem = stem.substr(0, dot);
+  write_file_atomic(path, w.finish(stem.empty() ? "archive" : stem));
+}
+
+}  // namespace nco::model

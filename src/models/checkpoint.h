@@ -1,0 +1,54 @@
+// Model files. Ours: a PyTorch zip archive (Python's torch.load reads it) holding
+//   {'format': 'nco-model', 'version': 1, 'config': [key=value, ...], 'model': {name: tensor}}
+// Official ones (MTPOMO, MVMoE, MVMoE-L, ReLD): a torch.save'd dict whose 'model_state_dict' is an
+// OrderedDict under the official parameter names, or a plain {name: tensor} dict. Our modules
+// carry the official names, so a state dict maps name for name; loading is strict and reports
+// every missing, unexpected or mis-shaped tensor.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "models/model.h"
+
+namespace nco::model {
+
+using NamedTensors = std::vector<std::pair<std::string, at::Tensor>>;
+
+/// Parameters and buffers in registration order (what state_dict() gives in PyTorch).
+NamedTensors state_dict(const torch::nn::Module& model);
+
+/// Copies `state` into `model`. Throws DataError naming `source` and listing every missing,
+/// unexpected and mis-shaped tensor.
+void load_state_dict(torch::nn::Module& model, const NamedTensors& state, const std::string& source);
+
+/// The named tensors of a torch archive: the file's dict itself, or the dict under
+/// 'model_state_dict' (official) or 'model' (ours). Throws DataError if it holds none.
+NamedTensors read_state_dict(const std::string& path);
+
+/// The architecture an official state dict implies for `backbone` (embedding size, layers,
+/// experts, FFN width, context width, norm, decoder kind); the head count, which tensors do not
+/// determine, comes from `heads`. Throws DataError if the tensors do not fit the backbone.
+ModelConfig infer_official_config(const NamedTensors& state, const std::string& backbone, int64_t heads,
+                                  const std::string& source);
+
+struct LoadedModel {
+  std::shared_ptr<RoutingModelImpl> model;
+  ModelConfig config;
+};
+
+/// An official checkpoint as a model of `backbone` (architecture inferred from its tensors).
+LoadedModel load_official(const std::string& path, const std::string& backbone, int64_t heads = 8);
+
+/// Our model file.
+void save_model(const std::string& path, const RoutingModelImpl& model, const ModelConfig& config);
+LoadedModel load_model(const std::string& path);
+
+/// The official layout, loadable by the official Tester: {'epoch', 'problem',
+/// 'model_state_dict': OrderedDict}. Written atomically.
+void save_official(const std::string& path, const RoutingModelImpl& model, int64_t epoch = 0,
+                   const std::string& problem = "Train_ALL");
+
+}  // namespace nco::model

@@ -1,0 +1,74 @@
+// The light decoder of the POMO family: the encoder output H is projected once per batch into
+// the glimpse keys and values (the pointer keys are H itself); each step builds the query from
+// h_C = [h_last, C_t] through the strategy's context module, attends over the nodes its mask
+// allows, combines the heads (dense, MoE or MVMoE-L's dense/MoE choice), optionally applies
+// ReLD's identity mapping and feed-forward, and scores every node: 10 tanh(q.h / sqrt(d)) under
+// the feasibility mask, softmax.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <torch/nn/module.h>
+#include <torch/nn/modules/linear.h>
+
+#include "models/blocks.h"
+#include "models/moe.h"
+#include "models/query.h"
+
+namespace nco::model {
+
+struct DecoderOptions {
+  int64_t embedding = 128, heads = 8, context_width = 4;
+  double logit_clipping = 10.0;
+  std::string combine = "dense";  ///< dense | moe (MVMoE-4E) | light (MVMoE-4E-L)
+  int64_t experts = 4, topk = 2;
+  bool idt = false;               ///< ReLD: + h_last + W_idt C_t after the attention
+  bool feed_forward = false;      ///< ReLD: x + FF(x) before the pointer
+  int64_t ff_hidden = 512;
+  QueryStrategy strategy;
+};
+
+class DecoderImpl : public torch::nn::Module {
+ public:
+  explicit DecoderImpl(const DecoderOptions& o);
+
+  /// Caches the glimpse keys/values and the pointer keys of H (B, N+1, d) for a batch.
+  void set_kv(const at::Tensor& encoded);
+  /// Starts a rollout: MVMoE-L draws its dense/MoE gate at the first decoder call of each.
+  void begin_rollout(c10::optional<at::Generator> gen);
+
+  /// Probabilities (B, P, N+1) of the next node. `attend` and `feasible` (B, P, N+1) bool;
+  /// MoE losses are added to `aux`.
+  at::Tensor forward(const at::Tensor& h_last, const at::Tensor& context, const at::Tensor& attend,
+                     const at::Tensor& feasible, at::Tensor& aux);
+
+  const DecoderOptions& options() const { return options_; }
+
+  /// MVMoE-L diagnostics and replay: the gate of the current rollout, the branches drawn so far
+  /// (0 dense, 1 MoE), and optionally a branch sequence to follow instead of sampling.
+  at::Tensor light_gate() const { return gate_probs_; }
+  const std::vector<int64_t>& light_branches() const { return branches_; }
+  void force_light_branches(std::vector<int64_t> branches) { forced_branches_ = std::move(branches); }
+
+ private:
+  at::Tensor combine_heads(const at::Tensor& concat, at::Tensor& aux);
+
+  DecoderOptions options_;
+  std::unique_ptr<ContextModule> context_;
+  torch::nn::Linear Wk{nullptr}, Wv{nullptr};
+  torch::nn::Linear multi_head_combine_{nullptr};  // dense
+  MoE moe_combine_{nullptr};                       // moe, or light's MoE branch
+  torch::nn::Linear dense_or_moe{nullptr}, light_dense_{nullptr};
+  torch::nn::Linear attr_mapping{nullptr};
+  FeedForward feed_forward{nullptr};
+
+  at::Tensor k_, v_, pointer_keys_;
+  at::Tensor gate_probs_;
+  c10::optional<at::Generator> gen_;
+  std::vector<int64_t> branches_, forced_branches_;
+};
+TORCH_MODULE(Decoder);
+
+}  // namespace nco::model

@@ -1,0 +1,74 @@
+#include "models/model.h"
+
+#include <map>
+#include <sstream>
+
+#include "core/error.h"
+#include "core/strings.h"
+#include "models/backbones/backbones.h"
+
+namespace nco::model {
+
+namespace {
+
+const std::map<std::string, BackboneFactory>& registry() {
+  static const std::map<std::string, BackboneFactory> backbones{
+      {"pomo", make_pomo},
+      {"mtpomo", make_mtpomo},
+      {"mvmoe", make_mvmoe},
+      {"mvmoe_light", make_mvmoe_light},
+      {"reld", make_reld},
+  };
+  return backbones;
+}
+
+int64_t own_parameters(const torch::nn::Module& m) {
+  int64_t n = 0;
+  for (const auto& p : m.named_parameters(false)) n += p.value().numel();
+  return n;
+}
+
+void describe_into(const torch::nn::Module& m, const std::string& name, int depth, std::ostringstream& out) {
+  out << std::string(2 * static_cast<std::size_t>(depth), ' ') << name << " (" << m.name() << ")";
+  const int64_t total = parameter_count(m);
+  if (total) out << "  " << total << " parameters";
+  out << "\n";
+  for (const auto& child : m.named_children()) describe_into(*child.value(), child.key(), depth + 1, out);
+  if (own_parameters(m) && !m.named_children().is_empty()) {
+    for (const auto& p : m.named_parameters(false)) {
+      out << std::string(2 * static_cast<std::size_t>(depth + 1), ' ') << p.key() << " " << p.value().sizes() << "\n";
+    }
+  }
+}
+
+}  // namespace
+
+std::shared_ptr<RoutingModelImpl> build_model(const ModelConfig& config) {
+  const auto it = registry().find(config.backbone);
+  if (it == registry().end()) {
+    throw ConfigError("unknown backbone '" + config.backbone + "': expected one of " + join(backbone_names(), ", ") +
+                      did_you_mean(config.backbone, backbone_names()));
+  }
+  return it->second(config);
+}
+
+std::vector<std::string> backbone_names() {
+  std::vector<std::string> out;
+  for (const auto& [name, factory] : registry()) out.push_back(name);
+  return out;
+}
+
+int64_t parameter_count(const torch::nn::Module& model) {
+  int64_t n = 0;
+  for (const auto& p : model.parameters()) n += p.numel();
+  return n;
+}
+
+std::string describe(const torch::nn::Module& model, const std::string& name) {
+  std::ostringstream out;
+  describe_into(model, name, 0, out);
+  out << "parameters: " << parameter_count(model) << "\n";
+  return out.str();
+}
+
+}  // namespace nco::model

@@ -1,0 +1,43 @@
+// What a policy needs from a model, and how models are built from a configuration.
+#pragma once
+
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <ATen/core/Generator.h>
+#include <torch/nn/module.h>
+
+#include "envs/env.h"
+#include "envs/variant.h"
+#include "models/model_config.h"
+
+namespace nco::model {
+
+/// A constructive routing policy network: encodes a batch once, then gives next-node
+/// probabilities for the environment's state, step after step.
+class RoutingModelImpl : public torch::nn::Module {
+ public:
+  /// Encodes `instance` and starts a rollout. `gen` feeds every draw the network itself makes
+  /// (MoE gating noise in training, MVMoE-L's dense/MoE choice).
+  virtual void begin(const Instance& instance, c10::optional<at::Generator> gen) = 0;
+  /// (B, P, N+1) probabilities of the next node; zero wherever env.feasible() is false.
+  virtual at::Tensor next_probs(const Env& env) = 0;
+  /// The MoE load-balancing losses of the rollout so far (a 0-d tensor; 0 without MoE).
+  virtual at::Tensor aux_loss() const = 0;
+};
+
+using BackboneFactory = std::function<std::shared_ptr<RoutingModelImpl>(const ModelConfig&)>;
+
+/// Builds a model by backbone name. Throws ConfigError naming the known backbones.
+std::shared_ptr<RoutingModelImpl> build_model(const ModelConfig& config);
+std::vector<std::string> backbone_names();
+
+/// Number of trainable parameters.
+int64_t parameter_count(const torch::nn::Module& model);
+
+/// The module tree with parameter counts, last line "parameters: N".
+std::string describe(const torch::nn::Module& model, const std::string& name = "model");
+
+}  // namespace nco::model

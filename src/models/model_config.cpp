@@ -1,0 +1,135 @@
+#include "models/model_config.h"
+
+#include "core/error.h"
+#include "core/strings.h"
+
+namespace nco::model {
+
+namespace {
+
+struct Preset {
+  const char* name;
+  AttentionMask mask;
+  const char* context;
+};
+
+const Preset kPresets[] = {
+    {"pre", AttentionMask::Feasible, "concat"},     // the original solvers
+    {"fge", AttentionMask::Unvisited, "concat"},    // attention over every unvisited node
+    {"carm", AttentionMask::Unvisited, "carm"},     // FGE + constraint-aware modulation
+    {"pre_carm", AttentionMask::Feasible, "carm"},  // ablation: CARM under the PRE mask
+    {"fge_prelinear", AttentionMask::Unvisited, "pre_linear"},
+    {"fge_postlinear", AttentionMask::Unvisited, "post_linear"},
+};
+
+const std::vector<std::string> kBackbones{"mtpomo", "mvmoe", "mvmoe_light", "pomo", "reld"};
+const std::vector<std::string> kContexts{"carm", "concat", "post_linear", "pre_linear"};
+
+}  // namespace
+
+std::vector<std::string> QueryStrategy::preset_names() {
+  std::vector<std::string> out;
+  for (const auto& p : kPresets) out.push_back(p.name);
+  return out;
+}
+
+QueryStrategy QueryStrategy::preset(const std::string& name) {
+  for (const auto& p : kPresets) {
+    if (to_lower(name) == p.name) return {p.mask, p.context};
+  }
+  throw ConfigError("unknown query strategy '" + name + "': expected one of " + join(preset_names(), ", ") +
+                    did_you_mean(to_lower(name), preset_names()));
+}
+
+AttentionMask parse_attention_mask(const std::string& name) {
+  if (name == "feasible") return AttentionMask::Feasible;
+  if (name == "unvisited") return AttentionMask::Unvisited;
+  throw ConfigError("unknown attention mask '" + name + "': expected feasible or unvisited" +
+                    did_you_mean(name, {"feasible", "unvisited"}));
+}
+
+std::string attention_mask_name(AttentionMask mask) { return mask == AttentionMask::Feasible ? "feasible" : "unvisited"; }
+
+void add_model_keys(ConfigSchema& s) {
+  s.add({"model.backbone", ValueType::String, "mtpomo", "solver backbone", kBackbones});
+  s.add({"model.strategy", ValueType::String, "pre",
+         "decoder query strategy preset: pre (original), fge, carm, or the ablations pre_carm, fge_prelinear, "
+         "fge_postlinear",
+         QueryStrategy::preset_names()});
+  s.add({"model.attention_mask", ValueType::String, "~",
+         "override the preset's decoder attention mask: feasible (PRE) or unvisited (FGE)", {"feasible", "unvisited"}, true});
+  s.add({"model.context", ValueType::String, "~", "override the preset's context module", kContexts, true});
+  s.add({"model.embedding_dim", ValueType::Int, "128", "embedding size d"});
+  s.add({"model.heads", ValueType::Int, "8", "attention heads"});
+  s.add({"model.encoder_layers", ValueType::Int, "6", "encoder layers"});
+  s.add({"model.ff_hidden", ValueType::Int, "512", "feed-forward hidden width"});
+  s.add({"model.logit_clipping", ValueType::Float, "10", "C in C tanh(.) of the pointer logits"});
+  s.add({"model.experts", ValueType::Int, "4", "MoE experts (mvmoe, mvmoe_light)"});
+  s.add({"model.topk", ValueType::Int, "2", "experts per token"});
+  s.add({"model.norm", ValueType::String, "~", "encoder norm; null = the backbone's (instance; reld: none)",
+         {"instance", "batch", "none"}, true});
+  s.add({"model.idt", ValueType::Bool, "true", "reld: keep the identity mapping h_last + W_idt C_t (false: CARM w/o IDT)"});
+  s.add({"model.task", ValueType::String, "~", "pomo (single task): its variant; null = the single env.variants entry", {},
+         true});
+}
+
+ModelConfig read_model_config(const Config& config, const std::vector<Variant>& env_variants) {
+  ModelConfig c;
+  c.backbone = config.get_string("model.backbone");
+  c.strategy = QueryStrategy::preset(config.get_string("model.strategy"));
+  if (!config.is_null("model.attention_mask")) c.strategy.mask = parse_attention_mask(config.get_string("model.attention_mask"));
+  if (!config.is_null("model.context")) c.strategy.context = config.get_string("model.context");
+  c.embedding = config.get_int("model.embedding_dim");
+  c.heads = config.get_int("model.heads");
+  c.encoder_layers = config.get_int("model.encoder_layers");
+  c.ff_hidden = config.get_int("model.ff_hidden");
+  c.logit_clipping = config.get_float("model.logit_clipping");
+  c.experts = config.get_int("model.experts");
+  c.topk = config.get_int("model.topk");
+  if (!config.is_null("model.norm")) c.norm = config.get_string("model.norm");
+  c.idt = config.get_bool("model.idt");
+  auto positive = [&](const char* key, int64_t v) {
+    if (v < 1) throw ConfigError(config.origin(key) + ": key '" + key + "': must be at least 1");
+  };
+  positive("model.embedding_dim", c.embedding);
+  positive("model.heads", c.heads);
+  positive("model.encoder_layers", c.encoder_layers);
+  positive("model.ff_hidden", c.ff_hidden);
+  positive("model.experts", c.experts);
+  positive("model.topk", c.topk);
+  if (c.embedding % c.heads != 0) {
+    throw ConfigError(config.origin("model.heads") + ": model.embedding_dim " + std::to_string(c.embedding) +
+                      " is not divisible by model.heads " + std::to_string(c.heads));
+  }
+  if (c.topk > c.experts) throw ConfigError(config.origin("model.topk") + ": model.topk exceeds model.experts");
+  if (!config.is_null("model.task")) {
+    c.task = Variant::parse(config.get_string("model.task"));
+  } else if (c.backbone == "pomo") {
+    if (env_variants.size() != 1) {
+      throw ConfigError("backbone pomo is single-task: set model.task, or give env.variants exactly one variant");
+    }
+    c.task = env_variants.front();
+  }
+  return c;
+}
+
+std::vector<std::string> model_config_assignments(const ModelConfig& c) {
+  std::vector<std::string> out{
+      "model.backbone=" + c.backbone,
+      "model.attention_mask=" + attention_mask_name(c.strategy.mask),
+      "model.context=" + c.strategy.context,
+      "model.embedding_dim=" + std::to_string(c.embedding),
+      "model.heads=" + std::to_string(c.heads),
+      "model.encoder_layers=" + std::to_string(c.encoder_layers),
+      "model.ff_hidden=" + std::to_string(c.ff_hidden),
+      "model.logit_clipping=" + format_double(c.logit_clipping),
+      "model.experts=" + std::to_string(c.experts),
+      "model.topk=" + std::to_string(c.topk),
+      "model.norm=" + (c.norm.empty() ? std::string("~") : c.norm),
+      std::string("model.idt=") + (c.idt ? "true" : "false"),
+      "model.task=" + (c.task ? c.task->name() : std::string("~")),
+  };
+  return out;
+}
+
+}  // namespace nco::model

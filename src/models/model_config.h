@@ -1,0 +1,55 @@
+// The model.* section of a run configuration: backbone, query strategy and dimensions.
+// Torch-free, so configs are checked without building a model.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/config.h"
+#include "envs/variant.h"
+
+namespace nco::model {
+
+/// The decoder attention mask of a query strategy: `feasible` (PRE) hides visited and currently
+/// infeasible nodes, `unvisited` (FGE) only visited ones.
+enum class AttentionMask { Feasible, Unvisited };
+
+/// A query strategy is two orthogonal choices: the attention mask, and the context module that
+/// builds the query from [h_last, C_t] (concat, carm, pre_linear, post_linear; see query.h).
+struct QueryStrategy {
+  AttentionMask mask = AttentionMask::Feasible;
+  std::string context = "concat";
+
+  /// pre, fge, carm, pre_carm, fge_prelinear, fge_postlinear. Throws ConfigError otherwise.
+  static QueryStrategy preset(const std::string& name);
+  static std::vector<std::string> preset_names();
+};
+
+AttentionMask parse_attention_mask(const std::string& name);
+std::string attention_mask_name(AttentionMask mask);
+
+/// Everything that determines a model's architecture.
+struct ModelConfig {
+  std::string backbone = "mtpomo";
+  QueryStrategy strategy;
+  int64_t embedding = 128, heads = 8, encoder_layers = 6, ff_hidden = 512;
+  double logit_clipping = 10.0;
+  int64_t experts = 4, topk = 2;
+  std::string norm;               ///< "" = the backbone's default
+  bool idt = true;                ///< ReLD's identity mapping (false: the "CARM w/o IDT" ablation)
+  std::optional<Variant> task;    ///< pomo (single task): the variant whose features and context it reads
+};
+
+/// Declares the model.* keys in `schema`.
+void add_model_keys(ConfigSchema& schema);
+
+/// Reads and checks model.*; a single-task backbone takes its task from model.task or, if that
+/// is null, from the single variant of env.variants.
+ModelConfig read_model_config(const Config& config, const std::vector<Variant>& env_variants);
+
+/// key=value assignments that reproduce `c` (how checkpoints record their architecture).
+std::vector<std::string> model_config_assignments(const ModelConfig& c);
+
+}  // namespace nco::model

@@ -1,0 +1,38 @@
+// Rollouts of a routing model over the environment: greedy or sampled decoding from the POMO
+// starts, or teacher forcing of given action sequences. Returns what training and evaluation
+// need: actions, the probability of every chosen action, summed log-probabilities, tour costs
+// and the MoE auxiliary loss.
+#pragma once
+
+#include <ATen/core/Generator.h>
+
+#include "envs/env.h"
+#include "models/model.h"
+
+namespace nco::model {
+
+enum class Decode { Greedy, Sample };
+
+struct RolloutOptions {
+  Decode decode = Decode::Greedy;
+  EnvOptions env;                            ///< POMO size, cost rounding
+  c10::optional<at::Generator> gen;          ///< sampling and the model's own draws
+  /// Teacher forcing: (B, P, T) action sequences starting [0, start, ...] to replay instead of
+  /// choosing; the rollout reports the model's probability of each. Undefined: decode.
+  at::Tensor forced_actions;
+};
+
+struct Rollout {
+  at::Tensor actions;       ///< (B, P, T) int64, starting with the depot
+  at::Tensor chosen_prob;   ///< (B, P, T) probability of each action (1 for the forced ones)
+  at::Tensor log_prob;      ///< (B, P) sum of log chosen_prob (differentiable in training)
+  at::Tensor cost;          ///< (B, P) tour lengths
+  at::Tensor aux_loss;      ///< 0-d MoE loss of the rollout
+  int64_t steps = 0;        ///< env steps (the initial depot included)
+};
+
+/// Runs one rollout of `model` on `instance`. Throws Error if the episode does not end within
+/// 2 (N+1) + 2 steps (a model or env bug, never an expected outcome).
+Rollout rollout(RoutingModelImpl& model, const Instance& instance, const RolloutOptions& options = {});
+
+}  // namespace nco::model

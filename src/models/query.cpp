@@ -1,0 +1,41 @@
+#include "models/query.h"
+
+#include <map>
+
+#include "core/error.h"
+#include "core/strings.h"
+#include "models/query/context_modules.h"
+
+namespace nco::model {
+
+namespace {
+
+const std::map<std::string, ContextModuleFactory>& registry() {
+  static const std::map<std::string, ContextModuleFactory> modules{
+      {"concat", make_concat_context},
+      {"carm", make_carm_context},
+      {"pre_linear", make_pre_linear_context},
+      {"post_linear", make_post_linear_context},
+  };
+  return modules;
+}
+
+}  // namespace
+
+std::vector<std::string> context_module_names() {
+  std::vector<std::string> out;
+  for (const auto& [name, factory] : registry()) out.push_back(name);
+  return out;
+}
+
+std::unique_ptr<ContextModule> make_context_module(const std::string& name, torch::nn::Module& owner, int64_t dim,
+                                                   int64_t context_width) {
+  const auto it = registry().find(name);
+  if (it == registry().end()) {
+    throw ConfigError("unknown context module '" + name + "': expected one of " + join(context_module_names(), ", ") +
+                      did_you_mean(name, context_module_names()));
+  }
+  return it->second(owner, dim, context_width);
+}
+
+}  // namespace nco::model

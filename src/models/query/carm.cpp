@@ -1,0 +1,38 @@
+// CARM, constraint-aware residual modulation (the seed paper, spec/mvmoe.md §4.2):
+//   h_M = W_C h_C ⊙ (1 + W_γ C_t) + W_β C_t   (W_C: d+m -> d, W_γ, W_β: m -> d, all with bias)
+//   q   = W_Q h_M                           (d -> d, no bias; replaces the (d+m) -> d W_q)
+// and h_M is added to the attention output. With d = 128, m = 4 this adds exactly 17,792
+// parameters (the paper's 17.79K).
+#include <torch/torch.h>
+
+#include "models/blocks.h"
+#include "models/query/context_modules.h"
+
+namespace nco::model {
+
+namespace {
+
+class Carm final : public ContextModule {
+ public:
+  Carm(torch::nn::Module& owner, int64_t dim, int64_t m)
+      : carm_Wc(owner.register_module("carm_Wc", torch::nn::Linear(dim + m, dim))),
+        carm_Wgamma(owner.register_module("carm_Wgamma", torch::nn::Linear(m, dim))),
+        carm_Wbeta(owner.register_module("carm_Wbeta", torch::nn::Linear(m, dim))),
+        Wq(owner.register_module("Wq", linear_no_bias(dim, dim))) {}
+
+  QueryParts query(const at::Tensor& h_last, const at::Tensor& context) override {
+    const auto modulated = carm_Wc(torch::cat({h_last, context}, 2)) * (1 + carm_Wgamma(context)) + carm_Wbeta(context);
+    return {Wq(modulated), modulated};
+  }
+
+ private:
+  torch::nn::Linear carm_Wc, carm_Wgamma, carm_Wbeta, Wq;
+};
+
+}  // namespace
+
+std::unique_ptr<ContextModule> make_carm_context(torch::nn::Module& owner, int64_t dim, int64_t m) {
+  return std::make_unique<Carm>(owner, dim, m);
+}
+
+}  // namespace nco::model

@@ -1,0 +1,30 @@
+// The original query of MTPOMO / MVMoE / ReLD: q = W_q [h_last, C_t], W_q without bias.
+#include <torch/torch.h>
+
+#include "models/blocks.h"
+#include "models/query/context_modules.h"
+
+namespace nco::model {
+
+namespace {
+
+class Concat final : public ContextModule {
+ public:
+  Concat(torch::nn::Module& owner, int64_t dim, int64_t m)
+      : Wq_last(owner.register_module("Wq_last", linear_no_bias(dim + m, dim))) {}
+
+  QueryParts query(const at::Tensor& h_last, const at::Tensor& context) override {
+    return {Wq_last(torch::cat({h_last, context}, 2)), at::Tensor()};
+  }
+
+ private:
+  torch::nn::Linear Wq_last;
+};
+
+}  // namespace
+
+std::unique_ptr<ContextModule> make_concat_context(torch::nn::Module& owner, int64_t dim, int64_t m) {
+  return std::make_unique<Concat>(owner, dim, m);
+}
+
+}  // namespace nco::model

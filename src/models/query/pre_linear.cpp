@@ -1,0 +1,35 @@
+// PreLinear, the paper's parameter-matched ablation of CARM (+33,024 at d = 128, m = 4):
+// h_P = L2 L1 h_C (two linear layers with bias, no activation: "two-layer linear projections"),
+// q = W_Q h_P (d -> d, no bias), and h_P added to the attention output like CARM's h_M.
+#include <torch/torch.h>
+
+#include "models/blocks.h"
+#include "models/query/context_modules.h"
+
+namespace nco::model {
+
+namespace {
+
+class PreLinear final : public ContextModule {
+ public:
+  PreLinear(torch::nn::Module& owner, int64_t dim, int64_t m)
+      : pre_linear1(owner.register_module("pre_linear1", torch::nn::Linear(dim + m, dim))),
+        pre_linear2(owner.register_module("pre_linear2", torch::nn::Linear(dim, dim))),
+        Wq(owner.register_module("Wq", linear_no_bias(dim, dim))) {}
+
+  QueryParts query(const at::Tensor& h_last, const at::Tensor& context) override {
+    const auto enhanced = pre_linear2(pre_linear1(torch::cat({h_last, context}, 2)));
+    return {Wq(enhanced), enhanced};
+  }
+
+ private:
+  torch::nn::Linear pre_linear1, pre_linear2, Wq;
+};
+
+}  // namespace
+
+std::unique_ptr<ContextModule> make_pre_linear_context(torch::nn::Module& owner, int64_t dim, int64_t m) {
+  return std::make_unique<PreLinear>(owner, dim, m);
+}
+
+}  // namespace nco::model

@@ -1,0 +1,40 @@
+// Helpers for the model tests.
+#pragma once
+
+#include <torch/torch.h>
+
+#include "envs/dataset.h"
+#include "models/model.h"
+#include "support/temp_dir.h"
+
+namespace nco::test {
+
+/// A model of `backbone` with `strategy` at the paper's full size (d 128, 6 layers, 8 heads, FFN 512).
+inline model::ModelConfig full_size(const std::string& backbone, const std::string& strategy = "pre") {
+  model::ModelConfig c;
+  c.backbone = backbone;
+  c.strategy = model::QueryStrategy::preset(strategy);
+  if (backbone == "pomo") c.task = Variant::parse("OVRPLTW");
+  return c;
+}
+
+/// A small model for fast tests.
+inline model::ModelConfig small(const std::string& backbone, const std::string& strategy = "pre") {
+  model::ModelConfig c = full_size(backbone, strategy);
+  c.embedding = 32;
+  c.heads = 4;
+  c.encoder_layers = 2;
+  c.ff_hidden = 64;
+  return c;
+}
+
+/// The first `num` instances of a bundled N=50 MVMoE test file.
+inline Instance bundled(const std::string& variant, int64_t num = 4) {
+  std::string low = variant;
+  for (auto& ch : low) ch = static_cast<char>(std::tolower(ch));
+  LoadOptions o;
+  o.num = num;
+  return Instance::from_set(load_instances(data_file("mvmoe/" + variant + "/" + low + "50_uniform.pkl"), o));
+}
+
+}  // namespace nco::test
