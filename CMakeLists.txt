@@ -161,6 +161,7 @@ endfunction()
 nco_app(nco-gen apps/nco_gen.cpp)
 nco_app(nco-check apps/nco_check.cpp)
 nco_app(nco-bench apps/nco_bench.cpp)
+nco_app(nco-import apps/nco_import.cpp)
 
 if(NCO_BUILD_TESTS)
   enable_testing()

@@ -24,7 +24,7 @@ packages=(
   zlib1g-dev              # inflate for .npz files written by np.savez_compressed
 )
 if [ "$with_tests" = ON ]; then
-  packages+=(catch2 nlohmann-json3-dev python3-numpy)
+  packages+=(catch2 nlohmann-json3-dev python3-numpy python3-torch)  # the last two: interop checks
 fi
 
 missing=()

@@ -31,7 +31,7 @@ endfunction()
 
 # Torch-free: fast to build, no libtorch start-up per test.
 nco_test(test_core SOURCES unit/test_strings.cpp unit/test_config.cpp unit/test_files.cpp LIBS nco_run_config)
-nco_test(test_io SOURCES unit/test_pickle.cpp unit/test_npz.cpp unit/test_text_formats.cpp LIBS nco_io)
+nco_test(test_io SOURCES unit/test_pickle.cpp unit/test_npz.cpp unit/test_text_formats.cpp unit/test_torch_archive.cpp LIBS nco_io)
 nco_test(test_problem SOURCES unit/test_variant.cpp unit/test_datasets.cpp LIBS nco_run_config)
 
 # Torch.
@@ -40,8 +40,8 @@ nco_test(test_envs TORCH SOURCES
   unit/test_rollouts.cpp
   unit/test_checker.cpp
   LIBS nco_envs nlohmann_json::nlohmann_json)
-nco_test(test_models TORCH SOURCES unit/test_models.cpp LIBS nco_models nlohmann_json::nlohmann_json)
+nco_test(test_models TORCH SOURCES unit/test_blocks.cpp unit/test_models.cpp LIBS nco_models nlohmann_json::nlohmann_json)
 nco_test(test_golden_models TORCH SOURCES unit/test_golden_models.cpp LIBS nco_models nlohmann_json::nlohmann_json)
 nco_test(test_reference TORCH SOURCES unit/test_reference_solutions.cpp LIBS nco_envs nlohmann_json::nlohmann_json)
 nco_test(test_cli SOURCES unit/test_cli.cpp LIBS nco_problem)
-add_dependencies(test_cli nco-gen nco-check)
+add_dependencies(test_cli nco-gen nco-check nco-import)

@@ -31,9 +31,17 @@ at::Tensor additive_mask(const at::Tensor& allowed) {
 NormKind parse_norm(const std::string& name) {
   if (name == "instance") return NormKind::Instance;
   if (name == "batch") return NormKind::Batch;
+  if (name == "rms") return NormKind::Rms;
   if (name == "none") return NormKind::None;
-  throw ConfigError("unknown norm '" + name + "': expected instance, batch or none" +
-                    did_you_mean(name, {"instance", "batch", "none"}));
+  throw ConfigError("unknown norm '" + name + "': expected instance, batch, rms or none" +
+                    did_you_mean(name, {"instance", "batch", "rms", "none"}));
+}
+
+RmsNormImpl::RmsNormImpl(int64_t dim, double eps) : eps_(eps) { weight = register_parameter("weight", torch::ones({dim})); }
+
+at::Tensor RmsNormImpl::forward(const at::Tensor& x) {
+  const auto x32 = x.to(torch::kFloat32);
+  return (x32 * torch::rsqrt(x32.pow(2).mean(-1, true) + eps_)).to(x.scalar_type()) * weight;
 }
 
 AddAndNormImpl::AddAndNormImpl(NormKind kind, int64_t dim) : kind_(kind) {
@@ -43,6 +51,8 @@ AddAndNormImpl::AddAndNormImpl(NormKind kind, int64_t dim) : kind_(kind) {
   } else if (kind == NormKind::Batch) {
     batch_ = register_module(
         "norm", torch::nn::BatchNorm1d(torch::nn::BatchNorm1dOptions(dim).affine(true).track_running_stats(true)));
+  } else if (kind == NormKind::Rms) {
+    rms_ = register_module("norm", RmsNorm(dim));
   }
 }
 
@@ -51,6 +61,7 @@ at::Tensor AddAndNormImpl::forward(const at::Tensor& a, const at::Tensor& b) {
   switch (kind_) {
     case NormKind::Instance: return instance_(added.transpose(1, 2)).transpose(1, 2);
     case NormKind::Batch: return batch_(added.reshape({-1, added.size(2)})).reshape(added.sizes());
+    case NormKind::Rms: return rms_(added);
     case NormKind::None: return added;
   }
   return added;

@@ -26,11 +26,25 @@ at::Tensor multi_head_attention(const at::Tensor& q, const at::Tensor& k, const 
 /// 0 where `allowed`, -inf elsewhere (the official float masks).
 at::Tensor additive_mask(const at::Tensor& allowed);
 
-enum class NormKind { Instance, Batch, None };
+enum class NormKind { Instance, Batch, Rms, None };
 NormKind parse_norm(const std::string& name);
 
+/// RMSNorm over the feature axis: x / sqrt(mean(x^2) + eps) * weight (no bias, no centring),
+/// computed in float32, as RouteFinder's and CaDA's encoders use it.
+class RmsNormImpl : public torch::nn::Module {
+ public:
+  explicit RmsNormImpl(int64_t dim, double eps = 1e-5);
+  at::Tensor forward(const at::Tensor& x);
+
+ private:
+  double eps_;
+  at::Tensor weight;
+};
+TORCH_MODULE(RmsNorm);
+
 /// Post-norm residual: norm(a + b). Instance norm normalises each channel over the nodes of an
-/// instance (depot included); batch norm over every node of the batch; none is a plain sum.
+/// instance (depot included); batch norm over every node of the batch; RMS norm each node over its
+/// features; none is a plain sum.
 /// The official module holds its norm as a child named "norm".
 class AddAndNormImpl : public torch::nn::Module {
  public:
@@ -41,6 +55,7 @@ class AddAndNormImpl : public torch::nn::Module {
   NormKind kind_;
   torch::nn::InstanceNorm1d instance_{nullptr};
   torch::nn::BatchNorm1d batch_{nullptr};
+  RmsNorm rms_{nullptr};
 };
 TORCH_MODULE(AddAndNorm);
 

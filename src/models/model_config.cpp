@@ -67,7 +67,7 @@ void add_model_keys(ConfigSchema& s) {
   s.add({"model.experts", ValueType::Int, "4", "MoE experts (mvmoe, mvmoe_light)"});
   s.add({"model.topk", ValueType::Int, "2", "experts per token"});
   s.add({"model.norm", ValueType::String, "~", "encoder norm; null = the backbone's (instance; reld: none)",
-         {"instance", "batch", "none"}, true});
+         {"instance", "batch", "rms", "none"}, true});
   s.add({"model.idt", ValueType::Bool, "true", "reld: keep the identity mapping h_last + W_idt C_t (false: CARM w/o IDT)"});
   s.add({"model.task", ValueType::String, "~", "pomo (single task): its variant; null = the single env.variants entry", {},
          true});

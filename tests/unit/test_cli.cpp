@@ -180,3 +180,36 @@ TEST_CASE("bad input gives one line naming the problem and a non-zero exit") {
   CHECK(missing_arg.code != 0);
   CHECK(missing_arg.output.find("--data is required") != std::string::npos);
 }
+
+TEST_CASE("nco-import converts official checkpoints both ways and describes models") {
+  TempDir dir;
+  const std::string golden = std::string(NCO_TEST_DATA_DIR) + "/../golden/";
+  const std::string imp = bin("nco-import");
+  const Result help = run(imp + " --help");
+  CHECK(help.code == 0);
+  for (const char* opt : {"--from", "--to", "--backbone", "--heads", "--checkpoint", "--out", "--problem", "--epoch", "--describe"}) {
+    CHECK(help.output.find(opt) != std::string::npos);
+  }
+  const Result in = run(imp + " --from official --backbone mvmoe --checkpoint " + golden + "mvmoe4e/weights.pt --out " + dir.file("m.pt"));
+  INFO(in.output);
+  REQUIRE(in.code == 0);
+  CHECK(in.output.find("imported mvmoe (1305984 parameters: d=128, 2 encoder layers") != std::string::npos);
+  const Result out = run(imp + " --to official --checkpoint " + dir.file("m.pt") + " --out " + dir.file("epoch-3.pt") + " --epoch 3");
+  CHECK(out.code == 0);
+  const Result describe = run(imp + " --describe --checkpoint " + dir.file("m.pt"));
+  CHECK(describe.code == 0);
+  CHECK(describe.last_line() == "parameters: 1305984");
+  const Result official = run(imp + " --describe --from official --backbone mvmoe --checkpoint " + dir.file("epoch-3.pt"));
+  CHECK(official.last_line() == "parameters: 1305984");
+
+  check_error(run(imp + " --from official --backbone mtpomo --checkpoint " + golden + "mvmoe4e/weights.pt --out " + dir.file("x.pt")),
+              3, "a mixture-of-experts checkpoint cannot be a mtpomo model");
+  check_error(run(imp + " --from official --backbone mvmoe --checkpoint " + kSlice + "vrpb50_uniform.pkl --out " + dir.file("x.pt")),
+              3, "not a PyTorch zip checkpoint");
+  const std::string bytes = read_file(golden + "mtpomo/weights.pt");
+  check_error(run(imp + " --from official --backbone mtpomo --checkpoint " + dir.write("cut.pt", bytes.substr(0, 4000)) + " --out " +
+                  dir.file("x.pt")),
+              3, "cut.pt");
+  check_error(run(imp + " --checkpoint " + golden + "mtpomo/weights.pt --out " + dir.file("x.pt")), 3, "not an nco model file");
+  check_error(run(imp + " --from official --checkpoint " + golden + "mtpomo/weights.pt --out " + dir.file("x.pt")), 2, "needs --backbone");
+}

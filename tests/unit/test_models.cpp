@@ -283,3 +283,33 @@ TEST_CASE("describe lists the modules and ends with the parameter count") {
   CHECK(text.find("carm_Wc") != std::string::npos);
   CHECK(text.substr(text.rfind("parameters:")) == "parameters: 3699968\n");
 }
+
+TEST_CASE("Python's torch.load reads our model files and the official export") {
+  if (std::system("/usr/bin/python3 -c 'import torch' > /dev/null 2>&1") != 0) {
+    WARN("python3-torch not installed: skipping the torch.load interop check");
+    return;
+  }
+  TempDir dir;
+  const std::string golden = std::string(NCO_TEST_DATA_DIR) + "/../golden/mtpomo/weights.pt";
+  const LoadedModel m = load_official(golden, "mtpomo");
+  save_model(dir.file("ours.pt"), *m.model, m.config);
+  save_official(dir.file("epoch-7.pt"), *m.model, 7);
+  const std::string script =
+      "import collections, torch\n"
+      "d = torch.load('" + dir.file("ours.pt") + "')\n"
+      "assert d['format'] == 'nco-model' and d['version'] == 1 and 'model.backbone=mtpomo' in d['config']\n"
+      "o = torch.load('" + dir.file("epoch-7.pt") + "')\n"
+      "assert o['epoch'] == 7 and o['problem'] == 'Train_ALL'\n"
+      "assert isinstance(o['model_state_dict'], collections.OrderedDict)\n"
+      "w = torch.load('" + golden + "')\n"
+      "assert list(w) == list(o['model_state_dict']) == list(d['model'])\n"
+      "assert all(torch.equal(w[k], o['model_state_dict'][k]) and torch.equal(w[k], d['model'][k]) for k in w)\n"
+      "print('torch.load ok')\n";
+  const auto script_path = dir.write("check.py", script);
+  FILE* pipe = ::popen(("/usr/bin/python3 " + script_path + " 2>&1").c_str(), "r");
+  std::string output;
+  char buf[512];
+  while (std::size_t n = std::fread(buf, 1, sizeof buf, pipe)) output.append(buf, n);
+  ::pclose(pipe);
+  CHECK(output == "torch.load ok\n");
+}
