@@ -11,6 +11,7 @@ project(nco VERSION 0.1.0 LANGUAGES CXX)
 #   nco_run_config torch-free: the schema of run configurations
 #   nco_envs      torch: batched instances, generators, the environment, augmentation, checker
 #   nco_models    torch: blocks, encoders, query strategies, decoders, backbones, policy, checkpoints
+#   nco_train     torch: training pieces (reward normalisation; the trainer and evaluator to come)
 # Apps in apps/ are thin CLIs over these.
 
 option(NCO_BUILD_TESTS "Build the Catch2 test suite" ON)
@@ -108,15 +109,19 @@ endif()
 
 add_library(nco_models STATIC
   src/models/attention_model.cpp
+  src/models/backbones/cada.cpp
   src/models/backbones/mtpomo.cpp
   src/models/backbones/mvmoe.cpp
   src/models/backbones/mvmoe_light.cpp
   src/models/backbones/pomo.cpp
   src/models/backbones/reld.cpp
+  src/models/backbones/routefinder.cpp
   src/models/blocks.cpp
+  src/models/cada_model.cpp
   src/models/checkpoint.cpp
   src/models/decoder.cpp
   src/models/encoder.cpp
+  src/models/features.cpp
   src/models/model.cpp
   src/models/moe.cpp
   src/models/policy.cpp
@@ -124,8 +129,13 @@ add_library(nco_models STATIC
   src/models/query/carm.cpp
   src/models/query/concat.cpp
   src/models/query/post_linear.cpp
-  src/models/query/pre_linear.cpp)
+  src/models/query/pre_linear.cpp
+  src/models/routefinder_model.cpp
+  src/models/transformer.cpp)
 target_link_libraries(nco_models PUBLIC nco_envs nco_run_config)
+
+add_library(nco_train STATIC src/train/reward_normalizer.cpp)
+target_link_libraries(nco_train PUBLIC nco_models)
 
 # Every other torch target reuses the one precompiled header of nco_envs (one .gch, not one per target).
 function(nco_torch_target target)
@@ -135,6 +145,7 @@ function(nco_torch_target target)
   endif()
 endfunction()
 nco_torch_target(nco_models)
+nco_torch_target(nco_train)
 
 set(NCO_MALLOC_LIBS "")
 if(NCO_WITH_TCMALLOC)
@@ -149,7 +160,7 @@ endif()
 
 add_library(nco_app STATIC apps/app_common.cpp)
 target_include_directories(nco_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(nco_app PUBLIC nco_models spdlog::spdlog)
+target_link_libraries(nco_app PUBLIC nco_train spdlog::spdlog)
 nco_torch_target(nco_app)
 
 function(nco_app name source)

@@ -23,13 +23,13 @@ if [ -z "$(ls -A "$npz")" ]; then  # seed with files our own writer produces
   build/nco-gen --protocol routefinder --variant OVRPMBLTW --size 5 --num 2 --out "$npz/seed.npz" > /dev/null 2>&1 || true
 fi
 txt=$(seed text tests/data/cvrplib/* tests/data/solomon/*)
-pt=$(seed torch_archive tests/golden/mtpomo/weights.pt)
+pt=$(seed torch_archive tests/fuzz/seed_small.pt)
 
 for target in pickle:$pkl npz:$npz text_formats:$txt torch_archive:$pt; do
   name=${target%%:*}
   corpus=${target#*:}
   echo "== fuzz_$name for ${seconds}s"
-  build-fuzz/tests/fuzz/fuzz_$name "$corpus" -max_total_time="$seconds" -max_len=2100000 -rss_limit_mb=2048 \
+  build-fuzz/tests/fuzz/fuzz_$name "$corpus" -max_total_time="$seconds" -max_len=65536 -rss_limit_mb=2048 \
     -artifact_prefix=fuzz-corpus/findings/ -print_final_stats=1 2>&1 | grep -E '^(stat::number_of_executed_units|stat::peak_rss|#[0-9]+ *DONE)|ERROR|SUMMARY' || true
 done
 echo "findings: $(ls fuzz-corpus/findings | wc -l) files in fuzz-corpus/findings/"

@@ -41,6 +41,7 @@ nco_test(test_envs TORCH SOURCES
   unit/test_checker.cpp
   LIBS nco_envs nlohmann_json::nlohmann_json)
 nco_test(test_models TORCH SOURCES unit/test_blocks.cpp unit/test_models.cpp LIBS nco_models nlohmann_json::nlohmann_json)
+nco_test(test_routefinder_models TORCH SOURCES unit/test_routefinder_models.cpp LIBS nco_train)
 nco_test(test_golden_models TORCH SOURCES unit/test_golden_models.cpp LIBS nco_models nlohmann_json::nlohmann_json)
 nco_test(test_reference TORCH SOURCES unit/test_reference_solutions.cpp LIBS nco_envs nlohmann_json::nlohmann_json)
 nco_test(test_cli SOURCES unit/test_cli.cpp LIBS nco_problem)

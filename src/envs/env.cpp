@@ -11,6 +11,7 @@ int64_t context_width(ContextLayout layout) {
     case ContextLayout::Mvmoe: return 4;
     case ContextLayout::RouteFinder: return 3;
     case ContextLayout::Cada: return 5;
+    case ContextLayout::RouteFinderBaseline: return 4;
   }
   return 0;
 }

@@ -34,6 +34,7 @@ enum class ContextLayout {
   Mvmoe,        ///< [load, current_time, route_length, open] (MTPOMO, MVMoE, ReLD; mvmoe protocol)
   RouteFinder,  ///< [available_load, current_time, remaining_distance (no limit: 10)] (RF-TE)
   Cada,         ///< [Q - used_linehaul, Q - used_backhaul, current_time, route_length, open] (CaDA)
+  RouteFinderBaseline,  ///< [available_load, current_time, open, remaining_distance] (RouteFinder's MTPOMO, MVMoE)
 };
 int64_t context_width(ContextLayout layout);
 

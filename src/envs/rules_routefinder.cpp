@@ -63,18 +63,21 @@ class RouteFinderRules final : public ProtocolRules {
   }
 
   Tensor context(const EnvState& s, ContextLayout layout) const override {
-    if (layout == ContextLayout::RouteFinder) {
+    if (layout == ContextLayout::RouteFinder || layout == ContextLayout::RouteFinderBaseline) {
       // Available load counts the pickups once there are any on board.
       const auto used = torch::where(used_backhaul_ != 0, used_backhaul_, used_linehaul_);
       auto remaining = s.instance.route_limit.unsqueeze(1) - s.length;
       remaining = remaining.masked_fill(torch::isinf(remaining), routefinder::kUnboundedRemaining);
-      return torch::stack({1.0 - used, s.time, remaining}, 2);
+      if (layout == ContextLayout::RouteFinder) return torch::stack({1.0 - used, s.time, remaining}, 2);
+      const auto open = s.instance.open.to(torch::kFloat32).unsqueeze(1).expand({s.B, s.P});
+      return torch::stack({1.0 - used, s.time, open, remaining}, 2);
     }
     if (layout == ContextLayout::Cada) {
       const auto open = s.instance.open.to(torch::kFloat32).unsqueeze(1).expand({s.B, s.P});
       return torch::stack({1.0 - used_linehaul_, 1.0 - used_backhaul_, s.time, s.length, open}, 2);
     }
-    throw Error("the routefinder protocol provides the routefinder and cada context layouts, not the mvmoe one");
+    throw Error("the routefinder protocol provides the routefinder, routefinder-baseline and cada context layouts, "
+                "not the mvmoe one");
   }
 
   std::vector<MaskTerm> unservable(const EnvState& s) const override {

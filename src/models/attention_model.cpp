@@ -41,7 +41,7 @@ at::Tensor AttentionModelImpl::next_probs(const Env& env) {
   const auto h_last = encoded_.gather(1, current.unsqueeze(2).expand({b, p, encoded_.size(2)}));
   auto context = env.context(ContextLayout::Mvmoe);
   if (context_index_.defined()) context = context.index_select(2, context_index_);
-  const auto& attend = options_.decoder.strategy.mask == AttentionMask::Feasible ? env.feasible() : env.unvisited();
+  const auto& attend = options_.decoder.strategy.mask == AttentionMask::Unvisited ? env.unvisited() : env.feasible();
   return decoder_(h_last, context, attend, env.feasible(), aux_);
 }
 

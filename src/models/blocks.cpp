@@ -44,27 +44,26 @@ at::Tensor RmsNormImpl::forward(const at::Tensor& x) {
   return (x32 * torch::rsqrt(x32.pow(2).mean(-1, true) + eps_)).to(x.scalar_type()) * weight;
 }
 
-AddAndNormImpl::AddAndNormImpl(NormKind kind, int64_t dim) : kind_(kind) {
+NormalizationImpl::NormalizationImpl(NormKind kind, int64_t dim, const std::string& child) : kind_(kind) {
   if (kind == NormKind::Instance) {
     instance_ = register_module(
-        "norm", torch::nn::InstanceNorm1d(torch::nn::InstanceNorm1dOptions(dim).affine(true).track_running_stats(false)));
+        child, torch::nn::InstanceNorm1d(torch::nn::InstanceNorm1dOptions(dim).affine(true).track_running_stats(false)));
   } else if (kind == NormKind::Batch) {
     batch_ = register_module(
-        "norm", torch::nn::BatchNorm1d(torch::nn::BatchNorm1dOptions(dim).affine(true).track_running_stats(true)));
+        child, torch::nn::BatchNorm1d(torch::nn::BatchNorm1dOptions(dim).affine(true).track_running_stats(true)));
   } else if (kind == NormKind::Rms) {
-    rms_ = register_module("norm", RmsNorm(dim));
+    rms_ = register_module(child, RmsNorm(dim));
   }
 }
 
-at::Tensor AddAndNormImpl::forward(const at::Tensor& a, const at::Tensor& b) {
-  const auto added = a + b;
+at::Tensor NormalizationImpl::forward(const at::Tensor& x) {
   switch (kind_) {
-    case NormKind::Instance: return instance_(added.transpose(1, 2)).transpose(1, 2);
-    case NormKind::Batch: return batch_(added.reshape({-1, added.size(2)})).reshape(added.sizes());
-    case NormKind::Rms: return rms_(added);
-    case NormKind::None: return added;
+    case NormKind::Instance: return instance_(x.transpose(1, 2)).transpose(1, 2);
+    case NormKind::Batch: return batch_(x.reshape({-1, x.size(2)})).reshape(x.sizes());
+    case NormKind::Rms: return rms_(x);
+    case NormKind::None: return x;
   }
-  return added;
+  return x;
 }
 
 FeedForwardImpl::FeedForwardImpl(int64_t dim, int64_t hidden) {
@@ -73,6 +72,22 @@ FeedForwardImpl::FeedForwardImpl(int64_t dim, int64_t hidden) {
 }
 
 at::Tensor FeedForwardImpl::forward(const at::Tensor& x) { return W2(torch::relu(W1(x))); }
+
+SwiGluImpl::SwiGluImpl(int64_t dim, int64_t hidden) {
+  l1 = register_module("l1", linear_no_bias(dim, hidden));
+  l2 = register_module("l2", linear_no_bias(dim, hidden));
+  l3 = register_module("l3", linear_no_bias(hidden, dim));
+}
+
+at::Tensor SwiGluImpl::forward(const at::Tensor& x) { return l3(torch::silu(l1(x)) * l2(x)); }
+
+at::Tensor sparse_topk_attention(const at::Tensor& q, const at::Tensor& k, const at::Tensor& v, int64_t topk) {
+  const int64_t b = q.size(0), h = q.size(1), n = q.size(2), d = q.size(3);
+  const auto scores = torch::matmul(q, k.transpose(2, 3)) / std::sqrt(static_cast<double>(d));
+  const auto [values, indices] = scores.topk(std::min(topk, scores.size(3)), 3);
+  const auto sparse = torch::full_like(scores, -INFINITY).scatter(3, indices, values);
+  return torch::matmul(torch::softmax(sparse, 3), v).transpose(1, 2).reshape({b, n, h * d});
+}
 
 torch::nn::Linear linear_no_bias(int64_t in, int64_t out) {
   return torch::nn::Linear(torch::nn::LinearOptions(in, out).bias(false));

@@ -42,14 +42,14 @@ class RmsNormImpl : public torch::nn::Module {
 };
 TORCH_MODULE(RmsNorm);
 
-/// Post-norm residual: norm(a + b). Instance norm normalises each channel over the nodes of an
-/// instance (depot included); batch norm over every node of the batch; RMS norm each node over its
-/// features; none is a plain sum.
-/// The official module holds its norm as a child named "norm".
-class AddAndNormImpl : public torch::nn::Module {
+/// A normalisation layer of the kind the config names, held as a child called `child` (the
+/// official codebases call it "norm" (POMO family, CaDA) or "normalizer" (RL4CO)). Instance norm
+/// normalises each channel over the nodes of an instance (depot included), batch norm over every
+/// node of the batch, RMS norm each node over its features; none passes through.
+class NormalizationImpl : public torch::nn::Module {
  public:
-  AddAndNormImpl(NormKind kind, int64_t dim);
-  at::Tensor forward(const at::Tensor& a, const at::Tensor& b);
+  NormalizationImpl(NormKind kind, int64_t dim, const std::string& child = "norm");
+  at::Tensor forward(const at::Tensor& x);
 
  private:
   NormKind kind_;
@@ -57,7 +57,7 @@ class AddAndNormImpl : public torch::nn::Module {
   torch::nn::BatchNorm1d batch_{nullptr};
   RmsNorm rms_{nullptr};
 };
-TORCH_MODULE(AddAndNorm);
+TORCH_MODULE(Normalization);
 
 /// W2(relu(W1 x)), both with bias.
 class FeedForwardImpl : public torch::nn::Module {
@@ -70,7 +70,22 @@ class FeedForwardImpl : public torch::nn::Module {
 };
 TORCH_MODULE(FeedForward);
 
+/// l3(silu(l1 x) * l2 x), three bias-free layers (RouteFinder's ParallelGatedMLP, CaDA's FFN).
+class SwiGluImpl : public torch::nn::Module {
+ public:
+  SwiGluImpl(int64_t dim, int64_t hidden);
+  at::Tensor forward(const at::Tensor& x);
+
+ private:
+  torch::nn::Linear l1{nullptr}, l2{nullptr}, l3{nullptr};
+};
+TORCH_MODULE(SwiGlu);
+
 /// A Linear layer without bias (the official Wq/Wk/Wv and pointer projections).
 torch::nn::Linear linear_no_bias(int64_t in, int64_t out);
+
+/// Attention that keeps, per query row, only the `k` largest scores (the rest -inf before the
+/// softmax): CaDA's sparse branch. q (B, H, n, d), k and v (B, H, m, d) -> (B, n, H*d).
+at::Tensor sparse_topk_attention(const at::Tensor& q, const at::Tensor& k, const at::Tensor& v, int64_t topk);
 
 }  // namespace nco::model

@@ -254,7 +254,7 @@ LoadedModel load_model(const std::string& path) {
   Config config(run_config_schema());
   for (const auto& a : assignments) config.apply_override(a);
   LoadedModel out;
-  out.config = read_model_config(config, {});
+  out.config = read_model_config(config, parse_protocol(config.get_string("env.protocol")), {});
   out.model = build_model(out.config);
   load_state_dict(*out.model, tensors_of(archive, *weights, "model"), path);
   return out;

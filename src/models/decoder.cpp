@@ -10,26 +10,53 @@ namespace nco::model {
 
 DecoderImpl::DecoderImpl(const DecoderOptions& o) : options_(o) {
   const int64_t d = o.embedding;
-  // Registration order = the official state-dict order: query layers, Wk, Wv, the combine.
-  context_ = make_context_module(o.strategy.context, *this, d, o.context_width);
-  Wk = register_module("Wk", linear_no_bias(d, d));
-  Wv = register_module("Wv", linear_no_bias(d, d));
-  if (o.combine == "dense") {
-    multi_head_combine_ = register_module("multi_head_combine", torch::nn::Linear(d, d));
-  } else if (o.combine == "moe") {
-    moe_combine_ = register_module("multi_head_combine", MoE(MoEOptions{d, d, o.experts, o.topk, 0, false}));
-  } else if (o.combine == "light") {
-    dense_or_moe = register_module("dense_or_moe", linear_no_bias(d, 2));
-    moe_combine_ = register_module("multi_head_combine_moe", MoE(MoEOptions{d, d, o.experts, o.topk, 0, false}));
-    light_dense_ = register_module("multi_head_combine_dense", torch::nn::Linear(d, d));
+  // Registration order = the official state-dict order of each layout.
+  if (o.rl4co_layout) {
+    auto context_embedding = register_module("context_embedding", std::make_shared<torch::nn::Module>("ContextEmbedding"));
+    context_ = make_context_module(o.strategy.context, *context_embedding, d, o.context_width,
+                                   QueryNames{"project_context", "project_context"});
+    register_combine(*register_module("pointer", std::make_shared<torch::nn::Module>("PointerAttention")));
+    project_node_embeddings = register_module("project_node_embeddings", linear_no_bias(d, 3 * d));
+    project_fixed_context = register_module("project_fixed_context", linear_no_bias(d, d));  // unused, as in RL4CO
   } else {
-    throw ConfigError("unknown decoder combine '" + o.combine + "': expected dense, moe or light");
+    context_ = make_context_module(o.strategy.context, *this, d, o.context_width);
+    Wk = register_module("Wk", linear_no_bias(d, d));
+    Wv = register_module("Wv", linear_no_bias(d, d));
+    register_combine(*this);
   }
   if (o.idt) attr_mapping = register_module("attr_mapping", linear_no_bias(o.context_width, d));
   if (o.feed_forward) feed_forward = register_module("feed_forward", FeedForward(d, o.ff_hidden));
 }
 
+void DecoderImpl::register_combine(torch::nn::Module& owner) {
+  const int64_t d = options_.embedding;
+  const bool rl4co = options_.rl4co_layout;
+  // POMO family: multi_head_combine (with bias), MVMoE-L's _moe/_dense pair. RL4CO: project_out
+  // (bias-free), MVMoE-L's project_out/project_out_dense pair.
+  const std::string dense = rl4co ? "project_out" : "multi_head_combine";
+  auto dense_layer = [&] { return rl4co ? linear_no_bias(d, d) : torch::nn::Linear(d, d); };
+  const MoEOptions moe{d, d, options_.experts, options_.topk, 0, false};
+  if (options_.combine == "dense") {
+    dense_combine_ = owner.register_module(dense, dense_layer());
+  } else if (options_.combine == "moe") {
+    moe_combine_ = owner.register_module(dense, MoE(moe));
+  } else if (options_.combine == "light") {
+    dense_or_moe = owner.register_module("dense_or_moe", linear_no_bias(d, 2));
+    moe_combine_ = owner.register_module(rl4co ? "project_out" : "multi_head_combine_moe", MoE(moe));
+    light_dense_ = owner.register_module(rl4co ? "project_out_dense" : "multi_head_combine_dense", dense_layer());
+  } else {
+    throw ConfigError("unknown decoder combine '" + options_.combine + "': expected dense, moe or light");
+  }
+}
+
 void DecoderImpl::set_kv(const at::Tensor& encoded) {
+  if (options_.rl4co_layout) {
+    const auto parts = project_node_embeddings(encoded).chunk(3, -1);
+    k_ = reshape_by_heads(parts[0], options_.heads);
+    v_ = reshape_by_heads(parts[1], options_.heads);
+    pointer_keys_ = parts[2].transpose(1, 2);
+    return;
+  }
   k_ = reshape_by_heads(Wk(encoded), options_.heads);
   v_ = reshape_by_heads(Wv(encoded), options_.heads);
   pointer_keys_ = encoded.transpose(1, 2);
@@ -42,7 +69,7 @@ void DecoderImpl::begin_rollout(c10::optional<at::Generator> gen) {
 }
 
 at::Tensor DecoderImpl::combine_heads(const at::Tensor& concat, at::Tensor& aux) {
-  if (options_.combine == "dense") return multi_head_combine_(concat);
+  if (options_.combine == "dense") return dense_combine_(concat);
   if (options_.combine == "moe") return moe_combine_(concat, aux, gen_);
   // MVMoE-L: the dense/MoE gate comes from the mean attention output of the first decoder call
   // (over batch and POMO); every call then draws one branch for the whole batch, in training
@@ -63,7 +90,10 @@ at::Tensor DecoderImpl::forward(const at::Tensor& h_last, const at::Tensor& cont
                                 const at::Tensor& feasible, at::Tensor& aux) {
   const QueryParts parts = context_->query(h_last, context);
   const auto q = reshape_by_heads(parts.query, options_.heads);
-  const auto attention = combine_heads(multi_head_attention(q, k_, v_, additive_mask(attend)), aux);
+  // CaDA's official glimpse adds the boolean mask to the scores: +1 on feasible nodes, none hidden.
+  const auto glimpse_mask =
+      options_.strategy.mask == AttentionMask::FeasibleBias ? attend.to(torch::kFloat32) : additive_mask(attend);
+  const auto attention = combine_heads(multi_head_attention(q, k_, v_, glimpse_mask), aux);
   auto state = context_->refine(attention);
   if (parts.residual.defined()) state = state + parts.residual;
   if (options_.idt) state = state + h_last + attr_mapping(context);

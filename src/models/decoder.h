@@ -1,9 +1,14 @@
-// The light decoder of the POMO family: the encoder output H is projected once per batch into
-// the glimpse keys and values (the pointer keys are H itself); each step builds the query from
-// h_C = [h_last, C_t] through the strategy's context module, attends over the nodes its mask
-// allows, combines the heads (dense, MoE or MVMoE-L's dense/MoE choice), optionally applies
-// ReLD's identity mapping and feed-forward, and scores every node: 10 tanh(q.h / sqrt(d)) under
-// the feasibility mask, softmax.
+// The light decoder: the encoder output H is projected once per batch into the glimpse keys and
+// values (and, in RL4CO's layout, the pointer keys; the POMO family points at H itself); each
+// step builds the query from h_C = [h_last, C_t] through the strategy's context module, attends
+// over the nodes its mask allows, combines the heads (dense, MoE or MVMoE-L's dense/MoE choice),
+// optionally applies ReLD's identity mapping and feed-forward, and scores every node:
+// 10 tanh(q.k / sqrt(d)) under the feasibility mask, softmax.
+//
+// Two parameter layouts: the POMO family's (decoder.Wq_last, Wk, Wv, multi_head_combine; MTPOMO,
+// MVMoE, ReLD, CaDA) and RL4CO's (decoder.context_embedding.project_context, pointer.project_out,
+// project_node_embeddings = [glimpse K | glimpse V | pointer K], and the unused
+// project_fixed_context RL4CO keeps; RouteFinder's models).
 #pragma once
 
 #include <memory>
@@ -23,6 +28,7 @@ struct DecoderOptions {
   int64_t embedding = 128, heads = 8, context_width = 4;
   double logit_clipping = 10.0;
   std::string combine = "dense";  ///< dense | moe (MVMoE-4E) | light (MVMoE-4E-L)
+  bool rl4co_layout = false;      ///< RL4CO's names, packed projections and projected pointer keys
   int64_t experts = 4, topk = 2;
   bool idt = false;               ///< ReLD: + h_last + W_idt C_t after the attention
   bool feed_forward = false;      ///< ReLD: x + FF(x) before the pointer
@@ -55,11 +61,13 @@ class DecoderImpl : public torch::nn::Module {
  private:
   at::Tensor combine_heads(const at::Tensor& concat, at::Tensor& aux);
 
+  void register_combine(torch::nn::Module& owner);
+
   DecoderOptions options_;
   std::unique_ptr<ContextModule> context_;
-  torch::nn::Linear Wk{nullptr}, Wv{nullptr};
-  torch::nn::Linear multi_head_combine_{nullptr};  // dense
-  MoE moe_combine_{nullptr};                       // moe, or light's MoE branch
+  torch::nn::Linear Wk{nullptr}, Wv{nullptr}, project_node_embeddings{nullptr}, project_fixed_context{nullptr};
+  torch::nn::Linear dense_combine_{nullptr};  // dense
+  MoE moe_combine_{nullptr};                  // moe, or light's MoE branch
   torch::nn::Linear dense_or_moe{nullptr}, light_dense_{nullptr};
   torch::nn::Linear attr_mapping{nullptr};
   FeedForward feed_forward{nullptr};

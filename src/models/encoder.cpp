@@ -4,28 +4,32 @@
 
 namespace nco::model {
 
-EncoderLayerImpl::EncoderLayerImpl(const EncoderOptions& o, bool moe) : heads_(o.heads) {
+EncoderLayerImpl::EncoderLayerImpl(const EncoderOptions& o, bool moe) : heads_(o.heads), sparse_topk_(o.sparse_topk) {
   const int64_t d = o.embedding;
   Wq = register_module("Wq", linear_no_bias(d, d));
   Wk = register_module("Wk", linear_no_bias(d, d));
   Wv = register_module("Wv", linear_no_bias(d, d));
   multi_head_combine = register_module("multi_head_combine", torch::nn::Linear(d, d));
-  addAndNormalization1 = register_module("addAndNormalization1", AddAndNorm(o.norm, d));
+  norm1_ = register_module(o.norm1_name, Normalization(o.norm, d));
   if (moe) {
-    moe_ = register_module("feedForward", MoE(MoEOptions{d, d, o.experts, o.topk, o.ff_hidden, true}));
+    moe_ = register_module(o.ffn_name, MoE(MoEOptions{d, d, o.experts, o.topk, o.ff_hidden, true}));
+  } else if (o.ffn == "swiglu") {
+    swiglu_ = register_module(o.ffn_name, SwiGlu(d, o.ff_hidden));
   } else {
-    dense_ = register_module("feedForward", FeedForward(d, o.ff_hidden));
+    dense_ = register_module(o.ffn_name, FeedForward(d, o.ff_hidden));
   }
-  addAndNormalization2 = register_module("addAndNormalization2", AddAndNorm(o.norm, d));
+  norm2_ = register_module(o.norm2_name, Normalization(o.norm, d));
 }
 
 at::Tensor EncoderLayerImpl::forward(const at::Tensor& x, at::Tensor& aux, c10::optional<at::Generator> gen) {
   const auto q = reshape_by_heads(Wq(x), heads_);
   const auto k = reshape_by_heads(Wk(x), heads_);
   const auto v = reshape_by_heads(Wv(x), heads_);
-  const auto out1 = addAndNormalization1(x, multi_head_combine(multi_head_attention(q, k, v)));
-  const auto out2 = moe_ ? moe_(out1, aux, gen) : dense_(out1);
-  return addAndNormalization2(out1, out2);
+  const int64_t topk = sparse_topk_ < 0 ? x.size(1) / 2 : sparse_topk_;
+  const auto attention = topk > 0 ? sparse_topk_attention(q, k, v, topk) : multi_head_attention(q, k, v);
+  const auto out1 = norm1_(x + multi_head_combine(attention));
+  const auto out2 = moe_ ? moe_(out1, aux, gen) : swiglu_ ? swiglu_(out1) : dense_(out1);
+  return norm2_(out1 + out2);
 }
 
 EncoderImpl::EncoderImpl(const EncoderOptions& o) {

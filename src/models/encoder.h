@@ -19,6 +19,10 @@ struct EncoderOptions {
   int64_t depot_features = 2, node_features = 5;
   std::vector<bool> moe_layers;  ///< per layer: MoE FFN (empty: none)
   int64_t experts = 4, topk = 2;
+  std::string ffn = "relu";      ///< relu (W1, W2) or swiglu (CaDA)
+  int64_t sparse_topk = 0;       ///< attention keeps the top-k scores per row: > 0 k, < 0 half the tokens (CaDA)
+  /// Parameter names: the POMO family's, or CaDA's (normalization_1/2, feed_forward).
+  std::string norm1_name = "addAndNormalization1", norm2_name = "addAndNormalization2", ffn_name = "feedForward";
 };
 
 class EncoderLayerImpl : public torch::nn::Module {
@@ -27,10 +31,11 @@ class EncoderLayerImpl : public torch::nn::Module {
   at::Tensor forward(const at::Tensor& x, at::Tensor& aux, c10::optional<at::Generator> gen);
 
  private:
-  int64_t heads_;
+  int64_t heads_, sparse_topk_;
   torch::nn::Linear Wq{nullptr}, Wk{nullptr}, Wv{nullptr}, multi_head_combine{nullptr};
-  AddAndNorm addAndNormalization1{nullptr}, addAndNormalization2{nullptr};
+  Normalization norm1_{nullptr}, norm2_{nullptr};
   FeedForward dense_{nullptr};
+  SwiGlu swiglu_{nullptr};
   MoE moe_{nullptr};
 };
 TORCH_MODULE(EncoderLayer);

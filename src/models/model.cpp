@@ -18,6 +18,8 @@ const std::map<std::string, BackboneFactory>& registry() {
       {"mvmoe", make_mvmoe},
       {"mvmoe_light", make_mvmoe_light},
       {"reld", make_reld},
+      {"routefinder", make_routefinder},
+      {"cada", make_cada},
   };
   return backbones;
 }

@@ -22,7 +22,7 @@ const Preset kPresets[] = {
     {"fge_postlinear", AttentionMask::Unvisited, "post_linear"},
 };
 
-const std::vector<std::string> kBackbones{"mtpomo", "mvmoe", "mvmoe_light", "pomo", "reld"};
+const std::vector<std::string> kBackbones{"cada", "mtpomo", "mvmoe", "mvmoe_light", "pomo", "reld", "routefinder"};
 const std::vector<std::string> kContexts{"carm", "concat", "post_linear", "pre_linear"};
 
 }  // namespace
@@ -44,11 +44,19 @@ QueryStrategy QueryStrategy::preset(const std::string& name) {
 AttentionMask parse_attention_mask(const std::string& name) {
   if (name == "feasible") return AttentionMask::Feasible;
   if (name == "unvisited") return AttentionMask::Unvisited;
-  throw ConfigError("unknown attention mask '" + name + "': expected feasible or unvisited" +
-                    did_you_mean(name, {"feasible", "unvisited"}));
+  if (name == "feasible_bias") return AttentionMask::FeasibleBias;
+  throw ConfigError("unknown attention mask '" + name + "': expected feasible, unvisited or feasible_bias" +
+                    did_you_mean(name, {"feasible", "unvisited", "feasible_bias"}));
 }
 
-std::string attention_mask_name(AttentionMask mask) { return mask == AttentionMask::Feasible ? "feasible" : "unvisited"; }
+std::string attention_mask_name(AttentionMask mask) {
+  switch (mask) {
+    case AttentionMask::Feasible: return "feasible";
+    case AttentionMask::Unvisited: return "unvisited";
+    case AttentionMask::FeasibleBias: return "feasible_bias";
+  }
+  return "feasible";
+}
 
 void add_model_keys(ConfigSchema& s) {
   s.add({"model.backbone", ValueType::String, "mtpomo", "solver backbone", kBackbones});
@@ -57,7 +65,9 @@ void add_model_keys(ConfigSchema& s) {
          "fge_postlinear",
          QueryStrategy::preset_names()});
   s.add({"model.attention_mask", ValueType::String, "~",
-         "override the preset's decoder attention mask: feasible (PRE) or unvisited (FGE)", {"feasible", "unvisited"}, true});
+         "override the preset's decoder attention mask: feasible (PRE), unvisited (FGE), or feasible_bias (CaDA's "
+         "official +1 on feasible nodes)",
+         {"feasible", "unvisited", "feasible_bias"}, true});
   s.add({"model.context", ValueType::String, "~", "override the preset's context module", kContexts, true});
   s.add({"model.embedding_dim", ValueType::Int, "128", "embedding size d"});
   s.add({"model.heads", ValueType::Int, "8", "attention heads"});
@@ -73,8 +83,9 @@ void add_model_keys(ConfigSchema& s) {
          true});
 }
 
-ModelConfig read_model_config(const Config& config, const std::vector<Variant>& env_variants) {
+ModelConfig read_model_config(const Config& config, Protocol protocol, const std::vector<Variant>& env_variants) {
   ModelConfig c;
+  c.protocol = protocol;
   c.backbone = config.get_string("model.backbone");
   c.strategy = QueryStrategy::preset(config.get_string("model.strategy"));
   if (!config.is_null("model.attention_mask")) c.strategy.mask = parse_attention_mask(config.get_string("model.attention_mask"));
@@ -115,6 +126,7 @@ ModelConfig read_model_config(const Config& config, const std::vector<Variant>& 
 
 std::vector<std::string> model_config_assignments(const ModelConfig& c) {
   std::vector<std::string> out{
+      "env.protocol=" + protocol_name(c.protocol),
       "model.backbone=" + c.backbone,
       "model.attention_mask=" + attention_mask_name(c.strategy.mask),
       "model.context=" + c.strategy.context,

@@ -13,8 +13,10 @@
 namespace nco::model {
 
 /// The decoder attention mask of a query strategy: `feasible` (PRE) hides visited and currently
-/// infeasible nodes, `unvisited` (FGE) only visited ones.
-enum class AttentionMask { Feasible, Unvisited };
+/// infeasible nodes, `unvisited` (FGE) only visited ones. `feasible_bias` is what CaDA's official
+/// code does, neither PRE nor FGE: it adds the boolean feasibility mask to the scores (+1 on
+/// feasible nodes, nothing hidden); kept so CaDA's published numbers can be reproduced.
+enum class AttentionMask { Feasible, Unvisited, FeasibleBias };
 
 /// A query strategy is two orthogonal choices: the attention mask, and the context module that
 /// builds the query from [h_last, C_t] (concat, carm, pre_linear, post_linear; see query.h).
@@ -32,6 +34,7 @@ std::string attention_mask_name(AttentionMask mask);
 
 /// Everything that determines a model's architecture.
 struct ModelConfig {
+  Protocol protocol = Protocol::Mvmoe;  ///< the env protocol the model reads (features, context)
   std::string backbone = "mtpomo";
   QueryStrategy strategy;
   int64_t embedding = 128, heads = 8, encoder_layers = 6, ff_hidden = 512;
@@ -45,9 +48,9 @@ struct ModelConfig {
 /// Declares the model.* keys in `schema`.
 void add_model_keys(ConfigSchema& schema);
 
-/// Reads and checks model.*; a single-task backbone takes its task from model.task or, if that
-/// is null, from the single variant of env.variants.
-ModelConfig read_model_config(const Config& config, const std::vector<Variant>& env_variants);
+/// Reads and checks model.* for a run of `protocol`; a single-task backbone takes its task from
+/// model.task or, if that is null, from the single variant of `env_variants`.
+ModelConfig read_model_config(const Config& config, Protocol protocol, const std::vector<Variant>& env_variants);
 
 /// key=value assignments that reproduce `c` (how checkpoints record their architecture).
 std::vector<std::string> model_config_assignments(const ModelConfig& c);

@@ -29,13 +29,13 @@ std::vector<std::string> context_module_names() {
 }
 
 std::unique_ptr<ContextModule> make_context_module(const std::string& name, torch::nn::Module& owner, int64_t dim,
-                                                   int64_t context_width) {
+                                                   int64_t context_width, const QueryNames& names) {
   const auto it = registry().find(name);
   if (it == registry().end()) {
     throw ConfigError("unknown context module '" + name + "': expected one of " + join(context_module_names(), ", ") +
                       did_you_mean(name, context_module_names()));
   }
-  return it->second(owner, dim, context_width);
+  return it->second(owner, dim, context_width, names);
 }
 
 }  // namespace nco::model

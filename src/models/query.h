@@ -35,12 +35,19 @@ class ContextModule {
   virtual at::Tensor refine(const at::Tensor& attention_out) { return attention_out; }
 };
 
-using ContextModuleFactory =
-    std::function<std::unique_ptr<ContextModule>(torch::nn::Module& owner, int64_t dim, int64_t context_width)>;
+/// The names a codebase gives the query projection: of [h_last, C_t] (the original query), and
+/// of the d -> d projection that replaces it behind CARM or PreLinear.
+struct QueryNames {
+  std::string concat = "Wq_last";   ///< POMO family; RL4CO: "project_context"
+  std::string projected = "Wq";     ///< POMO family; RL4CO: "project_context" (now d -> d)
+};
+
+using ContextModuleFactory = std::function<std::unique_ptr<ContextModule>(
+    torch::nn::Module& owner, int64_t dim, int64_t context_width, const QueryNames& names)>;
 
 /// Builds the named context module on `owner`. Throws ConfigError listing the known names.
 std::unique_ptr<ContextModule> make_context_module(const std::string& name, torch::nn::Module& owner, int64_t dim,
-                                                   int64_t context_width);
+                                                   int64_t context_width, const QueryNames& names = {});
 std::vector<std::string> context_module_names();
 
 }  // namespace nco::model

@@ -33,8 +33,8 @@ TEST_CASE("heads own consecutive channel blocks") {
 
 TEST_CASE("instance norm normalises each channel over the nodes; RMS norm each node over its features") {
   // Two nodes, one channel: values 1 and 3 -> mean 2, biased variance 1 -> -1, +1 (eps 1e-5).
-  AddAndNorm in(NormKind::Instance, 1);
-  const auto y = in(torch::tensor({1.0f, 3.0f}).view({1, 2, 1}), torch::zeros({1, 2, 1}));
+  Normalization in(NormKind::Instance, 1);
+  const auto y = in(torch::tensor({1.0f, 3.0f}).view({1, 2, 1}));
   CHECK(y[0][0][0].item<double>() == Approx(-1 / std::sqrt(1 + 1e-5)));
   CHECK(y[0][1][0].item<double>() == Approx(1 / std::sqrt(1 + 1e-5)));
   // (3, 4): rms = sqrt(12.5 + 1e-5).
@@ -42,8 +42,8 @@ TEST_CASE("instance norm normalises each channel over the nodes; RMS norm each n
   const auto r = rms(torch::tensor({3.0f, 4.0f}).view({1, 1, 2}));
   CHECK(r[0][0][0].item<double>() == Approx(3 / std::sqrt(12.5 + 1e-5)));
   CHECK(r[0][0][1].item<double>() == Approx(4 / std::sqrt(12.5 + 1e-5)));
-  AddAndNorm none(NormKind::None, 2);
-  CHECK(torch::equal(none(torch::ones({1, 1, 2}), torch::ones({1, 1, 2})), 2 * torch::ones({1, 1, 2})));
+  Normalization none(NormKind::None, 2);
+  CHECK(torch::equal(none(torch::ones({1, 1, 2})), torch::ones({1, 1, 2})));
   CHECK(none->parameters().empty());
 }
 

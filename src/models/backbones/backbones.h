@@ -14,5 +14,16 @@ std::shared_ptr<RoutingModelImpl> make_mtpomo(const ModelConfig& c);
 std::shared_ptr<RoutingModelImpl> make_mvmoe(const ModelConfig& c);
 std::shared_ptr<RoutingModelImpl> make_mvmoe_light(const ModelConfig& c);
 std::shared_ptr<RoutingModelImpl> make_reld(const ModelConfig& c);
+std::shared_ptr<RoutingModelImpl> make_routefinder(const ModelConfig& c);
+std::shared_ptr<RoutingModelImpl> make_cada(const ModelConfig& c);
+
+/// RouteFinder's own MTPOMO / MVMoE / MVMoE-L (spec/routefinder-cada.md §4.7-4.8): RL4CO encoder
+/// with post-norm instance norm and an MLP (`ffn` "mlp") or MoE FFN, RL4CO decoder with
+/// `combine` dense / moe / light, the baselines' features and 4-wide context.
+std::shared_ptr<RoutingModelImpl> make_routefinder_baseline(const ModelConfig& c, const std::string& ffn,
+                                                            const std::string& combine);
+
+/// Throws ConfigError if `c` asks for `backbone` on a protocol it is not defined for.
+void require_protocol(const ModelConfig& c, Protocol protocol);
 
 }  // namespace nco::model

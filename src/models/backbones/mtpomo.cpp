@@ -26,6 +26,7 @@ AttentionModelOptions pomo_family_options(const ModelConfig& c, const std::strin
 }
 
 std::shared_ptr<RoutingModelImpl> make_mtpomo(const ModelConfig& c) {
+  if (c.protocol == Protocol::RouteFinder) return make_routefinder_baseline(c, "mlp", "dense");
   return std::make_shared<AttentionModelImpl>(pomo_family_options(c, "instance"));
 }
 

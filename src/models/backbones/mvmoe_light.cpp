@@ -5,6 +5,7 @@
 namespace nco::model {
 
 std::shared_ptr<RoutingModelImpl> make_mvmoe_light(const ModelConfig& c) {
+  if (c.protocol == Protocol::RouteFinder) return make_routefinder_baseline(c, "moe", "light");
   AttentionModelOptions o = pomo_family_options(c, "instance");
   o.encoder.moe_layers.assign(static_cast<std::size_t>(c.encoder_layers), true);
   o.decoder.combine = "light";

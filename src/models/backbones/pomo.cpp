@@ -8,6 +8,7 @@
 namespace nco::model {
 
 std::shared_ptr<RoutingModelImpl> make_pomo(const ModelConfig& c) {
+  require_protocol(c, Protocol::Mvmoe);
   if (!c.task) throw ConfigError("backbone pomo is single-task: set model.task (e.g. VRPTW) or one env variant");
   const Variant& v = *c.task;
   AttentionModelOptions o = pomo_family_options(c, "instance");

@@ -7,6 +7,7 @@
 namespace nco::model {
 
 std::shared_ptr<RoutingModelImpl> make_reld(const ModelConfig& c) {
+  require_protocol(c, Protocol::Mvmoe);
   AttentionModelOptions o = pomo_family_options(c, "none");
   o.decoder.idt = c.idt;
   o.decoder.feed_forward = true;

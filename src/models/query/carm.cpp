@@ -14,11 +14,11 @@ namespace {
 
 class Carm final : public ContextModule {
  public:
-  Carm(torch::nn::Module& owner, int64_t dim, int64_t m)
+  Carm(torch::nn::Module& owner, int64_t dim, int64_t m, const QueryNames& names)
       : carm_Wc(owner.register_module("carm_Wc", torch::nn::Linear(dim + m, dim))),
         carm_Wgamma(owner.register_module("carm_Wgamma", torch::nn::Linear(m, dim))),
         carm_Wbeta(owner.register_module("carm_Wbeta", torch::nn::Linear(m, dim))),
-        Wq(owner.register_module("Wq", linear_no_bias(dim, dim))) {}
+        Wq(owner.register_module(names.projected, linear_no_bias(dim, dim))) {}
 
   QueryParts query(const at::Tensor& h_last, const at::Tensor& context) override {
     const auto modulated = carm_Wc(torch::cat({h_last, context}, 2)) * (1 + carm_Wgamma(context)) + carm_Wbeta(context);
@@ -31,8 +31,8 @@ class Carm final : public ContextModule {
 
 }  // namespace
 
-std::unique_ptr<ContextModule> make_carm_context(torch::nn::Module& owner, int64_t dim, int64_t m) {
-  return std::make_unique<Carm>(owner, dim, m);
+std::unique_ptr<ContextModule> make_carm_context(torch::nn::Module& owner, int64_t dim, int64_t m, const QueryNames& names) {
+  return std::make_unique<Carm>(owner, dim, m, names);
 }
 
 }  // namespace nco::model

@@ -10,8 +10,8 @@ namespace {
 
 class Concat final : public ContextModule {
  public:
-  Concat(torch::nn::Module& owner, int64_t dim, int64_t m)
-      : Wq_last(owner.register_module("Wq_last", linear_no_bias(dim + m, dim))) {}
+  Concat(torch::nn::Module& owner, int64_t dim, int64_t m, const QueryNames& names)
+      : Wq_last(owner.register_module(names.concat, linear_no_bias(dim + m, dim))) {}
 
   QueryParts query(const at::Tensor& h_last, const at::Tensor& context) override {
     return {Wq_last(torch::cat({h_last, context}, 2)), at::Tensor()};
@@ -23,8 +23,8 @@ class Concat final : public ContextModule {
 
 }  // namespace
 
-std::unique_ptr<ContextModule> make_concat_context(torch::nn::Module& owner, int64_t dim, int64_t m) {
-  return std::make_unique<Concat>(owner, dim, m);
+std::unique_ptr<ContextModule> make_concat_context(torch::nn::Module& owner, int64_t dim, int64_t m, const QueryNames& names) {
+  return std::make_unique<Concat>(owner, dim, m, names);
 }
 
 }  // namespace nco::model

@@ -6,9 +6,13 @@
 
 namespace nco::model {
 
-std::unique_ptr<ContextModule> make_concat_context(torch::nn::Module& owner, int64_t dim, int64_t context_width);
-std::unique_ptr<ContextModule> make_carm_context(torch::nn::Module& owner, int64_t dim, int64_t context_width);
-std::unique_ptr<ContextModule> make_pre_linear_context(torch::nn::Module& owner, int64_t dim, int64_t context_width);
-std::unique_ptr<ContextModule> make_post_linear_context(torch::nn::Module& owner, int64_t dim, int64_t context_width);
+std::unique_ptr<ContextModule> make_concat_context(torch::nn::Module& owner, int64_t dim, int64_t context_width,
+                                                   const QueryNames& names);
+std::unique_ptr<ContextModule> make_carm_context(torch::nn::Module& owner, int64_t dim, int64_t context_width,
+                                                   const QueryNames& names);
+std::unique_ptr<ContextModule> make_pre_linear_context(torch::nn::Module& owner, int64_t dim, int64_t context_width,
+                                                   const QueryNames& names);
+std::unique_ptr<ContextModule> make_post_linear_context(torch::nn::Module& owner, int64_t dim, int64_t context_width,
+                                                   const QueryNames& names);
 
 }  // namespace nco::model

@@ -12,8 +12,8 @@ namespace {
 
 class PostLinear final : public ContextModule {
  public:
-  PostLinear(torch::nn::Module& owner, int64_t dim, int64_t m)
-      : Wq_last(owner.register_module("Wq_last", linear_no_bias(dim + m, dim))),
+  PostLinear(torch::nn::Module& owner, int64_t dim, int64_t m, const QueryNames& names)
+      : Wq_last(owner.register_module(names.concat, linear_no_bias(dim + m, dim))),
         post_linear1(owner.register_module("post_linear1", torch::nn::Linear(dim, dim))),
         post_linear2(owner.register_module("post_linear2", torch::nn::Linear(dim, dim))) {}
 
@@ -31,8 +31,8 @@ class PostLinear final : public ContextModule {
 
 }  // namespace
 
-std::unique_ptr<ContextModule> make_post_linear_context(torch::nn::Module& owner, int64_t dim, int64_t m) {
-  return std::make_unique<PostLinear>(owner, dim, m);
+std::unique_ptr<ContextModule> make_post_linear_context(torch::nn::Module& owner, int64_t dim, int64_t m, const QueryNames& names) {
+  return std::make_unique<PostLinear>(owner, dim, m, names);
 }
 
 }  // namespace nco::model

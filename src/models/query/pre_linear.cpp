@@ -12,10 +12,10 @@ namespace {
 
 class PreLinear final : public ContextModule {
  public:
-  PreLinear(torch::nn::Module& owner, int64_t dim, int64_t m)
+  PreLinear(torch::nn::Module& owner, int64_t dim, int64_t m, const QueryNames& names)
       : pre_linear1(owner.register_module("pre_linear1", torch::nn::Linear(dim + m, dim))),
         pre_linear2(owner.register_module("pre_linear2", torch::nn::Linear(dim, dim))),
-        Wq(owner.register_module("Wq", linear_no_bias(dim, dim))) {}
+        Wq(owner.register_module(names.projected, linear_no_bias(dim, dim))) {}
 
   QueryParts query(const at::Tensor& h_last, const at::Tensor& context) override {
     const auto enhanced = pre_linear2(pre_linear1(torch::cat({h_last, context}, 2)));
@@ -28,8 +28,8 @@ class PreLinear final : public ContextModule {
 
 }  // namespace
 
-std::unique_ptr<ContextModule> make_pre_linear_context(torch::nn::Module& owner, int64_t dim, int64_t m) {
-  return std::make_unique<PreLinear>(owner, dim, m);
+std::unique_ptr<ContextModule> make_pre_linear_context(torch::nn::Module& owner, int64_t dim, int64_t m, const QueryNames& names) {
+  return std::make_unique<PreLinear>(owner, dim, m, names);
 }
 
 }  // namespace nco::model
