@@ -53,7 +53,7 @@ int main(int argc, char** argv) {
                              " (write .npz for a mixed set)");
     }
     auto gen = at::make_generator<at::CPUGeneratorImpl>(static_cast<uint64_t>(config.get_int("seed")));
-    const nco::GeneratorOptions options{env.protocol, env.size, env.capacity};
+    const nco::GeneratorOptions options{env.protocol, env.size, env.capacity, env.duration_limit_cap};
     // One batch for the whole file: under the mvmoe protocol it shares one set of backhaul
     // customers, as the official dataset files do.
     const auto per_instance = env.variants.size() == 1

@@ -15,6 +15,9 @@ void add_env_keys(ConfigSchema& schema) {
   schema.add({"env.capacity", ValueType::Int, "0", "vehicle capacity in demand units; 0 = the protocol's for env.size"});
   schema.add({"env.pomo_size", ValueType::Int, "0",
               "POMO trajectories per instance; 0 = the protocol's (N, or 0.8 N for mvmoe backhaul variants)"});
+  schema.add({"env.duration_limit_cap", ValueType::Float, "2.8",
+              "routefinder generator: duration limits are drawn from U(2 D, max(cap, 2 D)); the official code uses 2.8, "
+              "the seed paper writes 3"});
 }
 
 EnvConfig read_env_config(const Config& config) {
@@ -27,6 +30,10 @@ EnvConfig read_env_config(const Config& config) {
   env.pomo_size = config.get_int("env.pomo_size");
   if (env.pomo_size < 0 || env.pomo_size > env.size) {
     throw ConfigError(config.origin("env.pomo_size") + ": key 'env.pomo_size': must be between 0 and env.size");
+  }
+  env.duration_limit_cap = config.get_float("env.duration_limit_cap");
+  if (!(env.duration_limit_cap > 0)) {
+    throw ConfigError(config.origin("env.duration_limit_cap") + ": key 'env.duration_limit_cap': must be positive");
   }
   const auto names = config.get_strings("env.variants");
   if (names.empty()) throw ConfigError(config.origin("env.variants") + ": key 'env.variants': needs at least one variant");

@@ -15,6 +15,7 @@ struct EnvConfig {
   std::vector<Variant> variants;
   int64_t capacity = 0;   ///< 0: the protocol's capacity for `size`
   int64_t pomo_size = 0;  ///< 0: the protocol's POMO size
+  double duration_limit_cap = 2.8;  ///< routefinder generator: upper end of the sampled duration limit
 };
 
 /// Declares the env.* keys (with their defaults and help) in `schema`.

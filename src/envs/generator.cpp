@@ -76,7 +76,7 @@ Instance generate_mvmoe(int64_t n, int64_t capacity, const std::vector<Variant>&
   return inst;
 }
 
-Instance generate_routefinder(int64_t n, int64_t capacity, int64_t b, at::Generator& gen) {
+Instance generate_routefinder(int64_t n, int64_t capacity, int64_t b, double limit_cap, at::Generator& gen) {
   Instance inst;
   inst.locs = torch::rand({b, n + 1, 2}, gen);
   const auto cap = static_cast<double>(capacity);
@@ -96,10 +96,10 @@ Instance generate_routefinder(int64_t n, int64_t capacity, int64_t b, at::Genera
   inst.tw_start = torch::cat({zero, start}, 1);
   inst.tw_end = torch::cat({zero + horizon, start + length}, 1);
   inst.service = torch::cat({zero, service}, 1);
-  // Duration limit ~ U(2 D + 1e-6, max(2.8, 2 D + 2e-6)) with D the farthest customer.
+  // Duration limit ~ U(2 D + 1e-6, max(cap, 2 D + 2e-6)) with D the farthest customer.
   const auto reach = 2 * std::get<0>(d0.max(1));
   const auto lower = reach + 1e-6;
-  const auto upper = torch::clamp_min(reach + 2e-6, routefinder::kLimitCap);
+  const auto upper = torch::clamp_min(reach + 2e-6, limit_cap);
   inst.route_limit = lower + torch::rand({b}, gen) * (upper - lower);
   return inst;
 }
@@ -120,7 +120,8 @@ Instance generate(const GeneratorOptions& options, const std::vector<Variant>& v
   if (capacity < 9) throw ConfigError("generator: capacity " + std::to_string(capacity) + " is below the largest demand (9)");
   Instance inst = options.protocol == Protocol::Mvmoe
                       ? generate_mvmoe(options.size, capacity, variants, gen)
-                      : generate_routefinder(options.size, capacity, static_cast<int64_t>(variants.size()), gen);
+                      : generate_routefinder(options.size, capacity, static_cast<int64_t>(variants.size()),
+                                             options.duration_limit_cap, gen);
   inst.protocol = options.protocol;
   inst.source = "generated (" + protocol_name(options.protocol) + ", N=" + std::to_string(options.size) + ")";
   inst.capacity = torch::full({static_cast<int64_t>(variants.size())}, static_cast<float>(capacity));

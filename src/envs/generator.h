@@ -16,6 +16,9 @@ struct GeneratorOptions {
   Protocol protocol = Protocol::Mvmoe;
   int64_t size = 50;      ///< customers per instance
   int64_t capacity = 0;   ///< vehicle capacity in demand units; 0: the protocol's value for `size`
+  /// RouteFinder: the duration limit is drawn from U(2 D, max(cap, 2 D)), D the farthest customer.
+  /// Every official code path uses 2.8; the seed paper writes 3 (spec §1.2 [conflict]).
+  double duration_limit_cap = routefinder::kLimitCap;
 };
 
 /// One instance per entry of `variants` (a batch may mix variants). Instances are drawn with

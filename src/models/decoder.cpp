@@ -93,9 +93,11 @@ at::Tensor DecoderImpl::forward(const at::Tensor& h_last, const at::Tensor& cont
   // CaDA's official glimpse adds the boolean mask to the scores: +1 on feasible nodes, none hidden.
   const auto glimpse_mask =
       options_.strategy.mask == AttentionMask::FeasibleBias ? attend.to(torch::kFloat32) : additive_mask(attend);
-  const auto attention = combine_heads(multi_head_attention(q, k_, v_, glimpse_mask), aux);
-  auto state = context_->refine(attention);
-  if (parts.residual.defined()) state = state + parts.residual;
+  auto heads = multi_head_attention(q, k_, v_, glimpse_mask);
+  const bool early = parts.residual.defined() && options_.residual_before_projection;
+  if (early) heads = heads + parts.residual;
+  auto state = context_->refine(combine_heads(heads, aux));
+  if (parts.residual.defined() && !early) state = state + parts.residual;
   if (options_.idt) state = state + h_last + attr_mapping(context);
   if (options_.feed_forward) state = feed_forward(state) + state;
   const auto scores = torch::matmul(state, pointer_keys_) / std::sqrt(static_cast<double>(options_.embedding));

@@ -34,6 +34,7 @@ struct DecoderOptions {
   bool feed_forward = false;      ///< ReLD: x + FF(x) before the pointer
   int64_t ff_hidden = 512;
   QueryStrategy strategy;
+  bool residual_before_projection = false;  ///< add the context module's residual before the combine
 };
 
 class DecoderImpl : public torch::nn::Module {

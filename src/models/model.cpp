@@ -3,6 +3,8 @@
 #include <map>
 #include <sstream>
 
+#include <torch/torch.h>
+
 #include "core/error.h"
 #include "core/strings.h"
 #include "models/backbones/backbones.h"
@@ -51,7 +53,14 @@ std::shared_ptr<RoutingModelImpl> build_model(const ModelConfig& config) {
     throw ConfigError("unknown backbone '" + config.backbone + "': expected one of " + join(backbone_names(), ", ") +
                       did_you_mean(config.backbone, backbone_names()));
   }
-  return it->second(config);
+  auto model = it->second(config);
+  if (config.carm_zero_init) {
+    torch::NoGradGuard no_grad;
+    for (auto& p : model->named_parameters()) {
+      if (p.key().find("carm_Wgamma") != std::string::npos || p.key().find("carm_Wbeta") != std::string::npos) p.value().zero_();
+    }
+  }
+  return model;
 }
 
 std::vector<std::string> backbone_names() {

@@ -79,6 +79,12 @@ void add_model_keys(ConfigSchema& s) {
   s.add({"model.norm", ValueType::String, "~", "encoder norm; null = the backbone's (instance; reld: none)",
          {"instance", "batch", "rms", "none"}, true});
   s.add({"model.idt", ValueType::Bool, "true", "reld: keep the identity mapping h_last + W_idt C_t (false: CARM w/o IDT)"});
+  s.add({"model.carm_residual", ValueType::String, "after_projection",
+         "where CARM's (and PreLinear's) residual h_M joins the attention: after its output projection (inferred, "
+         "default) or before it",
+         {"after_projection", "before_projection"}});
+  s.add({"model.carm_init", ValueType::String, "default",
+         "init of CARM's W_gamma, W_beta: PyTorch's default or zero (not stated by the paper)", {"default", "zero"}});
   s.add({"model.task", ValueType::String, "~", "pomo (single task): its variant; null = the single env.variants entry", {},
          true});
 }
@@ -99,6 +105,8 @@ ModelConfig read_model_config(const Config& config, Protocol protocol, const std
   c.topk = config.get_int("model.topk");
   if (!config.is_null("model.norm")) c.norm = config.get_string("model.norm");
   c.idt = config.get_bool("model.idt");
+  c.residual_before_projection = config.get_string("model.carm_residual") == "before_projection";
+  c.carm_zero_init = config.get_string("model.carm_init") == "zero";
   auto positive = [&](const char* key, int64_t v) {
     if (v < 1) throw ConfigError(config.origin(key) + ": key '" + key + "': must be at least 1");
   };
@@ -139,6 +147,8 @@ std::vector<std::string> model_config_assignments(const ModelConfig& c) {
       "model.topk=" + std::to_string(c.topk),
       "model.norm=" + (c.norm.empty() ? std::string("~") : c.norm),
       std::string("model.idt=") + (c.idt ? "true" : "false"),
+      std::string("model.carm_residual=") + (c.residual_before_projection ? "before_projection" : "after_projection"),
+      std::string("model.carm_init=") + (c.carm_zero_init ? "zero" : "default"),
       "model.task=" + (c.task ? c.task->name() : std::string("~")),
   };
   return out;

@@ -143,3 +143,14 @@ TEST_CASE("mixed batches: per-instance variants drawn uniformly from the pool") 
   }
   CHECK_THROWS_AS(generate({Protocol::Mvmoe, 20, 0}, Variant::parse("VRPMB"), 2, gen), ConfigError);
 }
+
+TEST_CASE("routefinder generator: the duration-limit cap is an option (code 2.8, paper 3)") {
+  auto gen = seeded(6);
+  GeneratorOptions o{Protocol::RouteFinder, 20, 0};
+  o.duration_limit_cap = 3.0;
+  const Instance inst = generate(o, Variant::parse("VRPL"), 2000, gen);
+  CHECK(inst.route_limit.max().item<double>() > 2.85);
+  CHECK(inst.route_limit.max().item<double>() <= 3.0 + 1e-6);
+  auto gen2 = seeded(6);
+  CHECK(generate({Protocol::RouteFinder, 20, 0}, Variant::parse("VRPL"), 2000, gen2).route_limit.max().item<double>() <= 2.8 + 1e-6);
+}

@@ -221,3 +221,23 @@ TEST_CASE("a tiny mixed-batch REINFORCE run improves the greedy cost of a fixed 
   INFO("validation cost " << before << " -> " << after);
   CHECK(after < 0.9 * before);
 }
+
+TEST_CASE("the spec's inferred details are options: CARM's residual placement and init") {
+  torch::NoGradGuard no_grad;
+  ModelConfig zero = rf("routefinder", "carm", true);
+  zero.carm_zero_init = true;
+  for (const auto& p : build_model(zero)->named_parameters()) {
+    if (p.key().find("carm_Wgamma") != std::string::npos) CHECK(p.value().abs().sum().item<double>() == 0);
+  }
+  const Instance inst = rf_batch({Variant::parse("VRPLTW"), Variant::parse("OVRPB")}, 10, 8);
+  ModelConfig early = rf("routefinder", "carm", true);
+  early.residual_before_projection = true;
+  torch::manual_seed(4);
+  auto a = build_model(rf("routefinder", "carm", true));
+  torch::manual_seed(4);
+  auto b = build_model(early);
+  CHECK(parameter_count(*a) == parameter_count(*b));
+  a->eval();
+  b->eval();
+  CHECK_FALSE(torch::allclose(rollout(*a, inst).chosen_prob, rollout(*b, inst).chosen_prob));
+}

@@ -19,6 +19,7 @@ std::shared_ptr<RoutingModelImpl> make_cada(const ModelConfig& c) {
   o.decoder.heads = c.heads;
   o.decoder.logit_clipping = c.logit_clipping;
   o.decoder.strategy = c.strategy;
+  o.decoder.residual_before_projection = c.residual_before_projection;
   return std::make_shared<CadaModelImpl>(o);
 }
 

@@ -22,6 +22,7 @@ AttentionModelOptions pomo_family_options(const ModelConfig& c, const std::strin
   o.decoder.topk = c.topk;
   o.decoder.ff_hidden = c.ff_hidden;
   o.decoder.strategy = c.strategy;
+  o.decoder.residual_before_projection = c.residual_before_projection;
   return o;
 }
 

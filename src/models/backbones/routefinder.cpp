@@ -25,6 +25,7 @@ RouteFinderModelOptions rl4co_options(const ModelConfig& c) {
   o.decoder.experts = c.experts;
   o.decoder.topk = c.topk;
   o.decoder.strategy = c.strategy;
+  o.decoder.residual_before_projection = c.residual_before_projection;
   return o;
 }
 
