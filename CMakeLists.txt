@@ -50,6 +50,7 @@ add_library(nco_core STATIC
   src/core/atomic_file.cpp
   src/core/config.cpp
   src/core/csv.cpp
+  src/core/sha256.cpp
   src/core/strings.cpp)
 target_include_directories(nco_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(nco_core PUBLIC yaml-cpp)
@@ -79,7 +80,7 @@ add_library(nco_problem STATIC
 target_link_libraries(nco_problem PUBLIC nco_io nco_core)
 target_compile_options(nco_problem PRIVATE ${NCO_WARNINGS})
 
-add_library(nco_run_config STATIC src/train/run_config.cpp src/models/model_config.cpp)
+add_library(nco_run_config STATIC src/train/run_config.cpp src/train/train_config.cpp src/models/model_config.cpp)
 target_link_libraries(nco_run_config PUBLIC nco_problem)
 target_compile_options(nco_run_config PRIVATE ${NCO_WARNINGS})
 
@@ -134,7 +135,14 @@ add_library(nco_models STATIC
   src/models/transformer.cpp)
 target_link_libraries(nco_models PUBLIC nco_envs nco_run_config)
 
-add_library(nco_train STATIC src/train/reward_normalizer.cpp)
+add_library(nco_train STATIC
+  src/train/metrics.cpp
+  src/train/progress.cpp
+  src/train/reward_normalizer.cpp
+  src/train/run_dir.cpp
+  src/train/signals.cpp
+  src/train/trainer.cpp)
+target_link_libraries(nco_train PUBLIC spdlog::spdlog)
 target_link_libraries(nco_train PUBLIC nco_models)
 
 # Every other torch target reuses the one precompiled header of nco_envs (one .gch, not one per target).
@@ -173,6 +181,7 @@ nco_app(nco-gen apps/nco_gen.cpp)
 nco_app(nco-check apps/nco_check.cpp)
 nco_app(nco-bench apps/nco_bench.cpp)
 nco_app(nco-import apps/nco_import.cpp)
+nco_app(nco-train apps/nco_train.cpp)
 
 if(NCO_BUILD_TESTS)
   enable_testing()

@@ -39,7 +39,8 @@ void add_config_options(CLI::App& cli, ConfigArgs& args) {
   cli.add_option("--config", args.files,
                  "YAML run configuration; repeat to layer files (later ones win). A file may name base files "
                  "under 'extends:'")
-      ->type_name("FILE");
+      ->type_name("FILE")
+      ->allow_extra_args(false);  // one file per --config, so key=value overrides may follow
   cli.add_flag("--dump-config", args.dump, "print the fully resolved configuration (every key) and exit");
   cli.add_option("overrides", args.overrides,
                  "configuration overrides key=value, dotted paths, values as YAML (e.g. env.size=100 "

@@ -22,8 +22,9 @@ int main(int argc, char** argv) {
   int threads = 0;
   cli.add_option("--protocol", protocol, "mvmoe or routefinder (overrides env.protocol)");
   cli.add_option("--variant", variants,
-                 "variant name(s), e.g. VRPTW or OCVRPBLTW (overrides env.variants); several: instances drawn uniformly "
-                 "among them (.npz only)");
+                 "variant name(s), e.g. VRPTW or OCVRPBLTW (overrides env.variants); repeat for several: instances drawn "
+                 "uniformly among them (.npz only)")
+      ->allow_extra_args(false);
   cli.add_option("--size", size, "customers per instance N (overrides env.size)");
   cli.add_option("--num", num, "number of instances to write");
   cli.add_option("--seed", seed, "random seed (overrides seed)");

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The main job on the bundled data (README): sets nco up, replays the published reference
 # solutions bundled in tests/data through the environment's rules for all 16 MVMoE variants,
-# and generates validation sets for both protocols. Results go to runs/demo/.
+# then trains MTPOMO-CARM on the six MVMoE training variants at CPU size (about 5 minutes),
+# validating after every epoch. Results go to runs/demo/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/setup.sh
@@ -21,7 +22,7 @@ for dir in "$data"/*/; do
   done
 done
 
-echo "== validation sets from the protocols' generators"
-build/nco-gen --config configs/data/mvmoe_val.yaml --variant VRPTW --num 1000 --out "$out/vrptw50_val.pkl"
-build/nco-gen --config configs/data/routefinder_val.yaml --num 128 --out "$out/rf_mixed100_val.npz"
-echo "per-instance verdicts: $out/check_*.csv"
+echo "== training MTPOMO-CARM (configs/cpu/mtpomo_carm.yaml)"
+rm -rf "$out/train"
+build/nco-train --config configs/cpu/mtpomo_carm.yaml run.dir="$out/train"
+echo "per-instance verdicts: $out/check_*.csv; training run: $out/train (metrics.csv, validation.csv, model.pt)"

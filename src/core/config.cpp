@@ -364,6 +364,34 @@ std::string Config::origin(const std::string& path) const {
   return origins_.at(path);
 }
 
+std::vector<std::string> Config::differences(const Config& other) const {
+  std::vector<std::string> out;
+  auto text = [](const YAML::Node& n) {
+    YAML::Emitter e;
+    e << YAML::Flow << n;
+    return std::string(e.c_str());
+  };
+  for (const auto& k : schema_->keys()) {
+    const std::string a = text(values_.at(k.path)), b = text(other.values_.at(k.path));
+    if (a != b) out.push_back(k.path + ": " + a + " -> " + b);
+  }
+  return out;
+}
+
+Config Config::from_yaml(const ConfigSchema& schema, const std::string& text, const std::string& origin) {
+  Config config(schema);
+  YAML::Node root;
+  try {
+    root = YAML::Load(text);
+  } catch (const YAML::ParserException& e) {
+    throw ConfigError(origin + ":" + std::to_string(e.mark.line + 1) + ": YAML syntax error: " + e.msg);
+  }
+  if (is_null_node(root)) return config;
+  if (!root.IsMap()) throw ConfigError(origin + ": a config must be a mapping of keys");
+  config.merge_tree(root, "", origin);
+  return config;
+}
+
 std::string Config::dump() const {
   // Rebuild the nested tree in schema order so the dump reads like a hand-written config.
   YAML::Emitter out;

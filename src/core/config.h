@@ -75,6 +75,12 @@ class Config {
   /// The fully resolved configuration (every key, defaults included) as YAML, in schema order.
   std::string dump() const;
 
+  /// Keys whose values differ from `other`'s (same schema), with both values: "key: a -> b".
+  std::vector<std::string> differences(const Config& other) const;
+
+  /// A configuration from YAML text (e.g. a run's stored config.resolved.yaml); `origin` names it.
+  static Config from_yaml(const ConfigSchema& schema, const std::string& text, const std::string& origin);
+
   const ConfigSchema& schema() const { return *schema_; }
 
  private:

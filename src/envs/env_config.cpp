@@ -20,6 +20,25 @@ void add_env_keys(ConfigSchema& schema) {
               "the seed paper writes 3"});
 }
 
+std::vector<Variant> read_variant_list(const Config& config, const std::string& key, Protocol protocol) {
+  std::vector<Variant> out;
+  const auto names = config.get_strings(key);
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    if (to_lower(names[i]) == "all") {
+      for (const auto& v : protocol_variants(protocol)) out.push_back(v);
+      continue;
+    }
+    try {
+      const Variant v = Variant::parse(names[i]);
+      require_variant_in(v, protocol);
+      out.push_back(v);
+    } catch (const ConfigError& e) {
+      throw ConfigError(config.origin(key) + ": key '" + key + "' entry " + std::to_string(i) + ": " + e.what());
+    }
+  }
+  return out;
+}
+
 EnvConfig read_env_config(const Config& config) {
   EnvConfig env;
   env.protocol = parse_protocol(config.get_string("env.protocol"));
@@ -27,6 +46,13 @@ EnvConfig read_env_config(const Config& config) {
   if (env.size < 1) throw ConfigError(config.origin("env.size") + ": key 'env.size': must be at least 1");
   env.capacity = config.get_int("env.capacity");
   if (env.capacity < 0) throw ConfigError(config.origin("env.capacity") + ": key 'env.capacity': must be >= 0");
+  if (env.capacity == 0 && env.protocol == Protocol::Mvmoe) {
+    try {
+      (void)mvmoe::capacity_for(env.size);
+    } catch (const ConfigError& e) {
+      throw ConfigError(config.origin("env.size") + ": key 'env.size': " + e.what());
+    }
+  }
   env.pomo_size = config.get_int("env.pomo_size");
   if (env.pomo_size < 0 || env.pomo_size > env.size) {
     throw ConfigError(config.origin("env.pomo_size") + ": key 'env.pomo_size': must be between 0 and env.size");
@@ -35,21 +61,8 @@ EnvConfig read_env_config(const Config& config) {
   if (!(env.duration_limit_cap > 0)) {
     throw ConfigError(config.origin("env.duration_limit_cap") + ": key 'env.duration_limit_cap': must be positive");
   }
-  const auto names = config.get_strings("env.variants");
-  if (names.empty()) throw ConfigError(config.origin("env.variants") + ": key 'env.variants': needs at least one variant");
-  for (std::size_t i = 0; i < names.size(); ++i) {
-    if (to_lower(names[i]) == "all") {
-      for (const auto& v : protocol_variants(env.protocol)) env.variants.push_back(v);
-      continue;
-    }
-    try {
-      const Variant v = Variant::parse(names[i]);
-      require_variant_in(v, env.protocol);
-      env.variants.push_back(v);
-    } catch (const ConfigError& e) {
-      throw ConfigError(config.origin("env.variants") + ": key 'env.variants' entry " + std::to_string(i) + ": " + e.what());
-    }
-  }
+  env.variants = read_variant_list(config, "env.variants", env.protocol);
+  if (env.variants.empty()) throw ConfigError(config.origin("env.variants") + ": key 'env.variants': needs at least one variant");
   return env;
 }
 

@@ -21,6 +21,9 @@ struct EnvConfig {
 /// Declares the env.* keys (with their defaults and help) in `schema`.
 void add_env_keys(ConfigSchema& schema);
 
+/// Variant names ("all" = every variant of the protocol) as variants; errors name `key` and its origin.
+std::vector<Variant> read_variant_list(const Config& config, const std::string& key, Protocol protocol);
+
 /// Reads and checks the env.* keys; errors name the key and where its value came from.
 EnvConfig read_env_config(const Config& config);
 

@@ -26,7 +26,9 @@ const DtypeMap kDtypes[] = {{io::StorageType::Float, at::kFloat},  {io::StorageT
                             {io::StorageType::Char, at::kChar},    {io::StorageType::Short, at::kShort},
                             {io::StorageType::Half, at::kHalf},    {io::StorageType::BFloat16, at::kBFloat16}};
 
-at::Tensor to_tensor(const io::TensorRecord& r) {
+}  // namespace
+
+at::Tensor tensor_from_record(const io::TensorRecord& r) {
   at::ScalarType type = at::kFloat;
   for (const auto& d : kDtypes) {
     if (d.storage == r.type) type = d.scalar;
@@ -46,6 +48,8 @@ void write_tensor(io::TorchArchiveWriter& w, const at::Tensor& t) {
   w.tensor(type, c.sizes().vec(), std::string_view(static_cast<const char*>(c.data_ptr()), c.nbytes()));
 }
 
+namespace {
+
 void write_state(io::TorchArchiveWriter& w, const NamedTensors& state) {
   w.pickle().mark();
   for (const auto& [name, t] : state) {
@@ -61,7 +65,7 @@ NamedTensors tensors_of(const io::TorchArchiveReader& archive, const io::pickle:
     if (!io::TorchArchiveReader::is_tensor(*value)) {
       throw DataError(archive.context() + ": " + where + "['" + name + "'] is not a tensor");
     }
-    out.emplace_back(name, to_tensor(archive.tensor(*value, where + "['" + name + "']")));
+    out.emplace_back(name, tensor_from_record(archive.tensor(*value, where + "['" + name + "']")));
   }
   return out;
 }
@@ -221,43 +225,53 @@ LoadedModel load_official(const std::string& path, const std::string& backbone, 
   return out;
 }
 
+void write_model_entries(io::TorchArchiveWriter& w, const RoutingModelImpl& model, const ModelConfig& config) {
+  auto& p = w.pickle();
+  p.str("model_config").empty_list().mark();
+  for (const auto& a : model_config_assignments(config)) p.str(a);
+  p.appends();
+  p.str("model").empty_dict();
+  write_state(w, state_dict(model));
+}
+
+LoadedModel read_model_entries(const io::TorchArchiveReader& archive, const std::string& path) {
+  const auto& root = archive.root();
+  const auto* config_list = root.find("model_config");
+  const auto* weights = root.find("model");
+  if (!config_list || !weights) throw DataError(path + ": no 'model_config' or 'model' entry");
+  Config config(run_config_schema());
+  for (const auto* item : io::pickle::sequence(*config_list, path + ": model_config")) {
+    if (item->kind != io::pickle::Kind::Str) throw DataError(path + ": model_config entries must be strings");
+    config.apply_override(item->text);
+  }
+  LoadedModel out;
+  out.config = read_model_config(config, parse_protocol(config.get_string("env.protocol")), {});
+  out.model = build_model(out.config);
+  load_state_dict(*out.model, tensors_of(archive, *weights, "model"), path);
+  return out;
+}
+
 void save_model(const std::string& path, const RoutingModelImpl& model, const ModelConfig& config) {
   io::TorchArchiveWriter w;
   auto& p = w.pickle();
   p.empty_dict().mark();
   p.str("format").str("nco-model");
   p.str("version").integer(1);
-  p.str("config").empty_list().mark();
-  for (const auto& a : model_config_assignments(config)) p.str(a);
-  p.appends();
-  p.str("model").empty_dict();
-  write_state(w, state_dict(model));
+  write_model_entries(w, model, config);
   p.setitems();
   write_file_atomic(path, w.finish("archive"));
 }
 
 LoadedModel load_model(const std::string& path) {
   const io::TorchArchiveReader archive = io::TorchArchiveReader::open(path);
-  const auto& root = archive.root();
-  const auto* format = root.find("format");
-  if (!format || format->kind != io::pickle::Kind::Str || format->text != "nco-model") {
-    throw DataError(path + ": not an nco model file (no 'format': 'nco-model'); official checkpoints need --from official");
+  const auto* format = archive.root().find("format");
+  const bool ours = format && format->kind == io::pickle::Kind::Str &&
+                    (format->text == "nco-model" || format->text == "nco-checkpoint");
+  if (!ours) {
+    throw DataError(path + ": not an nco model file or checkpoint (no 'format': 'nco-model'); official checkpoints need "
+                           "--from official");
   }
-  const auto* config_list = root.find("config");
-  const auto* weights = root.find("model");
-  if (!config_list || !weights) throw DataError(path + ": an nco model file without 'config' or 'model'");
-  std::vector<std::string> assignments;
-  for (const auto* item : io::pickle::sequence(*config_list, path + ": config")) {
-    if (item->kind != io::pickle::Kind::Str) throw DataError(path + ": config entries must be strings");
-    assignments.push_back(item->text);
-  }
-  Config config(run_config_schema());
-  for (const auto& a : assignments) config.apply_override(a);
-  LoadedModel out;
-  out.config = read_model_config(config, parse_protocol(config.get_string("env.protocol")), {});
-  out.model = build_model(out.config);
-  load_state_dict(*out.model, tensors_of(archive, *weights, "model"), path);
-  return out;
+  return read_model_entries(archive, path);
 }
 
 void save_official(const std::string& path, const RoutingModelImpl& model, int64_t epoch, const std::string& problem) {

@@ -11,6 +11,7 @@
 #include <utility>
 #include <vector>
 
+#include "io/torch_archive.h"
 #include "models/model.h"
 
 namespace nco::model {
@@ -44,7 +45,18 @@ LoadedModel load_official(const std::string& path, const std::string& backbone, 
 
 /// Our model file.
 void save_model(const std::string& path, const RoutingModelImpl& model, const ModelConfig& config);
+/// An nco model file or training checkpoint (both carry 'model_config' and 'model').
 LoadedModel load_model(const std::string& path);
+
+/// The entries model files and training checkpoints share, written as key/value pairs into the
+/// dict currently open in `w`'s pickle: 'model_config' (key=value lines) and 'model' (tensors).
+void write_model_entries(io::TorchArchiveWriter& w, const RoutingModelImpl& model, const ModelConfig& config);
+/// Reads them back from an archive's root dict (building the model).
+LoadedModel read_model_entries(const io::TorchArchiveReader& archive, const std::string& path);
+
+/// Tensor <-> archive record conversions.
+at::Tensor tensor_from_record(const io::TensorRecord& record);
+void write_tensor(io::TorchArchiveWriter& w, const at::Tensor& t);
 
 /// The official layout, loadable by the official Tester: {'epoch', 'problem',
 /// 'model_state_dict': OrderedDict}. Written atomically.

@@ -2,6 +2,7 @@
 
 #include "envs/env_config.h"
 #include "models/model_config.h"
+#include "train/train_config.h"
 
 namespace nco {
 
@@ -13,6 +14,7 @@ const ConfigSchema& run_config_schema() {
     s.add({"run.dir", ValueType::String, "~", "run directory; null = runs/<name>", {}, true});
     add_env_keys(s);
     model::add_model_keys(s);
+    train::add_train_keys(s);
     return s;
   }();
   return schema;

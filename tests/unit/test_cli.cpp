@@ -213,3 +213,63 @@ TEST_CASE("nco-import converts official checkpoints both ways and describes mode
   check_error(run(imp + " --checkpoint " + golden + "mtpomo/weights.pt --out " + dir.file("x.pt")), 3, "not an nco model file");
   check_error(run(imp + " --from official --checkpoint " + golden + "mtpomo/weights.pt --out " + dir.file("x.pt")), 2, "needs --backbone");
 }
+
+namespace {
+
+std::string smoke_config() { return std::string(NCO_TEST_DATA_DIR) + "/../../configs/cpu/smoke.yaml"; }
+
+std::string digest_line(const Result& r) {
+  const std::string last = r.last_line();
+  return last.rfind("weights sha256: ", 0) == 0 ? last : "(no digest: " + last + ")";
+}
+
+}  // namespace
+
+TEST_CASE("nco-train: help, describe and the configuration checks") {
+  TempDir dir;
+  const std::string train = bin("nco-train");
+  const Result help = run(train + " --help");
+  CHECK(help.code == 0);
+  for (const char* opt : {"--config", "--resume", "--describe", "--dump-config", "KEY=VALUE"}) {
+    CHECK(help.output.find(opt) != std::string::npos);
+  }
+  const Result describe = run(train + " --config " + std::string(NCO_TEST_DATA_DIR) + "/../../configs/mvmoe_carm.yaml --describe");
+  CHECK(describe.code == 0);
+  CHECK(describe.last_line() == "parameters: 3699968");
+  const std::string base = train + " --config " + smoke_config() + " run.dir=" + dir.file("r");
+  check_error(run(base + " train.bacth_size=3"), 2, "unknown key 'train.bacth_size' (did you mean 'train.batch_size'?)");
+  check_error(run(base + " train.epochs=many"), 2, "key 'train.epochs': expected an integer");
+  check_error(run(base + " 'train.validation_files=[" + dir.file("nope.pkl") + "]'"), 2, "nope.pkl does not exist");
+  check_error(run(train + " --config " + smoke_config() + " run.dir=/proc/nco-cannot-write"), 3, "/proc/nco-cannot-write");
+  CHECK_FALSE(file_exists(dir.file("r/config.resolved.yaml")));  // nothing was started
+}
+
+TEST_CASE("nco-train: a run stopped by SIGTERM or killed resumes to the uninterrupted weights") {
+  TempDir dir;
+  const std::string train = bin("nco-train");
+  const std::string options = " train.epochs=5 train.instances_per_epoch=128 train.checkpoint_every_steps=2";
+  const Result whole = run(train + " --config " + smoke_config() + options + " run.dir=" + dir.file("whole"));
+  REQUIRE(whole.code == 0);
+  const std::string expected = digest_line(whole);
+  for (const char* sig : {"TERM", "KILL"}) {
+    DYNAMIC_SECTION("SIG" << sig) {
+      const std::string run_dir = dir.file(std::string("stopped_") + sig);
+      // Start, wait until a few checkpointed steps exist, then signal it.
+      const std::string cmd = train + " --config " + smoke_config() + options + " run.dir=" + run_dir + " > " + run_dir +
+                              ".log 2>&1 & pid=$!; while [ ! -f " + run_dir + "/checkpoints/last.pt ]; do sleep 0.05; done; "
+                              "sleep 0.3; kill -" + sig + " $pid; wait $pid; echo exit=$?";
+      const Result stopped = run("bash -c '" + cmd + "'");
+      INFO(stopped.output);
+      CHECK(stopped.output.find(std::string("exit=") + (std::string(sig) == "TERM" ? "143" : "137")) != std::string::npos);
+      const Result resumed = run(train + " --resume " + run_dir);
+      INFO(resumed.output);
+      CHECK(resumed.code == 0);
+      CHECK(digest_line(resumed) == expected);
+    }
+  }
+  // Resuming with a configuration that is not the run's is refused.
+  check_error(run(train + " --resume " + dir.file("whole") + " --config " + smoke_config() + " train.lr=0.5 run.dir=" +
+                  dir.file("whole")),
+              2, "train.lr: 0.001 -> 0.5");
+  check_error(run(train + " --resume " + dir.file("missing")), 2, "no such run directory");
+}

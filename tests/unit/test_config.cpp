@@ -138,3 +138,16 @@ TEST_CASE("the run schema has consistent defaults") {
   CHECK(c.is_null("run.dir"));
   CHECK_THROWS_AS(Config::load(run_config_schema(), {}, {"env.protocl=mvmoe"}), ConfigError);
 }
+
+TEST_CASE("differences name the changed keys; from_yaml reads a dump back") {
+  const auto schema = demo_schema();
+  const Config a = Config::load(schema, {}, {"train.lr=0.001"});
+  const Config b = Config::load(schema, {}, {"train.lr=0.002", "seed=3"});
+  const auto diff = a.differences(b);
+  REQUIRE(diff.size() == 2);
+  CHECK(diff[0] == "seed: 1 -> 3");
+  CHECK(diff[1].rfind("train.lr: ", 0) == 0);
+  CHECK(a.differences(Config::from_yaml(schema, a.dump(), "stored")).empty());
+  CHECK_THROWS_WITH(Config::from_yaml(schema, "train: {bogus: 1}", "run/config.resolved.yaml"),
+                    Catch::Contains("run/config.resolved.yaml") && Catch::Contains("unknown key 'train.bogus'"));
+}

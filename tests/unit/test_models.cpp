@@ -297,7 +297,7 @@ TEST_CASE("Python's torch.load reads our model files and the official export") {
   const std::string script =
       "import collections, torch\n"
       "d = torch.load('" + dir.file("ours.pt") + "')\n"
-      "assert d['format'] == 'nco-model' and d['version'] == 1 and 'model.backbone=mtpomo' in d['config']\n"
+      "assert d['format'] == 'nco-model' and d['version'] == 1 and 'model.backbone=mtpomo' in d['model_config']\n"
       "o = torch.load('" + dir.file("epoch-7.pt") + "')\n"
       "assert o['epoch'] == 7 and o['problem'] == 'Train_ALL'\n"
       "assert isinstance(o['model_state_dict'], collections.OrderedDict)\n"

@@ -1,0 +1,7 @@
+# mtpomo with CARM: FGE plus the constraint-aware modulation of the context, with its residual; the paper's full multi-task settings.
+extends: base/mvmoe_protocol.yaml
+run:
+  name: mtpomo_carm
+model:
+  backbone: mtpomo
+  strategy: carm

@@ -1,0 +1,7 @@
+# mtpomo with FGE: attention over every unvisited node (the final probabilities still mask infeasible ones); the paper's full multi-task settings.
+extends: base/mvmoe_protocol.yaml
+run:
+  name: mtpomo_fge
+model:
+  backbone: mtpomo
+  strategy: fge

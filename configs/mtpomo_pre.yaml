@@ -1,0 +1,7 @@
+# mtpomo with PRE: the original decoder query (attention over feasible nodes); the paper's full multi-task settings.
+extends: base/mvmoe_protocol.yaml
+run:
+  name: mtpomo_pre
+model:
+  backbone: mtpomo
+  strategy: pre

@@ -1,0 +1,7 @@
+# mvmoe_light with FGE: attention over every unvisited node (the final probabilities still mask infeasible ones); the paper's full multi-task settings.
+extends: base/mvmoe_protocol.yaml
+run:
+  name: mvmoe_light_fge
+model:
+  backbone: mvmoe_light
+  strategy: fge

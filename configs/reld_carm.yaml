@@ -1,0 +1,7 @@
+# reld with CARM: FGE plus the constraint-aware modulation of the context, with its residual; the paper's full multi-task settings.
+extends: base/mvmoe_protocol.yaml
+run:
+  name: reld_carm
+model:
+  backbone: reld
+  strategy: carm

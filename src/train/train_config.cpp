@@ -1,0 +1,91 @@
+#include "train/train_config.h"
+
+#include "core/error.h"
+#include "envs/env_config.h"
+
+namespace nco::train {
+
+void add_train_keys(ConfigSchema& s) {
+  s.add({"train.epochs", ValueType::Int, "1", "epochs to train"});
+  s.add({"train.instances_per_epoch", ValueType::Int, "1000", "generated training instances per epoch"});
+  s.add({"train.batch_size", ValueType::Int, "64", "instances per gradient step (the last batch of an epoch may be smaller)"});
+  s.add({"train.optimizer", ValueType::String, "adam",
+         "adam (coupled L2 weight decay, what MVMoE and RouteFinder's code use) or adamw (decoupled, CaDA; the paper's "
+         "table says AdamW for RF and CaDA)",
+         {"adam", "adamw"}});
+  s.add({"train.lr", ValueType::Float, "1e-4", "learning rate"});
+  s.add({"train.weight_decay", ValueType::Float, "1e-6", "weight decay"});
+  s.add({"train.milestones", ValueType::IntList, "[]", "MultiStepLR: epochs after which the lr is multiplied by train.gamma"});
+  s.add({"train.gamma", ValueType::Float, "0.1", "MultiStepLR factor"});
+  s.add({"train.grad_clip", ValueType::Float, "~", "clip the global gradient norm to this (null: no clipping)", {}, true});
+  s.add({"train.threads", ValueType::Int, "0", "intra-op threads (0: every core)"});
+  s.add({"train.variant_sampling", ValueType::String, "~",
+         "per_batch (one variant per batch: MVMoE, RouteFinder's baselines) or per_instance (mixed batches: RF-TE, "
+         "CaDA); null: per_batch on the mvmoe protocol, per_instance on routefinder",
+         {"per_batch", "per_instance"}, true});
+  s.add({"train.reward_normalization", ValueType::String, "none",
+         "none, or exponential: RouteFinder's per-variant running-mean division of the rewards", {"none", "exponential"}});
+  s.add({"train.reward_norm_alpha", ValueType::Float, "0.25", "exponential reward normalisation: the running-mean weight"});
+  s.add({"train.reward_grouping", ValueType::String, "routefinder",
+         "reward normalisation groups: routefinder (its code: O, TW, L with B pooled) or variant (every variant)",
+         {"routefinder", "variant"}});
+  s.add({"train.log_every", ValueType::Int, "10", "steps per metrics.csv row and progress update"});
+  s.add({"train.checkpoint_every", ValueType::Int, "0", "keep checkpoints/epoch-N.pt every this many epochs (0: none)"});
+  s.add({"train.checkpoint_every_steps", ValueType::Int, "0",
+         "also refresh checkpoints/last.pt every this many steps (0: at epoch ends only)"});
+  s.add({"train.validate_every", ValueType::Int, "1", "epochs between validations (0: never)"});
+  s.add({"train.validation_size", ValueType::Int, "0",
+         "instances of a generated validation set per variant (drawn from seed + 1; 0: none)"});
+  s.add({"train.validation_variants", ValueType::StringList, "[]",
+         "variants of the generated validation sets ('all': the protocol's); empty: env.variants"});
+  s.add({"train.validation_files", ValueType::StringList, "[]", "dataset files (.pkl/.npz) to validate on"});
+  s.add({"train.validation_aug", ValueType::Bool, "false", "validate with x8 augmentation"});
+}
+
+TrainConfig read_train_config(const Config& config, Protocol protocol) {
+  TrainConfig t;
+  auto positive = [&](const char* key) {
+    const int64_t v = config.get_int(key);
+    if (v < 1) throw ConfigError(config.origin(key) + ": key '" + key + "': must be at least 1");
+    return v;
+  };
+  auto non_negative = [&](const char* key) {
+    const int64_t v = config.get_int(key);
+    if (v < 0) throw ConfigError(config.origin(key) + ": key '" + key + "': must be >= 0");
+    return v;
+  };
+  t.epochs = positive("train.epochs");
+  t.instances_per_epoch = positive("train.instances_per_epoch");
+  t.batch_size = positive("train.batch_size");
+  t.optimizer = config.get_string("train.optimizer");
+  t.lr = config.get_float("train.lr");
+  t.weight_decay = config.get_float("train.weight_decay");
+  if (!(t.lr > 0)) throw ConfigError(config.origin("train.lr") + ": key 'train.lr': must be positive");
+  if (t.weight_decay < 0) throw ConfigError(config.origin("train.weight_decay") + ": key 'train.weight_decay': must be >= 0");
+  t.milestones = config.get_ints("train.milestones");
+  t.gamma = config.get_float("train.gamma");
+  if (!config.is_null("train.grad_clip")) {
+    t.grad_clip = config.get_float("train.grad_clip");
+    if (!(*t.grad_clip > 0)) throw ConfigError(config.origin("train.grad_clip") + ": key 'train.grad_clip': must be positive");
+  }
+  t.threads = static_cast<int>(non_negative("train.threads"));
+  t.per_instance_variants = config.is_null("train.variant_sampling") ? protocol == Protocol::RouteFinder
+                                                                      : config.get_string("train.variant_sampling") == "per_instance";
+  t.reward_normalization = config.get_string("train.reward_normalization");
+  t.reward_norm_alpha = config.get_float("train.reward_norm_alpha");
+  if (!(t.reward_norm_alpha > 0 && t.reward_norm_alpha <= 1)) {
+    throw ConfigError(config.origin("train.reward_norm_alpha") + ": key 'train.reward_norm_alpha': must lie in (0, 1]");
+  }
+  t.reward_grouping = config.get_string("train.reward_grouping");
+  t.log_every = positive("train.log_every");
+  t.checkpoint_every = non_negative("train.checkpoint_every");
+  t.checkpoint_every_steps = non_negative("train.checkpoint_every_steps");
+  t.validate_every = non_negative("train.validate_every");
+  t.validation_size = non_negative("train.validation_size");
+  t.validation_variants = read_variant_list(config, "train.validation_variants", protocol);
+  t.validation_files = config.get_strings("train.validation_files");
+  t.validation_aug = config.get_bool("train.validation_aug");
+  return t;
+}
+
+}  // namespace nco::train

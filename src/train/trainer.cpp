@@ -1,0 +1,414 @@
+#include "train/trainer.h"
+
+#include <spdlog/sinks/basic_file_sink.h>
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+#include <torch/torch.h>
+
+#include <chrono>
+#include <csignal>
+#include <cmath>
+#include <map>
+#include <sstream>
+#include <thread>
+
+#include "core/atomic_file.h"
+#include "core/error.h"
+#include "core/sha256.h"
+#include "core/strings.h"
+#include "envs/dataset.h"
+#include "envs/env_config.h"
+#include "envs/generator.h"
+#include "io/torch_archive.h"
+#include "models/checkpoint.h"
+#include "models/policy.h"
+#include "train/metrics.h"
+#include "train/progress.h"
+#include "train/reward_normalizer.h"
+#include "train/signals.h"
+#include "train/train_config.h"
+
+namespace nco::train {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+namespace pk = io::pickle;
+
+int64_t stop_after_steps = 0;  // tests only
+
+// Where a run stands; saved with every checkpoint.
+struct Position {
+  int64_t epoch = 1;      ///< the epoch in progress (1-based)
+  int64_t batch = 0;      ///< batches done in it
+  int64_t step = 0;       ///< optimizer steps overall
+  int64_t instances = 0;  ///< training instances seen overall
+  double elapsed = 0;     ///< training seconds overall (previous runs included)
+};
+
+// Running sums of the current metrics interval; saved too, so a resume logs the same rows.
+struct Interval {
+  double reward = 0, best = 0, loss = 0, aux = 0, grad = 0;
+  int64_t count = 0, instances = 0;
+  std::vector<std::string> variants;
+};
+
+const std::vector<std::string> kMetricsHeader{"epoch", "step", "variant", "mean_reward", "best_reward", "loss",
+                                              "aux_loss", "lr", "grad_norm", "instances_per_s", "elapsed_s"};
+const std::vector<std::string> kValidationHeader{"epoch", "step", "dataset", "variant", "instances", "augment", "mean_cost"};
+
+std::string num(double v) { return format_double(v); }
+
+struct ValidationSet {
+  std::string name;
+  std::string variant;
+  Instance instance;
+};
+
+class Run {
+ public:
+  Run(const Config& config, const RunDirectory& dir, bool resume)
+      : config_(config), dir_(dir), resume_(resume), gen_(at::make_generator<at::CPUGeneratorImpl>(0)) {}
+
+  TrainResult go();
+
+ private:
+  void setup();
+  void build_validation();
+  void restore();
+  void train_batch(int64_t batch_size);
+  void log_interval();
+  void validate(int64_t epoch);
+  void save_checkpoint(const std::string& path);
+  void set_lr_for_epoch(int64_t epoch);
+  double current_lr() const;
+
+  const Config& config_;
+  RunDirectory dir_;
+  bool resume_;
+  EnvConfig env_;
+  model::ModelConfig model_config_;
+  TrainConfig train_;
+  std::shared_ptr<model::RoutingModelImpl> model_;
+  std::unique_ptr<torch::optim::Optimizer> optimizer_;
+  at::Generator gen_;
+  std::unique_ptr<RewardNormalizer> normalizer_;
+  std::vector<ValidationSet> validation_;
+  std::unique_ptr<MetricsLog> metrics_, validation_log_;
+  Position position_;
+  Interval interval_;
+  Clock::time_point interval_start_ = Clock::now(), session_start_ = Clock::now();
+  double elapsed_before_ = 0;
+};
+
+void Run::setup() {
+  env_ = read_env_config(config_);
+  model_config_ = model::read_model_config(config_, env_.protocol, env_.variants);
+  train_ = read_train_config(config_, env_.protocol);
+  for (const auto& f : train_.validation_files) {
+    if (!file_exists(f)) throw ConfigError(config_.origin("train.validation_files") + ": validation file " + f + " does not exist");
+  }
+  at::set_num_threads(train_.threads > 0 ? train_.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency())));
+
+  // One logger: the console and the run's log.txt.
+  auto file_sink = std::make_shared<spdlog::sinks::basic_file_sink_mt>(dir_.file("log.txt"), /*truncate=*/!resume_);
+  auto console = std::make_shared<spdlog::sinks::stdout_color_sink_mt>();
+  auto logger = std::make_shared<spdlog::logger>("nco", spdlog::sinks_init_list{console, file_sink});
+  logger->set_pattern("[%Y-%m-%d %H:%M:%S] %v");
+  spdlog::set_default_logger(logger);
+
+  const auto seed = static_cast<uint64_t>(config_.get_int("seed"));
+  torch::manual_seed(seed);  // the model's initial weights
+  model_ = model::build_model(model_config_);
+  gen_ = at::make_generator<at::CPUGeneratorImpl>(seed);
+  if (train_.optimizer == "adam") {
+    optimizer_ = std::make_unique<torch::optim::Adam>(model_->parameters(),
+                                                      torch::optim::AdamOptions(train_.lr).weight_decay(train_.weight_decay));
+  } else {
+    optimizer_ = std::make_unique<torch::optim::AdamW>(model_->parameters(),
+                                                       torch::optim::AdamWOptions(train_.lr).weight_decay(train_.weight_decay));
+  }
+  if (train_.reward_normalization == "exponential") {
+    normalizer_ = std::make_unique<RewardNormalizer>(train_.reward_norm_alpha, parse_reward_grouping(train_.reward_grouping));
+  }
+  metrics_ = std::make_unique<MetricsLog>(dir_.file("metrics.csv"), kMetricsHeader);
+  validation_log_ = std::make_unique<MetricsLog>(dir_.file("validation.csv"), kValidationHeader);
+  build_validation();
+}
+
+void Run::build_validation() {
+  // A fixed set per configured variant, from its own generator (seed + 1), so that it does not
+  // depend on where training stands.
+  if (train_.validation_size > 0) {
+    auto val_gen = at::make_generator<at::CPUGeneratorImpl>(static_cast<uint64_t>(config_.get_int("seed")) + 1);
+    for (const auto& v : train_.validation_variants.empty() ? env_.variants : train_.validation_variants) {
+      validation_.push_back({"generated", v.name(),
+                             generate({env_.protocol, env_.size, env_.capacity, env_.duration_limit_cap}, v,
+                                      train_.validation_size, val_gen)});
+    }
+  }
+  for (const auto& f : train_.validation_files) {
+    LoadOptions o;
+    o.protocol = env_.protocol;
+    const InstanceSet set = load_instances(f, o);
+    Instance inst = Instance::from_set(set);
+    check_servable(inst);
+    validation_.push_back({f, set.variants.front().name(), inst});
+  }
+}
+
+void Run::set_lr_for_epoch(int64_t epoch) {
+  // MultiStepLR stepped once per epoch: epoch e runs at lr * gamma^(milestones below e).
+  double lr = train_.lr;
+  for (auto m : train_.milestones) {
+    if (m < epoch) lr *= train_.gamma;
+  }
+  for (auto& group : optimizer_->param_groups()) group.options().set_lr(lr);
+}
+
+double Run::current_lr() const { return optimizer_->param_groups().front().options().get_lr(); }
+
+void Run::train_batch(int64_t batch_size) {
+  model_->train();
+  std::vector<Variant> variants;
+  if (train_.per_instance_variants) {
+    variants = sample_variants(env_.variants, batch_size, gen_);
+  } else {
+    const auto pick = torch::randint(static_cast<int64_t>(env_.variants.size()), {1}, gen_, torch::kLong).item<int64_t>();
+    variants.assign(static_cast<std::size_t>(batch_size), env_.variants[static_cast<std::size_t>(pick)]);
+  }
+  const Instance batch = generate({env_.protocol, env_.size, env_.capacity, env_.duration_limit_cap}, variants, gen_);
+  model::RolloutOptions o;
+  o.decode = model::Decode::Sample;
+  o.env.pomo_size = env_.pomo_size;
+  o.gen = gen_;
+  const model::Rollout r = model::rollout(*model_, batch, o);
+  const auto raw_reward = -r.cost;
+  const auto reward = normalizer_ ? normalizer_->normalize(raw_reward, batch) : raw_reward;
+  const auto advantage = reward - reward.mean(1, true);  // the POMO shared baseline
+  const auto loss = (-advantage * r.log_prob).mean() + r.aux_loss;
+  optimizer_->zero_grad();
+  loss.backward();
+  const double grad_norm =
+      torch::nn::utils::clip_grad_norm_(model_->parameters(), train_.grad_clip ? *train_.grad_clip : INFINITY);
+  optimizer_->step();
+
+  interval_.reward += raw_reward.mean().item<double>();
+  interval_.best += std::get<0>(raw_reward.max(1)).mean().item<double>();
+  interval_.loss += loss.item<double>();
+  interval_.aux += r.aux_loss.item<double>();
+  interval_.grad += grad_norm;
+  interval_.count += 1;
+  interval_.instances += batch_size;
+  const std::string name = train_.per_instance_variants ? "mixed" : variants.front().name();
+  if (std::find(interval_.variants.begin(), interval_.variants.end(), name) == interval_.variants.end()) {
+    interval_.variants.push_back(name);
+  }
+  ++position_.step;
+  position_.instances += batch_size;
+}
+
+void Run::log_interval() {
+  if (interval_.count == 0) return;
+  const double seconds = std::chrono::duration<double>(Clock::now() - interval_start_).count();
+  const double n = static_cast<double>(interval_.count);
+  const double elapsed = elapsed_before_ + std::chrono::duration<double>(Clock::now() - session_start_).count();
+  metrics_->add({std::to_string(position_.epoch), std::to_string(position_.step), join(interval_.variants, "|"),
+                 num(interval_.reward / n), num(interval_.best / n), num(interval_.loss / n), num(interval_.aux / n),
+                 num(current_lr()), num(interval_.grad / n), num(seconds > 0 ? interval_.instances / seconds : 0),
+                 num(elapsed)});
+  metrics_->flush();
+  interval_ = Interval{};
+  interval_start_ = Clock::now();
+}
+
+void Run::validate(int64_t epoch) {
+  torch::InferenceMode inference;
+  model_->eval();
+  for (const auto& v : validation_) {
+    model::RolloutOptions o;
+    o.env.pomo_size = env_.pomo_size;
+    const Instance inst = train_.validation_aug ? augment8(v.instance) : v.instance;
+    const auto best = std::get<0>(model::rollout(*model_, inst, o).cost.min(1));
+    const int64_t b = v.instance.batch();
+    const auto per_instance = train_.validation_aug ? std::get<0>(best.view({8, b}).min(0)) : best;
+    const double mean = per_instance.mean().item<double>();
+    validation_log_->add({std::to_string(epoch), std::to_string(position_.step), v.name, v.variant,
+                          std::to_string(b), train_.validation_aug ? "8" : "1", num(mean)});
+    spdlog::info("validation epoch {} {} {}: mean cost {:.6f} over {} instances{}", epoch, v.name, v.variant, mean, b,
+                 train_.validation_aug ? " (x8)" : "");
+  }
+  validation_log_->flush();
+}
+
+void Run::save_checkpoint(const std::string& path) {
+  position_.elapsed = elapsed_before_ + std::chrono::duration<double>(Clock::now() - session_start_).count();
+  io::TorchArchiveWriter w;
+  auto& p = w.pickle();
+  p.empty_dict().mark();
+  p.str("format").str("nco-checkpoint");
+  p.str("version").integer(1);
+  p.str("config").str(config_.dump());
+  model::write_model_entries(w, *model_, model_config_);
+  std::ostringstream optimizer_bytes;
+  {
+    torch::serialize::OutputArchive archive;
+    optimizer_->save(archive);
+    archive.save_to(optimizer_bytes);
+  }
+  p.str("optimizer").bytes(optimizer_bytes.str());
+  p.str("rng");
+  model::write_tensor(w, gen_.get_state());
+  p.str("progress").empty_dict().mark();
+  p.str("epoch").integer(position_.epoch).str("batch").integer(position_.batch).str("step").integer(position_.step);
+  p.str("instances").integer(position_.instances).str("elapsed").number(position_.elapsed);
+  p.setitems();
+  p.str("interval").empty_dict().mark();
+  p.str("reward").number(interval_.reward).str("best").number(interval_.best).str("loss").number(interval_.loss);
+  p.str("aux").number(interval_.aux).str("grad").number(interval_.grad).str("count").integer(interval_.count);
+  p.str("instances").integer(interval_.instances).str("variants").str(join(interval_.variants, "|"));
+  p.setitems();
+  p.str("reward_means").empty_dict().mark();
+  if (normalizer_) {
+    for (const auto& [key, mean] : normalizer_->means()) p.str(std::to_string(key)).number(mean);
+  }
+  p.setitems();
+  p.str("metrics_rows").integer(static_cast<int64_t>(metrics_->rows()));
+  p.str("validation_rows").integer(static_cast<int64_t>(validation_log_->rows()));
+  p.setitems();
+  write_file_atomic(path, w.finish("checkpoint"));
+}
+
+void Run::restore() {
+  const std::string path = dir_.last_checkpoint();
+  const io::TorchArchiveReader archive = io::TorchArchiveReader::open(path);
+  const auto& root = archive.root();
+  auto entry = [&](const char* key) -> const pk::Value& {
+    const pk::Value* v = root.find(key);
+    if (!v) throw DataError(path + ": not a training checkpoint (no '" + std::string(key) + "')");
+    return *v;
+  };
+  if (entry("format").text != "nco-checkpoint") throw DataError(path + ": not a training checkpoint");
+  const model::LoadedModel stored = model::read_model_entries(archive, path);
+  model::load_state_dict(*model_, model::state_dict(*stored.model), path);
+  {
+    torch::serialize::InputArchive in;
+    std::istringstream bytes(entry("optimizer").text);
+    in.load_from(bytes);
+    optimizer_->load(in);
+  }
+  gen_.set_state(model::tensor_from_record(archive.tensor(entry("rng"), "rng")));
+  const auto& progress = entry("progress");
+  auto get_int = [&](const pk::Value& dict, const char* key) { return pk::integer(*dict.find(key), path + ": " + key); };
+  auto get_num = [&](const pk::Value& dict, const char* key) { return pk::number(*dict.find(key), path + ": " + key); };
+  position_.epoch = get_int(progress, "epoch");
+  position_.batch = get_int(progress, "batch");
+  position_.step = get_int(progress, "step");
+  position_.instances = get_int(progress, "instances");
+  position_.elapsed = get_num(progress, "elapsed");
+  elapsed_before_ = position_.elapsed;
+  const auto& interval = entry("interval");
+  interval_.reward = get_num(interval, "reward");
+  interval_.best = get_num(interval, "best");
+  interval_.loss = get_num(interval, "loss");
+  interval_.aux = get_num(interval, "aux");
+  interval_.grad = get_num(interval, "grad");
+  interval_.count = get_int(interval, "count");
+  interval_.instances = get_int(interval, "instances");
+  const std::string variants = interval.find("variants")->text;
+  if (!variants.empty()) interval_.variants = split(variants, '|');
+  if (normalizer_) {
+    std::map<int, double> means;
+    for (const auto& [key, value] : archive.items(entry("reward_means"), "reward_means")) {
+      means[static_cast<int>(*parse_int(key))] = pk::number(*value, path + ": reward_means");
+    }
+    normalizer_->set_means(means);
+  }
+  metrics_->restore(static_cast<std::size_t>(pk::integer(entry("metrics_rows"), path)));
+  validation_log_->restore(static_cast<std::size_t>(pk::integer(entry("validation_rows"), path)));
+  spdlog::info("resumed {} at epoch {}, batch {} (step {})", path, position_.epoch, position_.batch, position_.step);
+}
+
+TrainResult Run::go() {
+  setup();
+  if (resume_) {
+    restore();
+  } else {
+    write_file_atomic(dir_.config(), config_.dump());
+  }
+  spdlog::info("{} ({}) on {}: {} parameters, {} threads, {} variants, N={}, batch {}, {} instances per epoch, {} epochs",
+               model_config_.backbone, attention_mask_name(model_config_.strategy.mask) + "/" + model_config_.strategy.context,
+               protocol_name(env_.protocol), model::parameter_count(*model_), at::get_num_threads(), env_.variants.size(),
+               env_.size, train_.batch_size, train_.instances_per_epoch, train_.epochs);
+  install_stop_handlers();
+  const int64_t per_epoch = train_.batches_per_epoch();
+  Progress progress(train_.epochs * per_epoch, position_.step);
+  interval_start_ = session_start_ = Clock::now();
+  TrainResult result;
+  while (position_.epoch <= train_.epochs) {
+    set_lr_for_epoch(position_.epoch);
+    while (position_.batch < per_epoch) {
+      const int64_t size = std::min(train_.batch_size, train_.instances_per_epoch - position_.batch * train_.batch_size);
+      train_batch(size);
+      ++position_.batch;
+      if (position_.step % train_.log_every == 0) {
+        const double n = static_cast<double>(interval_.count);
+        const double seconds = std::chrono::duration<double>(Clock::now() - interval_start_).count();
+        char status[160];
+        std::snprintf(status, sizeof status, "epoch %ld/%ld step %ld  loss %.4f  cost %.4f  %.1f inst/s",
+                      static_cast<long>(position_.epoch), static_cast<long>(train_.epochs), static_cast<long>(position_.step),
+                      interval_.loss / n, -interval_.best / n, seconds > 0 ? interval_.instances / seconds : 0.0);
+        log_interval();
+        progress.update(position_.step, status);
+      }
+      if (train_.checkpoint_every_steps > 0 && position_.step % train_.checkpoint_every_steps == 0) {
+        save_checkpoint(dir_.last_checkpoint());
+      }
+      const int sig = stop_after_steps > 0 && position_.step == stop_after_steps ? SIGTERM : stop_signal();
+      if (sig) {
+        progress.finish();
+        save_checkpoint(dir_.last_checkpoint());
+        spdlog::info("stopped by signal {} at epoch {}, step {}; resume with: nco-train --resume {}", sig, position_.epoch,
+                     position_.step, dir_.path());
+        result.stop_signal = sig;
+        result.steps = position_.step;
+        return result;
+      }
+    }
+    const int64_t finished = position_.epoch;
+    if (train_.validate_every > 0 && finished % train_.validate_every == 0 && !validation_.empty()) validate(finished);
+    position_.epoch = finished + 1;  // the next position: the next epoch's first batch
+    position_.batch = 0;
+    save_checkpoint(dir_.last_checkpoint());
+    if (train_.checkpoint_every > 0 && finished % train_.checkpoint_every == 0) save_checkpoint(dir_.epoch_checkpoint(finished));
+  }
+  progress.finish();
+  log_interval();
+  model::save_model(dir_.file("model.pt"), *model_, model_config_);
+  result.finished = true;
+  result.steps = position_.step;
+  result.digest = weights_digest(*model_);
+  write_file_atomic(dir_.file("weights.sha256"), result.digest + "\n");
+  spdlog::info("finished {} steps; model: {}", position_.step, dir_.file("model.pt"));
+  return result;
+}
+
+}  // namespace
+
+void set_stop_after_steps_for_testing(int64_t steps) { stop_after_steps = steps; }
+
+std::string weights_digest(const torch::nn::Module& model) {
+  Sha256 sha;
+  for (const auto& p : model.parameters()) {
+    const auto c = p.detach().contiguous().to(torch::kFloat32);
+    sha.update(c.data_ptr(), c.nbytes());
+  }
+  return sha.hex();
+}
+
+TrainResult train(const Config& config, const RunDirectory& dir, bool resume) {
+  Run run(config, dir, resume);
+  return run.go();
+}
+
+}  // namespace nco::train

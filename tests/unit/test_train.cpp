@@ -1,0 +1,149 @@
+// The trainer: every backbone and strategy trains, training improves a fixed validation set,
+// runs are deterministic, and a stopped run resumes to the same weights.
+#include <catch2/catch.hpp>
+
+#include <torch/torch.h>
+
+#include "core/atomic_file.h"
+#include "core/error.h"
+#include "core/strings.h"
+#include "support/temp_dir.h"
+#include "train/run_config.h"
+#include "train/trainer.h"
+
+using namespace nco;
+using namespace nco::test;
+
+namespace {
+
+// A tiny run: 1 epoch of 2 batches of 4 instances at N=10, a 1-layer d=16 model.
+Config tiny(const std::string& backbone, const std::string& strategy, const std::string& dir,
+            std::vector<std::string> extra = {}) {
+  const bool rf = backbone == "routefinder" || backbone == "cada";
+  std::vector<std::string> o{"run.dir=" + dir,
+                             "env.protocol=" + std::string(rf ? "routefinder" : "mvmoe"),
+                             "env.size=10",
+                             "env.capacity=20",
+                             "model.backbone=" + backbone,
+                             "model.strategy=" + strategy,
+                             "model.embedding_dim=16",
+                             "model.heads=2",
+                             "model.encoder_layers=1",
+                             "model.ff_hidden=32",
+                             "train.epochs=1",
+                             "train.instances_per_epoch=8",
+                             "train.batch_size=4",
+                             "train.lr=1e-3",
+                             "train.threads=1",
+                             "train.log_every=1"};
+  o.push_back(backbone == "pomo" ? "env.variants=[VRPTW]" : rf ? "env.variants=all" : "env.variants=[CVRP, VRPB, OVRPTW]");
+  if (rf) o.push_back("train.grad_clip=1.0");
+  o.insert(o.end(), extra.begin(), extra.end());
+  return Config::load(run_config_schema(), {}, o);
+}
+
+std::vector<double> column(const std::string& csv, std::size_t index) {
+  std::vector<double> out;
+  const auto lines = split(read_file(csv), '\n');
+  for (std::size_t i = 1; i < lines.size(); ++i) {
+    if (lines[i].empty()) continue;
+    out.push_back(*parse_double(split(lines[i], ',')[index]));
+  }
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("every backbone trains with PRE, FGE and CARM: finite losses, a digest, a model file") {
+  for (const char* backbone : {"pomo", "mtpomo", "mvmoe", "mvmoe_light", "reld", "routefinder", "cada"}) {
+    for (const char* strategy : {"pre", "fge", "carm"}) {
+      DYNAMIC_SECTION(backbone << " " << strategy) {
+        TempDir dir;
+        const auto run = train::RunDirectory::create(dir.file("run"));
+        const auto result = train::train(tiny(backbone, strategy, run.path()), run, false);
+        CHECK(result.finished);
+        CHECK(result.steps == 2);
+        CHECK(result.digest.size() == 64);
+        for (double loss : column(run.file("metrics.csv"), 5)) CHECK(std::isfinite(loss));
+        CHECK(file_exists(run.file("model.pt")));
+        CHECK(file_exists(run.file("config.resolved.yaml")));
+        CHECK(read_file(run.file("weights.sha256")) == result.digest + "\n");
+      }
+    }
+  }
+}
+
+TEST_CASE("the same config and seed give the same weights; another seed does not") {
+  TempDir dir;
+  auto digest = [&](const std::string& name, const std::string& seed) {
+    const auto run = train::RunDirectory::create(dir.file(name));
+    return train::train(tiny("mvmoe", "carm", run.path(), {"seed=" + seed}), run, false).digest;
+  };
+  const std::string a = digest("a", "5");
+  CHECK(digest("b", "5") == a);
+  CHECK(digest("c", "6") != a);
+}
+
+TEST_CASE("training improves the mean tour length of a fixed validation set") {
+  TempDir dir;
+  const auto run = train::RunDirectory::create(dir.file("run"));
+  const Config config = tiny("mtpomo", "carm", run.path(),
+                             {"env.size=20", "env.capacity=0", "env.variants=[CVRP]", "model.embedding_dim=32",
+                              "model.heads=4", "model.encoder_layers=2", "model.ff_hidden=64", "train.epochs=6",
+                              "train.instances_per_epoch=256", "train.batch_size=32", "train.log_every=8",
+                              "train.validation_size=32", "train.threads=2"});
+  REQUIRE(train::train(config, run, false).finished);
+  const auto costs = column(run.file("validation.csv"), 6);
+  REQUIRE(costs.size() == 6);
+  INFO("validation mean cost per epoch: " << costs.front() << " ... " << costs.back());
+  CHECK(costs.back() < 0.85 * costs.front());
+}
+
+TEST_CASE("resuming a stopped run ends with the weights of an uninterrupted one") {
+  TempDir dir;
+  const std::vector<std::string> longer{"train.epochs=3", "train.instances_per_epoch=16", "train.checkpoint_every_steps=3",
+                                        "train.validation_size=4", "train.reward_normalization=exponential"};
+  auto run_to_end = [&](const std::string& name) {
+    const auto run = train::RunDirectory::create(dir.file(name));
+    return train::train(tiny("routefinder", "carm", run.path(), longer), run, false);
+  };
+  const auto whole = run_to_end("whole");
+  // Stop after a random number of steps (a signal between steps), then resume.
+  for (int stop_after : {1, 5, 9}) {
+    DYNAMIC_SECTION("stop after step " << stop_after) {
+      const auto run = train::RunDirectory::create(dir.file("stopped" + std::to_string(stop_after)));
+      const Config config = tiny("routefinder", "carm", run.path(), longer);
+      train::set_stop_after_steps_for_testing(stop_after);
+      const auto first = train::train(config, run, false);
+      train::set_stop_after_steps_for_testing(0);
+      CHECK_FALSE(first.finished);
+      CHECK(first.steps == stop_after);
+      const auto second = train::train(Config::from_yaml(run_config_schema(), read_file(run.config()), run.config()),
+                                       train::RunDirectory::existing(run.path()), true);
+      CHECK(second.finished);
+      CHECK(second.digest == whole.digest);
+      const auto a = column(run.file("metrics.csv"), 5), b = column(dir.file("whole/metrics.csv"), 5);
+      CHECK(a == b);  // the same loss in every row
+    }
+  }
+}
+
+TEST_CASE("bad runs fail before training with a clear error") {
+  TempDir dir;
+  auto attempt = [&](std::vector<std::string> extra) {
+    const Config c = tiny("mtpomo", "pre", dir.file("bad"), std::move(extra));
+    return train::train(c, train::RunDirectory::create(dir.file("bad")), false);
+  };
+  CHECK_THROWS_WITH(attempt({"train.validation_files=[" + dir.file("missing.pkl") + "]"}),
+                    Catch::Contains("validation file") && Catch::Contains("missing.pkl"));
+  CHECK_THROWS_AS(Config::load(run_config_schema(), {}, {"train.bacth_size=4"}), ConfigError);
+  CHECK_THROWS_WITH(Config::load(run_config_schema(), {}, {"train.lr=fast"}), Catch::Contains("expected a number"));
+  // A directory that already holds a run.
+  const auto run = train::RunDirectory::create(dir.file("done"));
+  REQUIRE(train::train(tiny("mtpomo", "pre", run.path()), run, false).finished);
+  CHECK_THROWS_WITH(train::RunDirectory::create(dir.file("done")), Catch::Contains("already holds a run"));
+  CHECK_THROWS_WITH(train::RunDirectory::existing(dir.file("nothing")), Catch::Contains("no such run directory"));
+  // A checkpoint write interrupted midway leaves a temp file beside an intact last.pt.
+  write_file_atomic(dir.file("done/checkpoints/last.pt.tmp.abc123"), "half a checkpoint");
+  CHECK_NOTHROW(train::RunDirectory::existing(dir.file("done")));
+}
