@@ -8,10 +8,10 @@ project(nco VERSION 0.1.0 LANGUAGES CXX)
 #   nco_core      torch-free: errors, strings, YAML config engine, atomic files, CSV
 #   nco_io        torch-free: pickle, zip, npy/npz, VRPLIB, Solomon readers and writers
 #   nco_problem   torch-free: variants/protocols, host-side instance sets, dataset formats
-#   nco_run_config torch-free: the schema of run configurations
+#   nco_run_config torch-free: the schema of run configurations, evaluation suites, gap arithmetic
 #   nco_envs      torch: batched instances, generators, the environment, augmentation, checker
 #   nco_models    torch: blocks, encoders, query strategies, decoders, backbones, policy, checkpoints
-#   nco_train     torch: training pieces (reward normalisation; the trainer and evaluator to come)
+#   nco_train     torch: the trainer and the evaluator
 # Apps in apps/ are thin CLIs over these.
 
 option(NCO_BUILD_TESTS "Build the Catch2 test suite" ON)
@@ -50,6 +50,7 @@ add_library(nco_core STATIC
   src/core/atomic_file.cpp
   src/core/config.cpp
   src/core/csv.cpp
+  src/core/memory.cpp
   src/core/sha256.cpp
   src/core/strings.cpp)
 target_include_directories(nco_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
@@ -69,6 +70,7 @@ target_link_libraries(nco_io PUBLIC nco_core PRIVATE ZLIB::ZLIB)
 target_compile_options(nco_io PRIVATE ${NCO_WARNINGS})
 
 add_library(nco_problem STATIC
+  src/envs/benchmark_files.cpp
   src/envs/dataset.cpp
   src/envs/env_config.cpp
   src/envs/protocol.cpp
@@ -80,7 +82,14 @@ add_library(nco_problem STATIC
 target_link_libraries(nco_problem PUBLIC nco_io nco_core)
 target_compile_options(nco_problem PRIVATE ${NCO_WARNINGS})
 
-add_library(nco_run_config STATIC src/train/run_config.cpp src/train/train_config.cpp src/models/model_config.cpp)
+add_library(nco_run_config STATIC
+  src/models/model_config.cpp
+  src/train/eval_config.cpp
+  src/train/eval_report.cpp
+  src/train/gaps.cpp
+  src/train/run_config.cpp
+  src/train/suites.cpp
+  src/train/train_config.cpp)
 target_link_libraries(nco_run_config PUBLIC nco_problem)
 target_compile_options(nco_run_config PRIVATE ${NCO_WARNINGS})
 
@@ -136,6 +145,7 @@ add_library(nco_models STATIC
 target_link_libraries(nco_models PUBLIC nco_envs nco_run_config)
 
 add_library(nco_train STATIC
+  src/train/evaluator.cpp
   src/train/metrics.cpp
   src/train/progress.cpp
   src/train/reward_normalizer.cpp
@@ -182,6 +192,7 @@ nco_app(nco-check apps/nco_check.cpp)
 nco_app(nco-bench apps/nco_bench.cpp)
 nco_app(nco-import apps/nco_import.cpp)
 nco_app(nco-train apps/nco_train.cpp)
+nco_app(nco-eval apps/nco_eval.cpp)
 
 if(NCO_BUILD_TESTS)
   enable_testing()

@@ -3,14 +3,13 @@
 //   env  environment step throughput under a random feasible policy (POMO rollouts)
 #include <torch/torch.h>
 
-#include <sys/resource.h>
-
 #include <chrono>
 #include <cstdio>
 #include <iostream>
 
 #include "apps/app_common.h"
 #include "core/error.h"
+#include "core/memory.h"
 #include "envs/env.h"
 #include "envs/generator.h"
 
@@ -20,11 +19,7 @@ using Clock = std::chrono::steady_clock;
 
 double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
-double peak_rss_gib() {
-  rusage usage{};
-  getrusage(RUSAGE_SELF, &usage);
-  return static_cast<double>(usage.ru_maxrss) / (1024.0 * 1024.0);
-}
+double peak_rss_gib() { return nco::peak_rss_bytes() / (1024.0 * 1024.0 * 1024.0); }
 
 void bench_mm(int repeats) {
   torch::NoGradGuard no_grad;

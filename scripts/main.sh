@@ -2,10 +2,11 @@
 # The main job on the bundled data (README): sets nco up, replays the published reference
 # solutions bundled in tests/data through the environment's rules for all 16 MVMoE variants,
 # then trains MTPOMO-CARM on the six MVMoE training variants at CPU size (about 5 minutes),
-# validating after every epoch. Results go to runs/demo/.
+# validating after every epoch, and evaluates the trained model on the bundled slices of all 16
+# N=50 test sets (x8 augmentation, gaps against the official references). Results go to runs/demo/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-scripts/setup.sh
+scripts/setup.sh --plots
 
 out=runs/demo
 mkdir -p "$out"
@@ -25,4 +26,10 @@ done
 echo "== training MTPOMO-CARM (configs/cpu/mtpomo_carm.yaml)"
 rm -rf "$out/train"
 build/nco-train --config configs/cpu/mtpomo_carm.yaml run.dir="$out/train"
-echo "per-instance verdicts: $out/check_*.csv; training run: $out/train (metrics.csv, validation.csv, model.pt)"
+
+echo "== evaluating it on the 16 bundled N=50 slices (suite mvmoe50 over tests/data)"
+build/nco-eval --checkpoint "$out/train/model.pt" --suite mvmoe50 data.root=tests/data \
+  --out "$out/gaps.csv" --per-instance "$out/gaps_per_instance.csv"
+/usr/bin/python3 scripts/plot_gaps.py "$out/gaps.csv" --png "$out/gaps.png" --md "$out/gaps.md"
+echo "per-instance verdicts: $out/check_*.csv; training run: $out/train (metrics.csv, validation.csv, model.pt);"
+echo "gaps: $out/gaps.csv, $out/gaps.md, $out/gaps.png"

@@ -4,14 +4,17 @@
 #
 #   scripts/setup.sh           the apps
 #   scripts/setup.sh --tests   the apps and the test suite (+ python3-numpy for the interop tests)
+#   scripts/setup.sh --plots   also python3-matplotlib, for scripts/plot_gaps.py's charts
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
 with_tests=OFF
+with_plots=OFF
 for arg in "$@"; do
   case "$arg" in
     --tests) with_tests=ON ;;
-    *) echo "usage: $0 [--tests]" >&2; exit 2 ;;
+    --plots) with_plots=ON ;;
+    *) echo "usage: $0 [--tests] [--plots]" >&2; exit 2 ;;
   esac
 done
 
@@ -25,6 +28,9 @@ packages=(
 )
 if [ "$with_tests" = ON ]; then
   packages+=(catch2 nlohmann-json3-dev python3-numpy python3-torch)  # the last two: interop checks
+fi
+if [ "$with_plots" = ON ]; then
+  packages+=(python3-matplotlib)
 fi
 
 missing=()

@@ -30,9 +30,9 @@ function(nco_test name)
 endfunction()
 
 # Torch-free: fast to build, no libtorch start-up per test.
-nco_test(test_core SOURCES unit/test_strings.cpp unit/test_config.cpp unit/test_files.cpp LIBS nco_run_config)
+nco_test(test_core SOURCES unit/test_strings.cpp unit/test_config.cpp unit/test_configs.cpp unit/test_files.cpp LIBS nco_run_config)
 nco_test(test_io SOURCES unit/test_pickle.cpp unit/test_npz.cpp unit/test_text_formats.cpp unit/test_torch_archive.cpp LIBS nco_io)
-nco_test(test_problem SOURCES unit/test_variant.cpp unit/test_datasets.cpp LIBS nco_run_config)
+nco_test(test_problem SOURCES unit/test_variant.cpp unit/test_datasets.cpp unit/test_eval_core.cpp LIBS nco_run_config)
 
 # Torch.
 nco_test(test_envs TORCH SOURCES
@@ -46,4 +46,5 @@ nco_test(test_train TORCH SOURCES unit/test_train.cpp LIBS nco_train)
 nco_test(test_golden_models TORCH SOURCES unit/test_golden_models.cpp LIBS nco_models nlohmann_json::nlohmann_json)
 nco_test(test_reference TORCH SOURCES unit/test_reference_solutions.cpp LIBS nco_envs nlohmann_json::nlohmann_json)
 nco_test(test_cli SOURCES unit/test_cli.cpp LIBS nco_problem)
-add_dependencies(test_cli nco-gen nco-check nco-import nco-train)
+add_dependencies(test_cli nco-gen nco-check nco-import nco-train nco-eval)
+nco_test(test_eval TORCH SOURCES unit/test_eval.cpp LIBS nco_train nlohmann_json::nlohmann_json)

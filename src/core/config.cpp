@@ -219,7 +219,9 @@ void Config::assign(const KeySpec& spec, const YAML::Node& value, const std::str
   if (auto err = normalise(spec, value, converted)) {
     throw ConfigError(origin + ": key '" + spec.path + "': " + *err);
   }
-  values_[spec.path] = converted;
+  // YAML::Node is a handle: assigning to a stored node would write through to every Config copy
+  // sharing it. Rebind the handle instead, so copies stay independent.
+  values_[spec.path].reset(converted);
   origins_[spec.path] = origin;
 }
 

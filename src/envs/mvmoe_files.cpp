@@ -167,4 +167,19 @@ SolutionSet read_mvmoe_solutions(std::string_view bytes, const std::string& sour
   return out;
 }
 
+std::string write_mvmoe_solutions(const SolutionSet& set) {
+  pk::Writer w;
+  w.empty_list().mark();
+  for (int64_t r = 0; r < set.num(); ++r) {
+    const auto ru = static_cast<std::size_t>(r);
+    w.mark().number(set.costs[ru]);
+    w.empty_list().mark();
+    for (const int64_t node : set.tours[ru]) w.integer(node);
+    w.appends();
+    w.tuple();
+  }
+  w.appends();
+  return w.finish();
+}
+
 }  // namespace nco

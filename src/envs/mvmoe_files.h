@@ -22,4 +22,8 @@ std::string write_mvmoe_instances(const InstanceSet& set);
 
 SolutionSet read_mvmoe_solutions(std::string_view bytes, const std::string& source);
 
+/// A solution pickle in the official layout: [(cost, [customers with 0 between routes]), ...]
+/// (plain floats for the costs, which the official loaders read as well as numpy float64).
+std::string write_mvmoe_solutions(const SolutionSet& set);
+
 }  // namespace nco

@@ -41,6 +41,13 @@ QueryStrategy QueryStrategy::preset(const std::string& name) {
                     did_you_mean(to_lower(name), preset_names()));
 }
 
+std::string QueryStrategy::name() const {
+  for (const auto& p : kPresets) {
+    if (p.mask == mask && context == p.context) return p.name;
+  }
+  return attention_mask_name(mask) + "+" + context;
+}
+
 AttentionMask parse_attention_mask(const std::string& name) {
   if (name == "feasible") return AttentionMask::Feasible;
   if (name == "unvisited") return AttentionMask::Unvisited;

@@ -27,6 +27,8 @@ struct QueryStrategy {
   /// pre, fge, carm, pre_carm, fge_prelinear, fge_postlinear. Throws ConfigError otherwise.
   static QueryStrategy preset(const std::string& name);
   static std::vector<std::string> preset_names();
+  /// The preset's name, or "<mask>+<context>" for a combination no preset names.
+  std::string name() const;
 };
 
 AttentionMask parse_attention_mask(const std::string& name);

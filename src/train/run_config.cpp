@@ -2,6 +2,7 @@
 
 #include "envs/env_config.h"
 #include "models/model_config.h"
+#include "train/eval_config.h"
 #include "train/train_config.h"
 
 namespace nco {
@@ -15,6 +16,7 @@ const ConfigSchema& run_config_schema() {
     add_env_keys(s);
     model::add_model_keys(s);
     train::add_train_keys(s);
+    train::add_eval_keys(s);
     return s;
   }();
   return schema;

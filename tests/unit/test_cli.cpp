@@ -8,6 +8,7 @@
 #include <regex>
 
 #include "core/atomic_file.h"
+#include "core/strings.h"
 #include "envs/dataset.h"
 #include "io/pickle.h"
 #include "support/temp_dir.h"
@@ -272,4 +273,92 @@ TEST_CASE("nco-train: a run stopped by SIGTERM or killed resumes to the uninterr
                   dir.file("whole")),
               2, "train.lr: 0.001 -> 0.5");
   check_error(run(train + " --resume " + dir.file("missing")), 2, "no such run directory");
+}
+
+namespace {
+
+// Rows of a CSV file as field vectors (no quoted fields in what nco-eval writes here).
+std::vector<std::vector<std::string>> csv_rows(const std::string& path) {
+  std::vector<std::vector<std::string>> rows;
+  for (const auto& line : split(read_file(path), '\n')) {
+    if (!line.empty()) rows.push_back(split(line, ','));
+  }
+  return rows;
+}
+
+}  // namespace
+
+TEST_CASE("nco-eval: a freshly trained model on a suite, official checkpoints, and bad input") {
+  TempDir dir;
+  const std::string eval = bin("nco-eval");
+  const std::string golden = std::string(NCO_TEST_DATA_DIR) + "/../golden/";
+  const Result help = run(eval + " --help");
+  CHECK(help.code == 0);
+  for (const char* opt : {"--checkpoint", "--from", "--backbone", "--data", "--reference", "--suite", "--num", "--offset",
+                          "--aug", "--out", "--per-instance", "--describe", "--config", "mvmoe50", "cvrplib-x", "solomon"}) {
+    CHECK(help.output.find(opt) != std::string::npos);
+  }
+
+  // Train the smoke model, then evaluate it on the bundled slices laid out like the published data.
+  REQUIRE(run(bin("nco-train") + " --config " + smoke_config() + " train.epochs=1 run.dir=" + dir.file("run")).code == 0);
+  const std::string model = dir.file("run/model.pt");
+  const Result suite = run(eval + " --checkpoint " + model + " --suite mvmoe50 data.root=" + NCO_TEST_DATA_DIR +
+                           " --num 3 --offset 2 --out " + dir.file("gaps.csv") + " --per-instance " + dir.file("rows.csv"));
+  INFO(suite.output);
+  REQUIRE(suite.code == 0);
+  const auto rows = csv_rows(dir.file("gaps.csv"));
+  REQUIRE(rows.size() == 17);
+  const std::vector<std::string> header{"backbone", "strategy", "checkpoint", "dataset", "variant", "size", "instances",
+                                        "augment", "obj", "ref_obj", "gap_pct", "ref_name", "time_s", "instances_per_s"};
+  CHECK(std::vector<std::string>(rows[0].begin(), rows[0].begin() + 14) == header);
+  CHECK(rows[1][0] == "mtpomo");
+  CHECK(rows[1][1] == "carm");
+  CHECK(rows[1][3] == "CVRP50");
+  CHECK(rows[1][6] == "3");
+  CHECK(rows[1][7] == "8");
+  CHECK(rows[1][11] == "hgs");
+  CHECK(rows[2][11] == "or_tools_200s");
+  for (std::size_t r = 1; r < rows.size(); ++r) {
+    const auto gap = parse_double(rows[r][10]);
+    REQUIRE(gap);
+    CHECK(std::isfinite(*gap));
+    CHECK(*gap > -50.0);  // B-variant references are relaxed (spec), so small negatives are possible; never absurd
+  }
+  const auto per = csv_rows(dir.file("rows.csv"));
+  REQUIRE(per.size() == 1 + 16 * 3);
+  CHECK(per[1][0] == "CVRP50");
+  CHECK(per[1][1] == "2");  // file indices, from --offset
+  CHECK(suite.output.find("CVRP50") != std::string::npos);
+  CHECK(suite.last_line().find("peak memory") != std::string::npos);
+
+  if (python_has("csv")) {  // the markdown half of scripts/plot_gaps.py needs only the standard library
+    const std::string script = std::string(NCO_TEST_DATA_DIR) + "/../../scripts/plot_gaps.py";
+    const Result md = run("/usr/bin/python3 " + script + " " + dir.file("gaps.csv") + " --md " + dir.file("gaps.md"));
+    INFO(md.output);
+    CHECK(md.code == 0);
+    const std::string table = read_file(dir.file("gaps.md"));
+    CHECK(table.rfind("| Method | CVRP50 | OVRP50 |", 0) == 0);
+    CHECK(table.find("| MTPOMO CARM | ") != std::string::npos);
+  }
+
+  const Result describe = run(eval + " --checkpoint " + model + " --describe");
+  CHECK(describe.last_line().rfind("parameters: ", 0) == 0);
+  const Result official = run(eval + " --from official --backbone mtpomo --checkpoint " + golden + "mtpomo/checkpoint_official.pt --describe");
+  CHECK(official.last_line() == "parameters: 463104");
+
+  // Bad input: one line, naming the problem.
+  const std::string data = std::string(NCO_TEST_DATA_DIR) + "/mvmoe/CVRP/";
+  check_error(run(eval + " --checkpoint " + model + " --suite mvmoe5"), 2, "did you mean 'mvmoe50'");
+  check_error(run(eval + " --checkpoint " + model + " --data " + dir.file("none.pkl")), 3, "none.pkl: no such file");
+  check_error(run(eval + " --checkpoint " + model + " --data " + data + "cvrp50_uniform.pkl --reference " + data +
+                  "hgs_cvrp50_uniform.pkl --reference " + data + "hgs_cvrp50_uniform.pkl"),
+              2, "one --reference per --data");
+  check_error(run(eval + " --checkpoint " + model + " --config " + smoke_config() + " model.backbone=mvmoe --data " + data +
+                  "cvrp50_uniform.pkl"),
+              2, "model.backbone is mtpomo in the checkpoint");
+  check_error(run(eval + " --from official --backbone mvmoe --checkpoint " + golden + "mtpomo/checkpoint_official.pt --data " +
+                  data + "cvrp50_uniform.pkl"),
+              3, "checkpoint_official.pt");
+  check_error(run(eval + " --checkpoint " + model), 2, "nothing to evaluate");
+  check_error(run(eval + " --checkpoint " + model + " --data " + data + "cvrp50_uniform.pkl --aug 2"), 2, "eval.aug");
 }

@@ -151,3 +151,16 @@ TEST_CASE("differences name the changed keys; from_yaml reads a dump back") {
   CHECK_THROWS_WITH(Config::from_yaml(schema, "train: {bogus: 1}", "run/config.resolved.yaml"),
                     Catch::Contains("run/config.resolved.yaml") && Catch::Contains("unknown key 'train.bogus'"));
 }
+
+TEST_CASE("a copy of a configuration is independent of the original") {
+  const auto schema = demo_schema();
+  Config a(schema);
+  a.apply_override("train.batch_size=32");
+  Config b = a;
+  b.apply_override("train.batch_size=16");
+  b.apply_override("env.variants=[VRPTW]");
+  CHECK(a.get_int("train.batch_size") == 32);
+  CHECK(a.get_strings("env.variants") == std::vector<std::string>{"CVRP"});
+  CHECK(b.get_int("train.batch_size") == 16);
+  CHECK(a.differences(b).size() == 2);
+}

@@ -1,0 +1,60 @@
+#include "train/eval_config.h"
+
+#include <algorithm>
+
+#include "core/error.h"
+#include "train/suites.h"
+
+namespace nco::train {
+
+void add_eval_keys(ConfigSchema& s) {
+  s.add({"data.root", ValueType::String, "data",
+         "folder with the published data: mvmoe/<VARIANT>/*.pkl, reld/*.txt, cvrplib-x/*.vrp, solomon/*.txt, "
+         "routefinder/<variant>/test/*.npz (scripts/fetch_data.sh fetches the MVMoE part)"});
+  s.add({"eval.suite", ValueType::String, "~", "named set of datasets with their references (see nco-eval --help)",
+         suite_names(), true});
+  s.add({"eval.aug", ValueType::Int, "8", "1 (none) or 8 (the dihedral transforms; the paper's numbers)"});
+  s.add({"eval.offset", ValueType::Int, "0", "first instance of every file to evaluate"});
+  s.add({"eval.num", ValueType::Int, "-1", "instances per file from eval.offset (-1: to the end)"});
+  s.add({"eval.batch_size", ValueType::Int, "0", "instances decoded together; 0: as many as eval.max_batch_elements allows"});
+  s.add({"eval.max_batch_elements", ValueType::Int, "16777216",
+         "with eval.batch_size 0: bound on instances x aug x POMO x (N+1) per chunk (2^24 keeps N=1000 x8 within a few GB)"});
+  s.add({"eval.pomo_size", ValueType::Int, "0", "start nodes per instance; 0: the protocol's (N; MVMoE backhaul: 0.8 N)"});
+  s.add({"eval.seed", ValueType::Int, "2024",
+         "seed of MVMoE-L's test-time dense/MoE draws (the official test.py uses 2024) and of generated sets"});
+  s.add({"eval.generated_num", ValueType::Int, "128", "instances of each generated set (suite 'large')"});
+  s.add({"eval.threads", ValueType::Int, "0", "intra-op threads (0: every core)"});
+}
+
+EvalConfig read_eval_config(const Config& config) {
+  EvalConfig e;
+  auto positive = [&](const std::string& key, int64_t min) {
+    const int64_t v = config.get_int(key);
+    if (v < min) throw ConfigError(config.origin(key) + ": key '" + key + "': must be >= " + std::to_string(min));
+    return v;
+  };
+  e.data_root = config.get_string("data.root");
+  if (!config.is_null("eval.suite")) e.suite = config.get_string("eval.suite");
+  e.aug = config.get_int("eval.aug");
+  if (e.aug != 1 && e.aug != 8) {
+    throw ConfigError(config.origin("eval.aug") + ": key 'eval.aug': must be 1 or 8, got " + std::to_string(e.aug));
+  }
+  e.offset = positive("eval.offset", 0);
+  e.num = positive("eval.num", -1);
+  if (e.num == 0) throw ConfigError(config.origin("eval.num") + ": key 'eval.num': must be -1 (all) or positive");
+  e.batch_size = positive("eval.batch_size", 0);
+  e.max_batch_elements = positive("eval.max_batch_elements", 1);
+  e.pomo_size = positive("eval.pomo_size", 0);
+  e.seed = config.get_int("eval.seed");
+  e.generated_num = positive("eval.generated_num", 1);
+  e.threads = static_cast<int>(positive("eval.threads", 0));
+  return e;
+}
+
+int64_t EvalConfig::chunk_instances(int64_t size) const {
+  if (batch_size > 0) return batch_size;
+  const int64_t pomo = pomo_size > 0 ? pomo_size : size;
+  return std::max<int64_t>(1, max_batch_elements / (aug * pomo * (size + 1)));
+}
+
+}  // namespace nco::train

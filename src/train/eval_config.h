@@ -1,0 +1,34 @@
+// The eval.* section of a run configuration (and data.root): how nco-eval decodes and where
+// the published data live.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+
+#include "core/config.h"
+
+namespace nco::train {
+
+struct EvalConfig {
+  std::string data_root = "data";
+  std::optional<std::string> suite;
+  int64_t aug = 8;                       ///< 1 or 8 (the dihedral transforms)
+  int64_t offset = 0, num = -1;          ///< instances [offset, offset + num) of every file (-1: to the end)
+  int64_t batch_size = 0;                ///< instances per chunk; 0: from max_batch_elements
+  int64_t max_batch_elements = 1 << 24;  ///< chunk bound: instances x aug x POMO x (N + 1)
+  int64_t pomo_size = 0;                 ///< 0: the protocol's
+  int64_t seed = 2024;                   ///< MVMoE-L's test-time draws, generated sets
+  int64_t generated_num = 128;           ///< instances of each generated (large-scale) set
+  int threads = 0;
+
+  /// Instances per chunk for instances of `size` customers.
+  int64_t chunk_instances(int64_t size) const;
+};
+
+void add_eval_keys(ConfigSchema& schema);
+
+/// Reads and checks eval.* and data.root; errors name the key and its origin.
+EvalConfig read_eval_config(const Config& config);
+
+}  // namespace nco::train

@@ -1,0 +1,82 @@
+#include "train/eval_report.h"
+
+#include <algorithm>
+#include <cstdio>
+
+#include "core/strings.h"
+
+namespace nco::train {
+
+namespace {
+
+std::string opt(const std::optional<double>& v) { return v ? format_double(*v) : ""; }
+
+std::string significant(double v, int digits) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*g", digits, v);
+  return buf;
+}
+
+std::string fixed(double v, int digits) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*f", digits, v);
+  return buf;
+}
+
+}  // namespace
+
+CsvTable summary_table(const std::vector<SummaryRow>& rows) {
+  CsvTable t({"backbone", "strategy", "checkpoint", "dataset", "variant", "size", "instances", "augment", "obj", "ref_obj",
+              "gap_pct", "ref_name", "time_s", "instances_per_s", "obj_noaug", "gap_noaug_pct", "ref_missing"});
+  for (const auto& r : rows) {
+    const double rate = r.seconds > 0 ? static_cast<double>(r.gaps.instances) / r.seconds : 0.0;
+    t.add_row({r.backbone, r.strategy, r.checkpoint, r.dataset, r.variant, std::to_string(r.size),
+               std::to_string(r.gaps.instances), std::to_string(r.augment), format_double(r.gaps.obj), opt(r.gaps.ref_obj),
+               opt(r.gaps.gap_pct), r.ref_name, fixed(r.seconds, 3), significant(rate, 4), format_double(r.gaps.obj_noaug),
+               opt(r.gaps.gap_noaug_pct), std::to_string(r.gaps.reference_missing)});
+  }
+  return t;
+}
+
+PerInstanceTable::PerInstanceTable()
+    : table_({"dataset", "index", "obj", "ref_obj", "gap_pct", "obj_noaug", "gap_noaug_pct"}) {}
+
+void PerInstanceTable::add(const std::string& dataset, const std::vector<InstanceScore>& scores) {
+  for (const auto& s : scores) {
+    table_.add_row({dataset, std::to_string(s.index), format_double(s.obj), opt(s.ref),
+                    s.ref ? format_double(gap_pct(s.obj, *s.ref)) : "", format_double(s.obj_noaug),
+                    s.ref ? format_double(gap_pct(s.obj_noaug, *s.ref)) : ""});
+  }
+}
+
+std::string format_summary(const std::vector<SummaryRow>& rows) {
+  const std::vector<std::string> header{"dataset", "instances", "aug", "obj", "ref_obj", "gap%", "no-aug gap%", "ref",
+                                        "time", "inst/s"};
+  std::vector<std::vector<std::string>> cells{header};
+  for (const auto& r : rows) {
+    const auto& g = r.gaps;
+    const double rate = r.seconds > 0 ? static_cast<double>(g.instances) / r.seconds : 0.0;
+    std::string ref = r.ref_name.empty() ? "-" : r.ref_name;
+    if (g.reference_missing > 0 && g.with_reference > 0) ref += " (" + std::to_string(g.reference_missing) + " missing)";
+    cells.push_back({r.dataset, std::to_string(g.instances), "x" + std::to_string(r.augment), fixed(g.obj, 4),
+                     g.ref_obj ? fixed(*g.ref_obj, 4) : "-", g.gap_pct ? fixed(*g.gap_pct, 3) + "%" : "-",
+                     g.gap_noaug_pct ? fixed(*g.gap_noaug_pct, 3) + "%" : "-", ref, fixed(r.seconds, 1) + "s",
+                     significant(rate, 3)});
+  }
+  std::vector<std::size_t> width(header.size(), 0);
+  for (const auto& row : cells) {
+    for (std::size_t c = 0; c < row.size(); ++c) width[c] = std::max(width[c], row[c].size());
+  }
+  std::string out;
+  for (const auto& row : cells) {
+    std::string line;
+    for (std::size_t c = 0; c < row.size(); ++c) {
+      const std::string pad(width[c] - row[c].size(), ' ');
+      line += c == 0 ? row[c] + pad : "  " + pad + row[c];  // names left, numbers right
+    }
+    out += line + "\n";
+  }
+  return out;
+}
+
+}  // namespace nco::train

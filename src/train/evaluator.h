@@ -1,0 +1,49 @@
+// Evaluation as the official testers do it (spec/mvmoe.md §6.1, spec/routefinder-cada.md §6.3):
+// x8 dihedral augmentation, greedy decoding from every POMO start, the best tour per instance
+// (over starts, then over transforms), in chunks of instances so that N=1000 x8 fits in a few
+// GB, under InferenceMode.
+#pragma once
+
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "envs/instance.h"
+#include "envs/solutions.h"
+#include "models/model.h"
+#include "train/eval_config.h"
+#include "train/gaps.h"
+#include "train/suites.h"
+
+namespace nco::train {
+
+/// A dataset ready to decode: its instances [offset, offset + num), their references and how
+/// env costs convert to the file's units.
+struct LoadedDataset {
+  DatasetSpec spec;
+  Instance instances;
+  int64_t first_index = 0;            ///< file index of instances row 0
+  std::optional<SolutionSet> references;  ///< aligned with `instances`
+  double cost_scale = 1.0;
+  double cost_rounding_scale = 0.0;
+  std::string variant;                ///< variant name ("mixed" if the rows differ)
+};
+
+/// Reads (or generates) `spec` for a model of `protocol`. Throws DataError/ConfigError naming the
+/// file: missing files, a reference file whose record count differs from the instance file's,
+/// instances no route can serve.
+LoadedDataset load_dataset(const DatasetSpec& spec, Protocol protocol, const EvalConfig& config);
+
+struct DatasetResult {
+  std::vector<InstanceScore> scores;  ///< one per instance, in file order
+  double seconds = 0.0;               ///< decoding time (loading excluded)
+};
+
+/// Called after each chunk with (instances done, instances total).
+using EvalProgress = std::function<void(int64_t, int64_t)>;
+
+DatasetResult evaluate(model::RoutingModelImpl& model, const LoadedDataset& data, const EvalConfig& config,
+                       const EvalProgress& progress = {});
+
+}  // namespace nco::train

@@ -1,0 +1,35 @@
+// Optimality gaps exactly as the official testers compute them (spec/mvmoe.md §6.1): per
+// instance gap = (cost - ref) / ref x 100, and the reported gap is the MEAN OF THE PER-INSTANCE
+// GAPS, not the gap of the mean costs. References that are missing or unusable (not a finite
+// positive cost) are counted and left out of the gap and reference means, never averaged in.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <vector>
+
+namespace nco::train {
+
+struct InstanceScore {
+  int64_t index = 0;            ///< position in the file
+  double obj = 0.0;             ///< best cost over starts and augmentations (file units)
+  double obj_noaug = 0.0;       ///< best over starts of the identity transform
+  std::optional<double> ref;    ///< usable reference cost
+};
+
+/// A reference cost if it can serve as a gap denominator.
+std::optional<double> usable_reference(double cost);
+
+double gap_pct(double obj, double ref);
+
+struct GapSummary {
+  int64_t instances = 0;
+  int64_t with_reference = 0;
+  int64_t reference_missing = 0;  ///< instances whose reference was absent or unusable
+  double obj = 0.0, obj_noaug = 0.0;  ///< means over every instance
+  std::optional<double> ref_obj, gap_pct, gap_noaug_pct;  ///< means over instances with a reference
+};
+
+GapSummary summarize(const std::vector<InstanceScore>& scores);
+
+}  // namespace nco::train

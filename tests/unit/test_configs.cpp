@@ -1,0 +1,48 @@
+// Every configuration shipped in configs/ loads and passes every section's checks, so a typo in
+// one of them fails here rather than hours into a run.
+#include <catch2/catch.hpp>
+
+#include <dirent.h>
+
+#include <functional>
+
+#include "core/config.h"
+#include "core/strings.h"
+#include "envs/env_config.h"
+#include "models/model_config.h"
+#include "train/eval_config.h"
+#include "train/run_config.h"
+#include "train/train_config.h"
+
+using namespace nco;
+
+namespace {
+
+void collect_yaml(const std::string& dir, std::vector<std::string>& out) {
+  DIR* d = opendir(dir.c_str());
+  REQUIRE(d != nullptr);
+  while (const dirent* e = readdir(d)) {
+    const std::string name = e->d_name;
+    if (name == "." || name == "..") continue;
+    const std::string path = dir + "/" + name;
+    if (ends_with(name, ".yaml")) out.push_back(path);
+    else if (e->d_type == DT_DIR) collect_yaml(path, out);
+  }
+  closedir(d);
+}
+
+}  // namespace
+
+TEST_CASE("every shipped configuration loads and passes its checks") {
+  std::vector<std::string> files;
+  collect_yaml(std::string(NCO_TEST_DATA_DIR) + "/../../configs", files);
+  CHECK(files.size() >= 40);
+  for (const auto& f : files) {
+    INFO(f);
+    const Config c = Config::load(run_config_schema(), {f});
+    const EnvConfig env = read_env_config(c);
+    CHECK_NOTHROW(model::read_model_config(c, env.protocol, env.variants));
+    CHECK_NOTHROW(train::read_train_config(c, env.protocol));
+    CHECK_NOTHROW(train::read_eval_config(c));
+  }
+}
