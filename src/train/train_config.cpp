@@ -39,6 +39,9 @@ void add_train_keys(ConfigSchema& s) {
   s.add({"train.validation_variants", ValueType::StringList, "[]",
          "variants of the generated validation sets ('all': the protocol's); empty: env.variants"});
   s.add({"train.validation_files", ValueType::StringList, "[]", "dataset files (.pkl/.npz) to validate on"});
+  s.add({"train.validation_references", ValueType::StringList, "[]",
+         "reference solutions of train.validation_files, in the same order ('none' for a file without): validation "
+         "then reports optimality gaps as nco-eval computes them; empty: mean costs only"});
   s.add({"train.validation_aug", ValueType::Bool, "false", "validate with x8 augmentation"});
 }
 
@@ -84,6 +87,12 @@ TrainConfig read_train_config(const Config& config, Protocol protocol) {
   t.validation_size = non_negative("train.validation_size");
   t.validation_variants = read_variant_list(config, "train.validation_variants", protocol);
   t.validation_files = config.get_strings("train.validation_files");
+  t.validation_references = config.get_strings("train.validation_references");
+  if (!t.validation_references.empty() && t.validation_references.size() != t.validation_files.size()) {
+    throw ConfigError(config.origin("train.validation_references") + ": key 'train.validation_references': " +
+                      std::to_string(t.validation_references.size()) + " entries for " +
+                      std::to_string(t.validation_files.size()) + " train.validation_files (one each; 'none' for a file without)");
+  }
   t.validation_aug = config.get_bool("train.validation_aug");
   return t;
 }

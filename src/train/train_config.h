@@ -32,6 +32,7 @@ struct TrainConfig {
   int64_t validation_size = 0;      ///< generated validation instances per variant (0: none)
   std::vector<Variant> validation_variants;  ///< variants of the generated validation sets
   std::vector<std::string> validation_files;
+  std::vector<std::string> validation_references;  ///< aligned with validation_files ("none": no reference)
   bool validation_aug = false;
 
   int64_t batches_per_epoch() const { return (instances_per_epoch + batch_size - 1) / batch_size; }

@@ -22,6 +22,7 @@
 #include "io/torch_archive.h"
 #include "models/checkpoint.h"
 #include "models/policy.h"
+#include "train/evaluator.h"
 #include "train/metrics.h"
 #include "train/progress.h"
 #include "train/reward_normalizer.h"
@@ -55,15 +56,10 @@ struct Interval {
 
 const std::vector<std::string> kMetricsHeader{"epoch", "step", "variant", "mean_reward", "best_reward", "loss",
                                               "aux_loss", "lr", "grad_norm", "instances_per_s", "elapsed_s"};
-const std::vector<std::string> kValidationHeader{"epoch", "step", "dataset", "variant", "instances", "augment", "mean_cost"};
+const std::vector<std::string> kValidationHeader{"epoch", "step", "dataset", "variant", "instances", "augment", "mean_cost",
+                                                 "gap_pct"};
 
 std::string num(double v) { return format_double(v); }
-
-struct ValidationSet {
-  std::string name;
-  std::string variant;
-  Instance instance;
-};
 
 class Run {
  public:
@@ -93,7 +89,8 @@ class Run {
   std::unique_ptr<torch::optim::Optimizer> optimizer_;
   at::Generator gen_;
   std::unique_ptr<RewardNormalizer> normalizer_;
-  std::vector<ValidationSet> validation_;
+  std::vector<LoadedDataset> validation_;
+  EvalConfig validation_eval_;
   std::unique_ptr<MetricsLog> metrics_, validation_log_;
   Position position_;
   Interval interval_;
@@ -107,6 +104,11 @@ void Run::setup() {
   train_ = read_train_config(config_, env_.protocol);
   for (const auto& f : train_.validation_files) {
     if (!file_exists(f)) throw ConfigError(config_.origin("train.validation_files") + ": validation file " + f + " does not exist");
+  }
+  for (const auto& f : train_.validation_references) {
+    if (f != "none" && !file_exists(f)) {
+      throw ConfigError(config_.origin("train.validation_references") + ": reference file " + f + " does not exist");
+    }
   }
   at::set_num_threads(train_.threads > 0 ? train_.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency())));
 
@@ -137,23 +139,31 @@ void Run::setup() {
 }
 
 void Run::build_validation() {
+  // Validation decodes as nco-eval does (greedy, every POMO start, optional x8), with its own
+  // generator for MVMoE-L's draws, so it never disturbs the training stream.
+  validation_eval_.aug = train_.validation_aug ? 8 : 1;
+  validation_eval_.pomo_size = env_.pomo_size;
+  validation_eval_.seed = config_.get_int("seed");
   // A fixed set per configured variant, from its own generator (seed + 1), so that it does not
   // depend on where training stands.
   if (train_.validation_size > 0) {
     auto val_gen = at::make_generator<at::CPUGeneratorImpl>(static_cast<uint64_t>(config_.get_int("seed")) + 1);
     for (const auto& v : train_.validation_variants.empty() ? env_.variants : train_.validation_variants) {
-      validation_.push_back({"generated", v.name(),
-                             generate({env_.protocol, env_.size, env_.capacity, env_.duration_limit_cap}, v,
-                                      train_.validation_size, val_gen)});
+      LoadedDataset ds;
+      ds.spec.name = "generated";
+      ds.variant = v.name();
+      ds.instances = generate({env_.protocol, env_.size, env_.capacity, env_.duration_limit_cap}, v, train_.validation_size, val_gen);
+      validation_.push_back(std::move(ds));
     }
   }
-  for (const auto& f : train_.validation_files) {
-    LoadOptions o;
-    o.protocol = env_.protocol;
-    const InstanceSet set = load_instances(f, o);
-    Instance inst = Instance::from_set(set);
-    check_servable(inst);
-    validation_.push_back({f, set.variants.front().name(), inst});
+  for (std::size_t i = 0; i < train_.validation_files.size(); ++i) {
+    DatasetSpec spec;
+    spec.name = spec.data = train_.validation_files[i];
+    spec.variant = variant_from_path(spec.data);
+    if (!train_.validation_references.empty() && train_.validation_references[i] != "none") {
+      spec.reference = train_.validation_references[i];
+    }
+    validation_.push_back(load_dataset(spec, env_.protocol, validation_eval_));
   }
 }
 
@@ -223,19 +233,13 @@ void Run::log_interval() {
 }
 
 void Run::validate(int64_t epoch) {
-  torch::InferenceMode inference;
-  model_->eval();
   for (const auto& v : validation_) {
-    model::RolloutOptions o;
-    o.env.pomo_size = env_.pomo_size;
-    const Instance inst = train_.validation_aug ? augment8(v.instance) : v.instance;
-    const auto best = std::get<0>(model::rollout(*model_, inst, o).cost.min(1));
-    const int64_t b = v.instance.batch();
-    const auto per_instance = train_.validation_aug ? std::get<0>(best.view({8, b}).min(0)) : best;
-    const double mean = per_instance.mean().item<double>();
-    validation_log_->add({std::to_string(epoch), std::to_string(position_.step), v.name, v.variant,
-                          std::to_string(b), train_.validation_aug ? "8" : "1", num(mean)});
-    spdlog::info("validation epoch {} {} {}: mean cost {:.6f} over {} instances{}", epoch, v.name, v.variant, mean, b,
+    const GapSummary g = summarize(evaluate(*model_, v, validation_eval_).scores);
+    validation_log_->add({std::to_string(epoch), std::to_string(position_.step), v.spec.name, v.variant,
+                          std::to_string(g.instances), std::to_string(validation_eval_.aug), num(g.obj),
+                          g.gap_pct ? num(*g.gap_pct) : ""});
+    spdlog::info("validation epoch {} {} {}: mean cost {:.6f}{} over {} instances{}", epoch, v.spec.name, v.variant, g.obj,
+                 g.gap_pct ? fmt::format(", gap {:.3f}%", *g.gap_pct) : std::string(), g.instances,
                  train_.validation_aug ? " (x8)" : "");
   }
   validation_log_->flush();

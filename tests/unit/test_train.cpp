@@ -9,6 +9,7 @@
 #include "core/strings.h"
 #include "support/temp_dir.h"
 #include "train/run_config.h"
+#include "train/train_config.h"
 #include "train/trainer.h"
 
 using namespace nco;
@@ -146,4 +147,30 @@ TEST_CASE("bad runs fail before training with a clear error") {
   // A checkpoint write interrupted midway leaves a temp file beside an intact last.pt.
   write_file_atomic(dir.file("done/checkpoints/last.pt.tmp.abc123"), "half a checkpoint");
   CHECK_NOTHROW(train::RunDirectory::existing(dir.file("done")));
+}
+
+TEST_CASE("validation on published files with references reports gaps as nco-eval computes them") {
+  TempDir dir;
+  const auto run = train::RunDirectory::create(dir.file("run"));
+  const std::string data = std::string(NCO_TEST_DATA_DIR) + "/mvmoe/CVRP/";
+  const Config config = tiny("mtpomo", "pre", run.path(),
+                             {"train.validation_files=[" + data + "cvrp50_uniform.pkl, " + data + "cvrp50_uniform.pkl]",
+                              "train.validation_references=[" + data + "hgs_cvrp50_uniform.pkl, none]"});
+  REQUIRE(train::train(config, run, false).finished);
+  const auto lines = split(read_file(run.file("validation.csv")), '\n');
+  REQUIRE(lines.size() >= 3);
+  CHECK(lines[0] == "epoch,step,dataset,variant,instances,augment,mean_cost,gap_pct");
+  const auto with_ref = split(lines[1], ','), without = split(lines[2], ',');
+  CHECK(with_ref[4] == "20");
+  const auto gap = parse_double(with_ref[7]);
+  REQUIRE(gap);
+  CHECK(*gap > 0.0);  // an untrained model against HGS
+  CHECK(without[7].empty());
+  CHECK(with_ref[6] == without[6]);  // the same instances, the same decoding
+
+  CHECK_THROWS_WITH(train::read_train_config(tiny("mtpomo", "pre", dir.file("bad"),
+                                                 {"train.validation_files=[" + data + "cvrp50_uniform.pkl]",
+                                                  "train.validation_references=[a, b]"}),
+                                            Protocol::Mvmoe),
+                    Catch::Contains("2 entries for 1 train.validation_files"));
 }
