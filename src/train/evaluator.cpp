@@ -42,10 +42,11 @@ RawDataset read_files(const DatasetSpec& spec, Protocol protocol) {
   if (ends_with(spec.data, ".vrp")) {
     bench = read_cvrplib(spec.data, reference, protocol);
   } else if (ends_with(spec.data, ".txt")) {
-    bench = is_lkh_text(spec.data) ? read_lkh_text(spec.data, protocol) : read_solomon(spec.data, reference, protocol);
-    if (is_lkh_text(spec.data) && !reference.empty()) {
+    const bool lkh = is_lkh_text(spec.data);
+    if (lkh && !reference.empty()) {
       throw ConfigError(spec.reference + ": " + spec.data + " carries its own LKH tours; give no --reference for it");
     }
+    bench = lkh ? read_lkh_text(spec.data, protocol) : read_solomon(spec.data, reference, protocol);
   } else {
     throw DataError(spec.data + ": unknown dataset format (expected .pkl, .npz, .vrp, or .txt: Solomon or ReLD's LKH sets)");
   }
