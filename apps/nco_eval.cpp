@@ -85,7 +85,7 @@ std::vector<nco::train::DatasetSpec> explicit_datasets(const std::vector<std::st
 int main(int argc, char** argv) {
   CLI::App cli{"nco-eval: optimality gaps of a model on test sets, computed as the official testers do (x8 augmentation, "
                "greedy from every POMO start, best per instance, gap = mean of the per-instance gaps).\n"
-               "  nco-eval --checkpoint runs/x/model.pt --suite mvmoe50 data.root=../shared/data --out gaps.csv\n"
+               "  nco-eval --checkpoint runs/x/model.pt --suite mvmoe50 data.root=data --out gaps.csv\n"
                "  nco-eval --from official --backbone mvmoe --checkpoint epoch-5000.pt --data cvrp100_uniform.pkl "
                "--reference hgs_cvrp100_uniform.pkl\n"
                "Suites (eval.suite, over data.root):\n" + nco::train::suite_help()};

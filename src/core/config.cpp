@@ -358,6 +358,12 @@ NCO_CONFIG_SCALAR_GETTER(get_string, std::string, ValueType::String)
   }
 NCO_CONFIG_LIST_GETTER(get_strings, std::string, ValueType::StringList)
 NCO_CONFIG_LIST_GETTER(get_ints, int64_t, ValueType::IntList)
+
+int64_t Config::get_int_at_least(const std::string& path, int64_t min) const {
+  const int64_t v = get_int(path);
+  if (v < min) throw ConfigError(origin(path) + ": key '" + path + "': must be at least " + std::to_string(min));
+  return v;
+}
 NCO_CONFIG_LIST_GETTER(get_floats, double, ValueType::FloatList)
 #undef NCO_CONFIG_LIST_GETTER
 

@@ -67,6 +67,8 @@ class Config {
   std::vector<std::string> get_strings(const std::string& path) const;
   std::vector<int64_t> get_ints(const std::string& path) const;
   std::vector<double> get_floats(const std::string& path) const;
+  /// get_int, and a ConfigError naming the key and its origin if the value is below `min`.
+  int64_t get_int_at_least(const std::string& path, int64_t min) const;
   bool is_null(const std::string& path) const;
 
   /// Where the current value of `path` came from: "file.yaml:12", "command line" or "default".

@@ -42,10 +42,8 @@ std::vector<Variant> read_variant_list(const Config& config, const std::string& 
 EnvConfig read_env_config(const Config& config) {
   EnvConfig env;
   env.protocol = parse_protocol(config.get_string("env.protocol"));
-  env.size = config.get_int("env.size");
-  if (env.size < 1) throw ConfigError(config.origin("env.size") + ": key 'env.size': must be at least 1");
-  env.capacity = config.get_int("env.capacity");
-  if (env.capacity < 0) throw ConfigError(config.origin("env.capacity") + ": key 'env.capacity': must be >= 0");
+  env.size = config.get_int_at_least("env.size", 1);
+  env.capacity = config.get_int_at_least("env.capacity", 0);
   if (env.capacity == 0 && env.protocol == Protocol::Mvmoe) {
     try {
       (void)mvmoe::capacity_for(env.size);

@@ -103,26 +103,17 @@ ModelConfig read_model_config(const Config& config, Protocol protocol, const std
   c.strategy = QueryStrategy::preset(config.get_string("model.strategy"));
   if (!config.is_null("model.attention_mask")) c.strategy.mask = parse_attention_mask(config.get_string("model.attention_mask"));
   if (!config.is_null("model.context")) c.strategy.context = config.get_string("model.context");
-  c.embedding = config.get_int("model.embedding_dim");
-  c.heads = config.get_int("model.heads");
-  c.encoder_layers = config.get_int("model.encoder_layers");
-  c.ff_hidden = config.get_int("model.ff_hidden");
+  c.embedding = config.get_int_at_least("model.embedding_dim", 1);
+  c.heads = config.get_int_at_least("model.heads", 1);
+  c.encoder_layers = config.get_int_at_least("model.encoder_layers", 1);
+  c.ff_hidden = config.get_int_at_least("model.ff_hidden", 1);
   c.logit_clipping = config.get_float("model.logit_clipping");
-  c.experts = config.get_int("model.experts");
-  c.topk = config.get_int("model.topk");
+  c.experts = config.get_int_at_least("model.experts", 1);
+  c.topk = config.get_int_at_least("model.topk", 1);
   if (!config.is_null("model.norm")) c.norm = config.get_string("model.norm");
   c.idt = config.get_bool("model.idt");
   c.residual_before_projection = config.get_string("model.carm_residual") == "before_projection";
   c.carm_zero_init = config.get_string("model.carm_init") == "zero";
-  auto positive = [&](const char* key, int64_t v) {
-    if (v < 1) throw ConfigError(config.origin(key) + ": key '" + key + "': must be at least 1");
-  };
-  positive("model.embedding_dim", c.embedding);
-  positive("model.heads", c.heads);
-  positive("model.encoder_layers", c.encoder_layers);
-  positive("model.ff_hidden", c.ff_hidden);
-  positive("model.experts", c.experts);
-  positive("model.topk", c.topk);
   if (c.embedding % c.heads != 0) {
     throw ConfigError(config.origin("model.heads") + ": model.embedding_dim " + std::to_string(c.embedding) +
                       " is not divisible by model.heads " + std::to_string(c.heads));

@@ -28,26 +28,22 @@ void add_eval_keys(ConfigSchema& s) {
 
 EvalConfig read_eval_config(const Config& config) {
   EvalConfig e;
-  auto positive = [&](const std::string& key, int64_t min) {
-    const int64_t v = config.get_int(key);
-    if (v < min) throw ConfigError(config.origin(key) + ": key '" + key + "': must be >= " + std::to_string(min));
-    return v;
-  };
+  auto at_least = [&](const char* key, int64_t min) { return config.get_int_at_least(key, min); };
   e.data_root = config.get_string("data.root");
   if (!config.is_null("eval.suite")) e.suite = config.get_string("eval.suite");
   e.aug = config.get_int("eval.aug");
   if (e.aug != 1 && e.aug != 8) {
     throw ConfigError(config.origin("eval.aug") + ": key 'eval.aug': must be 1 or 8, got " + std::to_string(e.aug));
   }
-  e.offset = positive("eval.offset", 0);
-  e.num = positive("eval.num", -1);
+  e.offset = at_least("eval.offset", 0);
+  e.num = at_least("eval.num", -1);
   if (e.num == 0) throw ConfigError(config.origin("eval.num") + ": key 'eval.num': must be -1 (all) or positive");
-  e.batch_size = positive("eval.batch_size", 0);
-  e.max_batch_elements = positive("eval.max_batch_elements", 1);
-  e.pomo_size = positive("eval.pomo_size", 0);
+  e.batch_size = at_least("eval.batch_size", 0);
+  e.max_batch_elements = at_least("eval.max_batch_elements", 1);
+  e.pomo_size = at_least("eval.pomo_size", 0);
   e.seed = config.get_int("eval.seed");
-  e.generated_num = positive("eval.generated_num", 1);
-  e.threads = static_cast<int>(positive("eval.threads", 0));
+  e.generated_num = at_least("eval.generated_num", 1);
+  e.threads = static_cast<int>(at_least("eval.threads", 0));
   return e;
 }
 

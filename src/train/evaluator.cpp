@@ -24,11 +24,11 @@ struct RawDataset {
 
 RawDataset read_files(const DatasetSpec& spec, Protocol protocol) {
   if (!file_exists(spec.data)) throw DataError(spec.data + ": no such file (dataset " + spec.name + ")");
-  const bool has_reference = !spec.reference.empty() && (file_exists(spec.reference) || !spec.reference_optional);
-  if (has_reference && !file_exists(spec.reference)) {
-    throw DataError(spec.reference + ": no such file (reference of dataset " + spec.name + ")");
+  std::string reference = spec.reference;
+  if (!reference.empty() && !file_exists(reference)) {
+    if (!spec.reference_optional) throw DataError(reference + ": no such file (reference of dataset " + spec.name + ")");
+    reference.clear();
   }
-  const std::string reference = has_reference ? spec.reference : "";
   RawDataset raw;
   BenchmarkSet bench;
   if (ends_with(spec.data, ".pkl") || ends_with(spec.data, ".npz")) {

@@ -47,16 +47,8 @@ void add_train_keys(ConfigSchema& s) {
 
 TrainConfig read_train_config(const Config& config, Protocol protocol) {
   TrainConfig t;
-  auto positive = [&](const char* key) {
-    const int64_t v = config.get_int(key);
-    if (v < 1) throw ConfigError(config.origin(key) + ": key '" + key + "': must be at least 1");
-    return v;
-  };
-  auto non_negative = [&](const char* key) {
-    const int64_t v = config.get_int(key);
-    if (v < 0) throw ConfigError(config.origin(key) + ": key '" + key + "': must be >= 0");
-    return v;
-  };
+  auto positive = [&](const char* key) { return config.get_int_at_least(key, 1); };
+  auto non_negative = [&](const char* key) { return config.get_int_at_least(key, 0); };
   t.epochs = positive("train.epochs");
   t.instances_per_epoch = positive("train.instances_per_epoch");
   t.batch_size = positive("train.batch_size");
