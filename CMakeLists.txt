@@ -9,6 +9,7 @@ project(nco VERSION 0.1.0 LANGUAGES CXX)
 #   nco_io        torch-free: pickle, zip, npy/npz, VRPLIB, Solomon readers and writers
 #   nco_problem   torch-free: variants/protocols, host-side instance sets, dataset formats
 #   nco_run_config torch-free: the schema of run configurations, evaluation suites, gap arithmetic
+#   nco_sweep_plan torch-free: sweep files, point states, sweep reports and statistics, process pool
 #   nco_envs      torch: batched instances, generators, the environment, augmentation, checker
 #   nco_models    torch: blocks, encoders, query strategies, decoders, backbones, policy, checkpoints
 #   nco_train     torch: the trainer and the evaluator
@@ -93,6 +94,17 @@ add_library(nco_run_config STATIC
 target_link_libraries(nco_run_config PUBLIC nco_problem)
 target_compile_options(nco_run_config PRIVATE ${NCO_WARNINGS})
 
+# The torch-free half of nco-sweep: sweep files and their points, point states, the report and
+# its statistics, the local process pool and the Slurm script writer.
+add_library(nco_sweep_plan STATIC
+  src/train/sweep/point_state.cpp
+  src/train/sweep/report.cpp
+  src/train/sweep/slurm.cpp
+  src/train/sweep/stats.cpp
+  src/train/sweep/sweep_file.cpp)
+target_link_libraries(nco_sweep_plan PUBLIC nco_run_config)
+target_compile_options(nco_sweep_plan PRIVATE ${NCO_WARNINGS})
+
 if(NCO_FUZZ)
   add_subdirectory(tests/fuzz)
   return()
@@ -145,15 +157,18 @@ add_library(nco_models STATIC
 target_link_libraries(nco_models PUBLIC nco_envs nco_run_config)
 
 add_library(nco_train STATIC
+  src/train/eval_run.cpp
   src/train/evaluator.cpp
   src/train/metrics.cpp
   src/train/progress.cpp
   src/train/reward_normalizer.cpp
   src/train/run_dir.cpp
   src/train/signals.cpp
+  src/train/sweep/local_runner.cpp
+  src/train/sweep/point_runner.cpp
   src/train/trainer.cpp)
 target_link_libraries(nco_train PUBLIC spdlog::spdlog)
-target_link_libraries(nco_train PUBLIC nco_models)
+target_link_libraries(nco_train PUBLIC nco_models nco_sweep_plan)
 
 # Every other torch target reuses the one precompiled header of nco_envs (one .gch, not one per target).
 function(nco_torch_target target)
@@ -193,6 +208,7 @@ nco_app(nco-bench apps/nco_bench.cpp)
 nco_app(nco-import apps/nco_import.cpp)
 nco_app(nco-train apps/nco_train.cpp)
 nco_app(nco-eval apps/nco_eval.cpp)
+nco_app(nco-sweep apps/nco_sweep.cpp)
 
 if(NCO_BUILD_TESTS)
   enable_testing()

@@ -17,8 +17,7 @@
 #include "envs/dataset.h"
 #include "models/checkpoint.h"
 #include "train/eval_report.h"
-#include "train/evaluator.h"
-#include "train/progress.h"
+#include "train/eval_run.h"
 #include "train/run_config.h"
 
 namespace {
@@ -42,42 +41,6 @@ void check_model_agrees(const nco::Config& config, const nco::model::ModelConfig
   if (!clashes.empty()) {
     throw ConfigError(checkpoint + ": the checkpoint does not match the configuration: " + nco::join(clashes, "; "));
   }
-}
-
-// "hgs" for hgs_cvrp50_uniform.pkl next to cvrp50_uniform.pkl, "pyvrp" for 100_sol_pyvrp.npz;
-// otherwise the file's stem.
-std::string solver_name(const std::string& reference, const std::string& data_stem) {
-  const std::string file = reference.substr(reference.rfind('/') + 1);
-  const std::string stem = file.substr(0, file.rfind('.'));
-  if (nco::ends_with(stem, "_" + data_stem) && stem.size() > data_stem.size() + 1) {
-    return stem.substr(0, stem.size() - data_stem.size() - 1);
-  }
-  if (const auto sol = stem.find("_sol_"); sol != std::string::npos) return stem.substr(sol + 5);
-  return stem;
-}
-
-std::vector<nco::train::DatasetSpec> explicit_datasets(const std::vector<std::string>& data,
-                                                        const std::vector<std::string>& references,
-                                                        const std::string& variant) {
-  if (!references.empty() && references.size() != data.size()) {
-    throw ConfigError("give one --reference per --data (" + std::to_string(data.size()) + " --data, " +
-                      std::to_string(references.size()) + " --reference; use '--reference none' for a set without one)");
-  }
-  std::vector<nco::train::DatasetSpec> out;
-  for (std::size_t i = 0; i < data.size(); ++i) {
-    nco::train::DatasetSpec d;
-    d.data = data[i];
-    const std::string file = data[i].substr(data[i].rfind('/') + 1);
-    d.name = file.substr(0, file.rfind('.'));
-    if (!variant.empty()) d.variant = nco::Variant::parse(variant);
-    else d.variant = nco::variant_from_path(data[i]);
-    if (!references.empty() && references[i] != "none") {
-      d.reference = references[i];
-      d.ref_name = solver_name(references[i], d.name);
-    }
-    out.push_back(d);
-  }
-  return out;
 }
 
 }  // namespace
@@ -140,52 +103,12 @@ int main(int argc, char** argv) {
       return 0;
     }
 
-    std::vector<nco::train::DatasetSpec> datasets = explicit_datasets(data, references, variant);
-    if (eval.suite) {
-      for (auto& d : nco::train::suite_datasets(*eval.suite, eval.data_root)) datasets.push_back(d);
-    }
-    if (datasets.empty()) throw ConfigError("nothing to evaluate: give --data FILE or --suite NAME");
-
+    const auto datasets = nco::train::evaluation_datasets(eval, data, references, variant);
     nco::app::configure_threads(eval.threads);
     spdlog::set_default_logger(spdlog::stderr_color_mt("nco-eval"));
     spdlog::set_pattern("[%H:%M:%S] %v");
+    const auto rows = nco::train::evaluate_datasets(m, checkpoint, datasets, eval, {out, per_instance});
     const std::string strategy = m.config.strategy.name();
-    std::vector<nco::train::SummaryRow> rows;
-    nco::train::PerInstanceTable instances_table;
-    for (const auto& spec : datasets) {
-      if (spec.skip_if_missing && !spec.data.empty() && !nco::file_exists(spec.data)) {
-        spdlog::warn("skipped {}: {} does not exist (absent from the published copies)", spec.name, spec.data);
-        continue;
-      }
-      const nco::train::LoadedDataset ds = nco::train::load_dataset(spec, m.config.protocol, eval);
-      nco::train::Progress progress(ds.instances.batch(), 0);
-      const auto result = nco::train::evaluate(*m.model, ds, eval, [&](int64_t done, int64_t total) {
-        progress.update(done, spec.name + " " + std::to_string(done) + "/" + std::to_string(total));
-      });
-      progress.finish();
-      nco::train::SummaryRow row;
-      row.backbone = m.config.backbone;
-      row.strategy = strategy;
-      row.checkpoint = checkpoint;
-      row.dataset = spec.name;
-      row.variant = ds.variant;
-      row.size = ds.instances.size();
-      row.augment = eval.aug;
-      row.ref_name = ds.references ? spec.ref_name : "";
-      row.gaps = nco::train::summarize(result.scores);
-      row.seconds = result.seconds;
-      rows.push_back(row);
-      instances_table.add(spec.name, result.scores);
-      if (row.gaps.gap_pct) {
-        spdlog::info("{}: obj {:.4f}, gap {:.3f}% in {:.1f}s", spec.name, row.gaps.obj, *row.gaps.gap_pct, result.seconds);
-      } else {
-        spdlog::info("{}: obj {:.4f} (no reference) in {:.1f}s", spec.name, row.gaps.obj, result.seconds);
-      }
-      // Write as we go, so a long suite interrupted half-way keeps what it finished.
-      if (!out.empty()) nco::train::summary_table(rows).write(out);
-      if (!per_instance.empty()) instances_table.write(per_instance);
-    }
-    if (rows.empty()) throw nco::DataError("none of the datasets exists under " + eval.data_root);
     std::cout << nco::train::format_summary(rows);
     std::printf("%s %s (%s), %s, peak memory %.0f MiB\n", m.config.backbone.c_str(), strategy.c_str(), checkpoint.c_str(),
                 eval.aug == 8 ? "x8 augmentation" : "no augmentation", nco::peak_rss_bytes() / (1024.0 * 1024.0));

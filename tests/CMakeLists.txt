@@ -19,6 +19,7 @@ function(nco_test name)
   target_compile_definitions(${name} PRIVATE
     NCO_TEST_DATA_DIR="${NCO_TEST_DATA_DIR}"
     NCO_SHARED_DIR="${NCO_SHARED_DIR}"
+    NCO_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
     NCO_BIN_DIR="$<TARGET_FILE_DIR:nco-gen>")
   if(T_TORCH)
     nco_torch_target(${name})
@@ -32,6 +33,7 @@ endfunction()
 # Torch-free: fast to build, no libtorch start-up per test.
 nco_test(test_core SOURCES unit/test_strings.cpp unit/test_config.cpp unit/test_configs.cpp unit/test_files.cpp LIBS nco_run_config)
 nco_test(test_io SOURCES unit/test_pickle.cpp unit/test_npz.cpp unit/test_text_formats.cpp unit/test_torch_archive.cpp LIBS nco_io)
+nco_test(test_sweep SOURCES unit/test_sweep.cpp LIBS nco_sweep_plan)
 nco_test(test_problem SOURCES unit/test_variant.cpp unit/test_datasets.cpp unit/test_eval_core.cpp LIBS nco_run_config)
 
 # Torch.
@@ -47,4 +49,6 @@ nco_test(test_golden_models TORCH SOURCES unit/test_golden_models.cpp LIBS nco_m
 nco_test(test_reference TORCH SOURCES unit/test_reference_solutions.cpp LIBS nco_envs nlohmann_json::nlohmann_json)
 nco_test(test_cli SOURCES unit/test_cli.cpp LIBS nco_problem)
 add_dependencies(test_cli nco-gen nco-check nco-import nco-train nco-eval)
+nco_test(test_sweep_cli SOURCES unit/test_sweep_cli.cpp LIBS nco_sweep_plan)
+add_dependencies(test_sweep_cli nco-sweep)
 nco_test(test_eval TORCH SOURCES unit/test_eval.cpp LIBS nco_train nlohmann_json::nlohmann_json)

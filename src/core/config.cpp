@@ -372,15 +372,23 @@ std::string Config::origin(const std::string& path) const {
   return origins_.at(path);
 }
 
+namespace {
+std::string flow_text(const YAML::Node& n) {
+  YAML::Emitter e;
+  e << YAML::Flow << n;
+  return std::string(e.c_str());
+}
+}  // namespace
+
+std::string Config::text(const std::string& path) const {
+  spec(path);
+  return flow_text(values_.at(path));
+}
+
 std::vector<std::string> Config::differences(const Config& other) const {
   std::vector<std::string> out;
-  auto text = [](const YAML::Node& n) {
-    YAML::Emitter e;
-    e << YAML::Flow << n;
-    return std::string(e.c_str());
-  };
   for (const auto& k : schema_->keys()) {
-    const std::string a = text(values_.at(k.path)), b = text(other.values_.at(k.path));
+    const std::string a = flow_text(values_.at(k.path)), b = flow_text(other.values_.at(k.path));
     if (a != b) out.push_back(k.path + ": " + a + " -> " + b);
   }
   return out;

@@ -71,6 +71,9 @@ class Config {
   int64_t get_int_at_least(const std::string& path, int64_t min) const;
   bool is_null(const std::string& path) const;
 
+  /// The current value of `path` as flow-style YAML text ("pre", "[CVRP, VRPTW]", "~").
+  std::string text(const std::string& path) const;
+
   /// Where the current value of `path` came from: "file.yaml:12", "command line" or "default".
   std::string origin(const std::string& path) const;
 

@@ -1,5 +1,6 @@
-// Every configuration shipped in configs/ loads and passes every section's checks, so a typo in
-// one of them fails here rather than hours into a run.
+// Every run configuration shipped in configs/ loads and passes every section's checks, so a typo
+// in one of them fails here rather than hours into a run (the sweep files of configs/sweeps/ are
+// checked by test_sweep).
 #include <catch2/catch.hpp>
 
 #include <dirent.h>
@@ -26,7 +27,7 @@ void collect_yaml(const std::string& dir, std::vector<std::string>& out) {
     if (name == "." || name == "..") continue;
     const std::string path = dir + "/" + name;
     if (ends_with(name, ".yaml")) out.push_back(path);
-    else if (e->d_type == DT_DIR) collect_yaml(path, out);
+    else if (e->d_type == DT_DIR && name != "sweeps") collect_yaml(path, out);  // sweep files: test_sweep
   }
   closedir(d);
 }

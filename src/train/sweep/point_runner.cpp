@@ -1,0 +1,185 @@
+#include "train/sweep/point_runner.h"
+
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+
+#include <ATen/Parallel.h>
+
+#include <algorithm>
+#include <chrono>
+#include <filesystem>
+#include <thread>
+
+#include <fcntl.h>
+#include <sys/file.h>
+#include <unistd.h>
+
+#include "core/atomic_file.h"
+#include "core/error.h"
+#include "core/strings.h"
+#include "envs/env_config.h"
+#include "models/checkpoint.h"
+#include "models/model.h"
+#include "train/eval_run.h"
+#include "train/run_dir.h"
+#include "train/signals.h"
+#include "train/sweep/point_state.h"
+#include "train/trainer.h"
+
+namespace nco::sweep {
+
+namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point start) { return std::chrono::duration<double>(Clock::now() - start).count(); }
+
+// One process at a time works on a point: a sweep re-run while an orphaned point process is
+// still saving its checkpoint waits for it instead of writing the same files.
+class PointLock {
+ public:
+  explicit PointLock(const std::string& dir) {
+    const std::string path = dir + "/.lock";
+    fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+    if (fd_ < 0) throw Error(path + ": cannot open the point's lock file");
+    if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+      spdlog::info("{}: another process is running this point; waiting for it", dir);
+      if (::flock(fd_, LOCK_EX) != 0) throw Error(path + ": cannot lock the point");
+    }
+  }
+  ~PointLock() { ::close(fd_); }
+  PointLock(const PointLock&) = delete;
+  PointLock& operator=(const PointLock&) = delete;
+
+ private:
+  int fd_ = -1;
+};
+
+// --force on a changed point: its old results go, its log and lock stay.
+void discard_results(const std::string& dir) {
+  for (const auto& entry : fs::directory_iterator(dir)) {
+    const std::string name = entry.path().filename().string();
+    if (name == ".lock" || name == "point.log") continue;
+    fs::remove_all(entry.path());
+  }
+}
+
+Config with_threads(Config config, int threads) {
+  if (threads > 0) {
+    config.set("train.threads", std::to_string(threads), "nco-sweep --threads");
+    config.set("eval.threads", std::to_string(threads), "nco-sweep --threads");
+  }
+  return config;
+}
+
+// Trains the point, resuming from its checkpoint if it has one. Returns the weights digest, or
+// nullopt when a stop signal interrupted it (progress saved).
+std::optional<std::string> train_stage(const SweepPoint& point, int threads, int& stop_signal_out) {
+  const std::string& dir = point.dir;
+  if (file_exists(point_files::model(dir)) && file_exists(dir + "/weights.sha256")) {
+    spdlog::info("{}: trained already ({})", point.name, point_files::model(dir));
+    return std::string(trim(read_file(dir + "/weights.sha256")));
+  }
+  train::TrainResult result;
+  if (file_exists(point_files::checkpoint(dir))) {
+    // The fingerprint matched, so the stored configuration is this point's up to its thread
+    // counts; resuming with the stored one keeps the run bitwise what it would have been.
+    const auto run_dir = train::RunDirectory::existing(dir);
+    const Config stored = Config::from_yaml(point.config.schema(), read_file(run_dir.config()), run_dir.config());
+    result = train::train(stored, run_dir, true);
+  } else {
+    // A run killed before its first checkpoint left only its config: start it again.
+    for (const char* stale : {"config.resolved.yaml", "metrics.csv", "validation.csv", "log.txt"}) fs::remove(dir + "/" + stale);
+    const Config config = with_threads(point.config, threads);
+    result = train::train(config, train::RunDirectory::create(dir), false);
+  }
+  if (!result.finished) {
+    stop_signal_out = result.stop_signal;
+    return std::nullopt;
+  }
+  return result.digest;
+}
+
+// stages.eval.seen_only: the datasets of the variants the point trained on.
+std::vector<train::DatasetSpec> trained_on(const std::vector<train::DatasetSpec>& datasets, const Config& config) {
+  const EnvConfig env = read_env_config(config);
+  std::vector<train::DatasetSpec> out;
+  for (const auto& d : datasets) {
+    if (d.variant && std::find(env.variants.begin(), env.variants.end(), *d.variant) != env.variants.end()) out.push_back(d);
+  }
+  if (out.empty()) {
+    throw ConfigError("stages.eval.seen_only: none of the " + std::to_string(datasets.size()) + " datasets is of a variant the point "
+                      "trained on (env.variants " + config.text("env.variants") + ")");
+  }
+  return out;
+}
+
+model::LoadedModel point_model(const Sweep& sweep, const SweepPoint& point) {
+  if (sweep.train) return model::load_model(point_files::model(point.dir));
+  const std::string checkpoint = point.point.get_string("point.checkpoint");
+  if (point.point.get_string("point.from") == "official") {
+    return model::load_official(checkpoint, point.point.get_string("point.backbone"), point.point.get_int("point.heads"));
+  }
+  return model::load_model(checkpoint);
+}
+
+}  // namespace
+
+int run_point(const Sweep& sweep, const SweepPoint& point, const PointRunOptions& options) {
+  fs::create_directories(point.dir);
+  PointLock lock(point.dir);
+  const std::string fingerprint = point.fingerprint_text(sweep.eval, sweep.train);
+  const PointState state = inspect_point(point.dir, fingerprint, sweep.train, sweep.eval.enabled);
+  if (state.status == PointStatus::Done) {
+    spdlog::info("{}: done already", point.name);
+    return 0;
+  }
+  if (state.status == PointStatus::Changed) {
+    if (!options.force) {
+      throw ConfigError("point '" + point.name + "' (" + point.dir + ") ran with another configuration (" +
+                        join(state.changes, "; ") + "): run with --force to discard its results");
+    }
+    spdlog::warn("{}: configuration changed ({}); --force: discarding its results", point.name, join(state.changes, "; "));
+    discard_results(point.dir);
+  }
+  write_file_atomic(point_files::fingerprint(point.dir), fingerprint);
+  fs::remove(point_files::record(point.dir));  // a failed record is replaced by this run's outcome
+
+  PointRecord record;
+  record.fingerprint = sha256_hex(fingerprint);
+  try {
+    if (sweep.train) {
+      const auto start = Clock::now();
+      int stopped = 0;
+      const auto digest = train_stage(point, options.threads, stopped);
+      if (!digest) return 128 + stopped;
+      record.weights_sha256 = *digest;
+      record.train_seconds = seconds_since(start);
+    }
+    const model::LoadedModel m = point_model(sweep, point);
+    record.parameters = model::parameter_count(*m.model);
+    if (sweep.eval.enabled) {
+      if (const int sig = train::stop_signal()) return 128 + sig;
+      const auto start = Clock::now();
+      const train::EvalConfig eval = train::read_eval_config(with_threads(point.config, options.threads));
+      at::set_num_threads(eval.threads > 0 ? eval.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency())));
+      const std::string label = sweep.train ? point_files::model(point.dir) : point.point.get_string("point.checkpoint");
+      auto datasets = train::evaluation_datasets(eval, sweep.eval.data, sweep.eval.reference, sweep.eval.variant);
+      if (sweep.eval.seen_only) datasets = trained_on(datasets, point.config);
+      train::evaluate_datasets(m, label, datasets, eval, {point_files::gaps(point.dir), point_files::instances(point.dir)});
+      record.eval_seconds = seconds_since(start);
+    }
+  } catch (const std::exception& e) {
+    record.status = "failed";
+    record.error = e.what();
+    write_point_record(point.dir, record);
+    throw;
+  }
+  record.status = "done";
+  write_point_record(point.dir, record);
+  spdlog::info("{}: done", point.name);
+  return 0;
+}
+
+}  // namespace nco::sweep
