@@ -3,7 +3,8 @@
 # so running it again is cheap), then configures and builds it in build/.
 #
 #   scripts/setup.sh           the apps
-#   scripts/setup.sh --tests   the apps and the test suite (+ python3-numpy for the interop tests)
+#   scripts/setup.sh --tests   the apps and the test suite (+ python3-numpy for the interop tests,
+#                              Slurm's daemons for the job-array test)
 #   scripts/setup.sh --plots   also python3-matplotlib, for scripts/plot_gaps.py's charts
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -28,6 +29,7 @@ packages=(
 )
 if [ "$with_tests" = ON ]; then
   packages+=(catch2 nlohmann-json3-dev python3-numpy python3-torch)  # the last two: interop checks
+  packages+=(slurmctld slurmd slurm-client)  # nco-sweep's job arrays, tested on a single-node cluster
 fi
 if [ "$with_plots" = ON ]; then
   packages+=(python3-matplotlib)

@@ -52,3 +52,11 @@ add_dependencies(test_cli nco-gen nco-check nco-import nco-train nco-eval)
 nco_test(test_sweep_cli SOURCES unit/test_sweep_cli.cpp LIBS nco_sweep_plan)
 add_dependencies(test_sweep_cli nco-sweep)
 nco_test(test_eval TORCH SOURCES unit/test_eval.cpp LIBS nco_train nlohmann_json::nlohmann_json)
+
+# nco-sweep's Slurm job array on a real single-node cluster the test starts (SKIPPED, exit 77,
+# where Slurm is not installed: scripts/setup.sh --tests installs it).
+add_test(NAME sweep_slurm_single_node_cluster
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/slurm/sweep_on_slurm.sh $<TARGET_FILE_DIR:nco-sweep> ${CMAKE_SOURCE_DIR}
+                 ${NCO_TEST_DATA_DIR})
+set_tests_properties(sweep_slurm_single_node_cluster
+                     PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
