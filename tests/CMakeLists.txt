@@ -11,8 +11,11 @@ set(NCO_TEST_DATA_DIR ${CMAKE_CURRENT_SOURCE_DIR}/data)
 # them skip with a message otherwise). Override with -DNCO_SHARED_DIR=...
 set(NCO_SHARED_DIR "${CMAKE_SOURCE_DIR}/../shared" CACHE PATH "Folder with data/ and golden/ of the published datasets")
 
+# Every test is labelled (ctest -L unit: the fast loop; golden: equivalence with the official
+# code's outputs; cli: the apps as processes; slow: minutes). A test case whose data or tool is
+# missing exits with NCO_SKIP_EXIT, which ctest reports as Skipped (tests/support/skip.h).
 function(nco_test name)
-  cmake_parse_arguments(T "TORCH" "" "SOURCES;LIBS" ${ARGN})
+  cmake_parse_arguments(T "TORCH" "LABEL" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${T_SOURCES} $<TARGET_OBJECTS:nco_test_main>)
   target_link_libraries(${name} PRIVATE Catch2::Catch2 ${T_LIBS})
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
@@ -27,31 +30,31 @@ function(nco_test name)
   else()
     target_compile_options(${name} PRIVATE ${NCO_WARNINGS})
   endif()
-  catch_discover_tests(${name} PROPERTIES TIMEOUT 600)
+  catch_discover_tests(${name} PROPERTIES TIMEOUT 600 LABELS ${T_LABEL} SKIP_RETURN_CODE 77 ENVIRONMENT NCO_SKIP_EXIT=77)
 endfunction()
 
 # Torch-free: fast to build, no libtorch start-up per test.
-nco_test(test_core SOURCES unit/test_strings.cpp unit/test_config.cpp unit/test_configs.cpp unit/test_files.cpp LIBS nco_run_config)
-nco_test(test_io SOURCES unit/test_pickle.cpp unit/test_npz.cpp unit/test_text_formats.cpp unit/test_torch_archive.cpp LIBS nco_io)
-nco_test(test_sweep SOURCES unit/test_sweep.cpp LIBS nco_sweep_plan)
-nco_test(test_problem SOURCES unit/test_variant.cpp unit/test_datasets.cpp unit/test_eval_core.cpp LIBS nco_run_config)
+nco_test(test_core LABEL unit SOURCES unit/test_strings.cpp unit/test_config.cpp unit/test_configs.cpp unit/test_files.cpp LIBS nco_run_config)
+nco_test(test_io LABEL unit SOURCES unit/test_pickle.cpp unit/test_npz.cpp unit/test_text_formats.cpp unit/test_torch_archive.cpp LIBS nco_io)
+nco_test(test_sweep LABEL unit SOURCES unit/test_sweep.cpp LIBS nco_sweep_plan)
+nco_test(test_problem LABEL unit SOURCES unit/test_variant.cpp unit/test_datasets.cpp unit/test_eval_core.cpp LIBS nco_run_config)
 
 # Torch.
-nco_test(test_envs TORCH SOURCES
+nco_test(test_envs TORCH LABEL unit SOURCES
   unit/test_env_mvmoe.cpp unit/test_env_routefinder.cpp unit/test_env_golden.cpp unit/test_generator.cpp
   unit/test_rollouts.cpp
   unit/test_checker.cpp
   LIBS nco_envs nlohmann_json::nlohmann_json)
-nco_test(test_models TORCH SOURCES unit/test_blocks.cpp unit/test_models.cpp LIBS nco_models nlohmann_json::nlohmann_json)
-nco_test(test_routefinder_models TORCH SOURCES unit/test_routefinder_models.cpp LIBS nco_train)
-nco_test(test_train TORCH SOURCES unit/test_train.cpp LIBS nco_train)
-nco_test(test_golden_models TORCH SOURCES unit/test_golden_models.cpp LIBS nco_models nlohmann_json::nlohmann_json)
-nco_test(test_reference TORCH SOURCES unit/test_reference_solutions.cpp LIBS nco_envs nlohmann_json::nlohmann_json)
-nco_test(test_cli SOURCES unit/test_cli.cpp LIBS nco_problem)
+nco_test(test_models TORCH LABEL unit SOURCES unit/test_blocks.cpp unit/test_models.cpp LIBS nco_models nlohmann_json::nlohmann_json)
+nco_test(test_routefinder_models TORCH LABEL unit SOURCES unit/test_routefinder_models.cpp LIBS nco_train)
+nco_test(test_train TORCH LABEL slow SOURCES unit/test_train.cpp LIBS nco_train)
+nco_test(test_golden_models TORCH LABEL golden SOURCES unit/test_golden_models.cpp LIBS nco_models nlohmann_json::nlohmann_json)
+nco_test(test_reference TORCH LABEL golden SOURCES unit/test_reference_solutions.cpp LIBS nco_envs nlohmann_json::nlohmann_json)
+nco_test(test_cli LABEL cli SOURCES unit/test_cli.cpp LIBS nco_problem)
 add_dependencies(test_cli nco-gen nco-check nco-import nco-train nco-eval)
-nco_test(test_sweep_cli SOURCES unit/test_sweep_cli.cpp LIBS nco_sweep_plan)
+nco_test(test_sweep_cli LABEL cli SOURCES unit/test_sweep_cli.cpp LIBS nco_sweep_plan)
 add_dependencies(test_sweep_cli nco-sweep)
-nco_test(test_eval TORCH SOURCES unit/test_eval.cpp LIBS nco_train nlohmann_json::nlohmann_json)
+nco_test(test_eval TORCH LABEL slow SOURCES unit/test_eval.cpp LIBS nco_train nlohmann_json::nlohmann_json)
 
 # nco-sweep's Slurm job array on a real single-node cluster the test starts (SKIPPED, exit 77,
 # where Slurm is not installed: scripts/setup.sh --tests installs it).
@@ -59,4 +62,4 @@ add_test(NAME sweep_slurm_single_node_cluster
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/slurm/sweep_on_slurm.sh $<TARGET_FILE_DIR:nco-sweep> ${CMAKE_SOURCE_DIR}
                  ${NCO_TEST_DATA_DIR})
 set_tests_properties(sweep_slurm_single_node_cluster
-                     PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+                     PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300 LABELS cli)

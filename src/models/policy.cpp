@@ -39,6 +39,7 @@ Rollout rollout(RoutingModelImpl& model, const Instance& instance, const Rollout
   probs_of_chosen.push_back(torch::ones({b, p}));
 
   const int64_t limit = 2 * env.nodes() + 2;
+  at::Tensor min_gap;
   while (!env.done()) {
     if (env.steps() > limit) throw Error("rollout did not finish within " + std::to_string(limit) + " steps");
     const auto probs = model.next_probs(env);
@@ -49,6 +50,11 @@ Rollout rollout(RoutingModelImpl& model, const Instance& instance, const Rollout
                                                   : torch::zeros({b, p}, torch::kLong);
     } else if (options.decode == Decode::Greedy) {
       action = probs.argmax(2);
+      if (options.track_near_ties) {
+        const auto top2 = std::get<0>(probs.detach().topk(2, 2));
+        const auto gap = top2.select(2, 0) - top2.select(2, 1);
+        min_gap = min_gap.defined() ? torch::minimum(min_gap, gap) : gap;
+      }
     } else {
       action = sample(probs.detach(), options.gen);
     }
@@ -62,6 +68,9 @@ Rollout rollout(RoutingModelImpl& model, const Instance& instance, const Rollout
   r.cost = env.cost();
   r.aux_loss = model.aux_loss();
   r.steps = env.steps();
+  if (options.track_near_ties && !forcing && options.decode == Decode::Greedy) {
+    r.min_top2_gap = min_gap.defined() ? min_gap : torch::ones({b, p});
+  }
   return r;
 }
 

@@ -20,6 +20,9 @@ struct RolloutOptions {
   /// Teacher forcing: (B, P, T) action sequences starting [0, start, ...] to replay instead of
   /// choosing; the rollout reports the model's probability of each. Undefined: decode.
   at::Tensor forced_actions;
+  /// Greedy decoding: record, per trajectory, the smallest gap between the two most probable
+  /// nodes over its steps (how close the decode came to a tie that round-off could flip).
+  bool track_near_ties = false;
 };
 
 struct Rollout {
@@ -29,6 +32,7 @@ struct Rollout {
   at::Tensor cost;          ///< (B, P) tour lengths
   at::Tensor aux_loss;      ///< 0-d MoE loss of the rollout
   int64_t steps = 0;        ///< env steps (the initial depot included)
+  at::Tensor min_top2_gap;  ///< (B, P) with track_near_ties (greedy): min over steps of p(1st) - p(2nd)
 };
 
 /// Runs one rollout of `model` on `instance`. Throws Error if the episode does not end within

@@ -39,7 +39,14 @@ inline std::string slurp(const std::string& path) {
 /// Path of a bundled test data file.
 inline std::string data_file(const std::string& relative) { return std::string(NCO_TEST_DATA_DIR) + "/" + relative; }
 
-/// Path inside the shared published-data folder (may not exist on a user's machine).
-inline std::string shared_file(const std::string& relative) { return std::string(NCO_SHARED_DIR) + "/" + relative; }
+/// The shared published-data folder: $NCO_SHARED_DIR, else the build's NCO_SHARED_DIR (may not
+/// exist on a user's machine; tests that need it skip, see support/skip.h).
+inline std::string shared_dir() {
+  const char* env = std::getenv("NCO_SHARED_DIR");
+  return env && *env ? env : NCO_SHARED_DIR;
+}
+
+/// Path inside the shared published-data folder.
+inline std::string shared_file(const std::string& relative) { return shared_dir() + "/" + relative; }
 
 }  // namespace nco::test

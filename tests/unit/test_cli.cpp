@@ -10,6 +10,7 @@
 #include "envs/dataset.h"
 #include "io/pickle.h"
 #include "support/cli.h"
+#include "support/skip.h"
 #include "support/temp_dir.h"
 
 using namespace nco;
@@ -51,7 +52,8 @@ TEST_CASE("nco-gen writes the official .pkl layout, deterministically in the see
   const InstanceSet set = load_instances(dir.file("a.pkl"), o);
   CHECK(set.num == 100);
   CHECK(set.capacity[0] == 40.0f);
-  if (python_has("pickle")) {
+  if (!python_has("pickle")) NCO_SKIP(Missing::Tool, "python3 is not installed (the pickle interop check)");
+  {
     // Python reads it with the official field layout: (depot [[x, y]], nodes, demand, capacity, service, tw_start, tw_end).
     const Result py = run("/usr/bin/python3 -c \"import pickle; d = pickle.load(open('" + dir.file("a.pkl") +
                           "', 'rb')); r = d[0]; assert len(d) == 100 and len(r) == 7 and len(r[0]) == 1 and len(r[0][0]) == 2; "
@@ -69,7 +71,8 @@ TEST_CASE("nco-gen writes RouteFinder .npz that numpy reads") {
   REQUIRE(r.code == 0);
   const InstanceSet set = load_instances(out);
   CHECK(set.variants[0] == Variant::parse("OVRPMBLTW"));
-  if (python_has("numpy")) {
+  if (!python_has("numpy")) NCO_SKIP(Missing::Tool, "python3-numpy is not installed (the numpy interop check)");
+  {
     const Result py = run("/usr/bin/python3 -c \"import numpy as np; f = np.load('" + out +
                           "'); assert f['locs'].shape == (8, 21, 2) and f['time_windows'].shape == (8, 21, 2); "
                           "assert (f['backhaul_class'] == 2).all() and f['open_route'].dtype == bool and f['open_route'].all(); "
@@ -77,8 +80,6 @@ TEST_CASE("nco-gen writes RouteFinder .npz that numpy reads") {
     CHECK(py.output ==
           "['backhaul_class', 'demand_backhaul', 'demand_linehaul', 'distance_limit', 'locs', 'open_route', 'service_time', "
           "'speed', 'time_windows', 'vehicle_capacity']\n");
-  } else {
-    WARN("numpy not installed: skipping the numpy interop check");
   }
 }
 

@@ -115,17 +115,29 @@ TEST_CASE("x8-augmented rollouts reproduce the official best score of every augm
       DYNAMIC_SECTION(gm.dir << " " << variant) {
         const json& g = record["aug8"];
         follow_light_branches(*m.model, g);
-        const Rollout r = rollout(*m.model, augment8(bundled(variant, 4)));
+        RolloutOptions options;
+        options.track_near_ties = true;
+        const Rollout r = rollout(*m.model, augment8(bundled(variant, 4)), options);
         check_light_gate(*m.model, g);
         CHECK(r.steps == g["step_count"].get<int64_t>());
-        const auto per_aug = std::get<0>(r.cost.min(1)).view({8, 4});  // rows aug * 4 + instance
+        const auto [best, best_start] = r.cost.min(1);
+        const auto per_aug = best.view({8, 4});  // rows aug * 4 + instance
         for (std::size_t i = 0; i < 4; ++i) {
           const auto want = g["best_score_per_aug"][i].get<std::vector<double>>();
           for (std::size_t k = 0; k < 8; ++k) {
-            CHECK(per_aug[static_cast<int64_t>(k)][static_cast<int64_t>(i)].item<double>() == Approx(want[k]).margin(1e-4));
+            const int64_t row = static_cast<int64_t>(k * 4 + i);
+            const double ours = per_aug[static_cast<int64_t>(k)][static_cast<int64_t>(i)].item<double>();
+            if (std::abs(ours - want[k]) <= 1e-4) continue;
+            // As in the greedy test: a decode may diverge from the official one only through a
+            // near-tie that round-off flips (e.g. another BLAS kernel on another CPU). The golden
+            // records no x8 gaps, so the tie is measured on our side: if ours is better, our best
+            // trajectory diverged, so it must have had one; if worse, the official best one
+            // diverged in ours, so some trajectory of the row must have had one.
+            const double gap = ours < want[k] ? r.min_top2_gap[row][best_start[row].item<int64_t>()].item<double>()
+                                              : r.min_top2_gap[row].min().item<double>();
+            INFO("aug " << k << " instance " << i << ": ours " << ours << ", official " << want[k] << ", near-tie gap " << gap);
+            CHECK(gap < 1e-5);
           }
-          CHECK(std::get<0>(per_aug.select(1, static_cast<int64_t>(i)).min(0)).item<double>() ==
-                Approx(g["best_score_aug"][i].get<double>()).margin(1e-4));
         }
       }
     }

@@ -15,6 +15,7 @@
 #include "models/attention_model.h"
 #include "models/checkpoint.h"
 #include "models/policy.h"
+#include "support/skip.h"
 #include "support/models.h"
 #include "train/run_config.h"
 
@@ -286,8 +287,7 @@ TEST_CASE("describe lists the modules and ends with the parameter count") {
 
 TEST_CASE("Python's torch.load reads our model files and the official export") {
   if (std::system("/usr/bin/python3 -c 'import torch' > /dev/null 2>&1") != 0) {
-    WARN("python3-torch not installed: skipping the torch.load interop check");
-    return;
+    NCO_SKIP(Missing::Tool, "python3-torch is not installed (the torch.load interop check)");
   }
   TempDir dir;
   const std::string golden = std::string(NCO_TEST_DATA_DIR) + "/../golden/mtpomo/weights.pt";

@@ -12,6 +12,7 @@
 #include "core/strings.h"
 #include "envs/checker.h"
 #include "envs/dataset.h"
+#include "support/skip.h"
 #include "support/golden_policies.h"
 #include "support/temp_dir.h"
 
@@ -63,11 +64,8 @@ const ReferenceCase kCases[] = {
     {"OVRPBL", 100, "or_tools_400s", Expect::BackhaulOnly, -1, 8.3479},
 };
 
-bool have_shared_data() {
-  if (file_exists(shared_file("data/mvmoe/CVRP/cvrp50_uniform.pkl"))) return true;
-  WARN("published data not found under " << NCO_SHARED_DIR << ": skipping the full reference-solution check");
-  return false;
-}
+bool have_shared_data() { return file_exists(shared_file("data/mvmoe/CVRP/cvrp50_uniform.pkl")); }
+const std::string kNoSharedData = "the published data are not under " + shared_dir() + " (set NCO_SHARED_DIR)";
 
 std::string dataset(const std::string& variant, int size, const std::string& prefix = "") {
   return shared_file("data/mvmoe/" + variant + "/" + prefix + to_lower(variant) + std::to_string(size) + "_uniform.pkl");
@@ -76,7 +74,7 @@ std::string dataset(const std::string& variant, int size, const std::string& pre
 }  // namespace
 
 TEST_CASE("reference tours of every published file replay at their stored cost with the documented verdicts") {
-  if (!have_shared_data()) return;
+  if (!have_shared_data()) NCO_SKIP(Missing::Data, kNoSharedData);
   for (const ReferenceCase& c : kCases) {
     DYNAMIC_SECTION(c.variant << " N=" << c.size << " " << c.solver) {
       const InstanceSet set = load_instances(dataset(c.variant, c.size));
@@ -110,7 +108,7 @@ TEST_CASE("reference tours of every published file replay at their stored cost w
 }
 
 TEST_CASE("the HGS VRPTW references that break windows are the spec's four among the first 50") {
-  if (!have_shared_data()) return;
+  if (!have_shared_data()) NCO_SKIP(Missing::Data, kNoSharedData);
   LoadOptions o;
   o.num = 50;
   const auto records = check_solutions(Instance::from_set(load_instances(dataset("VRPTW", 50), o)),
@@ -126,10 +124,7 @@ TEST_CASE("the HGS VRPTW references that break windows are the spec's four among
 
 TEST_CASE("normalised demands equal the official loader's (golden/instances.json)") {
   std::ifstream in(shared_file("golden/instances.json"));
-  if (!in.good()) {
-    WARN("golden/instances.json not found: skipping");
-    return;
-  }
+  if (!in.good()) NCO_SKIP(Missing::Data, shared_file("golden/instances.json") + " not found");
   const auto golden = nlohmann::json::parse(in);
   for (const auto& v : protocol_variants(Protocol::Mvmoe)) {
     const auto& records = golden["variants"][v.name()]["instances"];
@@ -147,7 +142,7 @@ TEST_CASE("normalised demands equal the official loader's (golden/instances.json
 }
 
 TEST_CASE("nearest policy on the N=100 files matches the official envs") {
-  if (!have_shared_data()) return;
+  if (!have_shared_data()) NCO_SKIP(Missing::Data, kNoSharedData);
   struct Row {
     const char* variant;
     int64_t steps;
