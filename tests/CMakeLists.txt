@@ -30,7 +30,9 @@ function(nco_test name)
   else()
     target_compile_options(${name} PRIVATE ${NCO_WARNINGS})
   endif()
-  catch_discover_tests(${name} PROPERTIES TIMEOUT 600 LABELS ${T_LABEL} SKIP_RETURN_CODE 77 ENVIRONMENT NCO_SKIP_EXIT=77)
+  # --warn NoTests: a registered name that matches no test case fails instead of passing empty.
+  catch_discover_tests(${name} EXTRA_ARGS --warn NoTests
+                       PROPERTIES TIMEOUT 600 LABELS ${T_LABEL} SKIP_RETURN_CODE 77 ENVIRONMENT NCO_SKIP_EXIT=77)
 endfunction()
 
 # Torch-free: fast to build, no libtorch start-up per test.

@@ -206,13 +206,23 @@ struct FileStack {
   bool contains(const std::string& f) const { return std::find(files.begin(), files.end(), f) != files.end(); }
 };
 
+}  // namespace
+
 std::string resolve_relative(const std::string& base_file, const std::string& name) {
   if (!name.empty() && name.front() == '/') return name;
   const auto slash = base_file.find_last_of('/');
   return slash == std::string::npos ? name : base_file.substr(0, slash + 1) + name;
 }
 
-}  // namespace
+YAML::Node load_yaml_file(const std::string& file, const std::string& what) {
+  try {
+    return YAML::LoadFile(file);
+  } catch (const YAML::BadFile&) {
+    throw ConfigError(file + ": cannot open " + what);
+  } catch (const YAML::ParserException& e) {
+    throw ConfigError(file + ":" + std::to_string(e.mark.line + 1) + ": YAML syntax error: " + e.msg);
+  }
+}
 
 void Config::assign(const KeySpec& spec, const YAML::Node& value, const std::string& origin) {
   YAML::Node converted;
@@ -251,14 +261,7 @@ namespace {
 void load_file(Config& config, const std::string& file, FileStack& stack,
                const std::function<void(const YAML::Node&, const std::string&)>& merge) {
   if (stack.contains(file)) throw ConfigError(file + ": 'extends' cycle: " + join(stack.files, " -> ") + " -> " + file);
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(file);
-  } catch (const YAML::BadFile&) {
-    throw ConfigError(file + ": cannot open config file");
-  } catch (const YAML::ParserException& e) {
-    throw ConfigError(file + ":" + std::to_string(e.mark.line + 1) + ": YAML syntax error: " + e.msg);
-  }
+  const YAML::Node root = load_yaml_file(file, "config file");
   if (is_null_node(root)) return;  // empty file
   if (!root.IsMap()) throw ConfigError(file + ": a config file must be a mapping of keys");
   stack.files.push_back(file);

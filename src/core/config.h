@@ -44,6 +44,13 @@ class ConfigSchema {
 /// Human name of a type, for error messages ("an integer", "a list of strings", ...).
 std::string describe(ValueType type);
 
+/// Parses a YAML file; a missing file or a syntax error is a ConfigError naming the file (and
+/// line). `what` names the kind of file in the message ("config file", "sweep file").
+YAML::Node load_yaml_file(const std::string& file, const std::string& what);
+
+/// `name` as written inside `base_file`: absolute as is, otherwise relative to that file's folder.
+std::string resolve_relative(const std::string& base_file, const std::string& name);
+
 class Config {
  public:
   /// All keys at their defaults.

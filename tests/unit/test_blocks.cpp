@@ -31,7 +31,7 @@ TEST_CASE("heads own consecutive channel blocks") {
   CHECK(h[0][2][0][1].item<float>() == 5.0f);
 }
 
-TEST_CASE("instance norm normalises each channel over the nodes; RMS norm each node over its features") {
+TEST_CASE("instance norm normalises each channel over the nodes, and RMS norm each node over its features") {
   // Two nodes, one channel: values 1 and 3 -> mean 2, biased variance 1 -> -1, +1 (eps 1e-5).
   Normalization in(NormKind::Instance, 1);
   const auto y = in(torch::tensor({1.0f, 3.0f}).view({1, 2, 1}));

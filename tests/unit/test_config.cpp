@@ -139,7 +139,7 @@ TEST_CASE("the run schema has consistent defaults") {
   CHECK_THROWS_AS(Config::load(run_config_schema(), {}, {"env.protocl=mvmoe"}), ConfigError);
 }
 
-TEST_CASE("differences name the changed keys; from_yaml reads a dump back") {
+TEST_CASE("differences name the changed keys, and from_yaml reads a dump back") {
   const auto schema = demo_schema();
   const Config a = Config::load(schema, {}, {"train.lr=0.001"});
   const Config b = Config::load(schema, {}, {"train.lr=0.002", "seed=3"});

@@ -95,7 +95,7 @@ TEST_CASE("non-TW, non-L variants get neutral attribute values") {
   CHECK(s.backhaul[5] == 0.0f);
 }
 
-TEST_CASE("offset and num select records; out of range is an error") {
+TEST_CASE("offset and num select records, and out of range is an error") {
   LoadOptions o;
   o.offset = 5;
   o.num = 3;

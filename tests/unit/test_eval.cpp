@@ -196,7 +196,7 @@ TEST_CASE("gaps end to end on CVRP instances whose optimum is known by brute for
   CHECK(std::abs(*summarize(r2.scores).gap_pct) < 1e-4);
 }
 
-TEST_CASE("CVRPLib costs are integer sums of rounded edges in file units; LKH tours replay at their cost") {
+TEST_CASE("CVRPLib costs are integer sums of rounded edges in file units, and LKH tours replay at their cost") {
   EvalConfig config;
   const auto m = small_model("mtpomo");
   DatasetSpec x;

@@ -15,7 +15,7 @@ using namespace nco;
 using namespace nco::train;
 using namespace nco::test;
 
-TEST_CASE("the gap is the mean of the per-instance gaps; missing references are counted and left out") {
+TEST_CASE("the gap is the mean of the per-instance gaps, and missing references are counted and left out") {
   // Costs 11 vs 10 (10%) and 30 vs 20 (50%): the mean of the gaps is 30%, the gap of the means 36.7%.
   std::vector<InstanceScore> s{{0, 11.0, 12.0, 10.0}, {1, 30.0, 30.0, 20.0}, {2, 7.0, 8.0, std::nullopt}};
   const GapSummary g = summarize(s);

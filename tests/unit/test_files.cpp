@@ -1,6 +1,8 @@
 #include <catch2/catch.hpp>
 
 #include <dirent.h>
+
+#include <filesystem>
 #include <sys/stat.h>
 
 #include "core/atomic_file.h"
@@ -55,4 +57,23 @@ TEST_CASE("CSV fields are quoted only when needed") {
   TempDir dir;
   t.write(dir.file("t.csv"));
   CHECK(read_file(dir.file("t.csv")) == t.to_string());
+}
+
+TEST_CASE("no test case name holds a semicolon, which CMake would split into names that match no test and pass") {
+  // catch_discover_tests registers each TEST_CASE by name in a CMake list, where ';' separates
+  // items: such a case would never run under ctest, and its fragments would pass without testing.
+  const std::string dir = std::string(NCO_TEST_DATA_DIR) + "/../unit";
+  int files = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(dir)) {
+    if (entry.path().extension() != ".cpp") continue;
+    ++files;
+    const std::string text = nco::read_file(entry.path().string());
+    for (std::size_t at = text.find("TEST_CASE(\""); at != std::string::npos; at = text.find("TEST_CASE(\"", at + 1)) {
+      const std::size_t start = at + 11, end = text.find('"', start);
+      const std::string name = text.substr(start, end - start);
+      INFO(entry.path().filename().string() << ": " << name);
+      CHECK(name.find(';') == std::string::npos);
+    }
+  }
+  CHECK(files > 10);
 }

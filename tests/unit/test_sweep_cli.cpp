@@ -84,7 +84,7 @@ TEST_CASE("nco-sweep --help explains every option") {
   }
 }
 
-TEST_CASE("nco-sweep: a tiny sweep gives the right results.csv and table; a second run does no work; a changed one is refused") {
+TEST_CASE("nco-sweep: a tiny sweep gives the right results.csv and table, and a second run does no work, and a changed one is refused") {
   TempDir dir;
   dir.write("sweep.yaml", tiny_sweep());
   const Result first = sweep_in(dir, "--jobs 2");
@@ -209,7 +209,7 @@ TEST_CASE("nco-sweep: killed with SIGKILL mid-point, a re-run ends with the resu
   CHECK(slurp(killed.file("out/pre-s1/log.txt")).find("resumed") != std::string::npos);
 }
 
-TEST_CASE("nco-sweep: a failing point does not stop the others; the report marks it, the exit code is 1, a re-run retries it") {
+TEST_CASE("nco-sweep: a failing point does not stop the others, and the report marks it, the exit code is 1, a re-run retries it") {
   TempDir dir;
   // An offset past the end of the 20-instance slices fails that point's eval stage.
   dir.write("sweep.yaml", tiny_sweep("", "  - model.strategy: [pre]\n  - seed: [1]\n  - eval.offset: [0, 500]\n", "o{eval.offset}"));

@@ -74,7 +74,7 @@ TEST_CASE("every backbone trains with PRE, FGE and CARM: finite losses, a digest
   }
 }
 
-TEST_CASE("the same config and seed give the same weights; another seed does not") {
+TEST_CASE("the same config and seed give the same weights, and another seed does not") {
   TempDir dir;
   auto digest = [&](const std::string& name, const std::string& seed) {
     const auto run = train::RunDirectory::create(dir.file(name));

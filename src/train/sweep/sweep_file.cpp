@@ -134,12 +134,6 @@ int64_t integer(const YAML::Node& node, const std::string& what, const std::stri
   return *v;
 }
 
-std::string resolve_relative(const std::string& base_file, const std::string& name) {
-  if (!name.empty() && name.front() == '/') return name;
-  const auto slash = base_file.find_last_of('/');
-  return slash == std::string::npos ? name : base_file.substr(0, slash + 1) + name;
-}
-
 std::string file_stem(const std::string& path) {
   const std::string f = path.substr(path.find_last_of('/') + 1);
   return f.substr(0, f.find('.'));
@@ -277,14 +271,7 @@ const SweepPoint& Sweep::find_point(const std::string& name_or_index) const {
 }
 
 Sweep load_sweep(const std::string& file, const std::vector<std::string>& overrides) {
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(file);
-  } catch (const YAML::BadFile&) {
-    throw ConfigError(file + ": cannot open sweep file");
-  } catch (const YAML::ParserException& e) {
-    throw ConfigError(file + ":" + std::to_string(e.mark.line + 1) + ": YAML syntax error: " + e.msg);
-  }
+  const YAML::Node root = load_yaml_file(file, "sweep file");
   if (!root.IsMap()) throw ConfigError(file + ": a sweep file must be a mapping of keys (name, base, set, axes, ...)");
   check_keys(root, kTopLevel, "", file);
 
