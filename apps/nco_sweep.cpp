@@ -172,7 +172,8 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0, 1024));
   cli.add_flag("--report", report_only, "only gather the points' results into the report (e.g. after a cluster ran them)");
   cli.add_flag("--force", force, "discard the results of points whose configuration changed since they ran, and rerun them");
-  cli.add_option("--point", point, "run one point (its index or name) in this process, as a job-array task does")
+  cli.add_option("--point", point, "run one point in this process, as a job-array task does: its index (0..n-1) "
+                                   "if K is a number, else its name")
       ->type_name("K");
   cli.add_option("--emit", emit, "'--emit slurm DIR': write a Slurm job-array script (one task per point), a report job "
                                  "and DIR/submit.sh; run nothing")->expected(2)->type_name("slurm DIR");

@@ -131,6 +131,10 @@ TEST_CASE("a sweep expands to the cross product of its axes, first axis slowest,
   for (const auto& q : with.points) CHECK(q.config.get_int("env.size") == 12);
   CHECK(&sw.find_point("fge-s2") != &sw.find_point("4"));
   CHECK(sw.find_point("4").name == "carm-s1");
+  // A number is always an index, even where a point is named like one.
+  const Sweep numbered = load_sweep(sweep_file(dir, "axes:\n  - seed: [1, 0]\npoint_name: '{seed}'\nstages: {train: true}\n", "n.yaml"));
+  CHECK(numbered.find_point("1").name == "0");
+  CHECK(numbered.find_point("0").name == "1");
   CHECK_THROWS_WITH(sw.find_point("fgee-s2"), Catch::Contains("did you mean 'fge-s2'"));
 }
 

@@ -131,6 +131,7 @@ TEST_CASE("nco-sweep: a tiny sweep gives the right results.csv and table, and a 
   CHECK(md.find("## Paired comparison with `pre`") != std::string::npos);
   CHECK(fs::exists(dir.file("out/table.csv")));
   CHECK(fs::exists(dir.file("out/comparison.csv")));
+  if (python_has("matplotlib")) CHECK(fs::file_size(dir.file("out/gaps.png")) > 1000);
   // Each point is an ordinary run directory.
   CHECK(fs::exists(dir.file("out/pre-s1/config.resolved.yaml")));
   CHECK(fs::exists(dir.file("out/pre-s1/metrics.csv")));
@@ -267,4 +268,25 @@ TEST_CASE("nco-sweep: bad sweep files and arguments give one line naming the fil
   check_error(sweep_in(dir, "--only 'x*'"), 2, "--only x*: matches no point");
   check_error(sweep_in(dir, "--point 9"), 2, "no point '9' (points 0-3");
   check_error(sweep_in(dir, "--emit pbs d"), 2, "unknown scheduler 'pbs'");
+}
+
+TEST_CASE("nco-sweep: an eval-only sweep of an official checkpoint gives nco-eval's numbers") {
+  TempDir dir;
+  const std::string golden = std::string(NCO_TEST_DATA_DIR) + "/../golden/mtpomo/weights.pt";
+  const std::string cvrp = kData + "CVRP/cvrp50_uniform.pkl", ref = kData + "CVRP/hgs_cvrp50_uniform.pkl";
+  dir.write("sweep.yaml", "name: official\ndir: out\nbase: " + std::string(NCO_SOURCE_DIR) + "/configs/base/mvmoe_protocol.yaml\n"
+                          "set: {point: {checkpoint: " + golden + ", from: official, backbone: mtpomo}}\n"
+                          "axes:\n  - eval.aug: [1, 8]\n"
+                          "stages:\n  train: false\n  eval: {data: [" + cvrp + "], reference: [" + ref + "], num: 4}\n");
+  const Result r = sweep_in(dir, "");
+  INFO(r.output);
+  REQUIRE(r.code == 0);
+  CHECK_FALSE(fs::exists(dir.file("out/8/model.pt")));  // nothing trained
+  const Result direct = run(bin("nco-eval") + " --from official --backbone mtpomo --checkpoint " + golden + " --data " + cvrp +
+                            " --reference " + ref + " --num 4 --aug 8 --threads 1 --out " + dir.file("direct.csv"));
+  INFO(direct.output);
+  REQUIRE(direct.code == 0);
+  CHECK(gap_of(dir.file("out/8/gaps.csv"), "cvrp50_uniform") == gap_of(dir.file("direct.csv"), "cvrp50_uniform"));
+  CHECK(gap_of(dir.file("out/1/gaps.csv"), "cvrp50_uniform") > gap_of(dir.file("out/8/gaps.csv"), "cvrp50_uniform") - 1e-9);
+  CHECK(slurp(dir.file("out/table.md")).find("| 463.1K |") != std::string::npos);  // parameters of the golden MTPOMO
 }

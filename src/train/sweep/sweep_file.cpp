@@ -260,10 +260,14 @@ std::vector<std::string> Sweep::rows() const {
 }
 
 const SweepPoint& Sweep::find_point(const std::string& name_or_index) const {
-  for (const auto& p : points) {
-    if (p.name == name_or_index) return p;
+  // A number is an index (what a job array passes), even where a point is named like one.
+  if (const auto i = parse_int(name_or_index)) {
+    if (*i >= 0 && *i < static_cast<int64_t>(points.size())) return points[static_cast<std::size_t>(*i)];
+  } else {
+    for (const auto& p : points) {
+      if (p.name == name_or_index) return p;
+    }
   }
-  if (const auto i = parse_int(name_or_index); i && *i >= 0 && *i < static_cast<int64_t>(points.size())) return points[*i];
   std::vector<std::string> names;
   for (const auto& p : points) names.push_back(p.name);
   throw ConfigError(file + ": no point '" + name_or_index + "' (points 0-" + std::to_string(points.size() - 1) + ": " +

@@ -106,7 +106,8 @@ struct Sweep {
 
   /// The labels of the report's rows, in order of first appearance.
   std::vector<std::string> rows() const;
-  /// The point named `name` or with index `name`; throws ConfigError listing the choices.
+  /// The point with index `name_or_index` if it is a number (as a job array passes it), else the
+  /// point of that name; throws ConfigError listing the choices.
   const SweepPoint& find_point(const std::string& name_or_index) const;
 };
 
