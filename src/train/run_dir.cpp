@@ -32,7 +32,7 @@ bool is_dir(const std::string& p) {
 }  // namespace
 
 RunDirectory RunDirectory::create(const std::string& path) {
-  if (file_exists(path + "/config.resolved.yaml") || file_exists(path + "/checkpoints/last.pt")) {
+  if (file_exists(path + "/config.resolved.yaml") || at(path).has_checkpoint()) {
     throw ConfigError("run directory " + path + " already holds a run: resume it with --resume " + path +
                       ", or set another run.dir");
   }
@@ -45,11 +45,13 @@ RunDirectory RunDirectory::existing(const std::string& path) {
   if (!is_dir(path)) throw ConfigError("--resume " + path + ": no such run directory");
   RunDirectory dir(path);
   if (!file_exists(dir.config())) throw ConfigError("--resume " + path + ": not a run directory (no config.resolved.yaml)");
-  if (!file_exists(dir.last_checkpoint())) {
+  if (!dir.has_checkpoint()) {
     throw ConfigError("--resume " + path + ": the run has no checkpoint yet (checkpoints/last.pt); start it again");
   }
   return dir;
 }
+
+bool RunDirectory::has_checkpoint() const { return file_exists(last_checkpoint()) || file_exists(previous_checkpoint()); }
 
 std::string RunDirectory::epoch_checkpoint(int64_t epoch) const {
   return file("checkpoints/epoch-" + std::to_string(epoch) + ".pt");

@@ -12,11 +12,17 @@ class RunDirectory {
   /// not writable. For a resume: requires the run's files.
   static RunDirectory create(const std::string& path);
   static RunDirectory existing(const std::string& path);
+  /// The paths of a run directory at `path`, whatever it holds (no checks).
+  static RunDirectory at(const std::string& path) { return RunDirectory(path); }
 
   const std::string& path() const { return path_; }
   std::string file(const std::string& name) const { return path_ + "/" + name; }
   std::string config() const { return file("config.resolved.yaml"); }
   std::string last_checkpoint() const { return file("checkpoints/last.pt"); }
+  /// The checkpoint before the last, kept so that a damaged last.pt can fall back to it.
+  std::string previous_checkpoint() const { return file("checkpoints/last.prev.pt"); }
+  /// Whether the run saved a checkpoint it can resume from.
+  bool has_checkpoint() const;
   std::string epoch_checkpoint(int64_t epoch) const;
 
  private:

@@ -5,7 +5,10 @@
 #include <spdlog/spdlog.h>
 #include <torch/torch.h>
 
+#include <cerrno>
 #include <chrono>
+#include <cstdio>
+#include <cstring>
 #include <csignal>
 #include <cmath>
 #include <map>
@@ -117,6 +120,7 @@ void Run::setup() {
   auto console = std::make_shared<spdlog::sinks::stdout_color_sink_mt>();
   auto logger = std::make_shared<spdlog::logger>("nco", spdlog::sinks_init_list{console, file_sink});
   logger->set_pattern("[%Y-%m-%d %H:%M:%S] %v");
+  logger->flush_on(spdlog::level::info);  // a killed run keeps every line it logged
   spdlog::set_default_logger(logger);
 
   const auto seed = static_cast<uint64_t>(config_.get_int("seed"));
@@ -280,56 +284,130 @@ void Run::save_checkpoint(const std::string& path) {
   p.str("metrics_rows").integer(static_cast<int64_t>(metrics_->rows()));
   p.str("validation_rows").integer(static_cast<int64_t>(validation_log_->rows()));
   p.setitems();
-  write_file_atomic(path, w.finish("checkpoint"));
+  const std::string bytes = w.finish("checkpoint");
+  // The last checkpoint becomes the previous one (a rename, atomic), so a damaged last.pt can
+  // fall back to it.
+  if (path == dir_.last_checkpoint() && file_exists(path)) {
+    if (std::rename(path.c_str(), dir_.previous_checkpoint().c_str()) != 0) {
+      throw Error(path + ": cannot keep it as " + dir_.previous_checkpoint() + ": " + std::strerror(errno));
+    }
+  }
+  write_file_atomic(path, bytes);
 }
 
-void Run::restore() {
-  const std::string path = dir_.last_checkpoint();
+namespace {
+
+// Everything a training checkpoint holds, read and checked before any of it is applied, so a
+// damaged file is an error naming the file and field (and the previous checkpoint can be tried),
+// never a crash or a half-restored run.
+struct SavedState {
+  std::string config;
+  std::shared_ptr<model::RoutingModelImpl> model;
+  std::string optimizer;
+  at::Tensor rng;
+  Position position;
+  Interval interval;
+  std::map<int, double> reward_means;
+  std::size_t metrics_rows = 0, validation_rows = 0;
+};
+
+SavedState read_state(const std::string& path) {
   const io::TorchArchiveReader archive = io::TorchArchiveReader::open(path);
-  const auto& root = archive.root();
-  auto entry = [&](const char* key) -> const pk::Value& {
-    const pk::Value* v = root.find(key);
-    if (!v) throw DataError(path + ": not a training checkpoint (no '" + std::string(key) + "')");
+  auto field = [&](const pk::Value& dict, const std::string& section, const char* key) -> const pk::Value& {
+    const pk::Value* v = dict.find(key);
+    if (!v) {
+      throw DataError(path + ": not a complete training checkpoint (no field '" + (section.empty() ? "" : section + ".") + key + "')");
+    }
     return *v;
   };
-  if (entry("format").text != "nco-checkpoint") throw DataError(path + ": not a training checkpoint");
-  const model::LoadedModel stored = model::read_model_entries(archive, path);
-  model::load_state_dict(*model_, model::state_dict(*stored.model), path);
-  {
+  const pk::Value& root = archive.root();
+  if (field(root, "", "format").text != "nco-checkpoint") throw DataError(path + ": not a training checkpoint (field 'format')");
+  SavedState s;
+  s.config = field(root, "", "config").text;
+  s.model = model::read_model_entries(archive, path).model;
+  s.optimizer = field(root, "", "optimizer").text;
+  s.rng = model::tensor_from_record(archive.tensor(field(root, "", "rng"), path + ": field 'rng'"));
+  auto integer = [&](const pk::Value& dict, const char* section, const char* key) {
+    return pk::integer(field(dict, section, key), path + ": field '" + section + "." + key + "'");
+  };
+  auto number = [&](const pk::Value& dict, const char* section, const char* key) {
+    return pk::number(field(dict, section, key), path + ": field '" + section + "." + key + "'");
+  };
+  const pk::Value& progress = field(root, "", "progress");
+  s.position.epoch = integer(progress, "progress", "epoch");
+  s.position.batch = integer(progress, "progress", "batch");
+  s.position.step = integer(progress, "progress", "step");
+  s.position.instances = integer(progress, "progress", "instances");
+  s.position.elapsed = number(progress, "progress", "elapsed");
+  if (s.position.epoch < 1 || s.position.batch < 0 || s.position.step < 0 || s.position.instances < 0) {
+    throw DataError(path + ": field 'progress' holds an impossible position (epoch " + std::to_string(s.position.epoch) + ", batch " +
+                    std::to_string(s.position.batch) + ", step " + std::to_string(s.position.step) + ")");
+  }
+  const pk::Value& interval = field(root, "", "interval");
+  s.interval.reward = number(interval, "interval", "reward");
+  s.interval.best = number(interval, "interval", "best");
+  s.interval.loss = number(interval, "interval", "loss");
+  s.interval.aux = number(interval, "interval", "aux");
+  s.interval.grad = number(interval, "interval", "grad");
+  s.interval.count = integer(interval, "interval", "count");
+  s.interval.instances = integer(interval, "interval", "instances");
+  const std::string variants = field(interval, "interval", "variants").text;
+  if (!variants.empty()) s.interval.variants = split(variants, '|');
+  for (const auto& [key, value] : archive.items(field(root, "", "reward_means"), path + ": field 'reward_means'")) {
+    const auto k = parse_int(key);
+    if (!k) throw DataError(path + ": field 'reward_means': key '" + key + "' is not an integer");
+    s.reward_means[static_cast<int>(*k)] = pk::number(*value, path + ": field 'reward_means." + key + "'");
+  }
+  const int64_t metrics_rows = pk::integer(field(root, "", "metrics_rows"), path + ": field 'metrics_rows'");
+  const int64_t validation_rows = pk::integer(field(root, "", "validation_rows"), path + ": field 'validation_rows'");
+  if (metrics_rows < 0 || validation_rows < 0) throw DataError(path + ": negative row counts");
+  s.metrics_rows = static_cast<std::size_t>(metrics_rows);
+  s.validation_rows = static_cast<std::size_t>(validation_rows);
+  return s;
+}
+
+}  // namespace
+
+void Run::restore() {
+  // The last checkpoint, or the one before it if the last is damaged (a disk fault, a crash in
+  // the middle of a copy): the run resumes exactly from whichever it restores.
+  std::string path = dir_.last_checkpoint();
+  SavedState state;
+  try {
+    if (!file_exists(path)) throw DataError(path + ": missing");
+    state = read_state(path);
+  } catch (const DataError& e) {
+    const std::string previous = dir_.previous_checkpoint();
+    if (!file_exists(previous)) throw;
+    spdlog::warn("{}; resuming from the previous checkpoint {}", e.what(), previous);
+    try {
+      state = read_state(previous);
+    } catch (const DataError& e2) {
+      throw DataError(std::string(e.what()) + "; and the previous checkpoint: " + e2.what());
+    }
+    path = previous;
+  }
+  // The checkpoint must belong to this run: its configuration is the run's.
+  const auto changed = Config::from_yaml(config_.schema(), state.config, path + ": field 'config'").differences(config_);
+  if (!changed.empty()) {
+    throw DataError(path + ": written by a run with another configuration (checkpoint -> this run: " + join(changed, "; ") + ")");
+  }
+  model::load_state_dict(*model_, model::state_dict(*state.model), path);
+  try {
     torch::serialize::InputArchive in;
-    std::istringstream bytes(entry("optimizer").text);
+    std::istringstream bytes(state.optimizer);
     in.load_from(bytes);
     optimizer_->load(in);
+    gen_.set_state(state.rng);
+  } catch (const c10::Error& e) {
+    throw DataError(path + ": field 'optimizer' or 'rng' is corrupt: " + e.what_without_backtrace());
   }
-  gen_.set_state(model::tensor_from_record(archive.tensor(entry("rng"), "rng")));
-  const auto& progress = entry("progress");
-  auto get_int = [&](const pk::Value& dict, const char* key) { return pk::integer(*dict.find(key), path + ": " + key); };
-  auto get_num = [&](const pk::Value& dict, const char* key) { return pk::number(*dict.find(key), path + ": " + key); };
-  position_.epoch = get_int(progress, "epoch");
-  position_.batch = get_int(progress, "batch");
-  position_.step = get_int(progress, "step");
-  position_.instances = get_int(progress, "instances");
-  position_.elapsed = get_num(progress, "elapsed");
+  position_ = state.position;
   elapsed_before_ = position_.elapsed;
-  const auto& interval = entry("interval");
-  interval_.reward = get_num(interval, "reward");
-  interval_.best = get_num(interval, "best");
-  interval_.loss = get_num(interval, "loss");
-  interval_.aux = get_num(interval, "aux");
-  interval_.grad = get_num(interval, "grad");
-  interval_.count = get_int(interval, "count");
-  interval_.instances = get_int(interval, "instances");
-  const std::string variants = interval.find("variants")->text;
-  if (!variants.empty()) interval_.variants = split(variants, '|');
-  if (normalizer_) {
-    std::map<int, double> means;
-    for (const auto& [key, value] : archive.items(entry("reward_means"), "reward_means")) {
-      means[static_cast<int>(*parse_int(key))] = pk::number(*value, path + ": reward_means");
-    }
-    normalizer_->set_means(means);
-  }
-  metrics_->restore(static_cast<std::size_t>(pk::integer(entry("metrics_rows"), path)));
-  validation_log_->restore(static_cast<std::size_t>(pk::integer(entry("validation_rows"), path)));
+  interval_ = state.interval;
+  if (normalizer_) normalizer_->set_means(state.reward_means);
+  metrics_->restore(state.metrics_rows);
+  validation_log_->restore(state.validation_rows);
   spdlog::info("resumed {} at epoch {}, batch {} (step {})", path, position_.epoch, position_.batch, position_.step);
 }
 

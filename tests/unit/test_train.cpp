@@ -4,9 +4,13 @@
 
 #include <torch/torch.h>
 
+#include <cstdio>
+#include <functional>
+
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/strings.h"
+#include "io/zip.h"
 #include "support/temp_dir.h"
 #include "train/run_config.h"
 #include "train/train_config.h"
@@ -126,6 +130,90 @@ TEST_CASE("resuming a stopped run ends with the weights of an uninterrupted one"
       const auto a = column(run.file("metrics.csv"), 5), b = column(dir.file("whole/metrics.csv"), 5);
       CHECK(a == b);  // the same loss in every row
     }
+  }
+}
+
+namespace {
+
+// A copy of the zip archive `path` whose pickle (data.pkl) had `from` replaced by `to` (same
+// length), with valid CRCs: a checkpoint missing a field, not a corrupt file.
+void rename_pickle_key(const std::string& path, const std::string& from, const std::string& to) {
+  const std::string bytes = read_file(path);
+  const io::ZipReader zip(bytes, path);
+  io::ZipWriter out;
+  bool renamed = false;
+  for (const auto& e : zip.entries()) {
+    std::string data = zip.read(e);
+    if (ends_with(e.name, "/data.pkl")) {
+      const auto at = data.find(from);
+      REQUIRE(at != std::string::npos);
+      data.replace(at, from.size(), to);
+      renamed = true;
+    }
+    out.add(e.name, data);
+  }
+  REQUIRE(renamed);
+  write_file_atomic(path, out.finish());
+}
+
+}  // namespace
+
+TEST_CASE("a damaged last checkpoint falls back to the previous one, and resumes exactly") {
+  TempDir dir;
+  const std::vector<std::string> longer{"train.epochs=2", "train.instances_per_epoch=16", "train.checkpoint_every_steps=1"};
+  const auto whole_dir = train::RunDirectory::create(dir.file("whole"));
+  const auto whole = train::train(tiny("mtpomo", "carm", whole_dir.path(), longer), whole_dir, false);
+  struct Damage {
+    const char* name;
+    std::function<void(const std::string&)> apply;
+  };
+  const std::vector<Damage> damages{
+      {"truncated", [](const std::string& p) { write_file_atomic(p, read_file(p).substr(0, 1000)); }},
+      {"bit-flipped", [](const std::string& p) {
+         std::string b = read_file(p);
+         b[b.size() / 2] = static_cast<char>(b[b.size() / 2] ^ 0x10);
+         write_file_atomic(p, b);
+       }},
+      {"a field removed", [](const std::string& p) { rename_pickle_key(p, "interval", "intervaX"); }},
+      {"deleted", [](const std::string& p) { std::remove(p.c_str()); }},
+  };
+  for (const auto& damage : damages) {
+    DYNAMIC_SECTION(damage.name) {
+      const auto run = train::RunDirectory::create(dir.file(std::string("stopped-") + damage.name));
+      const Config config = tiny("mtpomo", "carm", run.path(), longer);
+      train::set_stop_after_steps_for_testing(5);
+      CHECK_FALSE(train::train(config, run, false).finished);
+      train::set_stop_after_steps_for_testing(0);
+      REQUIRE(file_exists(run.previous_checkpoint()));
+      damage.apply(run.last_checkpoint());
+      const auto resumed = train::train(config, train::RunDirectory::existing(run.path()), true);
+      CHECK(resumed.finished);
+      CHECK(resumed.digest == whole.digest);
+      const std::string log = read_file(run.file("log.txt"));
+      CHECK(log.find("resuming from the previous checkpoint") != std::string::npos);
+    }
+  }
+  SECTION("both checkpoints damaged: one error naming both files and what is wrong") {
+    const auto run = train::RunDirectory::create(dir.file("both"));
+    const Config config = tiny("mtpomo", "carm", run.path(), longer);
+    train::set_stop_after_steps_for_testing(5);
+    CHECK_FALSE(train::train(config, run, false).finished);
+    train::set_stop_after_steps_for_testing(0);
+    rename_pickle_key(run.last_checkpoint(), "progress", "progresX");
+    write_file_atomic(run.previous_checkpoint(), "not a zip");
+    CHECK_THROWS_WITH(train::train(config, train::RunDirectory::existing(run.path()), true),
+                      Catch::Contains(run.last_checkpoint() + ": not a complete training checkpoint (no field 'progress')") &&
+                          Catch::Contains(run.previous_checkpoint()));
+  }
+  SECTION("a checkpoint of another configuration is refused by key") {
+    const auto run = train::RunDirectory::create(dir.file("other"));
+    train::set_stop_after_steps_for_testing(3);
+    CHECK_FALSE(train::train(tiny("mtpomo", "carm", run.path(), longer), run, false).finished);
+    train::set_stop_after_steps_for_testing(0);
+    std::vector<std::string> other = longer;
+    other.push_back("train.lr=0.5");
+    CHECK_THROWS_WITH(train::train(tiny("mtpomo", "carm", run.path(), other), train::RunDirectory::existing(run.path()), true),
+                      Catch::Contains("written by a run with another configuration (checkpoint -> this run: train.lr: 0.001 -> 0.5)"));
   }
 }
 

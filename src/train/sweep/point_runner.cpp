@@ -82,7 +82,7 @@ std::optional<std::string> train_stage(const SweepPoint& point, int threads, int
     return std::string(trim(read_file(dir + "/weights.sha256")));
   }
   train::TrainResult result;
-  if (file_exists(point_files::checkpoint(dir))) {
+  if (train::RunDirectory::at(dir).has_checkpoint()) {
     // The fingerprint matched, so the stored configuration is this point's up to its thread
     // counts; resuming with the stored one keeps the run bitwise what it would have been.
     const auto run_dir = train::RunDirectory::existing(dir);
