@@ -9,7 +9,6 @@
 #include "core/error.h"
 #include "core/strings.h"
 #include "io/torch_archive.h"
-#include "train/run_config.h"
 
 namespace nco::model {
 
@@ -239,7 +238,7 @@ LoadedModel read_model_entries(const io::TorchArchiveReader& archive, const std:
   const auto* config_list = root.find("model_config");
   const auto* weights = root.find("model");
   if (!config_list || !weights) throw DataError(path + ": no 'model_config' or 'model' entry");
-  Config config(run_config_schema());
+  Config config(model_file_schema());
   for (const auto* item : io::pickle::sequence(*config_list, path + ": model_config")) {
     if (item->kind != io::pickle::Kind::Str) throw DataError(path + ": model_config entries must be strings");
     config.apply_override(item->text);

@@ -1,5 +1,7 @@
 #include "models/model_config.h"
 
+#include "envs/env_config.h"
+
 #include "core/error.h"
 #include "core/strings.h"
 
@@ -128,6 +130,16 @@ ModelConfig read_model_config(const Config& config, Protocol protocol, const std
     c.task = env_variants.front();
   }
   return c;
+}
+
+const ConfigSchema& model_file_schema() {
+  static const ConfigSchema schema = [] {
+    ConfigSchema s;
+    add_env_keys(s);
+    add_model_keys(s);
+    return s;
+  }();
+  return schema;
 }
 
 std::vector<std::string> model_config_assignments(const ModelConfig& c) {

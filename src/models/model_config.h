@@ -56,6 +56,10 @@ struct ModelConfig {
 /// Declares the model.* keys in `schema`.
 void add_model_keys(ConfigSchema& schema);
 
+/// The keys a model file records its architecture with (env.* and model.*): what checkpoints
+/// read back, owned here so that the models layer needs nothing of the trainer's schema.
+const ConfigSchema& model_file_schema();
+
 /// Reads and checks model.* for a run of `protocol`; a single-task backbone takes its task from
 /// model.task or, if that is null, from the single variant of `env_variants`.
 ModelConfig read_model_config(const Config& config, Protocol protocol, const std::vector<Variant>& env_variants);

@@ -3,6 +3,7 @@
 #include <dirent.h>
 
 #include <filesystem>
+#include <map>
 #include <sys/stat.h>
 
 #include "core/atomic_file.h"
@@ -76,4 +77,27 @@ TEST_CASE("no test case name holds a semicolon, which CMake would split into nam
     }
   }
   CHECK(files > 10);
+}
+
+TEST_CASE("layers include only those below them: core, io, envs, models, train") {
+  const std::map<std::string, int> rank{{"core", 0}, {"io", 1}, {"envs", 2}, {"models", 3}, {"train", 4}};
+  const std::string src = std::string(NCO_TEST_DATA_DIR) + "/../../src";
+  int files = 0;
+  for (const auto& entry : std::filesystem::recursive_directory_iterator(src)) {
+    const std::string ext = entry.path().extension().string();
+    if (ext != ".cpp" && ext != ".h") continue;
+    const std::string layer = std::filesystem::relative(entry.path(), src).begin()->string();
+    REQUIRE(rank.count(layer));
+    ++files;
+    const std::string text = nco::read_file(entry.path().string());
+    for (std::size_t at = text.find("#include \""); at != std::string::npos; at = text.find("#include \"", at + 1)) {
+      const std::size_t start = at + 10, slash = text.find('/', start), quote = text.find('"', start);
+      if (slash == std::string::npos || slash > quote) continue;
+      const std::string target = text.substr(start, slash - start);
+      if (!rank.count(target)) continue;  // not one of ours
+      INFO(entry.path().string() << " includes " << text.substr(start, quote - start));
+      CHECK(rank.at(target) <= rank.at(layer));
+    }
+  }
+  CHECK(files > 50);
 }
