@@ -224,7 +224,7 @@ TEST_CASE("nco-train: a run stopped by SIGTERM or killed resumes to the uninterr
       const std::string run_dir = dir.file(std::string("stopped_") + sig);
       // Start, wait until a few checkpointed steps exist, then signal it.
       const std::string cmd = train + " --config " + smoke_config() + options + " run.dir=" + run_dir + " > " + run_dir +
-                              ".log 2>&1 & pid=$!; while [ ! -f " + run_dir + "/checkpoints/last.pt ]; do sleep 0.05; done; "
+                              ".log 2>&1 & pid=$!; for i in $(seq 1200); do [ -f " + run_dir + "/checkpoints/last.pt ] && break; sleep 0.05; done; "
                               "sleep 0.3; kill -" + sig + " $pid; wait $pid; echo exit=$?";
       const Result stopped = run("bash -c '" + cmd + "'");
       INFO(stopped.output);
@@ -285,14 +285,23 @@ TEST_CASE("nco-eval: a freshly trained model on a suite, official checkpoints, a
   CHECK(rows[1][7] == "8");
   CHECK(rows[1][11] == "hgs");
   CHECK(rows[2][11] == "or_tools_200s");
+  const auto per = csv_rows(dir.file("rows.csv"));
+  REQUIRE(per.size() == 1 + 16 * 3);
+  // Every summary gap is the mean of its dataset's per-instance gaps (as the official testers report it).
   for (std::size_t r = 1; r < rows.size(); ++r) {
     const auto gap = parse_double(rows[r][10]);
     REQUIRE(gap);
-    CHECK(std::isfinite(*gap));
-    CHECK(*gap > -50.0);  // B-variant references are relaxed (spec), so small negatives are possible; never absurd
+    double sum = 0;
+    int n = 0;
+    for (std::size_t i = 1; i < per.size(); ++i) {
+      if (per[i][0] != rows[r][3]) continue;
+      sum += *parse_double(per[i][4]);
+      ++n;
+    }
+    INFO(rows[r][3]);
+    CHECK(n == 3);
+    CHECK(*gap == Approx(sum / n).epsilon(1e-12));
   }
-  const auto per = csv_rows(dir.file("rows.csv"));
-  REQUIRE(per.size() == 1 + 16 * 3);
   CHECK(per[1][0] == "CVRP50");
   CHECK(per[1][1] == "2");  // file indices, from --offset
   CHECK(suite.output.find("CVRP50") != std::string::npos);

@@ -92,7 +92,7 @@ TEST_CASE("reference tours of every published file replay at their stored cost w
         first50 += r.index < 50;
         max_tw_excess = std::max(max_tw_excess, r.excess);
       }
-      CHECK(max_diff <= 1e-4);
+      CHECK(max_diff <= 4e-6);  // measured: 3.7e-6 (float32 round-off of the stored costs)
       CHECK(sum_ref / 1000 == Approx(c.mean_reference).margin(1e-4));
       if (c.first50_infeasible >= 0) CHECK(first50 == c.first50_infeasible);
       switch (c.expect) {
