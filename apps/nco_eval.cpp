@@ -63,7 +63,7 @@ int main(int argc, char** argv) {
                                              "official checkpoint")->required();
   cli.add_option("--from", from, "official: --checkpoint is an official MTPOMO/MVMoE/MVMoE-L/ReLD checkpoint")
       ->check(CLI::IsMember({"official"}));
-  cli.add_option("--backbone", backbone, "with --from official: mtpomo, mvmoe, mvmoe_light, reld or pomo");
+  cli.add_option("--backbone", backbone, "with --from official: " + nco::join(nco::model::official_backbone_names(), ", "));
   cli.add_option("--heads", heads, "with --from official: attention heads (the tensors do not determine them)")->default_val(8);
   cli.add_option("--data", data, "an instance file (.pkl, .npz, CVRPLib .vrp, Solomon or ReLD LKH .txt); repeatable")
       ->allow_extra_args(false);
@@ -92,7 +92,7 @@ int main(int argc, char** argv) {
       return 0;
     }
     const nco::train::EvalConfig eval = nco::train::read_eval_config(config);
-    if (!from.empty() && backbone.empty()) throw ConfigError("--from official needs --backbone (mtpomo, mvmoe, mvmoe_light, reld, pomo)");
+    if (!from.empty() && backbone.empty()) throw ConfigError("--from official needs --backbone (" + nco::join(nco::model::official_backbone_names(), ", ") + ")");
     if (from.empty() && !backbone.empty()) throw ConfigError("--backbone applies to --from official only");
 
     const nco::model::LoadedModel m =

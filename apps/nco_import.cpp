@@ -34,7 +34,7 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"official"}));
   cli.add_option("--to", to, "write the official layout: {'epoch', 'problem', 'model_state_dict'} under the official names")
       ->check(CLI::IsMember({"official"}));
-  cli.add_option("--backbone", backbone, "with --from official: mtpomo, mvmoe, mvmoe_light, reld or pomo");
+  cli.add_option("--backbone", backbone, "with --from official: " + nco::join(nco::model::official_backbone_names(), ", "));
   cli.add_option("--heads", heads, "with --from official: attention heads (the tensors do not determine them)")->default_val(8);
   cli.add_option("--checkpoint", checkpoint, "the input file")->required();
   cli.add_option("--out", out, "the output file (written atomically)");
@@ -44,7 +44,7 @@ int main(int argc, char** argv) {
 
   return nco::app::run(cli, argc, argv, [&] {
     if (!from.empty() && !to.empty()) throw nco::ConfigError("--from and --to exclude each other");
-    if (!from.empty() && backbone.empty()) throw nco::ConfigError("--from official needs --backbone (mtpomo, mvmoe, mvmoe_light, reld, pomo)");
+    if (!from.empty() && backbone.empty()) throw nco::ConfigError("--from official needs --backbone (" + nco::join(nco::model::official_backbone_names(), ", ") + ")");
     if (from.empty() && !backbone.empty()) throw nco::ConfigError("--backbone applies to --from official only");
     const nco::model::LoadedModel m =
         from.empty() ? nco::model::load_model(checkpoint) : nco::model::load_official(checkpoint, backbone, heads);

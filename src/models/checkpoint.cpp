@@ -1,5 +1,7 @@
 #include "models/checkpoint.h"
 
+#include <algorithm>
+
 #include <torch/torch.h>
 
 #include <map>
@@ -216,6 +218,11 @@ ModelConfig infer_official_config(const NamedTensors& state, const std::string& 
 }
 
 LoadedModel load_official(const std::string& path, const std::string& backbone, int64_t heads) {
+  const auto importable = official_backbone_names();
+  if (std::find(importable.begin(), importable.end(), backbone) == importable.end()) {
+    throw ConfigError("--backbone " + backbone + ": official checkpoints are read for " + join(importable, ", ") +
+                      did_you_mean(backbone, importable));
+  }
   const NamedTensors state = read_state_dict(path);
   LoadedModel out;
   out.config = infer_official_config(state, backbone, heads, path);

@@ -24,10 +24,30 @@ const Preset kPresets[] = {
     {"fge_postlinear", AttentionMask::Unvisited, "post_linear"},
 };
 
-const std::vector<std::string> kBackbones{"cada", "mtpomo", "mvmoe", "mvmoe_light", "pomo", "reld", "routefinder"};
+std::vector<std::string> backbone_names_of_registry() {
+  std::vector<std::string> out;
+  for (const auto& b : backbone_registry()) out.push_back(b.name);
+  return out;
+}
 const std::vector<std::string> kContexts{"carm", "concat", "post_linear", "pre_linear"};
 
 }  // namespace
+
+const std::vector<BackboneInfo>& backbone_registry() {
+  static const std::vector<BackboneInfo> registry{
+      {"cada", false}, {"mtpomo", true}, {"mvmoe", true}, {"mvmoe_light", true},
+      {"pomo", true},  {"reld", true},   {"routefinder", false},
+  };
+  return registry;
+}
+
+std::vector<std::string> official_backbone_names() {
+  std::vector<std::string> out;
+  for (const auto& b : backbone_registry()) {
+    if (b.official_import) out.push_back(b.name);
+  }
+  return out;
+}
 
 std::vector<std::string> QueryStrategy::preset_names() {
   std::vector<std::string> out;
@@ -68,7 +88,7 @@ std::string attention_mask_name(AttentionMask mask) {
 }
 
 void add_model_keys(ConfigSchema& s) {
-  s.add({"model.backbone", ValueType::String, "mtpomo", "solver backbone", kBackbones});
+  s.add({"model.backbone", ValueType::String, "mtpomo", "solver backbone", backbone_names_of_registry()});
   s.add({"model.strategy", ValueType::String, "pre",
          "decoder query strategy preset: pre (original), fge, carm, or the ablations pre_carm, fge_prelinear, "
          "fge_postlinear",

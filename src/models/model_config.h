@@ -53,6 +53,15 @@ struct ModelConfig {
   std::optional<Variant> task;    ///< pomo (single task): the variant whose features and context it reads
 };
 
+/// The backbones, by name: the one list config validation, help texts and errors read (the
+/// torch factories of model.cpp are keyed by the same names; a test keeps the two equal).
+struct BackboneInfo {
+  std::string name;
+  bool official_import;  ///< nco-import / nco-eval --from official read its official checkpoints
+};
+const std::vector<BackboneInfo>& backbone_registry();
+std::vector<std::string> official_backbone_names();
+
 /// Declares the model.* keys in `schema`.
 void add_model_keys(ConfigSchema& schema);
 

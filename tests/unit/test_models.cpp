@@ -313,3 +313,8 @@ TEST_CASE("Python's torch.load reads our model files and the official export") {
   ::pclose(pipe);
   CHECK(output == "torch.load ok\n");
 }
+
+TEST_CASE("official checkpoints are read for the backbones the registry marks, and others are refused by name") {
+  CHECK(official_backbone_names() == std::vector<std::string>{"mtpomo", "mvmoe", "mvmoe_light", "pomo", "reld"});
+  CHECK_THROWS_WITH(load_official("x.pt", "routefinder"), Catch::Contains("official checkpoints are read for mtpomo, mvmoe"));
+}

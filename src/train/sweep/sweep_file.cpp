@@ -25,7 +25,8 @@ const ConfigSchema& point_schema() {
            "eval-only sweeps: the model file a point evaluates (an nco model or checkpoint; with point.from=official "
            "an official checkpoint)", {}, true});
     s.add({"point.from", ValueType::String, "nco", "format of point.checkpoint", {"nco", "official"}});
-    s.add({"point.backbone", ValueType::String, "~", "with point.from=official: the checkpoint's backbone", {}, true});
+    s.add({"point.backbone", ValueType::String, "~", "with point.from=official: the checkpoint's backbone",
+           model::official_backbone_names(), true});
     s.add({"point.heads", ValueType::Int, "8", "with point.from=official: attention heads (the tensors do not tell)"});
     return s;
   }();
