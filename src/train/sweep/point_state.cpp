@@ -116,7 +116,7 @@ PointState inspect_point(const std::string& dir, const std::string& fingerprint_
       return state;
     }
   }
-  const auto record = read_point_record(dir);
+  const auto& record = state.record = read_point_record(dir);
   if (record && record->status == "failed") {
     state.status = PointStatus::Failed;
     state.error = record->error;

@@ -42,6 +42,7 @@ struct PointState {
   PointStatus status = PointStatus::New;
   std::vector<std::string> changes;  ///< Changed: "key: old -> new"
   std::string error;                 ///< Failed: the recorded error
+  std::optional<PointRecord> record; ///< the point's point.yaml, if it has one
 };
 
 /// Inspects the point directory `dir` against the fingerprint text the point would run with now.

@@ -25,11 +25,26 @@ namespace {
 // results.csv so that the same results give the same file.
 const std::set<std::string> kTimingColumns{"time_s", "instances_per_s"};
 
+// dataset -> instance index -> per-instance gap (instances with a reference only).
+using InstanceGaps = std::map<std::string, std::map<int64_t, double>>;
+
+InstanceGaps parse_instance_gaps(const CsvTable& t) {
+  InstanceGaps out;
+  const std::size_t ds = t.column("dataset"), idx = t.column("index"), gap = t.column("gap_pct");
+  for (std::size_t r = 0; r < t.rows(); ++r) {
+    const auto& row = t.row(r);
+    const auto i = parse_int(row[idx]);
+    const auto g = parse_double(row[gap]);
+    if (i && g) out[row[ds]][*i] = *g;
+  }
+  return out;
+}
+
 struct PointData {
   const SweepPoint* point = nullptr;
   PointState state;
-  std::optional<PointRecord> record;
-  std::optional<CsvTable> gaps, instances;
+  std::optional<CsvTable> gaps;
+  InstanceGaps instance_gaps;  ///< from instances.csv, parsed once
 };
 
 struct Column {
@@ -88,10 +103,9 @@ std::vector<PointData> gather(const Sweep& sweep) {
     PointData d;
     d.point = &p;
     d.state = inspect_point(p.dir, p.fingerprint_text(sweep.eval, sweep.train), sweep.train, sweep.eval.enabled);
-    d.record = read_point_record(p.dir);
     if (d.state.status == PointStatus::Done && sweep.eval.enabled) {
       d.gaps = read_csv(point_files::gaps(p.dir));
-      if (file_exists(point_files::instances(p.dir))) d.instances = read_csv(point_files::instances(p.dir));
+      if (file_exists(point_files::instances(p.dir))) d.instance_gaps = parse_instance_gaps(read_csv(point_files::instances(p.dir)));
     }
     out.push_back(std::move(d));
   }
@@ -149,22 +163,6 @@ std::optional<double> replicate_value(const Replicate& rep, const std::string& d
     if (d->gaps->row(r)[name] == dataset) return parse_double(d->gaps->row(r)[value]);
   }
   return std::nullopt;
-}
-
-// dataset -> instance index -> per-instance gap (instances with a reference only).
-using InstanceGaps = std::map<std::string, std::map<int64_t, double>>;
-
-InstanceGaps instance_gaps(const PointData& d) {
-  InstanceGaps out;
-  if (!d.instances) return out;
-  const std::size_t ds = d.instances->column("dataset"), idx = d.instances->column("index"), gap = d.instances->column("gap_pct");
-  for (std::size_t r = 0; r < d.instances->rows(); ++r) {
-    const auto& row = d.instances->row(r);
-    const auto i = parse_int(row[idx]);
-    const auto g = parse_double(row[gap]);
-    if (i && g) out[row[ds]][*i] = *g;
-  }
-  return out;
 }
 
 struct Layout {
@@ -238,7 +236,7 @@ std::vector<Row> build_rows(const Sweep& sweep, const std::vector<PointData>& po
       if (d.state.status != PointStatus::Done) continue;
       ++row.done;
       it->done.push_back(&d);
-      if (row.parameters == 0 && d.record) row.parameters = d.record->parameters;
+      if (row.parameters == 0 && d.state.record) row.parameters = d.state.record->parameters;
     }
     for (auto& r : all) {
       if (!r.done.empty()) row.replicates.push_back(std::move(r));
@@ -316,9 +314,8 @@ std::vector<Comparison> compare(const Sweep& sweep, const std::vector<Row>& rows
     for (const auto& rep : r.replicates) {
       const PointData* d = evaluated_by(rep, dataset);
       if (!d) continue;
-      const auto gaps = instance_gaps(*d);
-      const auto it = gaps.find(dataset);
-      if (it == gaps.end()) continue;
+      const auto it = d->instance_gaps.find(dataset);
+      if (it == d->instance_gaps.end()) continue;
       for (const auto& [i, g] : it->second) out[i].push_back(g);
     }
     return out;
