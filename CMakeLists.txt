@@ -51,6 +51,7 @@ add_library(nco_core STATIC
   src/core/atomic_file.cpp
   src/core/config.cpp
   src/core/csv.cpp
+  src/core/json_line.cpp
   src/core/memory.cpp
   src/core/sha256.cpp
   src/core/strings.cpp)
@@ -138,12 +139,14 @@ add_library(nco_models STATIC
   src/models/backbones/pomo.cpp
   src/models/backbones/reld.cpp
   src/models/backbones/routefinder.cpp
+  src/models/batched_gemm.cpp
   src/models/blocks.cpp
   src/models/cada_model.cpp
   src/models/checkpoint.cpp
   src/models/decoder.cpp
   src/models/encoder.cpp
   src/models/features.cpp
+  src/models/glimpse.cpp
   src/models/model.cpp
   src/models/moe.cpp
   src/models/policy.cpp
@@ -157,6 +160,10 @@ add_library(nco_models STATIC
 target_link_libraries(nco_models PUBLIC nco_envs nco_run_config)
 
 add_library(nco_train STATIC
+  src/train/thread_layout.cpp
+  src/train/bench/flop_counter.cpp
+  src/train/bench/op_profiler.cpp
+  src/train/bench/workloads.cpp
   src/train/eval_run.cpp
   src/train/evaluator.cpp
   src/train/metrics.cpp
@@ -166,6 +173,7 @@ add_library(nco_train STATIC
   src/train/signals.cpp
   src/train/sweep/local_runner.cpp
   src/train/sweep/point_runner.cpp
+  src/train/train_step.cpp
   src/train/trainer.cpp)
 target_link_libraries(nco_train PUBLIC spdlog::spdlog)
 target_link_libraries(nco_train PUBLIC nco_models nco_sweep_plan)

@@ -1,17 +1,28 @@
-// nco-bench: throughput benchmarks (not timed tests). Modes grow with the product:
-//   mm   the machine's matrix-product rate (the ceiling every other figure is a fraction of)
-//   env  environment step throughput under a random feasible policy (POMO rollouts)
+// nco-bench: throughput benchmarks (not timed tests). Modes:
+//   mm       the machine's matrix-product rate (the ceiling every other figure is a fraction of)
+//   env      environment step throughput under a random feasible policy (POMO rollouts)
+//   train    REINFORCE steps of backbone x strategy workloads, one JSON line each
+//   eval     x8 greedy evaluation workloads, one JSON line each
+//   compare  BEFORE.jsonl AFTER.jsonl: the before/after table of two saved runs
+// train/eval with --compare BEFORE.jsonl also print the table against the fresh lines.
 #include <torch/torch.h>
 
 #include <chrono>
 #include <cstdio>
+#include <fstream>
 #include <iostream>
+#include <map>
 
 #include "apps/app_common.h"
+#include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/json_line.h"
 #include "core/memory.h"
 #include "envs/env.h"
 #include "envs/generator.h"
+#include "models/model.h"
+#include "train/bench/workloads.h"
+#include "train/thread_layout.h"
 
 namespace {
 
@@ -20,20 +31,6 @@ using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
 double peak_rss_gib() { return nco::peak_rss_bytes() / (1024.0 * 1024.0 * 1024.0); }
-
-void bench_mm(int repeats) {
-  torch::NoGradGuard no_grad;
-  const int64_t n = 2048;
-  const auto a = torch::rand({n, n}), b = torch::rand({n, n});
-  auto c = torch::mm(a, b);  // warm-up
-  double best = 1e30;
-  for (int r = 0; r < repeats; ++r) {
-    const auto t = Clock::now();
-    torch::mm_out(c, a, b);
-    best = std::min(best, seconds_since(t));
-  }
-  std::printf("mm %ldx%ldx%ld: %.1f GFLOP/s (best of %d)\n", n, n, n, 2.0 * n * n * n / best / 1e9, repeats);
-}
 
 void bench_env(nco::Protocol protocol, const nco::Variant& variant, int64_t size, int64_t batch, int repeats, uint64_t seed) {
   torch::InferenceMode inference;
@@ -63,29 +60,173 @@ void bench_env(nco::Protocol protocol, const nco::Variant& variant, int64_t size
               batch * repeats / total_seconds, trajectories / total_seconds, peak_rss_gib());
 }
 
+std::vector<nco::JsonObject> read_lines(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw nco::DataError("cannot read benchmark results " + path);
+  std::vector<nco::JsonObject> out;
+  std::string line;
+  for (int number = 1; std::getline(in, line); ++number) {
+    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+    auto object = nco::parse_json_line(line, path + ":" + std::to_string(number));
+    if (nco::json_string(object, "workload").empty()) {
+      throw nco::DataError(path + ":" + std::to_string(number) + ": no \"workload\" key (not an nco-bench train/eval line)");
+    }
+    out.push_back(std::move(object));
+  }
+  return out;
+}
+
+// The time per unit of a line: seconds per optimizer step (train) or per instance (eval).
+double unit_seconds(const nco::JsonObject& o) {
+  return nco::json_string(o, "mode") == "train" ? nco::json_number(o, "s_per_step", 0) : nco::json_number(o, "s_per_instance", 0);
+}
+
+// A markdown table of the workloads both files have: times, speed-up (before / after), memory.
+void print_comparison(const std::vector<nco::JsonObject>& before, const std::vector<nco::JsonObject>& after) {
+  std::map<std::string, const nco::JsonObject*> by_key;
+  for (const auto& o : before) by_key[nco::json_string(o, "workload")] = &o;
+  std::printf("| workload | before s | after s | speed-up | peak RSS before GiB | after GiB | fraction of mm after |\n");
+  std::printf("|---|---|---|---|---|---|---|\n");
+  int matched = 0;
+  for (const auto& a : after) {
+    const auto it = by_key.find(nco::json_string(a, "workload"));
+    if (it == by_key.end()) continue;
+    const auto& b = *it->second;
+    const double tb = unit_seconds(b), ta = unit_seconds(a);
+    std::printf("| %s | %.4g | %.4g | %.2fx | %.2f | %.2f | %.1f %% |\n", nco::json_string(a, "workload").c_str(), tb, ta,
+                ta > 0 ? tb / ta : 0.0, nco::json_number(b, "peak_rss_gib", 0), nco::json_number(a, "peak_rss_gib", 0),
+                100.0 * nco::json_number(a, "fraction_of_mm", 0));
+    ++matched;
+  }
+  if (matched == 0) std::printf("(no workload in common)\n");
+}
+
+std::vector<std::string> expand(const std::vector<std::string>& values, const std::vector<std::string>& all) {
+  if (values.size() == 1 && values.front() == "all") return all;
+  return values;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App cli{"nco-bench: throughput benchmarks. Modes: mm (matrix-product rate), env (environment steps)."};
-  std::string mode = "env", protocol = "mvmoe", variant = "CVRP";
-  int64_t size = 100, batch = 64, seed = 1;
-  int repeats = 3, threads = 0;
-  cli.add_option("mode", mode, "what to measure: mm or env")->check(CLI::IsMember({"mm", "env"}));
+  CLI::App cli{"nco-bench: throughput benchmarks, not timed tests.\n"
+               "  mm       matrix-product rate (2048^3 float32), the machine's limit\n"
+               "  env      environment steps under a random policy\n"
+               "  train    REINFORCE steps (1 warm-up + --repeats timed), one JSON line per workload\n"
+               "  eval     x8 greedy evaluation of --instances instances, one JSON line per workload\n"
+               "  compare  BEFORE.jsonl AFTER.jsonl: the before/after table of two saved runs\n"
+               "Workloads are the cross product of --backbone x --strategy x --size."};
+  std::string mode = "env", protocol = "mvmoe", variant = "CVRP", out_path, compare_path, checkpoint, from, data;
+  std::vector<std::string> backbones{"mtpomo"}, strategies{"pre"}, sets, files;
+  std::vector<int64_t> sizes{50};
+  int64_t batch = -1, instances = 40, seed = 1234, aug = 8;
+  int repeats = 3, threads = 0, intra_op = 1;
+  bool no_flops = false;
+  int profile_ops = 0;
+  int64_t best_of = 1;
+  cli.add_option("mode", mode, "mm, env, train, eval or compare")
+      ->check(CLI::IsMember({"mm", "env", "train", "eval", "compare"}))
+      ->required();
+  cli.add_option("files", files, "compare: BEFORE.jsonl AFTER.jsonl")->expected(0, 2);
+  cli.add_option("--backbone", backbones, "train/eval: backbones, or 'all'")->default_str("mtpomo");
+  cli.add_option("--strategy", strategies, "train/eval: query strategies (pre, fge, carm, ...), or 'all' for pre, fge, carm")
+      ->default_str("pre");
+  cli.add_option("--size", sizes, "customers N (repeatable; env uses the first)")->default_str("50");
+  cli.add_option("--batch", batch,
+                 "instances per step (train, default 64; env, default 64) or per chunk (eval, default nco-eval's)");
+  cli.add_option("--instances", instances, "eval: instances decoded")->default_val(40);
+  cli.add_option("--aug", aug, "eval: 1 or 8 augmentations")->default_val(8)->check(CLI::IsMember({1, 8}));
+  cli.add_option("--repeats", repeats, "mm: best of; env: batches; train: timed steps after 1 warm-up")->default_val(3);
+  cli.add_option("--seed", seed, "random seed (weights, instances, sampling)")->default_val(1234);
+  cli.add_option("--variant", variant, "the variant of generated instances")->default_val("CVRP");
   cli.add_option("--protocol", protocol, "env: mvmoe or routefinder")->default_val("mvmoe");
-  cli.add_option("--variant", variant, "env: variant name")->default_val("CVRP");
-  cli.add_option("--size", size, "env: customers N")->default_val(100);
-  cli.add_option("--batch", batch, "env: instances per batch")->default_val(64);
-  cli.add_option("--repeats", repeats, "repetitions (mm: best of; env: batches)")->default_val(3);
-  cli.add_option("--seed", seed, "random seed")->default_val(1);
-  nco::app::add_threads_option(cli, threads);
+  cli.add_option("--checkpoint", checkpoint, "eval: weights to load instead of a random init (nco model file)");
+  cli.add_option("--from", from, "eval: 'official' if --checkpoint is an official checkpoint of --backbone")
+      ->check(CLI::IsMember({"official"}));
+  cli.add_option("--data", data, "eval: instance file to decode instead of generated instances (its first --instances)");
+  cli.add_option("--set", sets, "train/eval: key=value on every workload's configuration (e.g. model.encoder_layers=2)");
+  cli.add_flag("--no-flops", no_flops, "train/eval: skip the FLOP-counting pass (halves the time; no fraction of mm)");
+  cli.add_option("--best-of", best_of,
+                 "train/eval: time the workload this many times and report the fastest pass (on a shared machine "
+                 "noise only adds time)")
+      ->default_val(1)
+      ->check(CLI::PositiveNumber);
+  cli.add_option("--profile-ops", profile_ops,
+                 "train/eval: one more pass timing every tensor operator; print the top K by self time to stderr");
+  cli.add_option("--out", out_path, "train/eval: also write the JSON lines to FILE (atomically)");
+  cli.add_option("--compare", compare_path, "train/eval: print the before/after table against this saved JSON Lines file");
+  cli.add_option("--threads", threads,
+                 "mm/env: intra-op threads; train/eval: cores, i.e. workers running shards or chunks (sets train.threads / "
+                 "eval.threads); 0 = every core")
+      ->default_val(0);
+  cli.add_option("--intra-op", intra_op,
+                 "train/eval: intra-op threads of every kernel (nco uses 1: measured faster on the decoding loop's small "
+                 "operations; more only to measure that)")
+      ->default_val(1);
   return nco::app::run(cli, argc, argv, [&] {
-    nco::app::configure_threads(threads);
-    std::printf("threads: %d\n", at::get_num_threads());
-    if (mode == "mm") {
-      bench_mm(repeats);
-    } else {
-      bench_env(nco::parse_protocol(protocol), nco::Variant::parse(variant), size, batch, repeats, static_cast<uint64_t>(seed));
+    if (mode == "compare") {
+      if (files.size() != 2) throw nco::ConfigError("nco-bench compare needs two files: BEFORE.jsonl AFTER.jsonl");
+      print_comparison(read_lines(files[0]), read_lines(files[1]));
+      return 0;
     }
+    if (mode == "mm" || mode == "env") {
+      nco::app::configure_threads(threads);
+    } else {
+      nco::train::use_single_threaded_kernels();
+      at::set_num_threads(intra_op);
+    }
+    if (mode == "mm") {
+      std::printf("mm 2048x2048x2048: %.1f GFLOP/s (best of %d, %d threads)\n", nco::train::measure_mm_gflops(repeats), repeats,
+                  at::get_num_threads());
+      return 0;
+    }
+    if (mode == "env") {
+      bench_env(nco::parse_protocol(protocol), nco::Variant::parse(variant), sizes.front(), batch > 0 ? batch : 64, repeats,
+                static_cast<uint64_t>(seed));
+      return 0;
+    }
+    const auto before = compare_path.empty() ? std::vector<nco::JsonObject>{} : read_lines(compare_path);
+    // The machine's limit: the product rate with every core, whatever layout the workloads use.
+    at::set_num_threads(nco::train::worker_count(0));
+    nco::train::set_blas_threads(nco::train::worker_count(0));
+    const double mm = nco::train::measure_mm_gflops(5);
+    nco::train::use_single_threaded_kernels();
+    at::set_num_threads(intra_op);
+    std::vector<nco::JsonObject> fresh;
+    std::string lines;
+    for (const auto& backbone : expand(backbones, nco::model::backbone_names())) {
+      for (const auto& strategy : expand(strategies, {"pre", "fge", "carm"})) {
+        for (const auto size : sizes) {
+          nco::train::BenchWorkload w;
+          w.mode = mode;
+          w.backbone = backbone;
+          w.strategy = strategy;
+          w.size = size;
+          w.batch = batch >= 0 ? batch : (mode == "train" ? 64 : 0);
+          w.instances = instances;
+          w.repeats = repeats;
+          w.aug = aug;
+          w.seed = static_cast<uint64_t>(seed);
+          w.variant = variant;
+          w.checkpoint = checkpoint;
+          w.from = from;
+          w.data = data;
+          w.overrides = sets;
+          w.count_flops = !no_flops;
+          w.threads = threads;
+          w.profile_ops = profile_ops;
+          w.best_of = best_of;
+          std::fprintf(stderr, "%s ...\n", w.key().c_str());
+          const std::string line = nco::train::run_bench(w, mm).str();
+          std::printf("%s\n", line.c_str());
+          std::fflush(stdout);
+          lines += line + "\n";
+          fresh.push_back(nco::parse_json_line(line, "nco-bench"));
+          if (!out_path.empty()) nco::write_file_atomic(out_path, lines);
+        }
+      }
+    }
+    if (!before.empty()) print_comparison(before, fresh);
     return 0;
   });
 }

@@ -19,6 +19,7 @@
 #include "train/eval_report.h"
 #include "train/eval_run.h"
 #include "train/run_config.h"
+#include "train/thread_layout.h"
 
 namespace {
 
@@ -74,7 +75,7 @@ int main(int argc, char** argv) {
   auto* num_opt = cli.add_option("--num", num, "instances per file (sets eval.num; -1: all)");
   auto* offset_opt = cli.add_option("--offset", offset, "first instance of every file (sets eval.offset)");
   auto* aug_opt = cli.add_option("--aug", aug, "1 or 8 transforms (sets eval.aug; default 8)");
-  auto* threads_opt = cli.add_option("--threads", threads, "intra-op threads, 0 = every core (sets eval.threads)");
+  auto* threads_opt = cli.add_option("--threads", threads, "cores: chunks decode on this many single-threaded workers, 0 = every core (sets eval.threads)");
   cli.add_option("--out", out, "summary CSV, one row per dataset (written atomically)");
   cli.add_option("--per-instance", per_instance, "per-instance CSV: dataset,index,obj,ref_obj,gap_pct,...");
   cli.add_flag("--describe", describe, "print the model's modules and, last, 'parameters: N'; then exit");
@@ -104,7 +105,7 @@ int main(int argc, char** argv) {
     }
 
     const auto datasets = nco::train::evaluation_datasets(eval, data, references, variant);
-    nco::app::configure_threads(eval.threads);
+    nco::train::use_single_threaded_kernels();  // eval.threads workers decode the chunks
     spdlog::set_default_logger(spdlog::stderr_color_mt("nco-eval"));
     spdlog::set_pattern("[%H:%M:%S] %v");
     const auto rows = nco::train::evaluate_datasets(m, checkpoint, datasets, eval, {out, per_instance});

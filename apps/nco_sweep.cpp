@@ -25,6 +25,7 @@
 #include "train/sweep/report.h"
 #include "train/sweep/slurm.h"
 #include "train/sweep/sweep_file.h"
+#include "train/thread_layout.h"
 
 namespace {
 
@@ -183,7 +184,7 @@ int main(int argc, char** argv) {
   return nco::app::run(cli, argc, argv, [&]() -> int {
     const nco::sweep::Sweep sweep = nco::sweep::load_sweep(file, overrides);
     if (!point.empty()) {
-      nco::app::configure_threads(threads);
+      nco::train::use_single_threaded_kernels();
       return nco::sweep::run_point(sweep, sweep.find_point(point), {threads, force});
     }
     if (!emit.empty()) {

@@ -3,6 +3,7 @@
 #include <torch/torch.h>
 
 #include "core/error.h"
+#include "models/blocks.h"
 
 namespace nco::model {
 
@@ -36,13 +37,9 @@ void AttentionModelImpl::begin(const Instance& inst, c10::optional<at::Generator
 }
 
 at::Tensor AttentionModelImpl::next_probs(const Env& env) {
-  const auto& current = env.current_node();
-  const int64_t b = current.size(0), p = current.size(1);
-  const auto h_last = encoded_.gather(1, current.unsqueeze(2).expand({b, p, encoded_.size(2)}));
   auto context = env.context(ContextLayout::Mvmoe);
   if (context_index_.defined()) context = context.index_select(2, context_index_);
-  const auto& attend = options_.decoder.strategy.mask == AttentionMask::Unvisited ? env.unvisited() : env.feasible();
-  return decoder_(h_last, context, attend, env.feasible(), aux_);
+  return decoder_->next(encoded_, env, context, aux_);
 }
 
 at::Tensor AttentionModelImpl::aux_loss() const { return aux_; }

@@ -24,6 +24,12 @@ at::Tensor multi_head_attention(const at::Tensor& q, const at::Tensor& k, const 
   return torch::matmul(weights, v).transpose(1, 2).reshape({b, n, h * d});
 }
 
+at::Tensor embeddings_at(const at::Tensor& encoded, const at::Tensor& nodes) {
+  const int64_t b = encoded.size(0), n1 = encoded.size(1), d = encoded.size(2), p = nodes.size(1);
+  const auto rows = (nodes + torch::arange(b, nodes.options()).mul_(n1).unsqueeze(1)).view(-1);
+  return encoded.reshape({b * n1, d}).index_select(0, rows).view({b, p, d});
+}
+
 at::Tensor additive_mask(const at::Tensor& allowed) {
   return torch::zeros(allowed.sizes(), torch::kFloat32).masked_fill_(~allowed, -INFINITY);
 }

@@ -23,6 +23,11 @@ at::Tensor reshape_by_heads(const at::Tensor& x, int64_t heads);
 at::Tensor multi_head_attention(const at::Tensor& q, const at::Tensor& k, const at::Tensor& v,
                                 const at::Tensor& additive_mask = at::Tensor());
 
+/// The embeddings (B, P, d) of `nodes` (B, P) int64 in `encoded` (B, N+1, d): what the official
+/// code's gather gives, as one row copy per trajectory (the gather with an index expanded over d
+/// was a measured 6 % of a decoding step).
+at::Tensor embeddings_at(const at::Tensor& encoded, const at::Tensor& nodes);
+
 /// 0 where `allowed`, -inf elsewhere (the official float masks).
 at::Tensor additive_mask(const at::Tensor& allowed);
 

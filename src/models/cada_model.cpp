@@ -3,6 +3,7 @@
 #include <torch/torch.h>
 
 #include "core/error.h"
+#include "models/blocks.h"
 #include "models/features.h"
 
 namespace nco::model {
@@ -78,11 +79,7 @@ void CadaModelImpl::begin(const Instance& inst, c10::optional<at::Generator> gen
 }
 
 at::Tensor CadaModelImpl::next_probs(const Env& env) {
-  const auto& current = env.current_node();
-  const int64_t b = current.size(0), p = current.size(1);
-  const auto h_last = encoded_.gather(1, current.unsqueeze(2).expand({b, p, encoded_.size(2)}));
-  const auto& attend = options_.decoder.strategy.mask == AttentionMask::Unvisited ? env.unvisited() : env.feasible();
-  return decoder_(h_last, env.context(ContextLayout::Cada), attend, env.feasible(), aux_);
+  return decoder_->next(encoded_, env, env.context(ContextLayout::Cada), aux_);
 }
 
 }  // namespace nco::model

@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "core/error.h"
+#include "models/glimpse.h"
 
 namespace nco::model {
 
@@ -52,13 +53,11 @@ void DecoderImpl::register_combine(torch::nn::Module& owner) {
 void DecoderImpl::set_kv(const at::Tensor& encoded) {
   if (options_.rl4co_layout) {
     const auto parts = project_node_embeddings(encoded).chunk(3, -1);
-    k_ = reshape_by_heads(parts[0], options_.heads);
-    v_ = reshape_by_heads(parts[1], options_.heads);
+    keys_ = prepare_glimpse_keys(reshape_by_heads(parts[0], options_.heads), reshape_by_heads(parts[1], options_.heads));
     pointer_keys_ = parts[2].transpose(1, 2);
     return;
   }
-  k_ = reshape_by_heads(Wk(encoded), options_.heads);
-  v_ = reshape_by_heads(Wv(encoded), options_.heads);
+  keys_ = prepare_glimpse_keys(reshape_by_heads(Wk(encoded), options_.heads), reshape_by_heads(Wv(encoded), options_.heads));
   pointer_keys_ = encoded.transpose(1, 2);
 }
 
@@ -86,14 +85,22 @@ at::Tensor DecoderImpl::combine_heads(const at::Tensor& concat, at::Tensor& aux)
   return out * gate_probs_.index_select(0, branch);
 }
 
+at::Tensor DecoderImpl::next(const at::Tensor& encoded, const Env& env, const at::Tensor& context, at::Tensor& aux) {
+  const auto& attend = options_.strategy.mask == AttentionMask::Unvisited ? env.unvisited() : env.feasible();
+  return forward(embeddings_at(encoded, env.current_node()), context, attend, env.feasible(), aux);
+}
+
 at::Tensor DecoderImpl::forward(const at::Tensor& h_last, const at::Tensor& context, const at::Tensor& attend,
                                 const at::Tensor& feasible, at::Tensor& aux) {
   const QueryParts parts = context_->query(h_last, context);
   const auto q = reshape_by_heads(parts.query, options_.heads);
+  const auto probability_mask = additive_mask(feasible);
   // CaDA's official glimpse adds the boolean mask to the scores: +1 on feasible nodes, none hidden.
-  const auto glimpse_mask =
-      options_.strategy.mask == AttentionMask::FeasibleBias ? attend.to(torch::kFloat32) : additive_mask(attend);
-  auto heads = multi_head_attention(q, k_, v_, glimpse_mask);
+  // PRE attends over the feasible nodes themselves: one mask serves both.
+  const auto glimpse_mask = options_.strategy.mask == AttentionMask::FeasibleBias ? attend.to(torch::kFloat32)
+                            : attend.is_same(feasible)                          ? probability_mask
+                                                                                : additive_mask(attend);
+  auto heads = glimpse(q, keys_, glimpse_mask);
   const bool early = parts.residual.defined() && options_.residual_before_projection;
   if (early) heads = heads + parts.residual;
   auto state = context_->refine(combine_heads(heads, aux));
@@ -102,7 +109,7 @@ at::Tensor DecoderImpl::forward(const at::Tensor& h_last, const at::Tensor& cont
   if (options_.feed_forward) state = feed_forward(state) + state;
   const auto scores = torch::matmul(state, pointer_keys_) / std::sqrt(static_cast<double>(options_.embedding));
   const auto clipped = options_.logit_clipping * torch::tanh(scores);
-  return torch::softmax(clipped + additive_mask(feasible), 2);
+  return torch::softmax(clipped + probability_mask, 2);
 }
 
 }  // namespace nco::model

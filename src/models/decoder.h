@@ -18,7 +18,9 @@
 #include <torch/nn/module.h>
 #include <torch/nn/modules/linear.h>
 
+#include "envs/env.h"
 #include "models/blocks.h"
+#include "models/glimpse.h"
 #include "models/moe.h"
 #include "models/query.h"
 
@@ -51,6 +53,11 @@ class DecoderImpl : public torch::nn::Module {
   at::Tensor forward(const at::Tensor& h_last, const at::Tensor& context, const at::Tensor& attend,
                      const at::Tensor& feasible, at::Tensor& aux);
 
+  /// The next-node probabilities of `env`'s state: the query from the embedding of each
+  /// trajectory's current node in `encoded` and the constraint variables `context` (B, P, m),
+  /// attending over the nodes the strategy's mask allows. What every backbone's step is.
+  at::Tensor next(const at::Tensor& encoded, const Env& env, const at::Tensor& context, at::Tensor& aux);
+
   const DecoderOptions& options() const { return options_; }
 
   /// MVMoE-L diagnostics and replay: the gate of the current rollout, the branches drawn so far
@@ -73,7 +80,8 @@ class DecoderImpl : public torch::nn::Module {
   torch::nn::Linear attr_mapping{nullptr};
   FeedForward feed_forward{nullptr};
 
-  at::Tensor k_, v_, pointer_keys_;
+  GlimpseKeys keys_;  ///< the glimpse's keys and values of the batch
+  at::Tensor pointer_keys_;
   at::Tensor gate_probs_;
   c10::optional<at::Generator> gen_;
   std::vector<int64_t> branches_, forced_branches_;

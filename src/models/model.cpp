@@ -54,6 +54,7 @@ std::shared_ptr<RoutingModelImpl> build_model(const ModelConfig& config) {
                       did_you_mean(config.backbone, backbone_names()));
   }
   auto model = it->second(config);
+  model->config_ = config;
   if (config.carm_zero_init) {
     torch::NoGradGuard no_grad;
     for (auto& p : model->named_parameters()) {
@@ -67,6 +68,29 @@ std::vector<std::string> backbone_names() {
   std::vector<std::string> out;
   for (const auto& [name, factory] : registry()) out.push_back(name);
   return out;
+}
+
+void copy_weights(const RoutingModelImpl& from, RoutingModelImpl& to) {
+  torch::NoGradGuard no_grad;
+  const auto source_params = from.parameters(), target_params = to.parameters();
+  const auto source_buffers = from.buffers(), target_buffers = to.buffers();
+  if (source_params.size() != target_params.size() || source_buffers.size() != target_buffers.size()) {
+    throw Error("copy_weights: the two models have different architectures");
+  }
+  for (std::size_t i = 0; i < source_params.size(); ++i) target_params[i].copy_(source_params[i]);
+  for (std::size_t i = 0; i < source_buffers.size(); ++i) target_buffers[i].copy_(source_buffers[i]);
+}
+
+std::shared_ptr<RoutingModelImpl> replicate(const RoutingModelImpl& model) {
+  // Building initialises weights from the default generator; a replica must not move it (the
+  // next model a program builds from a seed would get other weights).
+  auto default_generator = at::detail::getDefaultCPUGenerator();
+  const auto generator_state = default_generator.get_state();
+  auto copy = build_model(model.config());
+  default_generator.set_state(generator_state);
+  copy_weights(model, *copy);
+  copy->train(model.is_training());
+  return copy;
 }
 
 int64_t parameter_count(const torch::nn::Module& model) {

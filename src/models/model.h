@@ -26,6 +26,13 @@ class RoutingModelImpl : public torch::nn::Module {
   virtual at::Tensor next_probs(const Env& env) = 0;
   /// The MoE load-balancing losses of the rollout so far (a 0-d tensor; 0 without MoE).
   virtual at::Tensor aux_loss() const = 0;
+
+  /// The architecture it was built from (set by build_model).
+  const ModelConfig& config() const { return config_; }
+
+ private:
+  friend std::shared_ptr<RoutingModelImpl> build_model(const ModelConfig& config);
+  ModelConfig config_;
 };
 
 using BackboneFactory = std::function<std::shared_ptr<RoutingModelImpl>(const ModelConfig&)>;
@@ -33,6 +40,14 @@ using BackboneFactory = std::function<std::shared_ptr<RoutingModelImpl>(const Mo
 /// Builds a model by backbone name. Throws ConfigError naming the known backbones.
 std::shared_ptr<RoutingModelImpl> build_model(const ModelConfig& config);
 std::vector<std::string> backbone_names();
+
+/// A second model with `model`'s architecture, weights (copied, not shared) and train/eval mode.
+/// A model keeps the state of its current rollout (encoder output, cached keys), so concurrent
+/// rollouts need one replica each.
+std::shared_ptr<RoutingModelImpl> replicate(const RoutingModelImpl& model);
+
+/// Copies `from`'s parameters and buffers into `to` (same architecture).
+void copy_weights(const RoutingModelImpl& from, RoutingModelImpl& to);
 
 /// Number of trainable parameters.
 int64_t parameter_count(const torch::nn::Module& model);

@@ -35,11 +35,31 @@ const std::vector<std::string> kContexts{"carm", "concat", "post_linear", "pre_l
 
 const std::vector<BackboneInfo>& backbone_registry() {
   static const std::vector<BackboneInfo> registry{
-      {"cada", false}, {"mtpomo", true}, {"mvmoe", true}, {"mvmoe_light", true},
-      {"pomo", true},  {"reld", true},   {"routefinder", false},
+      // name          official import  home protocol          couples: training  eval
+      {"cada", false, Protocol::RouteFinder, false, false},
+      {"mtpomo", true, Protocol::Mvmoe, false, false},
+      {"mvmoe", true, Protocol::Mvmoe, true, false},
+      {"mvmoe_light", true, Protocol::Mvmoe, true, true},
+      {"pomo", true, Protocol::Mvmoe, false, false},
+      {"reld", true, Protocol::Mvmoe, false, false},
+      {"routefinder", false, Protocol::RouteFinder, false, false},
   };
   return registry;
 }
+
+const BackboneInfo& backbone_info(const std::string& name) {
+  for (const auto& b : backbone_registry()) {
+    if (b.name == name) return b;
+  }
+  const auto names = backbone_names_of_registry();
+  throw ConfigError("unknown backbone '" + name + "': expected one of " + join(names, ", ") + did_you_mean(name, names));
+}
+
+bool training_batch_separable(const ModelConfig& c) {
+  return !backbone_info(c.backbone).couples_training_batch && c.norm != "batch";
+}
+
+bool eval_chunks_independent(const ModelConfig& c) { return !backbone_info(c.backbone).couples_eval_batch; }
 
 std::vector<std::string> official_backbone_names() {
   std::vector<std::string> out;

@@ -58,9 +58,26 @@ struct ModelConfig {
 struct BackboneInfo {
   std::string name;
   bool official_import;  ///< nco-import / nco-eval --from official read its official checkpoints
+  Protocol home;         ///< the protocol its paper trains it on (nco-bench's workloads use it)
+  /// Its training loss does not decompose over the instances of a batch (MoE load-balancing
+  /// losses are taken over the whole batch; MVMoE-L draws one branch per batch), so a training
+  /// batch cannot be split into shards.
+  bool couples_training_batch;
+  /// Its evaluation of an instance depends on the rest of the batch or on draws made in order
+  /// (MVMoE-L's batch-mean gate and per-step branch draws), so evaluation chunks run one after
+  /// another from one generator.
+  bool couples_eval_batch;
 };
+/// The entry of `name`. Throws ConfigError naming the known backbones.
+const BackboneInfo& backbone_info(const std::string& name);
 const std::vector<BackboneInfo>& backbone_registry();
 std::vector<std::string> official_backbone_names();
+
+/// Whether a training batch of `c` may be split into independent shards (train.shards): the
+/// backbone's loss decomposes over instances and no batch norm couples them.
+bool training_batch_separable(const ModelConfig& c);
+/// Whether evaluation chunks of `c` are independent of each other (and may run concurrently).
+bool eval_chunks_independent(const ModelConfig& c);
 
 /// Declares the model.* keys in `schema`.
 void add_model_keys(ConfigSchema& schema);

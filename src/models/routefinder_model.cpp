@@ -3,6 +3,7 @@
 #include <torch/torch.h>
 
 #include "core/error.h"
+#include "models/blocks.h"
 #include "models/features.h"
 
 namespace nco::model {
@@ -31,12 +32,8 @@ void RouteFinderModelImpl::begin(const Instance& inst, c10::optional<at::Generat
 }
 
 at::Tensor RouteFinderModelImpl::next_probs(const Env& env) {
-  const auto& current = env.current_node();
-  const int64_t b = current.size(0), p = current.size(1);
-  const auto h_last = encoded_.gather(1, current.unsqueeze(2).expand({b, p, encoded_.size(2)}));
   const auto context = env.context(options_.rf_features ? ContextLayout::RouteFinder : ContextLayout::RouteFinderBaseline);
-  const auto& attend = options_.decoder.strategy.mask == AttentionMask::Unvisited ? env.unvisited() : env.feasible();
-  return decoder_(h_last, context, attend, env.feasible(), aux_);
+  return decoder_->next(encoded_, env, context, aux_);
 }
 
 }  // namespace nco::model

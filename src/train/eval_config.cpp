@@ -19,11 +19,16 @@ void add_eval_keys(ConfigSchema& s) {
   s.add({"eval.batch_size", ValueType::Int, "0", "instances decoded together; 0: as many as eval.max_batch_elements allows"});
   s.add({"eval.max_batch_elements", ValueType::Int, "16777216",
          "with eval.batch_size 0: bound on instances x aug x POMO x (N+1) per chunk (2^24 keeps N=1000 x8 within a few GB)"});
+  s.add({"eval.task_elements", ValueType::Int, "65536",
+         "models whose instances decode independently (all but MVMoE-L): the work is cut into tasks of about this many "
+         "elements (instances x aug x POMO x (N+1), augmentations split for large N) so that a decoding step's tensors "
+         "stay in a core's cache; never changes a result"});
   s.add({"eval.pomo_size", ValueType::Int, "0", "start nodes per instance; 0: the protocol's (N; MVMoE backhaul: 0.8 N)"});
   s.add({"eval.seed", ValueType::Int, "2024",
          "seed of MVMoE-L's test-time dense/MoE draws (the official test.py uses 2024) and of generated sets"});
   s.add({"eval.generated_num", ValueType::Int, "128", "instances of each generated set (suite 'large')"});
-  s.add({"eval.threads", ValueType::Int, "0", "intra-op threads (0: every core)"});
+  s.add({"eval.threads", ValueType::Int, "0",
+         "cores: the tasks decode on this many single-threaded workers (0: every core; never changes a result)"});
 }
 
 EvalConfig read_eval_config(const Config& config) {
@@ -40,6 +45,7 @@ EvalConfig read_eval_config(const Config& config) {
   if (e.num == 0) throw ConfigError(config.origin("eval.num") + ": key 'eval.num': must be -1 (all) or positive");
   e.batch_size = at_least("eval.batch_size", 0);
   e.max_batch_elements = at_least("eval.max_batch_elements", 1);
+  e.task_elements = at_least("eval.task_elements", 1);
   e.pomo_size = at_least("eval.pomo_size", 0);
   e.seed = config.get_int("eval.seed");
   e.generated_num = at_least("eval.generated_num", 1);
@@ -47,10 +53,14 @@ EvalConfig read_eval_config(const Config& config) {
   return e;
 }
 
+int64_t EvalConfig::instance_elements(int64_t size) const {
+  const int64_t pomo = pomo_size > 0 ? pomo_size : size;
+  return aug * pomo * (size + 1);
+}
+
 int64_t EvalConfig::chunk_instances(int64_t size) const {
   if (batch_size > 0) return batch_size;
-  const int64_t pomo = pomo_size > 0 ? pomo_size : size;
-  return std::max<int64_t>(1, max_batch_elements / (aug * pomo * (size + 1)));
+  return std::max<int64_t>(1, max_batch_elements / instance_elements(size));
 }
 
 }  // namespace nco::train

@@ -17,6 +17,7 @@ struct EvalConfig {
   int64_t offset = 0, num = -1;          ///< instances [offset, offset + num) of every file (-1: to the end)
   int64_t batch_size = 0;                ///< instances per chunk; 0: from max_batch_elements
   int64_t max_batch_elements = 1 << 24;  ///< chunk bound: instances x aug x POMO x (N + 1)
+  int64_t task_elements = 1 << 16;       ///< independent models: the size tasks are cut to (cache-sized)
   int64_t pomo_size = 0;                 ///< 0: the protocol's
   int64_t seed = 2024;                   ///< MVMoE-L's test-time draws, generated sets
   int64_t generated_num = 128;           ///< instances of each generated (large-scale) set
@@ -24,6 +25,8 @@ struct EvalConfig {
 
   /// Instances per chunk for instances of `size` customers.
   int64_t chunk_instances(int64_t size) const;
+  /// Elements (aug x POMO x (N + 1)) of one instance of `size` customers.
+  int64_t instance_elements(int64_t size) const;
 };
 
 void add_eval_keys(ConfigSchema& schema);

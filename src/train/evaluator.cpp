@@ -3,6 +3,7 @@
 #include <torch/torch.h>
 
 #include <chrono>
+#include <mutex>
 
 #include "core/atomic_file.h"
 #include "core/error.h"
@@ -11,6 +12,7 @@
 #include "envs/dataset.h"
 #include "envs/generator.h"
 #include "models/policy.h"
+#include "train/thread_layout.h"
 
 namespace nco::train {
 
@@ -103,38 +105,81 @@ LoadedDataset load_dataset(const DatasetSpec& spec, Protocol protocol, const Eva
 
 DatasetResult evaluate(model::RoutingModelImpl& model, const LoadedDataset& data, const EvalConfig& config,
                        const EvalProgress& progress) {
-  torch::InferenceMode inference;
   model.eval();
   const auto start = std::chrono::steady_clock::now();
   const Instance& all = data.instances;
-  const int64_t total = all.batch();
-  const int64_t chunk = config.chunk_instances(all.size());
+  const int64_t total = all.batch(), aug = config.aug;
 
-  model::RolloutOptions options;
-  options.env.pomo_size = config.pomo_size;
-  options.env.cost_rounding_scale = data.cost_rounding_scale;
-  options.gen = at::make_generator<at::CPUGeneratorImpl>(static_cast<uint64_t>(config.seed));
+  // The work is cut into tasks of (a chunk of instances, a group of their augmentations), run on
+  // single-threaded workers with one model replica each. An augmented instance is decoded on its
+  // own, whatever else its batch holds, so the cut changes no result; tasks are made small enough
+  // to give every worker one. A model that couples a batch (MVMoE-L's draws) decodes whole chunks
+  // in order from one generator instead.
+  const bool independent = model::eval_chunks_independent(model.config());
+  const int workers = independent ? worker_count(config.threads) : 1;
+  int64_t chunk = config.chunk_instances(all.size());
+  int64_t groups = 1;  // augmentation groups per chunk: 1, 2, 4 or 8
+  if (independent) {
+    // Cache-sized tasks (measured 1.5x faster than memory-sized chunks at N = 50), enough of them
+    // for every worker; an instance too large for one task has its augmentations split.
+    const int64_t per_instance = config.instance_elements(all.size());
+    chunk = std::min(chunk, std::max<int64_t>(1, config.task_elements / per_instance));
+    if (workers > 1) chunk = std::min(chunk, (total + workers - 1) / workers);
+    while (groups < aug && per_instance / groups > config.task_elements) groups *= 2;
+  }
+  const int64_t chunks = (total + chunk - 1) / chunk;
+  while (independent && chunks * groups < workers && groups < aug) groups *= 2;
+  const int64_t per_group = aug / groups, tasks = chunks * groups;
+
+  const auto used = static_cast<std::size_t>(std::min<int64_t>(workers, tasks));
+  std::vector<std::shared_ptr<model::RoutingModelImpl>> replicas(used);
+  for (std::size_t w = 1; w < used; ++w) replicas[w] = model::replicate(model);
+  std::vector<model::RolloutOptions> options(used);
+  for (auto& o : options) {
+    o.env.pomo_size = config.pomo_size;
+    o.env.cost_rounding_scale = data.cost_rounding_scale;
+    o.gen = at::make_generator<at::CPUGeneratorImpl>(static_cast<uint64_t>(config.seed));
+  }
+
+  // best_row[a][i]: the best tour over the POMO starts of instance i under augmentation a.
+  const auto best_row = torch::empty({aug, total}, torch::kDouble);
+  std::vector<int64_t> steps(static_cast<std::size_t>(tasks), 0);
+  std::mutex progress_mutex;
+  int64_t rows_done = 0;
+  run_tasks(tasks, workers, [&](int64_t task, int worker) {
+    torch::InferenceMode inference;  // thread-local
+    model::RoutingModelImpl& m = worker == 0 ? model : *replicas[static_cast<std::size_t>(worker)];
+    const int64_t c = task / groups, g = task % groups;
+    const int64_t begin = c * chunk, end = std::min(total, begin + chunk), b = end - begin;
+    const Instance part = all.slice(begin, end);
+    // augment8 lays its rows out augmentation-major: rows [a b, (a + 1) b) are augmentation a.
+    Instance input = aug == 8 ? augment8(part) : part;
+    if (groups > 1) input = input.slice(g * per_group * b, (g + 1) * per_group * b);
+    const model::Rollout r = model::rollout(m, input, options[static_cast<std::size_t>(worker)]);
+    steps[static_cast<std::size_t>(task)] = r.steps;
+    const auto best = std::get<0>(r.cost.min(1)).to(torch::kDouble).view({per_group, b});
+    best_row.slice(0, g * per_group, (g + 1) * per_group).slice(1, begin, end).copy_(best);
+    if (progress) {
+      const std::lock_guard<std::mutex> lock(progress_mutex);
+      rows_done += per_group * b;
+      progress(rows_done / aug, total);
+    }
+  });
 
   DatasetResult result;
+  const auto best = std::get<0>(best_row.min(0)).contiguous();
+  const auto identity = best_row[0].contiguous();
   result.scores.reserve(static_cast<std::size_t>(total));
-  for (int64_t begin = 0; begin < total; begin += chunk) {
-    const int64_t end = std::min(total, begin + chunk), b = end - begin;
-    const Instance part = all.slice(begin, end);
-    const Instance input = config.aug == 8 ? augment8(part) : part;
-    const auto best_per_row = std::get<0>(model::rollout(model, input, options).cost.min(1));  // [aug * b]
-    const auto per_aug = best_per_row.view({config.aug, b}).to(torch::kDouble);
-    const auto best = std::get<0>(per_aug.min(0)).contiguous();
-    const auto identity = per_aug[0].contiguous();
-    for (int64_t i = 0; i < b; ++i) {
-      InstanceScore s;
-      s.index = data.first_index + begin + i;
-      s.obj = best.data_ptr<double>()[i] * data.cost_scale;
-      s.obj_noaug = identity.data_ptr<double>()[i] * data.cost_scale;
-      if (data.references) s.ref = usable_reference(data.references->costs[static_cast<std::size_t>(begin + i)]);
-      result.scores.push_back(s);
-    }
-    if (progress) progress(end, total);
+  for (int64_t i = 0; i < total; ++i) {
+    InstanceScore s;
+    s.index = data.first_index + i;
+    s.obj = best.data_ptr<double>()[i] * data.cost_scale;
+    s.obj_noaug = identity.data_ptr<double>()[i] * data.cost_scale;
+    if (data.references) s.ref = usable_reference(data.references->costs[static_cast<std::size_t>(i)]);
+    result.scores.push_back(s);
   }
+  for (const auto s : steps) result.decode_steps += s;
+  result.rollouts = tasks;
   result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return result;
 }

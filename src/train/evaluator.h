@@ -38,6 +38,8 @@ LoadedDataset load_dataset(const DatasetSpec& spec, Protocol protocol, const Eva
 struct DatasetResult {
   std::vector<InstanceScore> scores;  ///< one per instance, in file order
   double seconds = 0.0;               ///< decoding time (loading excluded)
+  int64_t decode_steps = 0;           ///< env steps summed over the chunks' rollouts
+  int64_t rollouts = 0;               ///< chunks decoded
 };
 
 /// Called after each chunk with (instances done, instances total).

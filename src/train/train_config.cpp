@@ -18,7 +18,12 @@ void add_train_keys(ConfigSchema& s) {
   s.add({"train.milestones", ValueType::IntList, "[]", "MultiStepLR: epochs after which the lr is multiplied by train.gamma"});
   s.add({"train.gamma", ValueType::Float, "0.1", "MultiStepLR factor"});
   s.add({"train.grad_clip", ValueType::Float, "~", "clip the global gradient norm to this (null: no clipping)", {}, true});
-  s.add({"train.threads", ValueType::Int, "0", "intra-op threads (0: every core)"});
+  s.add({"train.threads", ValueType::Int, "0",
+         "cores: the batch's shards run on this many single-threaded workers (0: every core; no effect on the numbers)"});
+  s.add({"train.shards", ValueType::Int, "0",
+         "independent pieces a training batch is split into (each its own rollout and sampling stream, gradients "
+         "summed), run concurrently on train.threads workers; the numbers depend on the shards, never on the threads. "
+         "0: 2 where the backbone's loss decomposes over instances (not MVMoE/MVMoE-L, not batch norm), else 1"});
   s.add({"train.variant_sampling", ValueType::String, "~",
          "per_batch (one variant per batch: MVMoE, RouteFinder's baselines) or per_instance (mixed batches: RF-TE, "
          "CaDA); null: per_batch on the mvmoe protocol, per_instance on routefinder",
@@ -63,6 +68,7 @@ TrainConfig read_train_config(const Config& config, Protocol protocol) {
     t.grad_clip = config.get_float("train.grad_clip");
     if (!(*t.grad_clip > 0)) throw ConfigError(config.origin("train.grad_clip") + ": key 'train.grad_clip': must be positive");
   }
+  t.shards = config.get_int_at_least("train.shards", 0);
   t.threads = static_cast<int>(non_negative("train.threads"));
   t.per_instance_variants = config.is_null("train.variant_sampling") ? protocol == Protocol::RouteFinder
                                                                       : config.get_string("train.variant_sampling") == "per_instance";

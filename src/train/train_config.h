@@ -20,7 +20,8 @@ struct TrainConfig {
   std::vector<int64_t> milestones;  ///< epochs after which the lr is multiplied by gamma
   double gamma = 0.1;
   std::optional<double> grad_clip;  ///< max global gradient norm
-  int threads = 0;                  ///< 0: every core
+  int threads = 0;                  ///< cores for the shards' workers; 0: every core
+  int64_t shards = 0;               ///< batch shards; 0: automatic (see training_shards)
   bool per_instance_variants = false;  ///< mixed batches (RouteFinder) or one variant per batch (MVMoE)
   std::string reward_normalization = "none";  ///< none | exponential (RouteFinder)
   double reward_norm_alpha = 0.25;

@@ -31,6 +31,8 @@
 #include "train/reward_normalizer.h"
 #include "train/signals.h"
 #include "train/train_config.h"
+#include "train/thread_layout.h"
+#include "train/train_step.h"
 
 namespace nco::train {
 
@@ -90,6 +92,7 @@ class Run {
   TrainConfig train_;
   std::shared_ptr<model::RoutingModelImpl> model_;
   std::unique_ptr<torch::optim::Optimizer> optimizer_;
+  std::unique_ptr<ReinforceStep> step_;
   at::Generator gen_;
   std::unique_ptr<RewardNormalizer> normalizer_;
   std::vector<LoadedDataset> validation_;
@@ -113,7 +116,7 @@ void Run::setup() {
       throw ConfigError(config_.origin("train.validation_references") + ": reference file " + f + " does not exist");
     }
   }
-  at::set_num_threads(train_.threads > 0 ? train_.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency())));
+  use_single_threaded_kernels();
 
   // One logger: the console and the run's log.txt.
   auto file_sink = std::make_shared<spdlog::sinks::basic_file_sink_mt>(dir_.file("log.txt"), /*truncate=*/!resume_);
@@ -127,16 +130,9 @@ void Run::setup() {
   torch::manual_seed(seed);  // the model's initial weights
   model_ = model::build_model(model_config_);
   gen_ = at::make_generator<at::CPUGeneratorImpl>(seed);
-  if (train_.optimizer == "adam") {
-    optimizer_ = std::make_unique<torch::optim::Adam>(model_->parameters(),
-                                                      torch::optim::AdamOptions(train_.lr).weight_decay(train_.weight_decay));
-  } else {
-    optimizer_ = std::make_unique<torch::optim::AdamW>(model_->parameters(),
-                                                       torch::optim::AdamWOptions(train_.lr).weight_decay(train_.weight_decay));
-  }
-  if (train_.reward_normalization == "exponential") {
-    normalizer_ = std::make_unique<RewardNormalizer>(train_.reward_norm_alpha, parse_reward_grouping(train_.reward_grouping));
-  }
+  optimizer_ = make_optimizer(train_, *model_);
+  step_ = std::make_unique<ReinforceStep>(*model_, training_shards(train_, model_config_), worker_count(train_.threads));
+  normalizer_ = make_reward_normalizer(train_);
   metrics_ = std::make_unique<MetricsLog>(dir_.file("metrics.csv"), kMetricsHeader);
   validation_log_ = std::make_unique<MetricsLog>(dir_.file("validation.csv"), kValidationHeader);
   build_validation();
@@ -148,6 +144,7 @@ void Run::build_validation() {
   validation_eval_.aug = train_.validation_aug ? 8 : 1;
   validation_eval_.pomo_size = env_.pomo_size;
   validation_eval_.seed = config_.get_int("seed");
+  validation_eval_.threads = train_.threads;
   // A fixed set per configured variant, from its own generator (seed + 1), so that it does not
   // depend on where training stands.
   if (train_.validation_size > 0) {
@@ -183,40 +180,17 @@ void Run::set_lr_for_epoch(int64_t epoch) {
 double Run::current_lr() const { return optimizer_->param_groups().front().options().get_lr(); }
 
 void Run::train_batch(int64_t batch_size) {
-  model_->train();
-  std::vector<Variant> variants;
-  if (train_.per_instance_variants) {
-    variants = sample_variants(env_.variants, batch_size, gen_);
-  } else {
-    const auto pick = torch::randint(static_cast<int64_t>(env_.variants.size()), {1}, gen_, torch::kLong).item<int64_t>();
-    variants.assign(static_cast<std::size_t>(batch_size), env_.variants[static_cast<std::size_t>(pick)]);
-  }
-  const Instance batch = generate({env_.protocol, env_.size, env_.capacity, env_.duration_limit_cap}, variants, gen_);
-  model::RolloutOptions o;
-  o.decode = model::Decode::Sample;
-  o.env.pomo_size = env_.pomo_size;
-  o.gen = gen_;
-  const model::Rollout r = model::rollout(*model_, batch, o);
-  const auto raw_reward = -r.cost;
-  const auto reward = normalizer_ ? normalizer_->normalize(raw_reward, batch) : raw_reward;
-  const auto advantage = reward - reward.mean(1, true);  // the POMO shared baseline
-  const auto loss = (-advantage * r.log_prob).mean() + r.aux_loss;
-  optimizer_->zero_grad();
-  loss.backward();
-  const double grad_norm =
-      torch::nn::utils::clip_grad_norm_(model_->parameters(), train_.grad_clip ? *train_.grad_clip : INFINITY);
-  optimizer_->step();
-
-  interval_.reward += raw_reward.mean().item<double>();
-  interval_.best += std::get<0>(raw_reward.max(1)).mean().item<double>();
-  interval_.loss += loss.item<double>();
-  interval_.aux += r.aux_loss.item<double>();
-  interval_.grad += grad_norm;
+  const TrainingBatch batch = draw_training_batch(env_, train_, batch_size, gen_);
+  const StepStats st = step_->run(*optimizer_, normalizer_.get(), train_, env_, batch.instances, gen_);
+  interval_.reward += st.mean_reward;
+  interval_.best += st.best_reward;
+  interval_.loss += st.loss;
+  interval_.aux += st.aux_loss;
+  interval_.grad += st.grad_norm;
   interval_.count += 1;
   interval_.instances += batch_size;
-  const std::string name = train_.per_instance_variants ? "mixed" : variants.front().name();
-  if (std::find(interval_.variants.begin(), interval_.variants.end(), name) == interval_.variants.end()) {
-    interval_.variants.push_back(name);
+  if (std::find(interval_.variants.begin(), interval_.variants.end(), batch.label) == interval_.variants.end()) {
+    interval_.variants.push_back(batch.label);
   }
   ++position_.step;
   position_.instances += batch_size;

@@ -6,6 +6,7 @@
 #include <regex>
 
 #include "core/atomic_file.h"
+#include "core/json_line.h"
 #include "core/strings.h"
 #include "envs/dataset.h"
 #include "io/pickle.h"
@@ -337,4 +338,47 @@ TEST_CASE("nco-eval: a freshly trained model on a suite, official checkpoints, a
               3, "checkpoint_official.pt");
   check_error(run(eval + " --checkpoint " + model), 2, "nothing to evaluate");
   check_error(run(eval + " --checkpoint " + model + " --data " + data + "cvrp50_uniform.pkl --aug 2"), 2, "eval.aug");
+}
+
+TEST_CASE("nco-bench train and eval print one valid JSON line per workload, and compare tabulates two runs") {
+  // A smoke test that the modes run and report consistent figures; not a timed test.
+  TempDir dir;
+  const std::string common = " --size 20 --set model.encoder_layers=1 --set model.embedding_dim=32 --set model.heads=4";
+  const auto train = run(bin("nco-bench") + " train --batch 4 --repeats 1 --strategy pre --strategy carm" + common +
+                         " --out " + dir.file("a.jsonl"));
+  INFO(train.output);
+  REQUIRE(train.code == 0);
+  const auto eval = run(bin("nco-bench") + " eval --instances 3 --backbone routefinder --threads 2" + common +
+                        " --out " + dir.file("b.jsonl"));
+  INFO(eval.output);
+  REQUIRE(eval.code == 0);
+  std::vector<JsonObject> lines;
+  for (const auto& file : {dir.file("a.jsonl"), dir.file("b.jsonl")}) {
+    for (const auto& text : split(read_file(file), '\n')) {
+      if (!text.empty()) lines.push_back(parse_json_line(text, file));
+    }
+  }
+  REQUIRE(lines.size() == 3);
+  for (const auto& o : lines) {
+    const bool is_train = json_string(o, "mode") == "train";
+    INFO(json_string(o, "workload"));
+    CHECK(json_number(o, "instances_per_s", 0) > 0);
+    CHECK(json_number(o, is_train ? "s_per_step" : "s_per_instance", 0) > 0);
+    CHECK(json_number(o, "decode_steps_per_rollout", 0) >= 21);  // at least every customer and the depot
+    CHECK(json_number(o, "peak_rss_gib", 0) > 0);
+    CHECK(json_number(o, "gflop_per_instance", 0) > 0);
+    CHECK(json_number(o, "mm_gflop_per_s", 0) > 0);
+    const double fraction = json_number(o, "fraction_of_mm", -1);
+    CHECK(fraction > 0);
+    CHECK(fraction < 1);
+    CHECK(json_number(o, "gflop_per_s", 0) == Approx(fraction * json_number(o, "mm_gflop_per_s", 0)).epsilon(1e-3));
+  }
+  CHECK(json_number(lines[0], "shards", 0) == 2);  // MTPOMO's batch splits by default
+  const auto table = run(bin("nco-bench") + " compare " + dir.file("a.jsonl") + " " + dir.file("a.jsonl"));
+  INFO(table.output);
+  CHECK(table.code == 0);
+  CHECK(table.output.find("| train mtpomo carm N=20 batch=4") != std::string::npos);
+  CHECK(table.output.find("| 1.00x |") != std::string::npos);
+  write_file_atomic(dir.file("bad.jsonl"), "{\"workload\": \"x\", \"s\": [1]}\n");
+  check_error(run(bin("nco-bench") + " compare " + dir.file("bad.jsonl") + " " + dir.file("a.jsonl")), 3, "bad.jsonl:1");
 }

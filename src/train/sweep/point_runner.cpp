@@ -24,6 +24,7 @@
 #include "train/run_dir.h"
 #include "train/signals.h"
 #include "train/sweep/point_state.h"
+#include "train/thread_layout.h"
 #include "train/trainer.h"
 
 namespace nco::sweep {
@@ -163,7 +164,7 @@ int run_point(const Sweep& sweep, const SweepPoint& point, const PointRunOptions
       if (const int sig = train::stop_signal()) return 128 + sig;
       const auto start = Clock::now();
       const train::EvalConfig eval = train::read_eval_config(with_threads(point.config, options.threads));
-      at::set_num_threads(eval.threads > 0 ? eval.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency())));
+      train::use_single_threaded_kernels();
       const std::string label = sweep.train ? point_files::model(point.dir) : point.point.get_string("point.checkpoint");
       auto datasets = train::evaluation_datasets(eval, sweep.eval.data, sweep.eval.reference, sweep.eval.variant);
       if (sweep.eval.seen_only) datasets = trained_on(datasets, point.config);

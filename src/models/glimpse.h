@@ -1,0 +1,33 @@
+// The decoder's glimpse: one query per trajectory attends over the nodes of its instance,
+//   softmax(q k^T / sqrt(d) + mask) v, heads concatenated,
+// to the same bits as multi_head_attention, but cheaper per decoding step:
+//   * the keys (transposed) and values are laid out contiguously once per rollout
+//     (GlimpseKeys), where the plain path copies them at every step;
+//   * the scale and the mask are applied in place on the score product, saving two allocations
+//     of the (B, H, P, N+1) scores per step (ATen's baddbmm would fuse them into the product, but
+//     dispatches one addmm per (instance, head) pair: slower, measured);
+//   * under autograd the attention weights are not kept for the backward pass: the plain path
+//     records them at every step, most of a training rollout's memory (about 20 MB per step at
+//     N = 100, batch 64); here a hand-written backward recomputes them from the same operations.
+#pragma once
+
+#include <ATen/core/Tensor.h>
+
+namespace nco::model {
+
+/// Keys (B, H, d, M) and values (B, H, M, d), contiguous, of one batch's nodes.
+struct GlimpseKeys {
+  at::Tensor keys_t, values;
+};
+/// From the per-head keys and values (B, H, M, d) of reshape_by_heads (any strides).
+GlimpseKeys prepare_glimpse_keys(const at::Tensor& k, const at::Tensor& v);
+
+/// q (B, H, P, d); `additive_mask` (B, P, M) of 0 / -inf (or CaDA's 0 / 1 bias). Returns
+/// (B, P, H*d), bitwise what multi_head_attention(q, k, v, mask) gives.
+at::Tensor glimpse(const at::Tensor& q, const GlimpseKeys& keys, const at::Tensor& additive_mask);
+
+/// Whether glimpse() under autograd recomputes (the default) or records the plain graph: for
+/// the tests that hold the two paths' gradients equal, and to measure what recomputing saves.
+void set_recomputing_glimpse(bool on);
+
+}  // namespace nco::model

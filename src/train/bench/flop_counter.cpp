@@ -1,0 +1,74 @@
+#include "train/bench/flop_counter.h"
+
+#include <ATen/record_function.h>
+#include <torch/torch.h>
+
+#include <atomic>
+#include <cstring>
+
+#include "core/error.h"
+
+namespace nco::train {
+
+namespace {
+
+std::atomic<double> counted_flops{0.0};
+std::atomic<int64_t> counted_calls{0};
+std::atomic<bool> live{false};
+
+// The sizes of input `i` of the call, or empty if it is not a tensor.
+c10::IntArrayRef sizes_of(const at::RecordFunction& fn, std::size_t i) {
+  const auto inputs = fn.inputs();
+  if (i >= inputs.size() || !inputs[i].isTensor()) return {};
+  return inputs[i].toTensor().sizes();
+}
+
+// 2 m k n for A (.., m, k) @ B (.., k, n), times the batch of a batched product.
+double product_flops(c10::IntArrayRef a, c10::IntArrayRef b) {
+  if (a.size() < 2 || b.size() < 2) return 0.0;
+  double batch = 1.0;
+  for (std::size_t d = 0; d + 2 < a.size(); ++d) batch *= static_cast<double>(a[d]);
+  return 2.0 * batch * static_cast<double>(a[a.size() - 2]) * static_cast<double>(a.back()) * static_cast<double>(b.back());
+}
+
+void add(double flops) {
+  double seen = counted_flops.load();
+  while (!counted_flops.compare_exchange_weak(seen, seen + flops)) {
+  }
+  ++counted_calls;
+}
+
+std::unique_ptr<at::ObserverContext> on_call(const at::RecordFunction& fn) {
+  const char* name = fn.name();
+  // mm(a, b), bmm(a, b): operands 0 and 1; addmm / baddbmm / addbmm(self, a, b) and their
+  // in-place forms (separate operators): 1 and 2. Out= overloads share their operator's name.
+  static const char* const two_operand[] = {"aten::mm", "aten::bmm"};
+  static const char* const accumulating[] = {"aten::addmm",  "aten::baddbmm",  "aten::addbmm",
+                                             "aten::addmm_", "aten::baddbmm_", "aten::addbmm_"};
+  for (const char* op : two_operand) {
+    if (std::strcmp(name, op) == 0) return add(product_flops(sizes_of(fn, 0), sizes_of(fn, 1))), nullptr;
+  }
+  for (const char* op : accumulating) {
+    if (std::strcmp(name, op) == 0) return add(product_flops(sizes_of(fn, 1), sizes_of(fn, 2))), nullptr;
+  }
+  return nullptr;
+}
+
+}  // namespace
+
+FlopCounter::FlopCounter() {
+  if (live.exchange(true)) throw Error("FlopCounter: another counter is already live");
+  counted_flops = 0.0;
+  counted_calls = 0;
+  handle_ = at::addGlobalCallback(at::RecordFunctionCallback(on_call).needsInputs(true).scopes({at::RecordScope::FUNCTION}));
+}
+
+FlopCounter::~FlopCounter() {
+  at::removeCallback(handle_);
+  live = false;
+}
+
+double FlopCounter::flops() const { return counted_flops.load(); }
+int64_t FlopCounter::calls() const { return counted_calls.load(); }
+
+}  // namespace nco::train

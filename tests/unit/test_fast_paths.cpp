@@ -1,0 +1,278 @@
+// What the performance work may not change: the batched product and the glimpse give torch's
+// bits, the recomputing glimpse's gradients equal the plain autograd path's (and finite
+// differences), evaluation gives the same scores on any number of
+// workers and task cuts, a sharded training step gives the same weights on any number of
+// workers, replicas copy a model without disturbing the default generator, and the FLOP counter
+// counts products from their shapes.
+#include <catch2/catch.hpp>
+
+#include <torch/torch.h>
+
+#include <atomic>
+#include <stdexcept>
+
+#include "core/error.h"
+#include "envs/generator.h"
+#include "models/batched_gemm.h"
+#include "models/blocks.h"
+#include "models/glimpse.h"
+#include "models/model.h"
+#include "models/policy.h"
+#include "support/models.h"
+#include "support/temp_dir.h"
+#include "train/bench/flop_counter.h"
+#include "train/evaluator.h"
+#include "train/run_config.h"
+#include "train/thread_layout.h"
+#include "train/train_config.h"
+#include "train/train_step.h"
+#include "train/trainer.h"
+
+using namespace nco;
+using namespace nco::test;
+
+namespace {
+
+struct GlimpseInputs {
+  at::Tensor q, k, v, mask;
+};
+
+// Random glimpse inputs with some keys hidden per row (never all of a row).
+GlimpseInputs glimpse_inputs(torch::Dtype dtype, int64_t b, int64_t h, int64_t p, int64_t m, int64_t d) {
+  torch::manual_seed(7);
+  const auto opts = torch::TensorOptions().dtype(dtype);
+  GlimpseInputs in;
+  in.q = torch::randn({b, h, p, d}, opts).requires_grad_(true);
+  in.k = torch::randn({b, h, m, d}, opts).requires_grad_(true);
+  in.v = torch::randn({b, h, m, d}, opts).requires_grad_(true);
+  auto allowed = torch::rand({b, p, m}) > 0.3;
+  allowed.select(2, 0).fill_(true);
+  in.mask = torch::zeros({b, p, m}, opts).masked_fill_(~allowed, -INFINITY);
+  return in;
+}
+
+std::vector<at::Tensor> grads_of(const at::Tensor& out, const GlimpseInputs& in, const at::Tensor& weights) {
+  return torch::autograd::grad({(out * weights).sum()}, {in.q, in.k, in.v});
+}
+
+double max_relative(const at::Tensor& a, const at::Tensor& b) {
+  return ((a - b).abs().max() / b.abs().max().clamp_min(1e-30)).item<double>();
+}
+
+}  // namespace
+
+TEST_CASE("batched_matmul gives torch::bmm's bits, and falls back where its path does not apply") {
+  torch::manual_seed(1);
+  struct Shape {
+    int64_t n, r, k, c;
+  };
+  // The decoder's glimpse products at N = 50 and 1000, odd sizes, and sizes ATen multiplies
+  // without BLAS (r k c < 400) or that BLAS sees as vectors.
+  for (const Shape s : {Shape{640, 50, 16, 51}, Shape{640, 50, 51, 16}, Shape{3, 1000, 16, 1001}, Shape{5, 7, 3, 9},
+                        Shape{4, 3, 5, 6}, Shape{2, 1, 16, 51}, Shape{2, 50, 16, 1}}) {
+    const auto a = torch::randn({s.n, s.r, s.k}), b = torch::randn({s.n, s.k, s.c});
+    INFO(s.n << "x" << s.r << "x" << s.k << "x" << s.c);
+    CHECK(torch::equal(model::batched_matmul(a, b), torch::bmm(a, b)));
+  }
+  const auto a = torch::randn({4, 20, 16}), b = torch::randn({4, 20, 16});
+  CHECK(torch::equal(model::batched_matmul(a, b.transpose(1, 2)), torch::bmm(a, b.transpose(1, 2))));  // strided
+  const auto w = torch::randn({4, 16, 20}, torch::requires_grad());
+  const auto recorded = model::batched_matmul(a, w);  // autograd: torch's own op, with its graph
+  CHECK(recorded.requires_grad());
+  CHECK(torch::equal(recorded, torch::bmm(a, w)));
+}
+
+TEST_CASE("the recomputing glimpse has the plain attention's forward and gradients") {
+  SECTION("forward bitwise, gradients within 1e-5 relative of autograd (float32, decoder shapes)") {
+    // d = 16: the scale and the mask enter the product's epilogue.
+    const auto in = glimpse_inputs(torch::kFloat32, 3, 8, 20, 21, 16);
+    const auto plain = model::multi_head_attention(in.q, in.k, in.v, in.mask);
+    const auto recomputed = model::glimpse(in.q, model::prepare_glimpse_keys(in.k, in.v), in.mask);
+    CHECK(torch::equal(plain, recomputed));
+    const auto w = torch::randn(plain.sizes());
+    const auto expected = grads_of(plain, in, w);
+    const auto got = grads_of(recomputed, in, w);
+    for (std::size_t i = 0; i < 3; ++i) {
+      INFO("input " << i << " relative difference " << max_relative(got[i], expected[i]));
+      CHECK(max_relative(got[i], expected[i]) < 1e-5);
+    }
+  }
+  SECTION("forward bitwise where 1 / sqrt(d) is not exact (d = 8: the separate division)") {
+    const auto in = glimpse_inputs(torch::kFloat32, 2, 4, 9, 10, 8);
+    CHECK(torch::equal(model::multi_head_attention(in.q, in.k, in.v, in.mask),
+                       model::glimpse(in.q, model::prepare_glimpse_keys(in.k, in.v), in.mask)));
+  }
+  SECTION("outside autograd too, and the mask is left as it was") {
+    torch::NoGradGuard no_grad;
+    const auto in = glimpse_inputs(torch::kFloat32, 2, 1, 7, 9, 16);  // one head: the mask could alias the scores
+    const auto mask_before = in.mask.clone();
+    CHECK(torch::equal(model::multi_head_attention(in.q, in.k, in.v, in.mask),
+                       model::glimpse(in.q, model::prepare_glimpse_keys(in.k, in.v), in.mask)));
+    CHECK(torch::equal(in.mask, mask_before));
+  }
+  SECTION("gradients match central finite differences (float64)") {
+    const auto in = glimpse_inputs(torch::kFloat64, 1, 2, 3, 4, 2);
+    const auto w = torch::randn({1, 3, 4}, torch::kFloat64);
+    const auto analytic = grads_of(model::glimpse(in.q, model::prepare_glimpse_keys(in.k, in.v), in.mask), in, w);
+    const std::vector<at::Tensor> inputs{in.q, in.k, in.v};
+    const double eps = 1e-6;
+    for (std::size_t i = 0; i < inputs.size(); ++i) {
+      torch::NoGradGuard no_grad;
+      auto flat = inputs[i].view(-1);
+      for (int64_t j = 0; j < flat.numel(); ++j) {
+        const double x = flat[j].item<double>();
+        flat[j] = x + eps;
+        const double up = (model::glimpse(in.q, model::prepare_glimpse_keys(in.k, in.v), in.mask) * w).sum().item<double>();
+        flat[j] = x - eps;
+        const double down = (model::glimpse(in.q, model::prepare_glimpse_keys(in.k, in.v), in.mask) * w).sum().item<double>();
+        flat[j] = x;
+        const double numeric = (up - down) / (2 * eps);
+        INFO("input " << i << " element " << j);
+        CHECK(analytic[i].reshape(-1)[j].item<double>() == Approx(numeric).margin(1e-7).epsilon(1e-6));
+      }
+    }
+  }
+  SECTION("a model's gradients through the recomputing glimpse match the plain graph's (1e-5 relative)") {
+    // A sampled training rollout with the recomputing glimpse, then the same tours teacher-forced
+    // through the plain autograd graph: the probabilities are bitwise the same, and so must the
+    // gradients be, to round-off (the decoder keys sum every step's glimpse contribution).
+    torch::manual_seed(3);
+    auto m = model::build_model(small("mtpomo", "fge"));
+    auto gen = at::make_generator<at::CPUGeneratorImpl>(11);
+    const auto inst = generate({Protocol::Mvmoe, 20, 0}, Variant::parse("CVRP"), 3, gen);
+    model::RolloutOptions o;
+    o.decode = model::Decode::Sample;
+    o.gen = at::make_generator<at::CPUGeneratorImpl>(5);
+    m->train();
+    const auto params = m->parameters();
+    const auto r = model::rollout(*m, inst, o);
+    const auto grads = torch::autograd::grad({r.log_prob.sum()}, params, {}, c10::nullopt, false, /*allow_unused=*/true);
+    model::set_recomputing_glimpse(false);
+    model::RolloutOptions forced;
+    forced.forced_actions = r.actions;
+    const auto plain = model::rollout(*m, inst, forced);
+    const auto plain_grads = torch::autograd::grad({plain.log_prob.sum()}, params, {}, c10::nullopt, false, /*allow_unused=*/true);
+    model::set_recomputing_glimpse(true);
+    CHECK(torch::equal(plain.chosen_prob.slice(2, 2), r.chosen_prob.slice(2, 2)));
+    int compared = 0;
+    for (std::size_t i = 0; i < params.size(); ++i) {
+      REQUIRE(grads[i].defined() == plain_grads[i].defined());
+      if (!grads[i].defined()) continue;  // e.g. the depot embedding of a model that never reads it
+      ++compared;
+      INFO("parameter " << i << " relative difference " << max_relative(grads[i], plain_grads[i]));
+      CHECK(max_relative(grads[i], plain_grads[i]) < 1e-5);
+    }
+    CHECK(compared > 10);
+  }
+}
+
+TEST_CASE("evaluation gives the same scores on any number of workers") {
+  torch::manual_seed(2);
+  auto m = model::build_model(small("mtpomo", "carm"));
+  auto gen = at::make_generator<at::CPUGeneratorImpl>(4);
+  train::LoadedDataset data;
+  data.spec.name = "generated";
+  data.instances = generate({Protocol::Mvmoe, 20, 0}, Variant::parse("VRPTW"), 5, gen);
+  auto scores = [&](int threads, int64_t batch) {
+    train::EvalConfig e;
+    e.threads = threads;
+    e.batch_size = batch;
+    std::vector<double> out;
+    for (const auto& s : train::evaluate(*m, data, e).scores) {
+      out.push_back(s.obj);
+      out.push_back(s.obj_noaug);
+    }
+    return out;
+  };
+  const auto one = scores(1, 0);
+  CHECK(scores(2, 0) == one);
+  CHECK(scores(3, 2) == one);
+  SECTION("one instance over several workers: its augmentations are cut into groups") {
+    data.instances = data.instances.slice(0, 1);
+    const auto single = scores(1, 0);
+    CHECK(scores(2, 0) == single);
+    CHECK(scores(8, 0) == single);
+  }
+}
+
+TEST_CASE("a sharded training step gives the same weights on any number of workers") {
+  TempDir dir;
+  auto digest = [&](const std::string& name, const std::vector<std::string>& extra) {
+    std::vector<std::string> o{"run.dir=" + dir.file(name), "env.size=20", "model.backbone=mtpomo", "model.strategy=carm",
+                               "model.embedding_dim=16", "model.heads=2", "model.encoder_layers=1", "model.ff_hidden=32",
+                               "train.epochs=1", "train.instances_per_epoch=12", "train.batch_size=6",
+                               "train.validate_every=0", "train.log_every=1"};
+    o.insert(o.end(), extra.begin(), extra.end());
+    const auto run = train::RunDirectory::create(dir.file(name));
+    return train::train(Config::load(run_config_schema(), {}, o), run, false).digest;
+  };
+  const auto three_shards = digest("a", {"train.shards=3", "train.threads=1"});
+  CHECK(digest("b", {"train.shards=3", "train.threads=2"}) == three_shards);
+  CHECK(digest("c", {"train.shards=3", "train.threads=3"}) == three_shards);
+  // The shards are part of the numbers: another split is another (equally valid) stream.
+  CHECK(digest("d", {"train.shards=1"}) != three_shards);
+}
+
+TEST_CASE("train.shards: automatic where the loss decomposes, refused where the batch is coupled") {
+  train::TrainConfig t;
+  t.batch_size = 64;
+  CHECK(train::training_shards(t, small("mtpomo")) == 2);
+  CHECK(train::training_shards(t, small("routefinder")) == 2);
+  CHECK(train::training_shards(t, small("mvmoe")) == 1);
+  CHECK(train::training_shards(t, small("mvmoe_light")) == 1);
+  auto batch_norm = small("mtpomo");
+  batch_norm.norm = "batch";
+  CHECK(train::training_shards(t, batch_norm) == 1);
+  t.shards = 4;
+  CHECK(train::training_shards(t, small("reld")) == 4);
+  CHECK_THROWS_WITH(train::training_shards(t, small("mvmoe")), Catch::Contains("couples the instances of a batch"));
+  t.shards = 65;
+  CHECK_THROWS_WITH(train::training_shards(t, small("mtpomo")), Catch::Contains("more than train.batch_size"));
+}
+
+TEST_CASE("a replica copies weights and mode, and leaves the default generator where it was") {
+  torch::manual_seed(9);
+  auto m = model::build_model(small("reld", "carm"));
+  m->eval();
+  const auto before = torch::rand({4});
+  torch::manual_seed(9);
+  (void)model::build_model(small("reld", "carm"));
+  auto replica = model::replicate(*m);
+  CHECK(torch::equal(torch::rand({4}), before));
+  CHECK_FALSE(replica->is_training());
+  const auto a = m->parameters(), b = replica->parameters();
+  REQUIRE(a.size() == b.size());
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    CHECK(torch::equal(a[i], b[i]));
+    CHECK(a[i].data_ptr() != b[i].data_ptr());
+  }
+}
+
+TEST_CASE("run_tasks runs every task once and rethrows the lowest failing task's error") {
+  std::vector<std::atomic<int>> runs(50);
+  train::run_tasks(50, 3, [&](int64_t i, int) { ++runs[static_cast<std::size_t>(i)]; });
+  for (const auto& r : runs) CHECK(r.load() == 1);
+  CHECK_THROWS_WITH(train::run_tasks(10, 4,
+                                     [](int64_t i, int) {
+                                       if (i == 3 || i == 7) throw std::runtime_error("task " + std::to_string(i));
+                                     }),
+                    "task 3");
+}
+
+TEST_CASE("the FLOP counter counts 2 m k n per product, forward and backward") {
+  const auto a = torch::rand({8, 5}, torch::requires_grad()), b = torch::rand({5, 3});
+  const auto x = torch::rand({4, 6, 2}), y = torch::rand({4, 2, 7});
+  train::FlopCounter counter;
+  (void)torch::mm(a, b);
+  CHECK(counter.flops() == 2.0 * 8 * 5 * 3);
+  (void)torch::bmm(x, y);
+  CHECK(counter.flops() == 2.0 * 8 * 5 * 3 + 2.0 * 4 * 6 * 2 * 7);
+  const double before_backward = counter.flops();
+  torch::mm(a, b).sum().backward();  // forward 2*8*5*3, backward grad_a = g (8x3) @ b^T (3x5)
+  CHECK(counter.flops() - before_backward == 2.0 * 8 * 5 * 3 + 2.0 * 8 * 3 * 5);
+  const double before_in_place = counter.flops();
+  auto c = torch::zeros({4, 6, 7});
+  c.baddbmm_(x, y);  // an operator of its own
+  CHECK(counter.flops() - before_in_place == 2.0 * 4 * 6 * 2 * 7);
+  CHECK_THROWS_AS(train::FlopCounter(), Error);
+}
