@@ -147,6 +147,7 @@ add_library(nco_models STATIC
   src/models/encoder.cpp
   src/models/features.cpp
   src/models/glimpse.cpp
+  src/models/kernels/masked_softmax.cpp
   src/models/model.cpp
   src/models/moe.cpp
   src/models/policy.cpp
@@ -158,6 +159,20 @@ add_library(nco_models STATIC
   src/models/routefinder_model.cpp
   src/models/transformer.cpp)
 target_link_libraries(nco_models PUBLIC nco_envs nco_run_config)
+# The glimpse's one-pass masked softmax uses ATen's AVX2 vector code (and SLEEF, as ATen does), so
+# that its bits are torch's; it is compiled for AVX2 alone, without the precompiled header, and the
+# glimpse checks at run time that it matches before using it. Elsewhere it compiles to a stub.
+find_library(SLEEF_LIB sleef)
+if(SLEEF_LIB AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
+  set_source_files_properties(src/models/kernels/masked_softmax.cpp PROPERTIES
+    SKIP_PRECOMPILE_HEADERS ON
+    COMPILE_OPTIONS "-mavx2;-mfma;-ffp-contract=off"
+    COMPILE_DEFINITIONS "CPU_CAPABILITY=AVX2;CPU_CAPABILITY_AVX2")
+  target_link_libraries(nco_models PRIVATE ${SLEEF_LIB})
+else()
+  message(STATUS "libsleef not found: the glimpse uses torch's separate softmax (install libsleef-dev)")
+  set_source_files_properties(src/models/kernels/masked_softmax.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
+endif()
 
 add_library(nco_train STATIC
   src/train/thread_layout.cpp

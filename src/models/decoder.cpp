@@ -107,9 +107,7 @@ at::Tensor DecoderImpl::forward(const at::Tensor& h_last, const at::Tensor& cont
   if (parts.residual.defined() && !early) state = state + parts.residual;
   if (options_.idt) state = state + h_last + attr_mapping(context);
   if (options_.feed_forward) state = feed_forward(state) + state;
-  const auto scores = torch::matmul(state, pointer_keys_) / std::sqrt(static_cast<double>(options_.embedding));
-  const auto clipped = options_.logit_clipping * torch::tanh(scores);
-  return torch::softmax(clipped + probability_mask, 2);
+  return pointer_probs(state, pointer_keys_, probability_mask, options_.logit_clipping);
 }
 
 }  // namespace nco::model

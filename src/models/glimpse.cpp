@@ -7,6 +7,7 @@
 
 #include "models/batched_gemm.h"
 #include "models/blocks.h"
+#include "models/kernels/masked_softmax.h"
 
 namespace nco::model {
 
@@ -17,15 +18,48 @@ std::atomic<bool> recomputing{true};
 // The official code divides by the float32 tensor sqrt(d).
 at::Tensor head_scale(int64_t d) { return torch::sqrt(torch::tensor(static_cast<float>(d))); }
 
+// The plain operations after the score product: divide by sqrt(d), add the mask (both in place:
+// the product's backward needs neither it nor its output), softmax over the nodes.
+at::Tensor plain_softmax(at::Tensor& scores, const at::Tensor& mask, const at::Tensor& scale) {
+  scores.div_(scale).add_(mask.unsqueeze(1));
+  return torch::softmax(scores, 3);
+}
+
+// Whether the one-pass kernel gives this process's torch bits: checked once, on probes with
+// row widths around the vector width, -inf masks and an inexact scale.
+bool fused_softmax_matches_torch() {
+  if (!kernels::masked_softmax_supported()) return false;
+  const at::NoGradGuard no_grad;
+  auto gen = at::make_generator<at::CPUGeneratorImpl>(12345);
+  for (const int64_t width : {3, 8, 13, 51, 101}) {
+    for (const int64_t d : {16, 8}) {
+      auto scores = torch::randn({2, 3, 5, width}, gen) * 7;
+      auto allowed = torch::rand({2, 5, width}, gen) > 0.4;
+      allowed.select(2, 0).fill_(true);
+      const auto mask = torch::zeros({2, 5, width}).masked_fill_(~allowed, -INFINITY);
+      auto plain_scores = scores.clone();
+      const auto expected = plain_softmax(plain_scores, mask, head_scale(d));
+      kernels::masked_softmax(scores.data_ptr<float>(), mask.data_ptr<float>(), 2, 3, 5, width, head_scale(d).item<float>());
+      if (!torch::equal(scores, expected)) return false;
+    }
+  }
+  return true;
+}
+
+bool use_fused_softmax() {
+  static const bool matches = fused_softmax_matches_torch();
+  return matches;
+}
+
 // The attention weights (B, H, P, M) as the plain path forms them: (q k^T) / sqrt(d) + mask,
-// softmax over the nodes. The division and the mask are applied in place on the product (the
-// same operations, so the same bits, without two more (B, H, P, M) tensors per step). In
-// training the in-place steps are safe: the product's backward needs neither it nor its output.
+// softmax over the nodes; where the one-pass kernel reproduces torch, in one pass per row.
 at::Tensor attention_weights(const at::Tensor& q, const GlimpseKeys& keys, const at::Tensor& mask) {
   const int64_t b = q.size(0), h = q.size(1), n = q.size(2), d = q.size(3), m = keys.keys_t.size(3);
   auto scores = batched_matmul(q.reshape({b * h, n, d}), keys.keys_t.view({b * h, d, m})).view({b, h, n, m});
-  scores.div_(head_scale(d)).add_(mask.unsqueeze(1));
-  return torch::softmax(scores, 3);
+  const auto scale = head_scale(d);
+  if (!use_fused_softmax() || !mask.is_contiguous() || mask.scalar_type() != at::kFloat) return plain_softmax(scores, mask, scale);
+  kernels::masked_softmax(scores.data_ptr<float>(), mask.data_ptr<float>(), b, h, n, m, scale.item<float>());
+  return scores;
 }
 
 // weights (B, H, P, M) @ values -> (B, P, H*d).
@@ -53,20 +87,59 @@ class RecomputingGlimpse : public torch::autograd::Function<RecomputingGlimpse> 
     const auto saved = ctx->get_saved_variables();
     const auto &q = saved[0], &mask = saved[3];
     const GlimpseKeys keys{saved[1], saved[2]};
-    const int64_t b = q.size(0), h = q.size(1), n = q.size(2), d = q.size(3);
-    const auto weights = attention_weights(q, keys, mask);
+    const int64_t b = q.size(0), h = q.size(1), n = q.size(2), d = q.size(3), m = keys.keys_t.size(3);
+    const auto weights = attention_weights(q, keys, mask).view({b * h, n, m});
     // The output was weights @ values with the heads moved back and concatenated: undo that first.
-    const auto grad_heads = grads[0].reshape({b, n, h, d}).transpose(1, 2);
-    const auto grad_values = torch::matmul(weights.transpose(2, 3), grad_heads);
-    const auto grad_weights = torch::matmul(grad_heads, keys.values.transpose(2, 3));
-    const auto grad_scores = torch::_softmax_backward_data(grad_weights, weights, 3, weights.scalar_type()) / head_scale(d);
-    const auto grad_q = torch::matmul(grad_scores, keys.keys_t.transpose(2, 3));
-    const auto grad_keys_t = torch::matmul(q.transpose(2, 3), grad_scores);
-    return {grad_q, grad_keys_t, grad_values, at::Tensor()};
+    const auto grad_heads = grads[0].reshape({b, n, h, d}).transpose(1, 2).contiguous().view({b * h, n, d});
+    const auto values = keys.values.view({b * h, m, d});
+    const auto keys_t = keys.keys_t.view({b * h, d, m});
+    // Every product reads its transposed operands in place (no copies).
+    const auto grad_values = batched_matmul_any(weights.transpose(1, 2), grad_heads);
+    const auto grad_weights = batched_matmul_any(grad_heads, values.transpose(1, 2));
+    const auto grad_scores = torch::_softmax_backward_data(grad_weights, weights, 2, weights.scalar_type()).div_(head_scale(d));
+    const auto grad_q = batched_matmul_any(grad_scores, keys_t.transpose(1, 2));
+    const auto grad_keys_t = batched_matmul_any(q.reshape({b * h, n, d}).transpose(1, 2), grad_scores);
+    return {grad_q.view({b, h, n, d}), grad_keys_t.view({b, h, d, m}), grad_values.view({b, h, m, d}), at::Tensor()};
+  }
+};
+
+// The plain pointer expression (what the decoder always computed).
+at::Tensor plain_pointer(const at::Tensor& state, const at::Tensor& keys, const at::Tensor& mask, double clip) {
+  const auto scores = torch::matmul(state, keys) / std::sqrt(static_cast<double>(state.size(2)));
+  return torch::softmax(clip * torch::tanh(scores) + mask, 2);
+}
+
+class RecomputingPointer : public torch::autograd::Function<RecomputingPointer> {
+ public:
+  static at::Tensor forward(torch::autograd::AutogradContext* ctx, const at::Tensor& state, const at::Tensor& keys,
+                            const at::Tensor& mask, double clip) {
+    ctx->save_for_backward({state, keys, mask});
+    ctx->saved_data["clip"] = clip;
+    return plain_pointer(state, keys, mask, clip);
+  }
+
+  static torch::autograd::tensor_list backward(torch::autograd::AutogradContext* ctx, torch::autograd::tensor_list grads) {
+    const auto saved = ctx->get_saved_variables();
+    const auto &state = saved[0], &keys = saved[1], &mask = saved[2];
+    const double clip = ctx->saved_data["clip"].toDouble();
+    const double scale = std::sqrt(static_cast<double>(state.size(2)));
+    const auto t = torch::tanh(torch::matmul(state, keys) / scale);
+    const auto probs = torch::softmax(clip * t + mask, 2);
+    const auto grad_logits = torch::_softmax_backward_data(grads[0], probs, 2, probs.scalar_type());
+    const auto grad_scores = grad_logits * clip * (1 - t * t) / scale;
+    const auto grad_state = torch::matmul(grad_scores, keys.transpose(1, 2));
+    const auto grad_keys = torch::matmul(state.transpose(1, 2), grad_scores);
+    return {grad_state, grad_keys, at::Tensor(), at::Tensor()};
   }
 };
 
 }  // namespace
+
+at::Tensor pointer_probs(const at::Tensor& state, const at::Tensor& keys, const at::Tensor& mask, double clip) {
+  const bool tracked = at::GradMode::is_enabled() && (state.requires_grad() || keys.requires_grad());
+  if (!tracked || !recomputing) return plain_pointer(state, keys, mask, clip);
+  return RecomputingPointer::apply(state, keys, mask, clip);
+}
 
 GlimpseKeys prepare_glimpse_keys(const at::Tensor& k, const at::Tensor& v) {
   return {k.transpose(2, 3).contiguous(), v.contiguous()};
@@ -82,6 +155,8 @@ at::Tensor glimpse(const at::Tensor& q, const GlimpseKeys& keys, const at::Tenso
   }
   return RecomputingGlimpse::apply(q, keys.keys_t, keys.values, additive_mask);
 }
+
+bool glimpse_uses_fused_softmax() { return use_fused_softmax(); }
 
 void set_recomputing_glimpse(bool on) { recomputing = on; }
 

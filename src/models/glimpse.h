@@ -3,9 +3,9 @@
 // to the same bits as multi_head_attention, but cheaper per decoding step:
 //   * the keys (transposed) and values are laid out contiguously once per rollout
 //     (GlimpseKeys), where the plain path copies them at every step;
-//   * the scale and the mask are applied in place on the score product, saving two allocations
-//     of the (B, H, P, N+1) scores per step (ATen's baddbmm would fuse them into the product, but
-//     dispatches one addmm per (instance, head) pair: slower, measured);
+//   * the products go to BLAS directly (batched_gemm.h), without bmm's per-matrix dispatch;
+//   * the scale, the mask and the softmax are one pass per row of the scores, while it is in
+//     cache (kernels/masked_softmax.h), instead of three passes over the (B, H, P, N+1) tensor;
 //   * under autograd the attention weights are not kept for the backward pass: the plain path
 //     records them at every step, most of a training rollout's memory (about 20 MB per step at
 //     N = 100, batch 64); here a hand-written backward recomputes them from the same operations.
@@ -26,8 +26,19 @@ GlimpseKeys prepare_glimpse_keys(const at::Tensor& k, const at::Tensor& v);
 /// (B, P, H*d), bitwise what multi_head_attention(q, k, v, mask) gives.
 at::Tensor glimpse(const at::Tensor& q, const GlimpseKeys& keys, const at::Tensor& additive_mask);
 
-/// Whether glimpse() under autograd recomputes (the default) or records the plain graph: for
-/// the tests that hold the two paths' gradients equal, and to measure what recomputing saves.
+/// The pointer: softmax(clip * tanh(state . keys / sqrt(d)) + mask) over the nodes, state
+/// (B, P, d), keys (B, d, M), mask (B, P, M): bitwise the plain expression. Under autograd it
+/// keeps its inputs and recomputes in its backward, instead of recording the (B, P, M) tanh and
+/// softmax outputs of every step.
+at::Tensor pointer_probs(const at::Tensor& state, const at::Tensor& keys, const at::Tensor& mask, double clip);
+
+/// Whether the scores become weights in one pass per row (kernels/masked_softmax.h): where that
+/// kernel is built and reproduces this process's torch softmax bit for bit (checked once).
+bool glimpse_uses_fused_softmax();
+
+/// Whether glimpse() and pointer_probs() under autograd recompute (the default) or record the
+/// plain graph: for the tests that hold the two paths' gradients equal, and to measure what
+/// recomputing saves.
 void set_recomputing_glimpse(bool on);
 
 }  // namespace nco::model

@@ -11,6 +11,7 @@
 #include "core/memory.h"
 #include "envs/env_config.h"
 #include "models/checkpoint.h"
+#include "models/glimpse.h"
 #include "models/model_config.h"
 #include "train/bench/flop_counter.h"
 #include "train/bench/op_profiler.h"
@@ -197,7 +198,7 @@ JsonLine run_bench(const BenchWorkload& w, double mm_gflops) {
   line.add("workload", w.key()).add("mode", w.mode).add("backbone", w.backbone).add("strategy", w.strategy);
   line.add("n", w.size).add("batch", w.batch).add("workers", m.workers).add("intra_op_threads", at::get_num_threads());
   if (w.mode == "train") line.add("shards", m.shards);
-  line.add("parameters", m.parameters);
+  line.add("parameters", m.parameters).add("fused_softmax", model::glimpse_uses_fused_softmax());
   line.add("instances_per_s", m.instances / m.seconds);
   if (w.mode == "train") {
     line.add("s_per_step", m.seconds / static_cast<double>(m.units)).add("steps_timed", m.units);
