@@ -1,5 +1,6 @@
 #include "models/batched_gemm.h"
 
+#include <ATen/record_function.h>
 #include <dlfcn.h>
 #include <torch/torch.h>
 
@@ -50,6 +51,8 @@ at::Tensor product(const at::Tensor& a, const at::Tensor& b, bool any_layout) {
       !fits_int(rows * inner) || !fits_int(inner * cols)) {
     return torch::bmm(a, b);
   }
+  // Seen by the dispatcher's observers as a product of its own (nco-bench's FLOP counter counts it).
+  RECORD_FUNCTION("nco::batched_matmul", std::vector<c10::IValue>({a, b}));
   auto out = at::empty({batch, rows, cols}, a.options());
   // Row-major C = A B is column-major C^T = B^T A^T. A row-major operand is, read column-major,
   // its own transpose ('N' with the row length as leading dimension); a transposed one is 'T'.

@@ -340,5 +340,9 @@ TEST_CASE("the FLOP counter counts 2 m k n per product, forward and backward") {
   auto c = torch::zeros({4, 6, 7});
   c.baddbmm_(x, y);  // an operator of its own
   CHECK(counter.flops() - before_in_place == 2.0 * 4 * 6 * 2 * 7);
+  const double before_direct = counter.flops();
+  const auto p = torch::rand({3, 20, 16}), q = torch::rand({3, 16, 21});
+  (void)model::batched_matmul(p, q);  // BLAS called directly, counted all the same
+  CHECK(counter.flops() - before_direct == 2.0 * 3 * 20 * 16 * 21);
   CHECK_THROWS_AS(train::FlopCounter(), Error);
 }

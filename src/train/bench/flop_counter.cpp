@@ -42,7 +42,7 @@ std::unique_ptr<at::ObserverContext> on_call(const at::RecordFunction& fn) {
   const char* name = fn.name();
   // mm(a, b), bmm(a, b): operands 0 and 1; addmm / baddbmm / addbmm(self, a, b) and their
   // in-place forms (separate operators): 1 and 2. Out= overloads share their operator's name.
-  static const char* const two_operand[] = {"aten::mm", "aten::bmm"};
+  static const char* const two_operand[] = {"aten::mm", "aten::bmm", "nco::batched_matmul"};
   static const char* const accumulating[] = {"aten::addmm",  "aten::baddbmm",  "aten::addbmm",
                                              "aten::addmm_", "aten::baddbmm_", "aten::addbmm_"};
   for (const char* op : two_operand) {

@@ -1,6 +1,7 @@
 // Counts the floating-point operations of the matrix products a piece of code runs, from the
-// shapes of the operands of every aten::mm / addmm / bmm / baddbmm / addbmm call (2 m k n per
-// product; backward products included, since autograd dispatches them the same way). Matrix
+// shapes of the operands of every aten::mm / addmm / bmm / baddbmm / addbmm call and of nco's own
+// batched_matmul, which calls BLAS directly (2 m k n per product; backward products included,
+// since autograd dispatches them the same way). Matrix
 // products are what a machine's `mm` rate measures, so achieved GFLOP/s over this count is the
 // fraction of the limit. Elementwise work (softmax, masks, tanh) is not counted: it is cheap in
 // FLOPs and dear in memory traffic, and counting it would flatter the fraction.
