@@ -169,7 +169,7 @@ int main(int argc, char** argv) {
       ->allow_extra_args(false);
   cli.add_option("--jobs", jobs, "points run at once, as separate processes; the cores are split between them")
       ->default_val(1)->check(CLI::Range(1, 256));
-  cli.add_option("--threads", threads, "intra-op threads of each point (default: the cores divided by --jobs)")
+  cli.add_option("--threads", threads, "cores of each point: its shards or evaluation tasks run on this many single-threaded workers (default: the cores divided by --jobs)")
       ->check(CLI::Range(0, 1024));
   cli.add_flag("--report", report_only, "only gather the points' results into the report (e.g. after a cluster ran them)");
   cli.add_flag("--force", force, "discard the results of points whose configuration changed since they ran, and rerun them");

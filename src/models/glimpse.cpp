@@ -39,7 +39,7 @@ bool fused_softmax_matches_torch() {
       const auto mask = torch::zeros({2, 5, width}).masked_fill_(~allowed, -INFINITY);
       auto plain_scores = scores.clone();
       const auto expected = plain_softmax(plain_scores, mask, head_scale(d));
-      kernels::masked_softmax(scores.data_ptr<float>(), mask.data_ptr<float>(), 2, 3, 5, width, head_scale(d).item<float>());
+      kernels::masked_softmax(scores.data_ptr<float>(), mask.data_ptr<float>(), 2, 3, 5, width, std::sqrt(static_cast<float>(d)));
       if (!torch::equal(scores, expected)) return false;
     }
   }
@@ -56,9 +56,11 @@ bool use_fused_softmax() {
 at::Tensor attention_weights(const at::Tensor& q, const GlimpseKeys& keys, const at::Tensor& mask) {
   const int64_t b = q.size(0), h = q.size(1), n = q.size(2), d = q.size(3), m = keys.keys_t.size(3);
   auto scores = batched_matmul(q.reshape({b * h, n, d}), keys.keys_t.view({b * h, d, m})).view({b, h, n, m});
-  const auto scale = head_scale(d);
-  if (!use_fused_softmax() || !mask.is_contiguous() || mask.scalar_type() != at::kFloat) return plain_softmax(scores, mask, scale);
-  kernels::masked_softmax(scores.data_ptr<float>(), mask.data_ptr<float>(), b, h, n, m, scale.item<float>());
+  if (!use_fused_softmax() || !mask.is_contiguous() || mask.scalar_type() != at::kFloat) {
+    return plain_softmax(scores, mask, head_scale(d));
+  }
+  // sqrt is correctly rounded in float32 on both sides: the same divisor as head_scale's tensor.
+  kernels::masked_softmax(scores.data_ptr<float>(), mask.data_ptr<float>(), b, h, n, m, std::sqrt(static_cast<float>(d)));
   return scores;
 }
 

@@ -8,7 +8,7 @@
 namespace nco::sweep {
 
 struct PointRunOptions {
-  int threads = 0;     ///< intra-op threads of the point (0: the configuration's)
+  int threads = 0;     ///< cores (workers) of the point (0: the configuration's)
   bool force = false;  ///< discard the results of a point whose configuration changed
 };
 
