@@ -41,25 +41,44 @@ std::unique_ptr<RewardNormalizer> make_reward_normalizer(const TrainConfig& trai
   return std::make_unique<RewardNormalizer>(train.reward_norm_alpha, parse_reward_grouping(train.reward_grouping));
 }
 
-StepStats reinforce_step(model::RoutingModelImpl& model, torch::optim::Optimizer& optimizer, RewardNormalizer* normalizer,
-                         const TrainConfig& train, const EnvConfig& env, const Instance& batch, at::Generator& gen) {
-  model.train();
+namespace {
+
+model::RolloutOptions sampling(const EnvConfig& env, at::Generator gen) {
   model::RolloutOptions o;
   o.decode = model::Decode::Sample;
   o.env.pomo_size = env.pomo_size;
-  o.gen = gen;
-  const model::Rollout r = model::rollout(model, batch, o);
-  const auto raw_reward = -r.cost;
+  o.gen = std::move(gen);
+  return o;
+}
+
+// The (optionally normalised) reward minus the POMO shared baseline, per trajectory.
+at::Tensor pomo_advantage(const at::Tensor& raw_reward, RewardNormalizer* normalizer, const Instance& batch) {
   const auto reward = normalizer ? normalizer->normalize(raw_reward, batch) : raw_reward;
-  const auto advantage = reward - reward.mean(1, true);  // the POMO shared baseline
-  const auto loss = (-advantage * r.log_prob).mean() + r.aux_loss;
-  optimizer.zero_grad();
-  loss.backward();
+  return reward - reward.mean(1, true);
+}
+
+// With the gradients in place: clip, step, and the reward figures of the step.
+StepStats clip_and_step(torch::nn::Module& model, torch::optim::Optimizer& optimizer, const TrainConfig& train,
+                        const at::Tensor& raw_reward) {
   StepStats s;
   s.grad_norm = torch::nn::utils::clip_grad_norm_(model.parameters(), train.grad_clip ? *train.grad_clip : INFINITY);
   optimizer.step();
   s.mean_reward = raw_reward.mean().item<double>();
   s.best_reward = std::get<0>(raw_reward.max(1)).mean().item<double>();
+  return s;
+}
+
+}  // namespace
+
+StepStats reinforce_step(model::RoutingModelImpl& model, torch::optim::Optimizer& optimizer, RewardNormalizer* normalizer,
+                         const TrainConfig& train, const EnvConfig& env, const Instance& batch, at::Generator& gen) {
+  model.train();
+  const model::Rollout r = model::rollout(model, batch, sampling(env, gen));
+  const auto raw_reward = -r.cost;
+  const auto loss = (-pomo_advantage(raw_reward, normalizer, batch) * r.log_prob).mean() + r.aux_loss;
+  optimizer.zero_grad();
+  loss.backward();
+  StepStats s = clip_and_step(model, optimizer, train, raw_reward);
   s.loss = loss.item<double>();
   s.aux_loss = r.aux_loss.item<double>();
   s.decode_steps = r.steps;
@@ -105,12 +124,9 @@ StepStats ReinforceStep::run(torch::optim::Optimizer& optimizer, RewardNormalize
   std::vector<int64_t> begin(static_cast<std::size_t>(shards_) + 1);
   for (int64_t s = 0; s <= shards_; ++s) begin[static_cast<std::size_t>(s)] = s * b / shards_;
   run_tasks(shards_, workers_, [&](int64_t s, int) {
-    model::RolloutOptions o;
-    o.decode = model::Decode::Sample;
-    o.env.pomo_size = env.pomo_size;
-    o.gen = at::make_generator<at::CPUGeneratorImpl>(static_cast<uint64_t>(seeds[s].item<int64_t>()));
     const auto i = static_cast<std::size_t>(s);
-    rollouts[i] = model::rollout(shard_model(s), batch.slice(begin[i], begin[i + 1]), o);
+    const auto shard_gen = at::make_generator<at::CPUGeneratorImpl>(static_cast<uint64_t>(seeds[s].item<int64_t>()));
+    rollouts[i] = model::rollout(shard_model(s), batch.slice(begin[i], begin[i + 1]), sampling(env, shard_gen));
   });
 
   std::vector<at::Tensor> costs;
@@ -123,8 +139,7 @@ StepStats ReinforceStep::run(torch::optim::Optimizer& optimizer, RewardNormalize
     decode_steps = std::max(decode_steps, r.steps);
   }
   const auto raw_reward = -torch::cat(costs, 0);
-  const auto reward = normalizer ? normalizer->normalize(raw_reward, batch) : raw_reward;
-  const auto advantage = reward - reward.mean(1, true);  // the POMO shared baseline
+  const auto advantage = pomo_advantage(raw_reward, normalizer, batch);
   const double trajectories = static_cast<double>(raw_reward.numel());
   std::vector<double> shard_loss(static_cast<std::size_t>(shards_));
   optimizer.zero_grad();
@@ -151,11 +166,7 @@ StepStats ReinforceStep::run(torch::optim::Optimizer& optimizer, RewardNormalize
       }
     }
   }
-  StepStats st;
-  st.grad_norm = torch::nn::utils::clip_grad_norm_(model_.parameters(), train.grad_clip ? *train.grad_clip : INFINITY);
-  optimizer.step();
-  st.mean_reward = raw_reward.mean().item<double>();
-  st.best_reward = std::get<0>(raw_reward.max(1)).mean().item<double>();
+  StepStats st = clip_and_step(model_, optimizer, train, raw_reward);
   for (const double l : shard_loss) st.loss += l;
   st.decode_steps = decode_steps;
   return st;

@@ -9,6 +9,7 @@
 #include <torch/torch.h>
 
 #include <atomic>
+#include <functional>
 #include <stdexcept>
 
 #include "core/error.h"
@@ -54,6 +55,27 @@ GlimpseInputs glimpse_inputs(torch::Dtype dtype, int64_t b, int64_t h, int64_t p
 
 std::vector<at::Tensor> grads_of(const at::Tensor& out, const GlimpseInputs& in, const at::Tensor& weights) {
   return torch::autograd::grad({(out * weights).sum()}, {in.q, in.k, in.v});
+}
+
+// Every element of every input, nudged by +-1e-6 in place: the central difference of the scalar
+// `loss()` must equal the analytic gradient (float64 inputs).
+void check_finite_differences(const std::function<at::Tensor()>& loss, const std::vector<at::Tensor>& inputs,
+                              const std::vector<at::Tensor>& analytic) {
+  const double eps = 1e-6;
+  torch::NoGradGuard no_grad;
+  for (std::size_t i = 0; i < inputs.size(); ++i) {
+    auto flat = inputs[i].view(-1);
+    for (int64_t j = 0; j < flat.numel(); ++j) {
+      const double x = flat[j].item<double>();
+      flat[j] = x + eps;
+      const double up = loss().item<double>();
+      flat[j] = x - eps;
+      const double down = loss().item<double>();
+      flat[j] = x;
+      INFO("input " << i << " element " << j);
+      CHECK(analytic[i].reshape(-1)[j].item<double>() == Approx((up - down) / (2 * eps)).margin(1e-7).epsilon(1e-6));
+    }
+  }
 }
 
 double max_relative(const at::Tensor& a, const at::Tensor& b) {
@@ -124,23 +146,8 @@ TEST_CASE("the recomputing glimpse has the plain attention's forward and gradien
     const auto in = glimpse_inputs(torch::kFloat64, 1, 2, 3, 4, 2);
     const auto w = torch::randn({1, 3, 4}, torch::kFloat64);
     const auto analytic = grads_of(model::glimpse(in.q, model::prepare_glimpse_keys(in.k, in.v), in.mask), in, w);
-    const std::vector<at::Tensor> inputs{in.q, in.k, in.v};
-    const double eps = 1e-6;
-    for (std::size_t i = 0; i < inputs.size(); ++i) {
-      torch::NoGradGuard no_grad;
-      auto flat = inputs[i].view(-1);
-      for (int64_t j = 0; j < flat.numel(); ++j) {
-        const double x = flat[j].item<double>();
-        flat[j] = x + eps;
-        const double up = (model::glimpse(in.q, model::prepare_glimpse_keys(in.k, in.v), in.mask) * w).sum().item<double>();
-        flat[j] = x - eps;
-        const double down = (model::glimpse(in.q, model::prepare_glimpse_keys(in.k, in.v), in.mask) * w).sum().item<double>();
-        flat[j] = x;
-        const double numeric = (up - down) / (2 * eps);
-        INFO("input " << i << " element " << j);
-        CHECK(analytic[i].reshape(-1)[j].item<double>() == Approx(numeric).margin(1e-7).epsilon(1e-6));
-      }
-    }
+    check_finite_differences([&] { return (model::glimpse(in.q, model::prepare_glimpse_keys(in.k, in.v), in.mask) * w).sum(); },
+                             {in.q, in.k, in.v}, analytic);
   }
   SECTION("a model's gradients through the recomputing glimpse and pointer match the plain graph's") {
     // A sampled training rollout with the recomputing glimpse, then the same tours teacher-forced
@@ -214,21 +221,8 @@ TEST_CASE("the recomputing pointer has the plain expression's forward and gradie
     const auto [state, keys, mask] = inputs(torch::kFloat64, 1, 3, 4, 2);
     const auto w = torch::randn({1, 3, 4}, torch::kFloat64);
     const auto analytic = torch::autograd::grad({(model::pointer_probs(state, keys, mask, 10.0) * w).sum()}, {state, keys});
-    const std::vector<at::Tensor> in{state, keys};
-    for (std::size_t i = 0; i < in.size(); ++i) {
-      torch::NoGradGuard no_grad;
-      auto flat = in[i].view(-1);
-      for (int64_t j = 0; j < flat.numel(); ++j) {
-        const double x = flat[j].item<double>(), eps = 1e-6;
-        flat[j] = x + eps;
-        const double up = (model::pointer_probs(state, keys, mask, 10.0) * w).sum().item<double>();
-        flat[j] = x - eps;
-        const double down = (model::pointer_probs(state, keys, mask, 10.0) * w).sum().item<double>();
-        flat[j] = x;
-        INFO("input " << i << " element " << j);
-        CHECK(analytic[i].reshape(-1)[j].item<double>() == Approx((up - down) / (2 * eps)).margin(1e-7).epsilon(1e-6));
-      }
-    }
+    check_finite_differences([&] { return (model::pointer_probs(state, keys, mask, 10.0) * w).sum(); }, {state, keys},
+                             analytic);
   }
 }
 
