@@ -70,10 +70,8 @@ StepStats clip_and_step(torch::nn::Module& model, torch::optim::Optimizer& optim
 
 }  // namespace
 
-StepStats reinforce_step(model::RoutingModelImpl& model, torch::optim::Optimizer& optimizer, RewardNormalizer* normalizer,
-                         const TrainConfig& train, const EnvConfig& env, const Instance& batch, at::Generator& gen) {
-  model.train();
-  const model::Rollout r = model::rollout(model, batch, sampling(env, gen));
+StepStats reinforce_update(model::RoutingModelImpl& model, torch::optim::Optimizer& optimizer, RewardNormalizer* normalizer,
+                           const TrainConfig& train, const Instance& batch, const model::Rollout& r) {
   const auto raw_reward = -r.cost;
   const auto loss = (-pomo_advantage(raw_reward, normalizer, batch) * r.log_prob).mean() + r.aux_loss;
   optimizer.zero_grad();
@@ -83,6 +81,12 @@ StepStats reinforce_step(model::RoutingModelImpl& model, torch::optim::Optimizer
   s.aux_loss = r.aux_loss.item<double>();
   s.decode_steps = r.steps;
   return s;
+}
+
+StepStats reinforce_step(model::RoutingModelImpl& model, torch::optim::Optimizer& optimizer, RewardNormalizer* normalizer,
+                         const TrainConfig& train, const EnvConfig& env, const Instance& batch, at::Generator& gen) {
+  model.train();
+  return reinforce_update(model, optimizer, normalizer, train, batch, model::rollout(model, batch, sampling(env, gen)));
 }
 
 int64_t training_shards(const TrainConfig& train, const model::ModelConfig& model) {

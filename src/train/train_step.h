@@ -17,6 +17,7 @@
 #include "envs/env_config.h"
 #include "envs/instance.h"
 #include "models/model.h"
+#include "models/policy.h"
 #include "train/reward_normalizer.h"
 #include "train/train_config.h"
 
@@ -44,6 +45,17 @@ struct StepStats {
 std::unique_ptr<torch::optim::Optimizer> make_optimizer(const TrainConfig& train, torch::nn::Module& model);
 /// RouteFinder's reward normaliser when train.reward_normalization asks for one, else null.
 std::unique_ptr<RewardNormalizer> make_reward_normalizer(const TrainConfig& train);
+
+/// The update half of a one-shard step, from a finished training-mode rollout `r` of `model` on
+/// `batch` (sampled, or teacher-forced when checking the step against recorded tours): loss =
+/// mean(-advantage * log p) + aux loss, zero_grad, backward, clipping, the optimizer step. The
+/// gradients stay in the parameters afterwards.
+StepStats reinforce_update(model::RoutingModelImpl& model, torch::optim::Optimizer& optimizer, RewardNormalizer* normalizer,
+                           const TrainConfig& train, const Instance& batch, const model::Rollout& r);
+/// The plain one-shard step: a sampling rollout of `model` in training mode on `batch`, drawing
+/// from `gen`, then reinforce_update.
+StepStats reinforce_step(model::RoutingModelImpl& model, torch::optim::Optimizer& optimizer, RewardNormalizer* normalizer,
+                         const TrainConfig& train, const EnvConfig& env, const Instance& batch, at::Generator& gen);
 
 /// The shards a training batch of `model` is split into: train.shards, or for 0 two where the
 /// backbone's loss decomposes over instances, else one. Throws ConfigError for more than one

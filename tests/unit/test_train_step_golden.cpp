@@ -1,0 +1,278 @@
+// The training step against the official one (../shared/golden/train_step: one official
+// Trainer._train_one_batch each for MTPOMO, ReLD-MTL and MVMoE-4E on CVRP, VRPTW and OVRPBLTW,
+// 4 published N=50 instances, Adam lr 1e-4 / weight decay 1e-6, seeded with 777).
+//
+// Two checks per case, both through the trainer's own code (train/train_step.h):
+//  * seeded: our generator seeded like the official torch.manual_seed(777), one sampling step
+//    draws the official tours; this holds wherever our draws (multinomial sampling and MVMoE's
+//    gating noise, interleaved) consume the stream exactly as the official code does;
+//  * teacher-forced (MTPOMO and ReLD, which draw nothing but the samples): replaying the official
+//    tours gives the official probabilities, loss, gradients and post-Adam weights.
+// Tolerances (measured figures beside them, NCO_TRACE=1 prints them): probabilities 1e-5 absolute
+// (3e-6 measured), loss and score 1e-6 relative (4e-7), gradients 3e-5 relative (2e-5, see
+// kGradTol), updated weights 1e-5 relative (1e-7); elementwise for the VRPTW cases, whose full
+// tensors are kept.
+#include <catch2/catch.hpp>
+
+#include <torch/torch.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+
+#include <nlohmann/json.hpp>
+
+#include "models/checkpoint.h"
+#include "models/policy.h"
+#include "support/models.h"
+#include "support/skip.h"
+#include "train/train_step.h"
+
+using namespace nco;
+using namespace nco::test;
+using json = nlohmann::json;
+
+namespace {
+
+struct StepModel {
+  const char* dir;       ///< golden folder
+  const char* backbone;  ///< ours
+  bool draws_beyond_sampling;  ///< MVMoE's noisy gating: teacher forcing would change the noise
+};
+const StepModel kModels[] = {{"mtpomo", "mtpomo", false}, {"reld_mtl", "reld", false}, {"mvmoe4e", "mvmoe", true}};
+const char* const kProblems[] = {"CVRP", "VRPTW", "OVRPBLTW"};
+constexpr uint64_t kSeed = 777;
+
+std::string shared_golden() { return std::string(NCO_SHARED_DIR) + "/golden/"; }
+
+json read_json(const std::string& path) {
+  std::ifstream in(path);
+  return json::parse(in);
+}
+
+// The official trainer's optimizer: Adam, coupled weight decay, no gradient clipping, raw rewards.
+train::TrainConfig official_train_config(const json& record) {
+  train::TrainConfig t;
+  t.optimizer = "adam";
+  t.lr = record["optimizer"]["optimizer"]["lr"].get<double>();
+  t.weight_decay = record["optimizer"]["optimizer"]["weight_decay"].get<double>();
+  t.grad_clip.reset();
+  t.reward_normalization = "none";
+  return t;
+}
+
+at::Tensor int_tensor3(const json& rows) {
+  const auto b = static_cast<int64_t>(rows.size()), p = static_cast<int64_t>(rows[0].size()),
+             t = static_cast<int64_t>(rows[0][0].size());
+  std::vector<int64_t> flat;
+  flat.reserve(static_cast<std::size_t>(b * p * t));
+  for (const auto& inst : rows)
+    for (const auto& tour : inst) {
+      REQUIRE(static_cast<int64_t>(tour.size()) == t);
+      for (const auto& v : tour) flat.push_back(v.get<int64_t>());
+    }
+  return torch::tensor(flat, torch::kLong).view({b, p, t});
+}
+
+at::Tensor float_tensor3(const json& rows) {
+  const auto b = static_cast<int64_t>(rows.size()), p = static_cast<int64_t>(rows[0].size()),
+             t = static_cast<int64_t>(rows[0][0].size());
+  std::vector<double> flat;
+  for (const auto& inst : rows)
+    for (const auto& tour : inst)
+      for (const auto& v : tour) flat.push_back(v.get<double>());
+  return torch::tensor(flat, torch::kFloat64).view({b, p, t});
+}
+
+std::map<std::string, at::Tensor> by_name(const model::NamedTensors& tensors) {
+  std::map<std::string, at::Tensor> out;
+  for (const auto& [name, t] : tensors) out[name] = t;
+  return out;
+}
+
+// Copies of the weights (state_dict's tensors are the live parameters).
+std::map<std::string, at::Tensor> snapshot(const model::RoutingModelImpl& m) {
+  std::map<std::string, at::Tensor> out;
+  for (const auto& [name, t] : model::state_dict(m)) out[name] = t.detach().clone();
+  return out;
+}
+
+double relative(double ours, double theirs) { return std::abs(ours - theirs) / std::max(std::abs(theirs), 1e-30); }
+
+// Our step's tours (padded with the depot after a trajectory ends, as the official
+// selected_node_list is) against the official ones.
+void check_tours(const at::Tensor& ours, const at::Tensor& theirs) {
+  REQUIRE(ours.size(0) == theirs.size(0));
+  REQUIRE(ours.size(1) == theirs.size(1));
+  const int64_t t = std::max(ours.size(2), theirs.size(2));
+  const auto pad = [t](const at::Tensor& x) { return torch::constant_pad_nd(x, {0, t - x.size(2)}, 0); };
+  const auto differing = (pad(ours) != pad(theirs)).any(2).sum().item<int64_t>();
+  CHECK(differing == 0);
+}
+
+// Parameters whose true gradient is zero: a bias added to every node right before an instance
+// norm, which subtracts it again. Their gradients are round-off (~1e-7 against a largest norm of
+// ~10 here) and differ between any two implementations; Adam's first step scales every gradient
+// to about lr, so their updates take an arbitrary sign. They are recognised from the official
+// norms: below 1e-5 of the largest (every real gradient here is above 1e-3 of it).
+bool round_off_gradient(double norm, double largest) { return norm < 1e-5 * largest; }
+
+// Gradients (norms, and elements against their tensor's largest) agree to kGradTol: float32 sums
+// in another order. Measured worst over the nine cases: norms 1.1e-5 (MTPOMO CVRP, the first
+// encoder layer's Wv, whose gradient cancels most), elements 2.0e-5 (MVMoE-4E VRPTW). One case has
+// a tie: in ReLD-MTL's VRPTW step one decoder feed-forward unit (393) gets a pre-activation of
+// exactly 0.0 in our forward at one step, so its ReLU passes no gradient there while the official
+// value falls just above 0. That token's contribution (2.4e-5 absolute on the unit's W1 row, 7.6e-4
+// of W1's largest element) and what it feeds upstream are the whole difference there; its
+// gradient norms still agree to 5e-6.
+constexpr double kGradTol = 3e-5;
+double elementwise_grad_tolerance(const std::string& case_name) { return case_name == "reld_mtl VRPTW" ? 1e-3 : kGradTol; }
+
+// The probabilities, loss, score, gradients and updated weights of a step whose tours are the
+// official ones. `before`: the weights before the step.
+void check_step(model::RoutingModelImpl& m, const std::map<std::string, at::Tensor>& before, const train::StepStats& stats,
+                const model::Rollout& r, const json& g, const train::TrainConfig& tc, const std::string& case_dir,
+                const std::string& case_name) {
+  // Probabilities: the golden model tests' tolerance (float32 products in another order).
+  const auto want_probs = float_tensor3(g["step_probs"]);
+  const int64_t t = std::min(want_probs.size(2), r.chosen_prob.size(2));
+  const double prob_err = (r.chosen_prob.detach().slice(2, 0, t).to(torch::kFloat64) - want_probs.slice(2, 0, t))
+                              .abs().max().item<double>();
+  INFO("largest probability difference " << prob_err);
+  CHECK(prob_err <= 1e-5);
+  INFO("loss " << stats.loss << ", official " << g["returned_loss"].get<double>());
+  CHECK(relative(stats.loss, g["returned_loss"].get<double>()) <= 1e-6);
+  CHECK(relative(-stats.best_reward, g["returned_score"].get<double>()) <= 1e-6);
+  if (g.contains("aux_loss") && !g["aux_loss"].is_null()) {
+    CHECK(relative(stats.aux_loss, g["aux_loss"].get<double>()) <= 1e-5);
+  }
+
+  const auto params = by_name(model::state_dict(m));
+  double largest = 0;
+  for (const auto& [name, norm] : g["grad_norms"].items()) largest = std::max(largest, norm.get<double>());
+  const double adam_step = tc.lr * (1 + 1e-3);  // the most a first Adam step moves one weight
+  double worst_grad = 0, worst_sum = 0;
+  std::string worst_grad_name, worst_sum_name;
+  for (const auto& [name, norm] : g["grad_norms"].items()) {
+    REQUIRE(params.count(name) == 1);
+    const auto& p = params.at(name);
+    const double ours = p.grad().defined() ? p.grad().norm().item<double>() : 0.0;
+    const double ours_sum = p.to(torch::kFloat64).sum().item<double>();
+    const double want_sum = g["param_sums_after"][name].get<double>();
+    if (round_off_gradient(norm.get<double>(), largest)) {
+      INFO(name << ": official gradient norm " << norm.get<double>() << " is round-off; ours " << ours);
+      CHECK(round_off_gradient(ours, largest));
+      CHECK(std::abs(ours_sum - want_sum) <= 2 * adam_step * static_cast<double>(p.numel()));
+      continue;
+    }
+    const double err = relative(ours, norm.get<double>());
+    if (err > worst_grad) worst_grad = err, worst_grad_name = name;
+    // A sum near zero has no relative scale; measure against the sum of magnitudes instead.
+    const double scale = std::max(std::abs(want_sum), p.abs().to(torch::kFloat64).sum().item<double>());
+    const double sum_err = std::abs(ours_sum - want_sum) / scale;
+    if (sum_err > worst_sum) worst_sum = sum_err, worst_sum_name = name;
+  }
+  INFO("worst gradient norm " << worst_grad_name << ": " << worst_grad << "; worst parameter sum " << worst_sum_name
+                              << ": " << worst_sum);
+  CHECK(worst_grad <= kGradTol);
+  CHECK(worst_sum <= 1e-5);
+
+  // NCO_TRACE=1: the measured figures, for the record.
+  if (std::getenv("NCO_TRACE")) {
+    std::printf("%s: probabilities %.3g, loss %.3g, gradient norms %.3g, parameter sums %.3g\n", case_name.c_str(), prob_err,
+                relative(stats.loss, g["returned_loss"].get<double>()), worst_grad, worst_sum);
+  }
+  if (!g["files"].contains("grads")) return;
+  const auto grads = by_name(model::read_state_dict(case_dir + g["files"]["grads"].get<std::string>()));
+  const auto after = by_name(model::read_state_dict(case_dir + g["files"]["after_adam"].get<std::string>()));
+  const double grad_tol = elementwise_grad_tolerance(case_name);
+  double worst_g = 0, worst_w = 0;
+  int64_t unresolved = 0, elements = 0;
+  std::string worst_g_name, worst_w_name;
+  for (const auto& [name, p] : params) {
+    if (!p.requires_grad()) continue;
+    REQUIRE(grads.count(name) == 1);
+    REQUIRE(after.count(name) == 1);
+    const auto& want_grad = grads.at(name);
+    const auto& want_w = after.at(name);
+    const auto ours_grad = p.grad().defined() ? p.grad() : torch::zeros_like(p);
+    const auto w_diff = (p - want_w).abs();
+    if (round_off_gradient(want_grad.norm().item<double>(), largest)) {
+      INFO(name << ": round-off gradient; each weight within one Adam step of the official, and of its start");
+      CHECK(w_diff.max().item<double>() <= 2 * adam_step);
+      CHECK((p - before.at(name)).abs().max().item<double>() <= adam_step);
+      continue;
+    }
+    const double g_max = want_grad.abs().max().item<double>();
+    const double g_err = (ours_grad - want_grad).abs().max().item<double>() / g_max;
+    if (g_err > worst_g) worst_g = g_err, worst_g_name = name;
+    // Adam's first step moves a weight by lr * g / (|g| + eps): by lr, in the gradient's
+    // direction, wherever |g| is well above the gradient's error (2e-3 of the tensor's largest,
+    // above even the tie's 7.6e-4). Those weights must agree to 1e-5 of their tensor's largest;
+    // the others, whose direction round-off may decide, only within two Adam steps.
+    const auto resolved = want_grad.abs() >= 100 * kGradTol * g_max;
+    unresolved += (~resolved).sum().item<int64_t>();
+    elements += p.numel();
+    const double w_err = w_diff.masked_select(resolved).max().item<double>() / want_w.abs().max().item<double>();
+    if (w_err > worst_w) worst_w = w_err, worst_w_name = name;
+    const auto loose = w_diff.masked_select(~resolved);
+    CHECK((loose.numel() == 0 || loose.max().item<double>() <= 2 * adam_step));
+  }
+  INFO("full tensors: largest gradient difference " << worst_g << " (" << worst_g_name << "), largest weight difference "
+                                                    << worst_w << " (" << worst_w_name << "); " << unresolved << " of "
+                                                    << elements << " gradient elements too small to fix the direction");
+  CHECK(worst_g <= grad_tol);
+  CHECK(worst_w <= 1e-5);
+  if (std::getenv("NCO_TRACE")) {
+    std::printf("%s: full gradients %.3g, updated weights %.3g, unresolved %ld of %ld\n", case_name.c_str(), worst_g,
+                worst_w, static_cast<long>(unresolved), static_cast<long>(elements));
+  }
+}
+
+}  // namespace
+
+TEST_CASE("one training step equals the official Trainer._train_one_batch", "[train][golden]") {
+  const std::string root = shared_golden() + "train_step/";
+  if (!std::filesystem::exists(root)) NCO_SKIP(Missing::Data, "no official training-step goldens at " + root);
+  for (const StepModel& sm : kModels) {
+    for (const char* problem : kProblems) {
+      const std::string case_dir = root + sm.dir + "/";
+      const json g = read_json(case_dir + problem + std::string("_") + std::to_string(kSeed) + ".json");
+      REQUIRE(g["offset"].get<int64_t>() == 0);  // the bundled slices are a file's first instances
+      const Instance batch = bundled(problem, g["num"].get<int64_t>());
+      const auto tours = int_tensor3(g["tours"]);
+      const train::TrainConfig tc = official_train_config(g);
+      const auto pomo_size = g["pomo_size"].get<int64_t>();
+
+      DYNAMIC_SECTION(sm.dir << " " << problem << ": seeded, one sampling step draws the official tours") {
+        const auto m = model::load_official(shared_golden() + sm.dir + "/weights.pt", sm.backbone);
+        auto optimizer = train::make_optimizer(tc, *m.model);
+        at::Generator gen = at::make_generator<at::CPUGeneratorImpl>(kSeed);
+        m.model->train();
+        model::RolloutOptions o;
+        o.decode = model::Decode::Sample;
+        o.env.pomo_size = pomo_size;
+        o.gen = gen;
+        const model::Rollout r = model::rollout(*m.model, batch, o);
+        check_tours(r.actions, tours);
+        const auto before = snapshot(*m.model);
+        const auto stats = train::reinforce_update(*m.model, *optimizer, nullptr, tc, batch, r);
+        check_step(*m.model, before, stats, r, g, tc, case_dir, std::string(sm.dir) + " " + problem);
+      }
+      if (sm.draws_beyond_sampling) continue;
+      DYNAMIC_SECTION(sm.dir << " " << problem << ": teacher-forcing the official tours gives the official update") {
+        const auto m = model::load_official(shared_golden() + sm.dir + "/weights.pt", sm.backbone);
+        auto optimizer = train::make_optimizer(tc, *m.model);
+        m.model->train();
+        model::RolloutOptions o;
+        o.forced_actions = tours;
+        const model::Rollout r = model::rollout(*m.model, batch, o);
+        const auto before = snapshot(*m.model);
+        const auto stats = train::reinforce_update(*m.model, *optimizer, nullptr, tc, batch, r);
+        check_step(*m.model, before, stats, r, g, tc, case_dir, std::string(sm.dir) + " " + problem);
+      }
+    }
+  }
+}
