@@ -111,6 +111,13 @@ at::Tensor Env::reward() const { return -cost(); }
 
 std::vector<MaskTerm> Env::explain() const { return rules_->explain(*state_); }
 
+std::vector<std::pair<std::string, at::Tensor>> Env::state_variables() const {
+  std::vector<std::pair<std::string, at::Tensor>> out{
+      {"current_node", state_->current}, {"current_time", state_->time}, {"route_length", state_->length}};
+  rules_->append_counters(out);
+  return out;
+}
+
 void check_servable(const Instance& instance) {
   EnvOptions options;
   options.multi_start = false;

@@ -11,6 +11,7 @@
 
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <ATen/core/Tensor.h>
@@ -96,6 +97,13 @@ class Env {
 
   /// The per-rule infeasibility of the next node in the current state.
   std::vector<MaskTerm> explain() const;
+
+  /// The dynamic state, by name, for diagnostics and the equivalence tests: "current_node"
+  /// [B, P] int64, "current_time" and "route_length" [B, P] f32, then the protocol's load
+  /// counters ([B, P] f32 in demand fractions: mvmoe "load", what is left on board; routefinder
+  /// "used_linehaul", "used_backhaul"). The tensors are the live state: copy them to keep them
+  /// past a step.
+  std::vector<std::pair<std::string, at::Tensor>> state_variables() const;
 
  private:
   friend void check_servable(const Instance& instance);

@@ -54,6 +54,8 @@ class ProtocolRules {
   /// The infeasibility terms of the current state (what the masks are made of).
   virtual std::vector<MaskTerm> explain(const EnvState& s) const = 0;
   virtual torch::Tensor context(const EnvState& s, ContextLayout layout) const = 0;
+  /// Appends the protocol's own load counters (see Env::state_variables).
+  virtual void append_counters(std::vector<std::pair<std::string, torch::Tensor>>& out) const = 0;
   /// Why each customer could not be served even by a route of its own: terms [B, 1, N+1], each
   /// column evaluated in the state where that customer is easiest to serve (see check_servable).
   virtual std::vector<MaskTerm> unservable(const EnvState& s) const = 0;

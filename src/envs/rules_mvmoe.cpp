@@ -84,6 +84,8 @@ class MvmoeRules final : public ProtocolRules {
     return torch::stack({load_, s.time, s.length, open}, 2);
   }
 
+  void append_counters(std::vector<std::pair<std::string, Tensor>>& out) const override { out.emplace_back("load", load_); }
+
   std::vector<MaskTerm> unservable(const EnvState& s) const override {
     // Probe two depot states: a fresh vehicle (load 1: how deliveries are served) and one that
     // leaves empty after all deliveries are done (load 0: how pickups are served).

@@ -80,6 +80,11 @@ class RouteFinderRules final : public ProtocolRules {
                 "not the mvmoe one");
   }
 
+  void append_counters(std::vector<std::pair<std::string, Tensor>>& out) const override {
+    out.emplace_back("used_linehaul", used_linehaul_);
+    out.emplace_back("used_backhaul", used_backhaul_);
+  }
+
   std::vector<MaskTerm> unservable(const EnvState& s) const override {
     // A fresh vehicle at the depot is the easiest state for every customer (precedence only
     // restricts deliveries after a pickup).
