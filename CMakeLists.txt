@@ -143,6 +143,7 @@ add_library(nco_models STATIC
   src/models/blocks.cpp
   src/models/cada_model.cpp
   src/models/checkpoint.cpp
+  src/models/official_config.cpp
   src/models/decoder.cpp
   src/models/encoder.cpp
   src/models/features.cpp

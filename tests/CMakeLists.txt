@@ -53,6 +53,7 @@ nco_test(test_fast_paths TORCH LABEL unit SOURCES unit/test_fast_paths.cpp LIBS 
 nco_test(test_train TORCH LABEL slow SOURCES unit/test_train.cpp LIBS nco_train)
 nco_test(test_golden_models TORCH LABEL golden SOURCES unit/test_golden_models.cpp LIBS nco_models nlohmann_json::nlohmann_json)
 nco_test(test_env_routefinder_golden TORCH LABEL golden SOURCES unit/test_env_routefinder_golden.cpp LIBS nco_envs nlohmann_json::nlohmann_json)
+nco_test(test_rl4co_golden_models TORCH LABEL golden SOURCES unit/test_rl4co_golden_models.cpp LIBS nco_models nlohmann_json::nlohmann_json)
 nco_test(test_train_step_golden TORCH LABEL golden SOURCES unit/test_train_step_golden.cpp LIBS nco_train nlohmann_json::nlohmann_json)
 nco_test(test_reference TORCH LABEL golden SOURCES unit/test_reference_solutions.cpp LIBS nco_envs nlohmann_json::nlohmann_json)
 nco_test(test_cli LABEL cli SOURCES unit/test_cli.cpp LIBS nco_problem)

@@ -27,6 +27,10 @@ class CadaModelImpl : public RoutingModelImpl {
   at::Tensor next_probs(const Env& env) override;
   at::Tensor aux_loss() const override { return aux_; }
 
+  Decoder& decoder() { return decoder_; }
+  /// The encoder output of the current batch (B, N+1, d).
+  const at::Tensor& encoded() const { return encoded_; }
+
   /// The prompt token of each instance (B, 1, d), from [1 - O, O, TW, L, B].
   at::Tensor prompt(const Instance& instance);
 

@@ -86,14 +86,14 @@ std::string shape_text(at::IntArrayRef s) {
   return "[" + join(parts, ", ") + "]";
 }
 
-const at::Tensor* find(const NamedTensors& state, const std::string& name) {
+}  // namespace
+
+const at::Tensor* find_tensor(const NamedTensors& state, const std::string& name) {
   for (const auto& [n, t] : state) {
     if (n == name) return &t;
   }
   return nullptr;
 }
-
-}  // namespace
 
 NamedTensors state_dict(const torch::nn::Module& model) {
   // PyTorch's order: each module's own parameters, then its buffers, then its children.
@@ -114,7 +114,7 @@ void load_state_dict(torch::nn::Module& model, const NamedTensors& state, const 
   std::set<std::string> known;
   for (const auto& [name, target] : ours) {
     known.insert(name);
-    const at::Tensor* given = find(state, name);
+    const at::Tensor* given = find_tensor(state, name);
     if (!given) {
       missing.push_back(name);
     } else if (given->sizes() != target.sizes()) {
@@ -137,7 +137,7 @@ void load_state_dict(torch::nn::Module& model, const NamedTensors& state, const 
     throw DataError(msg);
   }
   torch::NoGradGuard no_grad;
-  for (const auto& [name, target] : ours) const_cast<at::Tensor&>(target).copy_(*find(state, name));
+  for (const auto& [name, target] : ours) const_cast<at::Tensor&>(target).copy_(*find_tensor(state, name));
 }
 
 NamedTensors read_state_dict(const std::string& path) {
@@ -147,74 +147,18 @@ NamedTensors read_state_dict(const std::string& path) {
   for (const char* key : {"model_state_dict", "model"}) {
     if (const auto* inner = root.find(key)) return tensors_of(archive, *inner, key);
   }
-  throw DataError(path + ": holds no state dict (neither a dict of tensors nor one under 'model_state_dict' or 'model')");
-}
-
-ModelConfig infer_official_config(const NamedTensors& state, const std::string& backbone, int64_t heads,
-                                  const std::string& source) {
-  auto need = [&](const std::string& name) -> const at::Tensor& {
-    const at::Tensor* t = find(state, name);
-    if (!t) throw DataError(source + ": not a " + backbone + " checkpoint: no tensor '" + name + "'");
-    return *t;
-  };
-  ModelConfig c;
-  c.backbone = backbone;
-  c.heads = heads;
-  c.embedding = need("encoder.embedding_depot.weight").size(0);
-  c.encoder_layers = 0;
-  while (find(state, "encoder.layers." + std::to_string(c.encoder_layers) + ".Wq.weight")) ++c.encoder_layers;
-  if (c.encoder_layers == 0) throw DataError(source + ": no encoder layers (encoder.layers.0.Wq.weight)");
-  const bool moe = find(state, "encoder.layers.0.feedForward.w_gate") != nullptr;
-  if (moe) {
-    c.ff_hidden = need("encoder.layers.0.feedForward.experts.0.fc1.weight").size(0);
-    c.experts = need("encoder.layers.0.feedForward.w_gate").size(1);
-  } else {
-    c.ff_hidden = need("encoder.layers.0.feedForward.W1.weight").size(0);
-  }
-  c.norm = find(state, "encoder.layers.0.addAndNormalization1.norm.weight")
-               ? (find(state, "encoder.layers.0.addAndNormalization1.norm.running_mean") ? "batch" : "instance")
-               : "none";
-  const int64_t query_width = need("decoder.Wq_last.weight").size(1);
-  const int64_t node_features = need("encoder.embedding_node.weight").size(1);
-  const bool want_moe = backbone == "mvmoe" || backbone == "mvmoe_light";
-  if (moe != want_moe) {
-    throw DataError(source + ": " + (moe ? "a mixture-of-experts" : "a dense") + " checkpoint cannot be a " + backbone +
-                    " model (its encoder FFNs are " + (moe ? "MoE" : "dense") + ")");
-  }
-  if (backbone == "mvmoe_light" && !find(state, "decoder.dense_or_moe.weight")) {
-    throw DataError(source + ": not an mvmoe_light checkpoint (no decoder.dense_or_moe.weight; try --backbone mvmoe)");
-  }
-  if (backbone == "mvmoe" && find(state, "decoder.dense_or_moe.weight")) {
-    throw DataError(source + ": an MVMoE-L checkpoint (decoder.dense_or_moe.weight); use --backbone mvmoe_light");
-  }
-  if (backbone != "reld" && find(state, "decoder.feed_forward.W1.weight")) {
-    throw DataError(source + ": a ReLD checkpoint (decoder.feed_forward, decoder.attr_mapping); use --backbone reld");
-  }
-  if (backbone == "reld" && !find(state, "decoder.feed_forward.W1.weight")) {
-    throw DataError(source + ": not a reld checkpoint (no decoder.feed_forward; try --backbone mtpomo)");
-  }
-  if (backbone == "reld") c.idt = find(state, "decoder.attr_mapping.weight") != nullptr;
-  const int64_t context = query_width - c.embedding;
-  if (backbone == "pomo") {
-    // A single-task model's widths name its task's feature and context layout.
-    const bool tw = node_features == 5;
-    if (node_features != 3 && !tw) throw DataError(source + ": embedding_node takes " + std::to_string(node_features) + " features");
-    if (context < 1 || context > 4 || (tw && context < 2)) {
-      throw DataError(source + ": a query width of " + std::to_string(query_width) + " is no single-task context");
+  // A Lightning checkpoint (RL4CO): the module's state dict, the policy's tensors under
+  // 'policy.' (RouteFinder's shared baseline has none of its own).
+  if (const auto* lightning = root.find("state_dict")) {
+    NamedTensors policy;
+    for (auto& [name, t] : tensors_of(archive, *lightning, "state_dict")) {
+      if (starts_with(name, "policy.")) policy.emplace_back(name.substr(7), std::move(t));
     }
-    // The widths fix TW and the number of flags; which of L/O they are is not visible. Take the
-    // variant with the most constraints of that width, the user may override model.task.
-    Variant v;
-    v.tw = tw;
-    const int64_t extra = context - 1 - (tw ? 1 : 0);
-    v.limit = extra >= 1;
-    v.open = extra >= 2;
-    c.task = v;
-  } else if (node_features != 5 || context != 4) {
-    throw DataError(source + ": " + backbone + " takes 5 node features and a 4-wide context, the checkpoint has " +
-                    std::to_string(node_features) + " and " + std::to_string(context));
+    if (policy.empty()) throw DataError(path + ": a Lightning checkpoint whose 'state_dict' has no 'policy.' tensors");
+    return policy;
   }
-  return c;
+  throw DataError(path + ": holds no state dict (neither a dict of tensors nor one under 'model_state_dict', 'model' or "
+                         "a Lightning 'state_dict')");
 }
 
 LoadedModel load_official(const std::string& path, const std::string& backbone, int64_t heads) {
@@ -283,13 +227,19 @@ LoadedModel load_model(const std::string& path) {
 void save_official(const std::string& path, const RoutingModelImpl& model, int64_t epoch, const std::string& problem) {
   io::TorchArchiveWriter w;
   auto& p = w.pickle();
-  p.empty_dict().mark();
-  p.str("epoch").integer(epoch);
-  p.str("problem").str(problem);
-  p.str("model_state_dict");
-  w.ordered_dict();
-  write_state(w, state_dict(model));
-  p.setitems();
+  if (backbone_info(model.config().backbone).official == OfficialFormat::RouteFinder) {
+    // RL4CO's policies load a plain state dict (policy.load_state_dict(torch.load(path))).
+    p.empty_dict();
+    write_state(w, state_dict(model));
+  } else {
+    p.empty_dict().mark();
+    p.str("epoch").integer(epoch);
+    p.str("problem").str(problem);
+    p.str("model_state_dict");
+    w.ordered_dict();
+    write_state(w, state_dict(model));
+    p.setitems();
+  }
   std::string stem = path.substr(path.find_last_of('/') + 1);
   if (const auto dot = stem.rfind('.'); dot != std::string::npos) stem = stem.substr(0, dot);
   write_file_atomic(path, w.finish(stem.empty() ? "archive" : stem));

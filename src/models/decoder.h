@@ -66,6 +66,11 @@ class DecoderImpl : public torch::nn::Module {
   const std::vector<int64_t>& light_branches() const { return branches_; }
   void force_light_branches(std::vector<int64_t> branches) { forced_branches_ = std::move(branches); }
 
+  /// Diagnostics: keep each step's raw pointer scores (B, P, N+1), q . k / sqrt(d) before the
+  /// clipping and the mask (an extra product per step, so off by default).
+  void record_logits(bool on) { record_logits_ = on; }
+  const at::Tensor& last_logits() const { return last_logits_; }
+
  private:
   at::Tensor combine_heads(const at::Tensor& concat, at::Tensor& aux);
 
@@ -83,6 +88,8 @@ class DecoderImpl : public torch::nn::Module {
   GlimpseKeys keys_;  ///< the glimpse's keys and values of the batch
   at::Tensor pointer_keys_;
   at::Tensor gate_probs_;
+  bool record_logits_ = false;
+  at::Tensor last_logits_;
   c10::optional<at::Generator> gen_;
   std::vector<int64_t> branches_, forced_branches_;
 };

@@ -11,6 +11,10 @@
 
 namespace nco::model {
 
+at::Tensor pointer_scores(const at::Tensor& state, const at::Tensor& keys) {
+  return torch::matmul(state, keys) / std::sqrt(static_cast<double>(state.size(2)));
+}
+
 namespace {
 
 std::atomic<bool> recomputing{true};
@@ -107,8 +111,7 @@ class RecomputingGlimpse : public torch::autograd::Function<RecomputingGlimpse> 
 
 // The plain pointer expression (what the decoder always computed).
 at::Tensor plain_pointer(const at::Tensor& state, const at::Tensor& keys, const at::Tensor& mask, double clip) {
-  const auto scores = torch::matmul(state, keys) / std::sqrt(static_cast<double>(state.size(2)));
-  return torch::softmax(clip * torch::tanh(scores) + mask, 2);
+  return torch::softmax(clip * torch::tanh(pointer_scores(state, keys)) + mask, 2);
 }
 
 class RecomputingPointer : public torch::autograd::Function<RecomputingPointer> {

@@ -31,6 +31,8 @@ at::Tensor glimpse(const at::Tensor& q, const GlimpseKeys& keys, const at::Tenso
 /// keeps its inputs and recomputes in its backward, instead of recording the (B, P, M) tanh and
 /// softmax outputs of every step.
 at::Tensor pointer_probs(const at::Tensor& state, const at::Tensor& keys, const at::Tensor& mask, double clip);
+/// The pointer's raw scores state . keys / sqrt(d) (B, P, M), before the clipping and the mask.
+at::Tensor pointer_scores(const at::Tensor& state, const at::Tensor& keys);
 
 /// Whether the scores become weights in one pass per row (kernels/masked_softmax.h): where that
 /// kernel is built and reproduces this process's torch softmax bit for bit (checked once).

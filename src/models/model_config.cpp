@@ -35,14 +35,14 @@ const std::vector<std::string> kContexts{"carm", "concat", "post_linear", "pre_l
 
 const std::vector<BackboneInfo>& backbone_registry() {
   static const std::vector<BackboneInfo> registry{
-      // name          official import  home protocol          couples: training  eval
-      {"cada", false, Protocol::RouteFinder, false, false},
-      {"mtpomo", true, Protocol::Mvmoe, false, false},
-      {"mvmoe", true, Protocol::Mvmoe, true, false},
-      {"mvmoe_light", true, Protocol::Mvmoe, true, true},
-      {"pomo", true, Protocol::Mvmoe, false, false},
-      {"reld", true, Protocol::Mvmoe, false, false},
-      {"routefinder", false, Protocol::RouteFinder, false, false},
+      // name          official checkpoints           home protocol          couples: training  eval
+      {"cada", OfficialFormat::Cada, Protocol::RouteFinder, false, false},
+      {"mtpomo", OfficialFormat::PomoFamily, Protocol::Mvmoe, false, false},
+      {"mvmoe", OfficialFormat::PomoFamily, Protocol::Mvmoe, true, false},
+      {"mvmoe_light", OfficialFormat::PomoFamily, Protocol::Mvmoe, true, true},
+      {"pomo", OfficialFormat::PomoFamily, Protocol::Mvmoe, false, false},
+      {"reld", OfficialFormat::PomoFamily, Protocol::Mvmoe, false, false},
+      {"routefinder", OfficialFormat::RouteFinder, Protocol::RouteFinder, false, false},
   };
   return registry;
 }
@@ -64,7 +64,7 @@ bool eval_chunks_independent(const ModelConfig& c) { return !backbone_info(c.bac
 std::vector<std::string> official_backbone_names() {
   std::vector<std::string> out;
   for (const auto& b : backbone_registry()) {
-    if (b.official_import) out.push_back(b.name);
+    if (b.official != OfficialFormat::None) out.push_back(b.name);
   }
   return out;
 }

@@ -53,11 +53,20 @@ struct ModelConfig {
   std::optional<Variant> task;    ///< pomo (single task): the variant whose features and context it reads
 };
 
+/// The layout of a backbone's official checkpoints (what nco-import / nco-eval --from official
+/// read and nco-import --to official writes).
+enum class OfficialFormat {
+  None,         ///< no official checkpoints are read
+  PomoFamily,   ///< Routing-MVMoE / ReLD: {'model_state_dict': OrderedDict} or a plain dict
+  RouteFinder,  ///< RL4CO: a plain policy state dict, or a Lightning checkpoint ('state_dict' with 'policy.' keys)
+  Cada,         ///< CaDA's {'model_state_dict': ...} or a plain dict of VRPModel
+};
+
 /// The backbones, by name: the one list config validation, help texts and errors read (the
 /// torch factories of model.cpp are keyed by the same names; a test keeps the two equal).
 struct BackboneInfo {
   std::string name;
-  bool official_import;  ///< nco-import / nco-eval --from official read its official checkpoints
+  OfficialFormat official;  ///< its official checkpoints' layout
   Protocol home;         ///< the protocol its paper trains it on (nco-bench's workloads use it)
   /// Its training loss does not decompose over the instances of a batch (MoE load-balancing
   /// losses are taken over the whole batch; MVMoE-L draws one branch per batch), so a training

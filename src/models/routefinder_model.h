@@ -25,6 +25,10 @@ class RouteFinderModelImpl : public RoutingModelImpl {
   at::Tensor next_probs(const Env& env) override;
   at::Tensor aux_loss() const override { return aux_; }
 
+  Decoder& decoder() { return decoder_; }
+  /// The encoder output of the current batch (B, N+1, d).
+  const at::Tensor& encoded() const { return encoded_; }
+
  private:
   RouteFinderModelOptions options_;
   std::shared_ptr<torch::nn::Module> encoder_, init_embedding_;

@@ -17,7 +17,10 @@
 // B precedence on the pickups on board where the mask looks at the current node's pickup); our
 // checker follows the mask. The verdicts are compared as: a tour passes the official check iff
 // our checker finds it feasible, and the rule the official check names first is among the rules
-// our replay finds violated. All 120 fixed tours agree on both counts.
+// our replay finds violated. All 480 verdicts (120 fixed tours x 4 instances) agree on both counts. CaDA's env (CIAM-Group/CaDA
+// d528f61, folder 100/; ../shared/golden/cada/env) is the same env without MB: its 16 variants
+// pass the same checks, except that its validity check has no precedence test, so the 12 verdicts
+// (of 320) where it passes a tour that breaks precedence only are infeasible for us, as for its mask.
 #include <catch2/catch.hpp>
 
 #include <torch/torch.h>
@@ -33,6 +36,7 @@
 #include "envs/checker.h"
 #include "envs/env.h"
 #include "envs/instance.h"
+#include "support/rl4co_golden.h"
 #include "support/skip.h"
 
 using namespace nco;
@@ -40,57 +44,6 @@ using namespace nco::test;
 using json = nlohmann::json;
 
 namespace {
-
-std::string golden_env_dir() { return std::string(NCO_SHARED_DIR) + "/golden/routefinder/env/"; }
-
-json read_json(const std::string& path) {
-  std::ifstream in(path);
-  REQUIRE(in.good());
-  return json::parse(in);
-}
-
-// Golden floats are the shortest decimals of float32 values; infinities are strings.
-float as_float(const json& v) {
-  if (v.is_string()) {
-    const auto s = v.get<std::string>();
-    if (s == "inf") return std::numeric_limits<float>::infinity();
-    if (s == "-inf") return -std::numeric_limits<float>::infinity();
-    return std::numeric_limits<float>::quiet_NaN();
-  }
-  return static_cast<float>(v.get<double>());
-}
-
-// The official generator's output as our instance: demands are already fractions of the unit
-// capacity (capacity 1), the flags come from the variant name.
-Instance golden_instance(const json& file) {
-  const json& raw = file["instance"];
-  const int64_t num = static_cast<int64_t>(raw["locs"].size());
-  const int64_t n = static_cast<int64_t>(raw["demand_linehaul"][0].size());
-  InstanceSet set = InstanceSet::neutral(Protocol::RouteFinder, num, n);
-  set.source = file["variant"].get<std::string>() + " golden";
-  const Variant variant = Variant::parse(file["variant"].get<std::string>());
-  for (int64_t i = 0; i < num; ++i) {
-    const auto ui = static_cast<std::size_t>(i);
-    set.variants[ui] = variant;
-    set.capacity[ui] = as_float(raw["vehicle_capacity"][ui][0]);
-    set.route_limit[ui] = as_float(raw["distance_limit"][ui][0]);
-    for (int64_t j = 0; j <= n; ++j) {
-      const auto uj = static_cast<std::size_t>(j);
-      const auto node = set.node_index(i, j);
-      set.locs[2 * node] = as_float(raw["locs"][ui][uj][0]);
-      set.locs[2 * node + 1] = as_float(raw["locs"][ui][uj][1]);
-      set.tw_start[node] = as_float(raw["time_windows"][ui][uj][0]);
-      set.tw_end[node] = as_float(raw["time_windows"][ui][uj][1]);
-      set.service[node] = as_float(raw["service_time"][ui][uj]);
-      if (j > 0) {
-        set.linehaul[node] = as_float(raw["demand_linehaul"][ui][uj - 1]);
-        set.backhaul[node] = as_float(raw["demand_backhaul"][ui][uj - 1]);
-      }
-    }
-  }
-  set.validate();
-  return Instance::from_set(set);
-}
 
 EnvOptions one_trajectory() {
   EnvOptions o;
@@ -127,8 +80,14 @@ double relative(double ours, double theirs) { return std::abs(ours - theirs) / s
 std::set<std::string> rules_for_official(const std::string& verdict) {
   if (verdict.find("before deadline") != std::string::npos) return {"time_window", "tw_return"};
   if (verdict.find("distance limit") != std::string::npos) return {"duration_limit"};
-  if (verdict.find("more linehaul than capacity") != std::string::npos) return {"capacity"};
-  if (verdict.find("more backhaul than capacity") != std::string::npos) return {"backhaul_capacity"};
+  if (verdict.find("more linehaul than capacity") != std::string::npos ||
+      verdict.find("capacity for demand_linehaul") != std::string::npos) {
+    return {"capacity"};
+  }
+  if (verdict.find("more backhaul than capacity") != std::string::npos ||
+      verdict.find("capacity for demand_backhaul") != std::string::npos) {
+    return {"backhaul_capacity"};
+  }
   if (verdict.find("precedence") != std::string::npos) return {"precedence"};
   if (verdict.find("not enough load") != std::string::npos) return {"mixed_capacity"};
   FAIL("an official verdict this test does not know: " << verdict);
@@ -137,13 +96,17 @@ std::set<std::string> rules_for_official(const std::string& verdict) {
 
 }  // namespace
 
-TEST_CASE("the RouteFinder env reproduces the official masks, states and costs on all 24 variants", "[env][golden]") {
-  const std::string dir = golden_env_dir();
-  if (!std::filesystem::exists(dir + "index.json")) NCO_SKIP(Missing::Data, "no official RouteFinder env goldens at " + dir);
+namespace {
+
+// Every golden of `dir` (index.json lists its variants) against our env.
+// `checks_precedence`: whether the official validity check tests B precedence (CaDA's does not,
+// though its mask enforces it; a tour its check passes may then break precedence only).
+void check_env_goldens(const std::string& dir, bool checks_precedence) {
   const json index = read_json(dir + "index.json");
   int64_t variants = 0;
-  for (const Variant& v : protocol_variants(Protocol::RouteFinder)) {
-    const json file = read_json(dir + v.name() + ".json");
+  for (const json& entry : index["variants"]) {
+    const Variant v = Variant::parse(entry["variant"].get<std::string>());
+    const json file = read_json(dir + entry["file"].get<std::string>());
     REQUIRE(file["variant"].get<std::string>() == v.name());
     const Instance batch = golden_instance(file);
     ++variants;
@@ -182,7 +145,7 @@ TEST_CASE("the RouteFinder env reproduces the official masks, states and costs o
       }
     }
 
-    DYNAMIC_SECTION(v.name() << ": the nearest-neighbour rollout of the batch") {
+    if (file.contains("nn_greedy_rollout")) DYNAMIC_SECTION(v.name() << ": the nearest-neighbour rollout of the batch") {
       const json& nn = file["nn_greedy_rollout"];
       Env env(batch, one_trajectory());
       const std::size_t steps = nn["actions_padded"][0].size();
@@ -240,6 +203,11 @@ TEST_CASE("the RouteFinder env reproduces the official masks, states and costs o
           INFO(v.name() << " " << name << " instance " << i << ": official " << verdict << "; ours "
                         << (records[ui].feasible ? "feasible" : records[ui].rule));
           CHECK(relative(env.cost()[i][0].item<double>(), as_float(tour["cost"][ui])) <= 1e-6);
+          if (!checks_precedence && verdict == "ok" && !records[ui].feasible) {
+            INFO("the official check has no precedence test: the tour may break precedence, and nothing else");
+            CHECK(violated[ui] == std::set<std::string>{"precedence"});
+            continue;
+          }
           CHECK(records[ui].feasible == (verdict == "ok"));
           if (verdict != "ok") {
             const auto wanted = rules_for_official(verdict);
@@ -252,4 +220,20 @@ TEST_CASE("the RouteFinder env reproduces the official masks, states and costs o
     }
   }
   CHECK(variants == static_cast<int64_t>(index["variants"].size()));
+}
+
+}  // namespace
+
+TEST_CASE("the RouteFinder env reproduces the official masks, states and costs on all 24 variants", "[env][golden]") {
+  const std::string dir = std::string(NCO_SHARED_DIR) + "/golden/routefinder/env/";
+  if (!std::filesystem::exists(dir + "index.json")) NCO_SKIP(Missing::Data, "no official RouteFinder env goldens at " + dir);
+  REQUIRE(read_json(dir + "index.json")["variants"].size() == protocol_variants(Protocol::RouteFinder).size());
+  check_env_goldens(dir, true);
+}
+
+TEST_CASE("the RouteFinder env reproduces CaDA's official env on its 16 variants", "[env][golden]") {
+  const std::string dir = std::string(NCO_SHARED_DIR) + "/golden/cada/env/";
+  if (!std::filesystem::exists(dir + "index.json")) NCO_SKIP(Missing::Data, "no official CaDA env goldens at " + dir);
+  REQUIRE(read_json(dir + "index.json")["variants"].size() == 16);
+  check_env_goldens(dir, false);
 }

@@ -315,6 +315,8 @@ TEST_CASE("Python's torch.load reads our model files and the official export") {
 }
 
 TEST_CASE("official checkpoints are read for the backbones the registry marks, and others are refused by name") {
-  CHECK(official_backbone_names() == std::vector<std::string>{"mtpomo", "mvmoe", "mvmoe_light", "pomo", "reld"});
-  CHECK_THROWS_WITH(load_official("x.pt", "routefinder"), Catch::Contains("official checkpoints are read for mtpomo, mvmoe"));
+  CHECK(official_backbone_names() ==
+        std::vector<std::string>{"cada", "mtpomo", "mvmoe", "mvmoe_light", "pomo", "reld", "routefinder"});
+  CHECK_THROWS_WITH(load_official("x.pt", "routefinde"), Catch::Contains("official checkpoints are read for cada, mtpomo") &&
+                                                            Catch::Contains("routefinder"));
 }
