@@ -12,11 +12,13 @@
 #include <torch/torch.h>
 
 #include <filesystem>
+#include <set>
 
 #include "core/atomic_file.h"
 #include "envs/env.h"
 #include "models/checkpoint.h"
 #include "models/policy.h"
+#include "models/cada_model.h"
 #include "models/routefinder_model.h"
 #include "support/rl4co_golden.h"
 #include "support/skip.h"
@@ -174,5 +176,115 @@ TEST_CASE("an RF-TE Lightning checkpoint (policy.-prefixed state_dict) imports a
   for (std::size_t i = 0; i < back.size(); ++i) {
     CHECK(back[i].first == original[i].first);
     CHECK(torch::equal(back[i].second, original[i].second));
+  }
+}
+
+// CaDA against the official VRPModel (CIAM-Group/CaDA d528f61, folder 100/;
+// ../shared/golden/cada/model): the official random-init state dict through our reader (which
+// decodes as the official code does, the boolean mask added to the glimpse scores), on the 16
+// variants' instances. CaDA's sparse branch keeps the top 10 of 21 scores per query; the gap at
+// that boundary is down to 1e-7 and less, so round-off may flip a selection and change an
+// instance's embeddings by ~1e-3. So: a difference is allowed only on an instance the goldens
+// mark as top-k fragile (its smallest official top-k margin under 1e-6: 17 of 64), or on a row
+// where even the official code decodes otherwise when the batch changes; everything else must
+// be the official value. Measured: 2 instances differ (VRPL and OVRPBTW instance 1, margins
+// 1.6e-7), both fragile; every other value within the tolerances below.
+namespace {
+
+std::string cada_golden() { return std::string(NCO_SHARED_DIR) + "/golden/cada/"; }
+
+std::set<std::pair<int64_t, int64_t>> fragile_starts(const json& robustness) {
+  std::set<std::pair<int64_t, int64_t>> out;
+  for (const char* key : {"torch_batch1_rows_other_actions_b_s"}) {
+    for (const auto& bs : robustness[key]) out.insert({bs[0].get<int64_t>(), bs[1].get<int64_t>()});
+  }
+  for (const auto& bs : robustness["float64_free_decode"]["multistart_mismatch_b_s"]) {
+    out.insert({bs[0].get<int64_t>(), bs[1].get<int64_t>()});
+  }
+  return out;
+}
+
+constexpr double kFragileMargin = 1e-6;
+
+void check_cada(RoutingModelImpl& model, const std::string& variant, const json& robustness) {
+  const json env_file = read_json(cada_golden() + "env/" + variant + ".json");
+  const json g = read_json(cada_golden() + "model/" + variant + ".json");
+  const Instance batch = golden_instance(env_file);
+  auto& cada = dynamic_cast<CadaModelImpl&>(model);
+  torch::InferenceMode inference;
+  model.eval();
+  const auto margins = g["multistart_greedy"]["encoder_topk_min_margin"].get<std::vector<double>>();
+  auto fragile_instance = [&](int64_t b) { return margins[static_cast<std::size_t>(b)] < kFragileMargin; };
+
+  CHECK(max_abs_diff(cada.prompt(batch)[0][0], float_tensor(g["encoder_instance0"]["prompt"])) <= 1e-5);
+  model.begin(batch, c10::nullopt);
+  const double enc_err = max_abs_diff(cada.encoded()[0], float_tensor(g["encoder_instance0"]["hidden"]));
+  INFO(variant << ": encoder output of instance 0 within " << enc_err);
+  CHECK((enc_err <= 1e-5 || fragile_instance(0)));
+
+  // The first model-decoded step, after the forced POMO starts.
+  Env env(batch);
+  env.step(env.start_nodes());
+  const auto logp = model.next_probs(env).log();
+  const auto want_logp = float_tensor(g["first_step"]["logprobs"]);
+  const auto feasible = long_tensor(g["first_step"]["mask"]).to(torch::kBool);
+  CHECK(torch::equal(env.feasible(), feasible));
+  std::set<int64_t> differing;
+  for (int64_t b = 0; b < batch.batch(); ++b) {
+    const double lp_err = max_abs_diff(logp[b].masked_select(feasible[b]), want_logp[b].masked_select(feasible[b]));
+    if (lp_err <= 1e-5) continue;
+    INFO(variant << ": instance " << b << ": first-step log-probabilities off by " << lp_err << "; official top-k margin "
+                 << margins[static_cast<std::size_t>(b)]);
+    CHECK(fragile_instance(b));
+    differing.insert(b);
+  }
+
+  const json& ms = g["multistart_greedy"];
+  const Rollout r = rollout(model, batch);
+  const auto ours = r.actions.slice(2, 1);
+  const auto want = long_tensor(ms["actions"]);
+  const int64_t t = std::max(ours.size(2), want.size(2));
+  const auto row_differs = (pad_steps(ours, t) != pad_steps(want, t)).any(2);
+  const auto batch_fragile = fragile_starts(robustness);
+  for (int64_t b = 0; b < row_differs.size(0); ++b) {
+    for (int64_t s = 0; s < row_differs.size(1); ++s) {
+      if (!row_differs[b][s].item<bool>()) {
+        const double want_reward = as_float(ms["reward"][static_cast<std::size_t>(b)][static_cast<std::size_t>(s)]);
+        CHECK(std::abs(-r.cost[b][s].item<double>() - want_reward) <= 1e-5);
+        continue;
+      }
+      INFO(variant << ": instance " << b << ", start " << s << " decodes otherwise");
+      CHECK((batch_fragile.count({b, s}) == 1 || differing.count(b) == 1));
+    }
+  }
+
+  // x8, the official Tester's score: the best over augmentations and starts.
+  const json& aug = g["multistart_greedy_aug8"];
+  const Rollout ra = rollout(model, augment8(batch));
+  const auto rewards = (-ra.cost).view({8, batch.batch(), -1}).transpose(0, 1);  // [B, 8, S]
+  const auto scores = -std::get<0>(rewards.amax(2).max(1));
+  const auto want_scores = float_tensor(aug["aug_score"]);
+  for (int64_t b = 0; b < batch.batch(); ++b) {
+    const double err = std::abs(scores[b].item<double>() - want_scores[b].item<double>());
+    const auto aug_margins = aug["encoder_topk_min_margin"][static_cast<std::size_t>(b)].get<std::vector<double>>();
+    INFO(variant << ": instance " << b << ": x8 score off by " << err << "; smallest official top-k margin "
+                 << *std::min_element(aug_margins.begin(), aug_margins.end()));
+    CHECK((err <= 1e-5 || *std::min_element(aug_margins.begin(), aug_margins.end()) < kFragileMargin));
+  }
+}
+
+}  // namespace
+
+TEST_CASE("CaDA with the official weights reproduces the official VRPModel", "[models][golden]") {
+  const std::string weights = cada_golden() + "model/cada_seed1234_state_dict.pt";
+  if (!std::filesystem::exists(weights)) NCO_SKIP(Missing::Data, "no official CaDA goldens at " + cada_golden());
+  const LoadedModel m = load_official(weights, "cada");
+  CHECK(parameter_count(*m.model) == 3421488);
+  CHECK(m.config.strategy.mask == AttentionMask::FeasibleBias);
+  const json robustness = read_json(cada_golden() + "model/robustness.json");
+  const json index = read_json(cada_golden() + "env/index.json");
+  for (const json& entry : index["variants"]) {
+    const auto variant = entry["variant"].get<std::string>();
+    DYNAMIC_SECTION(variant) { check_cada(*m.model, variant, robustness["variants"][variant]); }
   }
 }
