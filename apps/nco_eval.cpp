@@ -62,7 +62,7 @@ int main(int argc, char** argv) {
   bool describe = false;
   cli.add_option("--checkpoint", checkpoint, "model file: an nco model or training checkpoint, or with --from official an "
                                              "official checkpoint")->required();
-  cli.add_option("--from", from, "official: --checkpoint is an official MTPOMO/MVMoE/MVMoE-L/ReLD checkpoint")
+  cli.add_option("--from", from, "official: --checkpoint is an official checkpoint of --backbone (MTPOMO/MVMoE/MVMoE-L/ReLD, RF-TE plain or Lightning, CaDA)")
       ->check(CLI::IsMember({"official"}));
   cli.add_option("--backbone", backbone, "with --from official: " + nco::join(nco::model::official_backbone_names(), ", "));
   cli.add_option("--heads", heads, "with --from official: attention heads (the tensors do not determine them)")->default_val(8);

@@ -1,5 +1,5 @@
-// nco-import: converts between official checkpoints (MTPOMO, MVMoE, MVMoE-L, ReLD) and nco model
-// files, and describes either.
+// nco-import: converts between official checkpoints (MTPOMO, MVMoE, MVMoE-L, ReLD, RF-TE, CaDA)
+// and nco model files, and describes either.
 #include <torch/torch.h>
 
 #include <iostream>
@@ -32,7 +32,8 @@ int main(int argc, char** argv) {
   bool describe = false;
   cli.add_option("--from", from, "read an official checkpoint (the architecture is inferred from its tensors)")
       ->check(CLI::IsMember({"official"}));
-  cli.add_option("--to", to, "write the official layout: {'epoch', 'problem', 'model_state_dict'} under the official names")
+  cli.add_option("--to", to, "write the backbone's official layout under the official names: {'epoch', 'problem', "
+                             "'model_state_dict'} (POMO family, CaDA) or RL4CO's plain policy state dict (RF-TE)")
       ->check(CLI::IsMember({"official"}));
   cli.add_option("--backbone", backbone, "with --from official: " + nco::join(nco::model::official_backbone_names(), ", "));
   cli.add_option("--heads", heads, "with --from official: attention heads (the tensors do not determine them)")->default_val(8);
@@ -60,8 +61,12 @@ int main(int argc, char** argv) {
                                " context module has parameters the official classes do not (they know only the "
                                "original query); it cannot be written in the official layout");
       }
-      if (m.config.strategy.mask != nco::model::AttentionMask::Feasible) {
-        std::cerr << "warning: this model was built with the FGE attention mask; the official Tester decodes with PRE\n";
+      // The official code decodes with its own glimpse mask: PRE, or for CaDA the mask added as a bias.
+      const bool cada = nco::model::backbone_info(m.config.backbone).official == nco::model::OfficialFormat::Cada;
+      const auto official_mask = cada ? nco::model::AttentionMask::FeasibleBias : nco::model::AttentionMask::Feasible;
+      if (m.config.strategy.mask != official_mask) {
+        std::cerr << "warning: this model was built with the " << nco::model::attention_mask_name(m.config.strategy.mask)
+                  << " attention mask; the official code decodes with " << nco::model::attention_mask_name(official_mask) << "\n";
       }
       nco::model::save_official(out, *m.model, epoch, problem);
       std::cout << "exported " << summary(m.config, parameters) << " from " << checkpoint << " to " << out

@@ -183,6 +183,39 @@ TEST_CASE("nco-import converts official checkpoints both ways and describes mode
   check_error(run(imp + " --from official --checkpoint " + golden + "mtpomo/weights.pt --out " + dir.file("x.pt")), 2, "needs --backbone");
 }
 
+TEST_CASE("nco-import reads official RF-TE and CaDA checkpoints, and Python's RL4CO-style load reads the export back") {
+  const std::string shared = std::string(NCO_SHARED_DIR) + "/golden/";
+  if (!file_exists(shared + "routefinder/model/rf_te_seed1234_state_dict.pt")) {
+    NCO_SKIP(Missing::Data, "no official RF-TE and CaDA goldens under " + shared);
+  }
+  TempDir dir;
+  const std::string imp = bin("nco-import");
+  const Result rf = run(imp + " --from official --backbone routefinder --checkpoint " + shared +
+                        "routefinder/model/rf_te_seed1234_state_dict.pt --out " + dir.file("rf.pt"));
+  INFO(rf.output);
+  REQUIRE(rf.code == 0);
+  CHECK(rf.output.find("imported routefinder (1677824 parameters: d=128, 6 encoder layers") != std::string::npos);
+  const Result cada = run(imp + " --from official --backbone cada --checkpoint " + shared +
+                          "cada/model/cada_seed1234_state_dict.pt --out " + dir.file("cada.pt"));
+  INFO(cada.output);
+  REQUIRE(cada.code == 0);
+  CHECK(cada.output.find("imported cada (3421488 parameters") != std::string::npos);
+  CHECK(cada.output.find("attention feasible_bias") != std::string::npos);
+  check_error(run(imp + " --from official --backbone routefinder --checkpoint " + shared + "cada/model/cada_seed1234_state_dict.pt --out " +
+                  dir.file("x.pt")),
+              3, "not a routefinder checkpoint: no tensor 'encoder.init_embedding.project_customers_feats.weight'");
+
+  const Result back = run(imp + " --to official --checkpoint " + dir.file("rf.pt") + " --out " + dir.file("rf_official.pt"));
+  REQUIRE(back.code == 0);
+  if (!python_has("torch")) NCO_SKIP(Missing::Tool, "python3-torch is not installed (the export was written; not read back)");
+  // What RL4CO does with a policy checkpoint: a plain {name: tensor} dict, equal to the original.
+  const Result py = run("/usr/bin/python3 -c \"import torch; a = torch.load('" + dir.file("rf_official.pt") + "'); b = torch.load('" +
+                        shared + "routefinder/model/rf_te_seed1234_state_dict.pt'); "
+                        "assert list(a) == list(b) and all(torch.equal(a[k], b[k]) for k in a); print('same', len(a))\"");
+  INFO(py.output);
+  CHECK(py.last_line() == "same 61");
+}
+
 namespace {
 
 std::string smoke_config() { return std::string(NCO_TEST_DATA_DIR) + "/../../configs/cpu/smoke.yaml"; }
