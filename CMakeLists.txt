@@ -18,6 +18,7 @@ project(nco VERSION 0.1.0 LANGUAGES CXX)
 option(NCO_BUILD_TESTS "Build the Catch2 test suite" ON)
 option(NCO_USE_PCH "Precompile <torch/torch.h> once and reuse it in every torch target" ON)
 option(NCO_FUZZ "Build only the torch-free libraries and the libFuzzer targets (needs clang)" OFF)
+option(NCO_FUZZ_TORCH "With NCO_FUZZ: build the torch libraries too, for the checkpoint fuzz target only" OFF)
 option(NCO_WITH_TCMALLOC "Link tcmalloc into executables (glibc malloc page-faults on large tensors)" ON)
 
 set(CMAKE_CXX_STANDARD 17)
@@ -106,7 +107,7 @@ add_library(nco_sweep_plan STATIC
 target_link_libraries(nco_sweep_plan PUBLIC nco_run_config)
 target_compile_options(nco_sweep_plan PRIVATE ${NCO_WARNINGS})
 
-if(NCO_FUZZ)
+if(NCO_FUZZ AND NOT NCO_FUZZ_TORCH)
   add_subdirectory(tests/fuzz)
   return()
 endif()
@@ -190,7 +191,8 @@ add_library(nco_train STATIC
   src/train/sweep/local_runner.cpp
   src/train/sweep/point_runner.cpp
   src/train/train_step.cpp
-  src/train/trainer.cpp)
+  src/train/trainer.cpp
+  src/train/training_checkpoint.cpp)
 target_link_libraries(nco_train PUBLIC spdlog::spdlog)
 target_link_libraries(nco_train PUBLIC nco_models nco_sweep_plan)
 
@@ -203,6 +205,10 @@ function(nco_torch_target target)
 endfunction()
 nco_torch_target(nco_models)
 nco_torch_target(nco_train)
+if(NCO_FUZZ)
+  add_subdirectory(tests/fuzz)
+  return()
+endif()
 
 set(NCO_MALLOC_LIBS "")
 if(NCO_WITH_TCMALLOC)

@@ -62,6 +62,9 @@ nco_test(test_sweep_cli LABEL cli SOURCES unit/test_sweep_cli.cpp LIBS nco_sweep
 add_dependencies(test_sweep_cli nco-sweep)
 nco_test(test_eval TORCH LABEL slow SOURCES unit/test_eval.cpp LIBS nco_train nlohmann_json::nlohmann_json)
 
+# Every fuzz target replays its kept corpus (tests/fuzz/corpus), label unit.
+add_subdirectory(fuzz)
+
 # nco-sweep's Slurm job array on a real single-node cluster the test starts (SKIPPED, exit 77,
 # where Slurm is not installed: scripts/setup.sh --tests installs it).
 add_test(NAME sweep_slurm_single_node_cluster

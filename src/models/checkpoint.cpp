@@ -196,8 +196,23 @@ LoadedModel read_model_entries(const io::TorchArchiveReader& archive, const std:
   }
   LoadedModel out;
   out.config = read_model_config(config, parse_protocol(config.get_string("env.protocol")), {});
+  const NamedTensors stored = tensors_of(archive, *weights, "model");
+  // Before building: an architecture far larger than the stored tensors cannot load (every
+  // backbone has a d x d attention projection, a d x FFN-width layer, one tensor per layer and
+  // per expert at least), and a damaged config must not allocate for it.
+  int64_t largest = 0;
+  for (const auto& [name, t] : stored) largest = std::max(largest, t.numel());
+  const auto& c = out.config;
+  const auto count = static_cast<int64_t>(stored.size());
+  if (c.embedding > largest / c.embedding || c.ff_hidden > largest / c.embedding || c.encoder_layers > count ||
+      c.experts > count) {
+    throw DataError(path + ": 'model_config' (d=" + std::to_string(c.embedding) + ", FFN " + std::to_string(c.ff_hidden) + ", " +
+                    std::to_string(c.encoder_layers) + " layers, " + std::to_string(c.experts) +
+                    " experts) does not fit the stored tensors (" + std::to_string(count) + ", the largest of " +
+                    std::to_string(largest) + " elements)");
+  }
   out.model = build_model(out.config);
-  load_state_dict(*out.model, tensors_of(archive, *weights, "model"), path);
+  load_state_dict(*out.model, stored, path);
   return out;
 }
 

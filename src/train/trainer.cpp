@@ -33,6 +33,7 @@
 #include "train/train_config.h"
 #include "train/thread_layout.h"
 #include "train/train_step.h"
+#include "train/training_checkpoint.h"
 
 namespace nco::train {
 
@@ -42,22 +43,6 @@ using Clock = std::chrono::steady_clock;
 namespace pk = io::pickle;
 
 int64_t stop_after_steps = 0;  // tests only
-
-// Where a run stands; saved with every checkpoint.
-struct Position {
-  int64_t epoch = 1;      ///< the epoch in progress (1-based)
-  int64_t batch = 0;      ///< batches done in it
-  int64_t step = 0;       ///< optimizer steps overall
-  int64_t instances = 0;  ///< training instances seen overall
-  double elapsed = 0;     ///< training seconds overall (previous runs included)
-};
-
-// Running sums of the current metrics interval; saved too, so a resume logs the same rows.
-struct Interval {
-  double reward = 0, best = 0, loss = 0, aux = 0, grad = 0;
-  int64_t count = 0, instances = 0;
-  std::vector<std::string> variants;
-};
 
 const std::vector<std::string> kMetricsHeader{"epoch", "step", "variant", "mean_reward", "best_reward", "loss",
                                               "aux_loss", "lr", "grad_norm", "instances_per_s", "elapsed_s"};
@@ -98,8 +83,8 @@ class Run {
   std::vector<LoadedDataset> validation_;
   EvalConfig validation_eval_;
   std::unique_ptr<MetricsLog> metrics_, validation_log_;
-  Position position_;
-  Interval interval_;
+  RunPosition position_;
+  MetricsInterval interval_;
   Clock::time_point interval_start_ = Clock::now(), session_start_ = Clock::now();
   double elapsed_before_ = 0;
 };
@@ -206,7 +191,7 @@ void Run::log_interval() {
                  num(current_lr()), num(interval_.grad / n), num(seconds > 0 ? interval_.instances / seconds : 0),
                  num(elapsed)});
   metrics_->flush();
-  interval_ = Interval{};
+  interval_ = MetricsInterval{};
   interval_start_ = Clock::now();
 }
 
@@ -269,93 +254,20 @@ void Run::save_checkpoint(const std::string& path) {
   write_file_atomic(path, bytes);
 }
 
-namespace {
-
-// Everything a training checkpoint holds, read and checked before any of it is applied, so a
-// damaged file is an error naming the file and field (and the previous checkpoint can be tried),
-// never a crash or a half-restored run.
-struct SavedState {
-  std::string config;
-  std::shared_ptr<model::RoutingModelImpl> model;
-  std::string optimizer;
-  at::Tensor rng;
-  Position position;
-  Interval interval;
-  std::map<int, double> reward_means;
-  std::size_t metrics_rows = 0, validation_rows = 0;
-};
-
-SavedState read_state(const std::string& path) {
-  const io::TorchArchiveReader archive = io::TorchArchiveReader::open(path);
-  auto field = [&](const pk::Value& dict, const std::string& section, const char* key) -> const pk::Value& {
-    const pk::Value* v = dict.find(key);
-    if (!v) {
-      throw DataError(path + ": not a complete training checkpoint (no field '" + (section.empty() ? "" : section + ".") + key + "')");
-    }
-    return *v;
-  };
-  const pk::Value& root = archive.root();
-  if (field(root, "", "format").text != "nco-checkpoint") throw DataError(path + ": not a training checkpoint (field 'format')");
-  SavedState s;
-  s.config = field(root, "", "config").text;
-  s.model = model::read_model_entries(archive, path).model;
-  s.optimizer = field(root, "", "optimizer").text;
-  s.rng = model::tensor_from_record(archive.tensor(field(root, "", "rng"), path + ": field 'rng'"));
-  auto integer = [&](const pk::Value& dict, const char* section, const char* key) {
-    return pk::integer(field(dict, section, key), path + ": field '" + section + "." + key + "'");
-  };
-  auto number = [&](const pk::Value& dict, const char* section, const char* key) {
-    return pk::number(field(dict, section, key), path + ": field '" + section + "." + key + "'");
-  };
-  const pk::Value& progress = field(root, "", "progress");
-  s.position.epoch = integer(progress, "progress", "epoch");
-  s.position.batch = integer(progress, "progress", "batch");
-  s.position.step = integer(progress, "progress", "step");
-  s.position.instances = integer(progress, "progress", "instances");
-  s.position.elapsed = number(progress, "progress", "elapsed");
-  if (s.position.epoch < 1 || s.position.batch < 0 || s.position.step < 0 || s.position.instances < 0) {
-    throw DataError(path + ": field 'progress' holds an impossible position (epoch " + std::to_string(s.position.epoch) + ", batch " +
-                    std::to_string(s.position.batch) + ", step " + std::to_string(s.position.step) + ")");
-  }
-  const pk::Value& interval = field(root, "", "interval");
-  s.interval.reward = number(interval, "interval", "reward");
-  s.interval.best = number(interval, "interval", "best");
-  s.interval.loss = number(interval, "interval", "loss");
-  s.interval.aux = number(interval, "interval", "aux");
-  s.interval.grad = number(interval, "interval", "grad");
-  s.interval.count = integer(interval, "interval", "count");
-  s.interval.instances = integer(interval, "interval", "instances");
-  const std::string variants = field(interval, "interval", "variants").text;
-  if (!variants.empty()) s.interval.variants = split(variants, '|');
-  for (const auto& [key, value] : archive.items(field(root, "", "reward_means"), path + ": field 'reward_means'")) {
-    const auto k = parse_int(key);
-    if (!k) throw DataError(path + ": field 'reward_means': key '" + key + "' is not an integer");
-    s.reward_means[static_cast<int>(*k)] = pk::number(*value, path + ": field 'reward_means." + key + "'");
-  }
-  const int64_t metrics_rows = pk::integer(field(root, "", "metrics_rows"), path + ": field 'metrics_rows'");
-  const int64_t validation_rows = pk::integer(field(root, "", "validation_rows"), path + ": field 'validation_rows'");
-  if (metrics_rows < 0 || validation_rows < 0) throw DataError(path + ": negative row counts");
-  s.metrics_rows = static_cast<std::size_t>(metrics_rows);
-  s.validation_rows = static_cast<std::size_t>(validation_rows);
-  return s;
-}
-
-}  // namespace
-
 void Run::restore() {
   // The last checkpoint, or the one before it if the last is damaged (a disk fault, a crash in
   // the middle of a copy): the run resumes exactly from whichever it restores.
   std::string path = dir_.last_checkpoint();
-  SavedState state;
+  TrainingCheckpoint state;
   try {
     if (!file_exists(path)) throw DataError(path + ": missing");
-    state = read_state(path);
+    state = read_training_checkpoint(path);
   } catch (const DataError& e) {
     const std::string previous = dir_.previous_checkpoint();
     if (!file_exists(previous)) throw;
     spdlog::warn("{}; resuming from the previous checkpoint {}", e.what(), previous);
     try {
-      state = read_state(previous);
+      state = read_training_checkpoint(previous);
     } catch (const DataError& e2) {
       throw DataError(std::string(e.what()) + "; and the previous checkpoint: " + e2.what());
     }

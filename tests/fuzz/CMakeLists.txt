@@ -1,6 +1,28 @@
-# libFuzzer targets for the readers of untrusted files (build with clang, see scripts/fuzz.sh).
-foreach(target fuzz_pickle fuzz_npz fuzz_text_formats fuzz_torch_archive)
-  add_executable(${target} ${target}.cpp)
-  target_link_libraries(${target} PRIVATE nco_problem)
-  target_link_options(${target} PRIVATE -fsanitize=fuzzer)
-endforeach()
+# Fuzz targets for the readers of untrusted files. With NCO_FUZZ (clang; scripts/fuzz.sh) they
+# are libFuzzer executables; in every other build each one replays its kept corpus
+# (corpus/<name>/: the seeds and what the campaigns found worth keeping) as a unit test.
+function(nco_fuzz_target name)
+  cmake_parse_arguments(F "" "" "LIBS" ${ARGN})
+  if(NCO_FUZZ)
+    add_executable(fuzz_${name} fuzz_${name}.cpp)
+    target_link_libraries(fuzz_${name} PRIVATE ${F_LIBS})
+    target_link_options(fuzz_${name} PRIVATE -fsanitize=fuzzer)
+  else()
+    add_executable(fuzz_${name}_replay fuzz_${name}.cpp replay_main.cpp)
+    target_link_libraries(fuzz_${name}_replay PRIVATE ${F_LIBS})
+    add_test(NAME fuzz_corpus_${name} COMMAND fuzz_${name}_replay ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${name})
+    set_tests_properties(fuzz_corpus_${name} PROPERTIES LABELS unit TIMEOUT 300)
+  endif()
+endfunction()
+
+# Torch-free readers: pickle + MVMoE formats, zip/npy + RL4CO formats, VRPLIB and Solomon text,
+# PyTorch zip archives.
+if(NOT NCO_FUZZ_TORCH)
+  foreach(name pickle npz text_formats torch_archive)
+    nco_fuzz_target(${name} LIBS nco_problem)
+  endforeach()
+endif()
+# The training-checkpoint reader of --resume (needs torch: NCO_FUZZ_TORCH in fuzz builds).
+if(TARGET nco_train)
+  nco_fuzz_target(checkpoint LIBS nco_train)
+endif()
