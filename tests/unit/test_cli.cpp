@@ -183,7 +183,7 @@ TEST_CASE("nco-import converts official checkpoints both ways and describes mode
   check_error(run(imp + " --from official --checkpoint " + golden + "mtpomo/weights.pt --out " + dir.file("x.pt")), 2, "needs --backbone");
 }
 
-TEST_CASE("nco-import reads official RF-TE and CaDA checkpoints, and Python's RL4CO-style load reads the export back") {
+TEST_CASE("nco-import reads official RF-TE and CaDA checkpoints, and Python reads the exports back as the originals") {
   const std::string shared = std::string(NCO_SHARED_DIR) + "/golden/";
   if (!file_exists(shared + "routefinder/model/rf_te_seed1234_state_dict.pt")) {
     NCO_SKIP(Missing::Data, "no official RF-TE and CaDA goldens under " + shared);
@@ -214,6 +214,13 @@ TEST_CASE("nco-import reads official RF-TE and CaDA checkpoints, and Python's RL
                         "assert list(a) == list(b) and all(torch.equal(a[k], b[k]) for k in a); print('same', len(a))\"");
   INFO(py.output);
   CHECK(py.last_line() == "same 61");
+  // CaDA's Tester loads checkpoint['model_state_dict'].
+  REQUIRE(run(imp + " --to official --checkpoint " + dir.file("cada.pt") + " --out " + dir.file("cada_official.pt")).code == 0);
+  const Result py_cada = run("/usr/bin/python3 -c \"import torch; a = torch.load('" + dir.file("cada_official.pt") +
+                             "')['model_state_dict']; b = torch.load('" + shared + "cada/model/cada_seed1234_state_dict.pt'); "
+                             "assert list(a) == list(b) and all(torch.equal(a[k], b[k]) for k in a); print('same', len(a))\"");
+  INFO(py_cada.output);
+  CHECK(py_cada.last_line() == "same 162");
 }
 
 namespace {
