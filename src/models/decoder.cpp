@@ -94,12 +94,9 @@ at::Tensor DecoderImpl::forward(const at::Tensor& h_last, const at::Tensor& cont
                                 const at::Tensor& feasible, at::Tensor& aux) {
   const QueryParts parts = context_->query(h_last, context);
   const auto q = reshape_by_heads(parts.query, options_.heads);
-  const auto probability_mask = additive_mask(feasible);
-  // CaDA's official glimpse adds the boolean mask to the scores: +1 on feasible nodes, none hidden.
-  // PRE attends over the feasible nodes themselves: one mask serves both.
-  const auto glimpse_mask = options_.strategy.mask == AttentionMask::FeasibleBias ? attend.to(torch::kFloat32)
-                            : attend.is_same(feasible)                          ? probability_mask
-                                                                                : additive_mask(attend);
+  // Boolean masks (0 / -inf) go down as they are; CaDA's official glimpse adds the boolean mask to
+  // the scores instead: +1 on feasible nodes, none hidden.
+  const auto glimpse_mask = options_.strategy.mask == AttentionMask::FeasibleBias ? attend.to(torch::kFloat32) : attend;
   auto heads = glimpse(q, keys_, glimpse_mask);
   const bool early = parts.residual.defined() && options_.residual_before_projection;
   if (early) heads = heads + parts.residual;
@@ -108,7 +105,7 @@ at::Tensor DecoderImpl::forward(const at::Tensor& h_last, const at::Tensor& cont
   if (options_.idt) state = state + h_last + attr_mapping(context);
   if (options_.feed_forward) state = feed_forward(state) + state;
   if (record_logits_) last_logits_ = pointer_scores(state, pointer_keys_).detach();
-  return pointer_probs(state, pointer_keys_, probability_mask, options_.logit_clipping);
+  return pointer_probs(state, pointer_keys_, feasible, options_.logit_clipping);
 }
 
 }  // namespace nco::model

@@ -17,6 +17,11 @@ at::Tensor pointer_scores(const at::Tensor& state, const at::Tensor& keys) {
 
 namespace {
 
+// A boolean mask as the scores' 0 / -inf; a float one is additive already.
+at::Tensor as_additive_mask(const at::Tensor& mask) {
+  return mask.scalar_type() == at::kBool ? additive_mask(mask) : mask;
+}
+
 std::atomic<bool> recomputing{true};
 
 // The official code divides by the float32 tensor sqrt(d).
@@ -80,18 +85,20 @@ at::Tensor glimpse_forward(const at::Tensor& q, const GlimpseKeys& keys, const a
   return combine_values(attention_weights(q, keys, mask), keys);
 }
 
-// Keeps q, the keys and the mask; recomputes the weights in backward.
+// Keeps q, the keys and the mask (boolean where it was given so: a quarter of the float mask's
+// memory, kept for every decoding step); recomputes the weights in backward.
 class RecomputingGlimpse : public torch::autograd::Function<RecomputingGlimpse> {
  public:
   static at::Tensor forward(torch::autograd::AutogradContext* ctx, const at::Tensor& q, const at::Tensor& keys_t,
                             const at::Tensor& values, const at::Tensor& mask) {
     ctx->save_for_backward({q, keys_t, values, mask});
-    return glimpse_forward(q, {keys_t, values}, mask);
+    return glimpse_forward(q, {keys_t, values}, as_additive_mask(mask));
   }
 
   static torch::autograd::tensor_list backward(torch::autograd::AutogradContext* ctx, torch::autograd::tensor_list grads) {
     const auto saved = ctx->get_saved_variables();
-    const auto &q = saved[0], &mask = saved[3];
+    const auto& q = saved[0];
+    const auto mask = as_additive_mask(saved[3]);
     const GlimpseKeys keys{saved[1], saved[2]};
     const int64_t b = q.size(0), h = q.size(1), n = q.size(2), d = q.size(3), m = keys.keys_t.size(3);
     const auto weights = attention_weights(q, keys, mask).view({b * h, n, m});
@@ -120,12 +127,13 @@ class RecomputingPointer : public torch::autograd::Function<RecomputingPointer> 
                             const at::Tensor& mask, double clip) {
     ctx->save_for_backward({state, keys, mask});
     ctx->saved_data["clip"] = clip;
-    return plain_pointer(state, keys, mask, clip);
+    return plain_pointer(state, keys, as_additive_mask(mask), clip);
   }
 
   static torch::autograd::tensor_list backward(torch::autograd::AutogradContext* ctx, torch::autograd::tensor_list grads) {
     const auto saved = ctx->get_saved_variables();
-    const auto &state = saved[0], &keys = saved[1], &mask = saved[2];
+    const auto &state = saved[0], &keys = saved[1];
+    const auto mask = as_additive_mask(saved[2]);
     const double clip = ctx->saved_data["clip"].toDouble();
     const double scale = std::sqrt(static_cast<double>(state.size(2)));
     const auto t = torch::tanh(torch::matmul(state, keys) / scale);
@@ -142,7 +150,7 @@ class RecomputingPointer : public torch::autograd::Function<RecomputingPointer> 
 
 at::Tensor pointer_probs(const at::Tensor& state, const at::Tensor& keys, const at::Tensor& mask, double clip) {
   const bool tracked = at::GradMode::is_enabled() && (state.requires_grad() || keys.requires_grad());
-  if (!tracked || !recomputing) return plain_pointer(state, keys, mask, clip);
+  if (!tracked || !recomputing) return plain_pointer(state, keys, as_additive_mask(mask), clip);
   return RecomputingPointer::apply(state, keys, mask, clip);
 }
 
@@ -150,15 +158,15 @@ GlimpseKeys prepare_glimpse_keys(const at::Tensor& k, const at::Tensor& v) {
   return {k.transpose(2, 3).contiguous(), v.contiguous()};
 }
 
-at::Tensor glimpse(const at::Tensor& q, const GlimpseKeys& keys, const at::Tensor& additive_mask) {
+at::Tensor glimpse(const at::Tensor& q, const GlimpseKeys& keys, const at::Tensor& mask) {
   const bool tracked =
       at::GradMode::is_enabled() && (q.requires_grad() || keys.keys_t.requires_grad() || keys.values.requires_grad());
-  if (!tracked) return glimpse_forward(q, keys, additive_mask);
+  if (!tracked) return glimpse_forward(q, keys, as_additive_mask(mask));
   if (!recomputing) {
     // The plain attention, for comparison: every intermediate recorded.
-    return multi_head_attention(q, keys.keys_t.transpose(2, 3), keys.values, additive_mask);
+    return multi_head_attention(q, keys.keys_t.transpose(2, 3), keys.values, as_additive_mask(mask));
   }
-  return RecomputingGlimpse::apply(q, keys.keys_t, keys.values, additive_mask);
+  return RecomputingGlimpse::apply(q, keys.keys_t, keys.values, mask);
 }
 
 bool glimpse_uses_fused_softmax() { return use_fused_softmax(); }

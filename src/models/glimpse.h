@@ -22,12 +22,15 @@ struct GlimpseKeys {
 /// From the per-head keys and values (B, H, M, d) of reshape_by_heads (any strides).
 GlimpseKeys prepare_glimpse_keys(const at::Tensor& k, const at::Tensor& v);
 
-/// q (B, H, P, d); `additive_mask` (B, P, M) of 0 / -inf (or CaDA's 0 / 1 bias). Returns
-/// (B, P, H*d), bitwise what multi_head_attention(q, k, v, mask) gives.
-at::Tensor glimpse(const at::Tensor& q, const GlimpseKeys& keys, const at::Tensor& additive_mask);
+/// q (B, H, P, d); `mask` (B, P, M): bool, true where a node may be attended (0 / -inf), or a
+/// float mask added to the scores as it is (CaDA's 0 / 1 bias). Returns (B, P, H*d), bitwise
+/// what multi_head_attention(q, k, v, additive mask) gives. Under autograd a bool mask is what
+/// is kept for the backward pass (a quarter of the float one, at every decoding step).
+at::Tensor glimpse(const at::Tensor& q, const GlimpseKeys& keys, const at::Tensor& mask);
 
 /// The pointer: softmax(clip * tanh(state . keys / sqrt(d)) + mask) over the nodes, state
-/// (B, P, d), keys (B, d, M), mask (B, P, M): bitwise the plain expression. Under autograd it
+/// (B, P, d), keys (B, d, M), mask (B, P, M) bool (allowed) or additive float: bitwise the
+/// plain expression. Under autograd it
 /// keeps its inputs and recomputes in its backward, instead of recording the (B, P, M) tanh and
 /// softmax outputs of every step.
 at::Tensor pointer_probs(const at::Tensor& state, const at::Tensor& keys, const at::Tensor& mask, double clip);

@@ -129,6 +129,17 @@ TEST_CASE("the recomputing glimpse has the plain attention's forward and gradien
       CHECK(max_relative(got[i], expected[i]) < 1e-5);
     }
   }
+  SECTION("a boolean mask (what the decoder passes, and keeps for the backward) is its 0 / -inf mask, to the bit") {
+    const auto in = glimpse_inputs(torch::kFloat32, 3, 8, 20, 21, 16);
+    const auto allowed = in.mask == 0;
+    REQUIRE(torch::equal(model::additive_mask(allowed), in.mask));
+    const auto keys = model::prepare_glimpse_keys(in.k, in.v);
+    const auto from_float = model::glimpse(in.q, keys, in.mask), from_bool = model::glimpse(in.q, keys, allowed);
+    CHECK(torch::equal(from_float, from_bool));
+    const auto w = torch::randn(from_float.sizes());
+    const auto g_float = grads_of(from_float, in, w), g_bool = grads_of(from_bool, in, w);
+    for (std::size_t i = 0; i < 3; ++i) CHECK(torch::equal(g_float[i], g_bool[i]));
+  }
   SECTION("forward bitwise where 1 / sqrt(d) is not exact (d = 8: the separate division)") {
     const auto in = glimpse_inputs(torch::kFloat32, 2, 4, 9, 10, 8);
     CHECK(torch::equal(model::multi_head_attention(in.q, in.k, in.v, in.mask),
