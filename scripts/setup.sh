@@ -25,6 +25,7 @@ packages=(
   libopenblas0-pthread    # without it Debian's libtorch falls back to the reference BLAS (~30x slower products)
   libgoogle-perftools-dev # tcmalloc: glibc malloc page-faults on every large tensor of the decoding loop
   libsleef-dev            # SLEEF, as ATen uses it: the glimpse's one-pass softmax reproduces torch's bits
+  libgloo-dev             # the headers of torch's c10d Gloo backend (distributed training; libgloo0 comes with libtorch)
   libyaml-cpp-dev libspdlog-dev libcli11-dev
   zlib1g-dev              # inflate for .npz files written by np.savez_compressed
 )

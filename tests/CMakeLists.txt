@@ -50,6 +50,7 @@ nco_test(test_envs TORCH LABEL unit SOURCES
 nco_test(test_models TORCH LABEL unit SOURCES unit/test_blocks.cpp unit/test_models.cpp LIBS nco_models nlohmann_json::nlohmann_json)
 nco_test(test_routefinder_models TORCH LABEL unit SOURCES unit/test_routefinder_models.cpp LIBS nco_train)
 nco_test(test_fast_paths TORCH LABEL unit SOURCES unit/test_fast_paths.cpp LIBS nco_train)
+nco_test(test_distributed TORCH LABEL unit SOURCES unit/test_distributed.cpp LIBS nco_train)
 nco_test(test_train TORCH LABEL slow SOURCES unit/test_train.cpp LIBS nco_train)
 nco_test(test_golden_models TORCH LABEL golden SOURCES unit/test_golden_models.cpp LIBS nco_models nlohmann_json::nlohmann_json)
 nco_test(test_env_routefinder_golden TORCH LABEL golden SOURCES unit/test_env_routefinder_golden.cpp LIBS nco_envs nlohmann_json::nlohmann_json)

@@ -9,6 +9,7 @@
 #include "core/error.h"
 #include "models/model_config.h"
 #include "models/policy.h"
+#include "train/distributed.h"
 #include "train/thread_layout.h"
 
 namespace nco::train {
@@ -105,57 +106,81 @@ int64_t training_shards(const TrainConfig& train, const model::ModelConfig& mode
   return train.shards;
 }
 
-ReinforceStep::ReinforceStep(model::RoutingModelImpl& model, int64_t shards, int workers)
-    : model_(model), shards_(shards), workers_(workers) {
+ReinforceStep::ReinforceStep(model::RoutingModelImpl& model, int64_t shards, int workers, Communicator* communicator)
+    : model_(model), shards_(shards), workers_(workers), communicator_(communicator) {
+  if (communicator_) {
+    if (shards_ != communicator_->world()) {
+      throw ConfigError("distributed training runs one shard per rank: train.shards=" + std::to_string(shards_) +
+                        " with " + std::to_string(communicator_->world()) + " ranks");
+    }
+    return;  // this rank's shard runs on the model itself
+  }
   for (int64_t s = 1; s < shards_; ++s) replicas_.push_back(model::replicate(model_));
 }
 
 StepStats ReinforceStep::run(torch::optim::Optimizer& optimizer, RewardNormalizer* normalizer, const TrainConfig& train,
                              const EnvConfig& env, const Instance& batch, at::Generator& gen) {
-  if (shards_ == 1) return reinforce_step(model_, optimizer, normalizer, train, env, batch, gen);
+  if (shards_ == 1 && !communicator_) return reinforce_step(model_, optimizer, normalizer, train, env, batch, gen);
   const int64_t b = batch.batch();
   if (b < shards_) throw Error("a training batch of " + std::to_string(b) + " instances cannot make " + std::to_string(shards_) + " shards");
-  auto shard_model = [&](int64_t s) -> model::RoutingModelImpl& { return s == 0 ? model_ : *replicas_[static_cast<std::size_t>(s - 1)]; };
+  // The shards this process rolls out: all of them, or its rank's.
+  std::vector<int64_t> local;
+  if (communicator_) {
+    local.push_back(communicator_->rank());
+  } else {
+    for (int64_t s = 0; s < shards_; ++s) local.push_back(s);
+  }
+  auto shard_model = [&](int64_t s) -> model::RoutingModelImpl& {
+    return (communicator_ || s == 0) ? model_ : *replicas_[static_cast<std::size_t>(s - 1)];
+  };
   model_.train();
   for (auto& r : replicas_) {
     model::copy_weights(model_, *r);
     r->train();
   }
   // One seed per shard from the run's generator: the shards' draws are fixed by the run's state
-  // alone (so resumes stay exact), whatever order the workers take them in.
+  // alone (so resumes stay exact), whatever order the workers take them in, and on every rank.
   const auto seeds = torch::randint(int64_t{1} << 62, {shards_}, gen, torch::kLong);
   std::vector<model::Rollout> rollouts(static_cast<std::size_t>(shards_));
   std::vector<int64_t> begin(static_cast<std::size_t>(shards_) + 1);
   for (int64_t s = 0; s <= shards_; ++s) begin[static_cast<std::size_t>(s)] = s * b / shards_;
-  run_tasks(shards_, workers_, [&](int64_t s, int) {
+  run_tasks(static_cast<int64_t>(local.size()), workers_, [&](int64_t k, int) {
+    const int64_t s = local[static_cast<std::size_t>(k)];
     const auto i = static_cast<std::size_t>(s);
     const auto shard_gen = at::make_generator<at::CPUGeneratorImpl>(static_cast<uint64_t>(seeds[s].item<int64_t>()));
     rollouts[i] = model::rollout(shard_model(s), batch.slice(begin[i], begin[i + 1]), sampling(env, shard_gen));
   });
 
-  std::vector<at::Tensor> costs;
+  // The whole batch's raw rewards on every process: each shard's rows, summed with zeros across
+  // the ranks (exact), since the normaliser and the step's figures read the whole batch.
   int64_t decode_steps = 0;
-  for (const auto& r : rollouts) {
+  at::Tensor raw_reward;
+  for (const int64_t s : local) {
+    const auto& r = rollouts[static_cast<std::size_t>(s)];
     // A loss taken over the whole batch (MoE balancing) would not split; such backbones are
     // registered as coupling their batch and never get here.
     if (r.aux_loss.item<double>() != 0.0) throw Error("a sharded training step got an auxiliary loss; the backbone must use train.shards=1");
-    costs.push_back(r.cost);
+    if (!raw_reward.defined()) raw_reward = torch::zeros({b, r.cost.size(1)});
+    raw_reward.slice(0, begin[static_cast<std::size_t>(s)], begin[static_cast<std::size_t>(s) + 1]).copy_(-r.cost);
     decode_steps = std::max(decode_steps, r.steps);
   }
-  const auto raw_reward = -torch::cat(costs, 0);
+  if (communicator_) raw_reward = communicator_->sum_tensor(raw_reward);
   const auto advantage = pomo_advantage(raw_reward, normalizer, batch);
   const double trajectories = static_cast<double>(raw_reward.numel());
-  std::vector<double> shard_loss(static_cast<std::size_t>(shards_));
+  std::vector<double> shard_loss(static_cast<std::size_t>(shards_), 0.0);
   optimizer.zero_grad();
   for (auto& r : replicas_) r->zero_grad();
-  run_tasks(shards_, workers_, [&](int64_t s, int) {
-    const auto i = static_cast<std::size_t>(s);
+  run_tasks(static_cast<int64_t>(local.size()), workers_, [&](int64_t k, int) {
+    const auto i = static_cast<std::size_t>(local[static_cast<std::size_t>(k)]);
     const auto share = advantage.slice(0, begin[i], begin[i + 1]);
     const auto loss = (-share * rollouts[i].log_prob).sum() / trajectories;
     loss.backward();
     shard_loss[i] = loss.item<double>();
   });
-  {
+  if (communicator_) {
+    communicator_->sum_gradients(model_);
+    shard_loss = communicator_->sum(shard_loss);
+  } else {
     torch::NoGradGuard no_grad;
     const auto master = model_.parameters();
     for (const auto& r : replicas_) {

@@ -69,9 +69,14 @@ int64_t training_shards(const TrainConfig& train, const model::ModelConfig& mode
 /// each shard back-propagates its share of the loss, sum over its trajectories of
 /// -advantage * log p / (B P); the master sums the shards' gradients in shard order, clips and
 /// steps. Shards run concurrently on `workers` threads; the numbers do not depend on how many.
+class Communicator;
+
+/// With a Communicator (distributed.h) the shards are the ranks: this process rolls out shard
+/// `rank` only, the rewards and the gradients are summed across the ranks, and every rank then
+/// takes the same optimizer step: the numbers of a single process running `world` shards.
 class ReinforceStep {
  public:
-  ReinforceStep(model::RoutingModelImpl& model, int64_t shards, int workers);
+  ReinforceStep(model::RoutingModelImpl& model, int64_t shards, int workers, Communicator* communicator = nullptr);
   StepStats run(torch::optim::Optimizer& optimizer, RewardNormalizer* normalizer, const TrainConfig& train,
                 const EnvConfig& env, const Instance& batch, at::Generator& gen);
   int64_t shards() const { return shards_; }
@@ -80,6 +85,7 @@ class ReinforceStep {
   model::RoutingModelImpl& model_;
   int64_t shards_;
   int workers_;
+  Communicator* communicator_;
   std::vector<std::shared_ptr<model::RoutingModelImpl>> replicas_;  ///< shards 1..S-1
 };
 
