@@ -193,7 +193,8 @@ add_library(nco_train STATIC
   src/train/train_step.cpp
   src/train/trainer.cpp
   src/train/training_checkpoint.cpp
-  src/train/distributed.cpp)
+  src/train/distributed.cpp
+  src/train/launcher.cpp)
 target_link_libraries(nco_train PUBLIC spdlog::spdlog)
 target_link_libraries(nco_train PUBLIC nco_models nco_sweep_plan)
 

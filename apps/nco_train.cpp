@@ -1,6 +1,8 @@
 // nco-train: YAML-configured multi-task POMO training. The last line of a finished run is
 // "weights sha256: HEX"; SIGINT/SIGTERM save a checkpoint and stop (exit 128 + signal), and
-// --resume continues bitwise where the run would have been.
+// --resume continues bitwise where the run would have been. --nproc N runs N data-parallel
+// workers on this machine; torchrun's variables (RANK, WORLD_SIZE, MASTER_ADDR, MASTER_PORT) make
+// a process one rank of a run across machines.
 #include <torch/torch.h>
 
 #include <ctime>
@@ -12,6 +14,8 @@
 #include "core/strings.h"
 #include "envs/env_config.h"
 #include "models/model.h"
+#include "train/distributed.h"
+#include "train/launcher.h"
 #include "train/run_config.h"
 #include "train/train_config.h"
 #include "train/trainer.h"
@@ -37,9 +41,15 @@ int main(int argc, char** argv) {
   nco::app::add_config_options(cli, config_args);
   std::string resume;
   bool describe = false;
+  int nproc = 1;
   cli.add_option("--resume", resume, "continue the run in this directory from its last checkpoint (its stored config "
                                      "is used; any --config/overrides given must agree with it)");
   cli.add_flag("--describe", describe, "print the model's modules and, last, 'parameters: N'; then exit without training");
+  cli.add_option("--nproc", nproc, "data-parallel workers on this machine (one shard of every batch each, on loopback); the "
+                                   "weights equal a single process with train.shards=N. Across machines, start one "
+                                   "process per rank with RANK, WORLD_SIZE, MASTER_ADDR, MASTER_PORT set instead")
+      ->default_val(1)
+      ->check(CLI::PositiveNumber);
 
   return nco::app::run(cli, argc, argv, [&] {
     const nco::ConfigSchema& schema = nco::run_config_schema();
@@ -70,15 +80,46 @@ int main(int argc, char** argv) {
       std::cout << nco::model::describe(*nco::model::build_model(model_config));
       return 0;
     }
+    if (resume.empty() && config.is_null("run.dir")) config.set("run.dir", default_run_dir(config), "nco-train (default run directory)");
+    const nco::train::DistributedOptions dist = [&] {
+      auto o = nco::train::distributed_from_environment();
+      o.timeout = std::chrono::seconds(config.get_int_at_least("train.dist_timeout", 1));
+      return o;
+    }();
+    if (nproc > 1) {
+      if (dist.world > 1) throw nco::ConfigError("--nproc: this process is already rank " + std::to_string(dist.rank) + " of a launched run");
+      // The workers get this command line, with the run directory fixed for all of them.
+      std::vector<std::string> args(argv, argv + argc);
+      for (std::size_t i = 1; i < args.size(); ++i) {
+        if (args[i] == "--nproc") {
+          args.erase(args.begin() + static_cast<std::ptrdiff_t>(i), args.begin() + static_cast<std::ptrdiff_t>(i) + 2);
+          break;
+        }
+        if (nco::starts_with(args[i], "--nproc=")) {
+          args.erase(args.begin() + static_cast<std::ptrdiff_t>(i));
+          break;
+        }
+      }
+      if (resume.empty()) args.push_back("run.dir=" + config.get_string("run.dir"));
+      return nco::train::launch_local_workers(nproc, args);
+    }
+    std::unique_ptr<nco::train::Communicator> communicator;
+    if (dist.world > 1) {
+      if (config.get_int("train.shards") == 0) config.set("train.shards", std::to_string(dist.world), "nco-train (one shard per rank)");
+      communicator = std::make_unique<nco::train::Communicator>(dist);
+    }
+    const bool writer = dist.rank == 0;
     nco::train::TrainResult result;
     if (!resume.empty()) {
-      result = nco::train::train(config, nco::train::RunDirectory::existing(resume), true);
+      result = nco::train::train(config, nco::train::RunDirectory::existing(resume), true, communicator.get());
     } else {
-      if (config.is_null("run.dir")) config.set("run.dir", default_run_dir(config), "nco-train (default run directory)");
-      result = nco::train::train(config, nco::train::RunDirectory::create(config.get_string("run.dir")), false);
+      const std::string dir = config.get_string("run.dir");
+      // Rank 0 creates the run directory; the others only read what it writes.
+      result = nco::train::train(config, writer ? nco::train::RunDirectory::create(dir) : nco::train::RunDirectory::at(dir), false,
+                                 communicator.get());
     }
     if (!result.finished) return 128 + result.stop_signal;
-    std::cout << "weights sha256: " << result.digest << "\n";
+    if (writer) std::cout << "weights sha256: " << result.digest << "\n";
     return 0;
   });
 }

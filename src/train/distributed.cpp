@@ -123,8 +123,12 @@ at::Tensor Communicator::sum_tensor(const at::Tensor& t) {
   return one[0];
 }
 
-void Communicator::barrier() {
-  wait("waiting for the other ranks", [&] { group_->barrier()->wait(options_.timeout); });
+void Communicator::barrier() { barrier(options_.timeout); }
+
+void Communicator::barrier(std::chrono::milliseconds timeout) {
+  c10d::BarrierOptions o;
+  o.timeout = timeout;
+  wait("waiting for the other ranks", [&] { group_->barrier(o)->wait(timeout); });
 }
 
 }  // namespace nco::train

@@ -57,6 +57,8 @@ class Communicator {
   /// Sums a tensor over the ranks (a copy; the input is left as it is).
   at::Tensor sum_tensor(const at::Tensor& t);
   void barrier();
+  /// A barrier with its own timeout (one rank validating while the others wait).
+  void barrier(std::chrono::milliseconds timeout);
 
  private:
   void wait(const std::string& what, const std::function<void()>& op);

@@ -31,6 +31,7 @@
 #include "train/reward_normalizer.h"
 #include "train/signals.h"
 #include "train/train_config.h"
+#include "train/distributed.h"
 #include "train/thread_layout.h"
 #include "train/train_step.h"
 #include "train/training_checkpoint.h"
@@ -53,8 +54,8 @@ std::string num(double v) { return format_double(v); }
 
 class Run {
  public:
-  Run(const Config& config, const RunDirectory& dir, bool resume)
-      : config_(config), dir_(dir), resume_(resume), gen_(at::make_generator<at::CPUGeneratorImpl>(0)) {}
+  Run(const Config& config, const RunDirectory& dir, bool resume, Communicator* communicator)
+      : config_(config), dir_(dir), resume_(resume), comm_(communicator), gen_(at::make_generator<at::CPUGeneratorImpl>(0)) {}
 
   TrainResult go();
 
@@ -69,9 +70,15 @@ class Run {
   void set_lr_for_epoch(int64_t epoch);
   double current_lr() const;
 
+  /// Whether this process writes the run directory (rank 0, or the only process).
+  bool writer() const { return !comm_ || comm_->rank() == 0; }
+  /// A stop signal any rank received, so that every rank stops at the same step.
+  int agreed_stop_signal(int local) const;
+
   const Config& config_;
   RunDirectory dir_;
   bool resume_;
+  Communicator* comm_;
   EnvConfig env_;
   model::ModelConfig model_config_;
   TrainConfig train_;
@@ -103,11 +110,18 @@ void Run::setup() {
   }
   use_single_threaded_kernels();
 
-  // One logger: the console and the run's log.txt.
-  auto file_sink = std::make_shared<spdlog::sinks::basic_file_sink_mt>(dir_.file("log.txt"), /*truncate=*/!resume_);
+  // One logger: the console and the run's log.txt (rank 0's; the other ranks report warnings only).
   auto console = std::make_shared<spdlog::sinks::stdout_color_sink_mt>();
-  auto logger = std::make_shared<spdlog::logger>("nco", spdlog::sinks_init_list{console, file_sink});
-  logger->set_pattern("[%Y-%m-%d %H:%M:%S] %v");
+  std::shared_ptr<spdlog::logger> logger;
+  if (writer()) {
+    auto file_sink = std::make_shared<spdlog::sinks::basic_file_sink_mt>(dir_.file("log.txt"), /*truncate=*/!resume_);
+    logger = std::make_shared<spdlog::logger>("nco", spdlog::sinks_init_list{console, file_sink});
+    logger->set_pattern("[%Y-%m-%d %H:%M:%S] %v");
+  } else {
+    logger = std::make_shared<spdlog::logger>("nco", console);
+    logger->set_pattern("[%Y-%m-%d %H:%M:%S] [rank " + std::to_string(comm_->rank()) + "] %v");
+    logger->set_level(spdlog::level::warn);
+  }
   logger->flush_on(spdlog::level::info);  // a killed run keeps every line it logged
   spdlog::set_default_logger(logger);
 
@@ -116,7 +130,18 @@ void Run::setup() {
   model_ = model::build_model(model_config_);
   gen_ = at::make_generator<at::CPUGeneratorImpl>(seed);
   optimizer_ = make_optimizer(train_, *model_);
-  step_ = std::make_unique<ReinforceStep>(*model_, training_shards(train_, model_config_), worker_count(train_.threads));
+  if (comm_) {
+    // One shard per rank, each rank single-threaded: the numbers of one process with W shards.
+    const int64_t shards = training_shards(train_, model_config_);
+    if (shards != comm_->world()) {
+      throw ConfigError(config_.origin("train.shards") + ": a data-parallel run of " + std::to_string(comm_->world()) +
+                        " ranks runs one shard per rank; train.shards is " + std::to_string(shards));
+    }
+    comm_->broadcast_parameters(*model_);
+    step_ = std::make_unique<ReinforceStep>(*model_, shards, 1, comm_);
+  } else {
+    step_ = std::make_unique<ReinforceStep>(*model_, training_shards(train_, model_config_), worker_count(train_.threads));
+  }
   normalizer_ = make_reward_normalizer(train_);
   metrics_ = std::make_unique<MetricsLog>(dir_.file("metrics.csv"), kMetricsHeader);
   validation_log_ = std::make_unique<MetricsLog>(dir_.file("validation.csv"), kValidationHeader);
@@ -190,12 +215,17 @@ void Run::log_interval() {
                  num(interval_.reward / n), num(interval_.best / n), num(interval_.loss / n), num(interval_.aux / n),
                  num(current_lr()), num(interval_.grad / n), num(seconds > 0 ? interval_.instances / seconds : 0),
                  num(elapsed)});
-  metrics_->flush();
+  if (writer()) metrics_->flush();
   interval_ = MetricsInterval{};
   interval_start_ = Clock::now();
 }
 
 void Run::validate(int64_t epoch) {
+  // Rank 0 validates while the others wait (validation may take long: a generous timeout).
+  if (!writer()) {
+    comm_->barrier(std::chrono::hours(24));
+    return;
+  }
   for (const auto& v : validation_) {
     const GapSummary g = summarize(evaluate(*model_, v, validation_eval_).scores);
     validation_log_->add({std::to_string(epoch), std::to_string(position_.step), v.spec.name, v.variant,
@@ -206,9 +236,11 @@ void Run::validate(int64_t epoch) {
                  train_.validation_aug ? " (x8)" : "");
   }
   validation_log_->flush();
+  if (comm_) comm_->barrier(std::chrono::hours(24));
 }
 
 void Run::save_checkpoint(const std::string& path) {
+  if (!writer()) return;  // every rank holds the same state: rank 0 keeps it
   position_.elapsed = elapsed_before_ + std::chrono::duration<double>(Clock::now() - session_start_).count();
   io::TorchArchiveWriter w;
   auto& p = w.pickle();
@@ -292,16 +324,25 @@ void Run::restore() {
   elapsed_before_ = position_.elapsed;
   interval_ = state.interval;
   if (normalizer_) normalizer_->set_means(state.reward_means);
-  metrics_->restore(state.metrics_rows);
-  validation_log_->restore(state.validation_rows);
+  if (writer()) {
+    metrics_->restore(state.metrics_rows);
+    validation_log_->restore(state.validation_rows);
+  }
   spdlog::info("resumed {} at epoch {}, batch {} (step {})", path, position_.epoch, position_.batch, position_.step);
+}
+
+int Run::agreed_stop_signal(int local) const {
+  if (!comm_) return local;
+  // One tiny all-reduce per step: a signal any rank got stops all of them after the same step.
+  const double any = comm_->sum({local != 0 ? 1.0 : 0.0}).front();
+  return any > 0 ? (local != 0 ? local : SIGTERM) : 0;
 }
 
 TrainResult Run::go() {
   setup();
   if (resume_) {
     restore();
-  } else {
+  } else if (writer()) {
     write_file_atomic(dir_.config(), config_.dump());
   }
   spdlog::info("{} ({}) on {}: {} parameters, {} threads, {} variants, N={}, batch {}, {} instances per epoch, {} epochs",
@@ -332,7 +373,7 @@ TrainResult Run::go() {
       if (train_.checkpoint_every_steps > 0 && position_.step % train_.checkpoint_every_steps == 0) {
         save_checkpoint(dir_.last_checkpoint());
       }
-      const int sig = stop_after_steps > 0 && position_.step == stop_after_steps ? SIGTERM : stop_signal();
+      const int sig = agreed_stop_signal(stop_after_steps > 0 && position_.step == stop_after_steps ? SIGTERM : stop_signal());
       if (sig) {
         progress.finish();
         save_checkpoint(dir_.last_checkpoint());
@@ -352,11 +393,13 @@ TrainResult Run::go() {
   }
   progress.finish();
   log_interval();
-  model::save_model(dir_.file("model.pt"), *model_, model_config_);
   result.finished = true;
   result.steps = position_.step;
   result.digest = weights_digest(*model_);
-  write_file_atomic(dir_.file("weights.sha256"), result.digest + "\n");
+  if (writer()) {
+    model::save_model(dir_.file("model.pt"), *model_, model_config_);
+    write_file_atomic(dir_.file("weights.sha256"), result.digest + "\n");
+  }
   spdlog::info("finished {} steps; model: {}", position_.step, dir_.file("model.pt"));
   return result;
 }
@@ -374,8 +417,8 @@ std::string weights_digest(const torch::nn::Module& model) {
   return sha.hex();
 }
 
-TrainResult train(const Config& config, const RunDirectory& dir, bool resume) {
-  Run run(config, dir, resume);
+TrainResult train(const Config& config, const RunDirectory& dir, bool resume, Communicator* communicator) {
+  Run run(config, dir, resume, communicator);
   return run.go();
 }
 

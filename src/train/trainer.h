@@ -24,8 +24,13 @@ struct TrainResult {
   std::string digest;     ///< SHA-256 of the parameters (finished runs)
 };
 
+class Communicator;
+
 /// Trains the run configured by `config` in `dir`; `resume` continues from its last checkpoint.
-TrainResult train(const Config& config, const RunDirectory& dir, bool resume);
+/// With a `communicator` of W ranks (distributed.h) this process is one rank of a data-parallel
+/// run: `config` must have train.shards = W; rank 0 alone writes the run directory; every rank
+/// ends with the weights a single process with W shards reaches.
+TrainResult train(const Config& config, const RunDirectory& dir, bool resume, Communicator* communicator = nullptr);
 
 /// Tests: behave as if a stop signal arrived after `steps` steps (0: never).
 void set_stop_after_steps_for_testing(int64_t steps);

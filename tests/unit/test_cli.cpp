@@ -283,6 +283,44 @@ TEST_CASE("nco-train: a run stopped by SIGTERM or killed resumes to the uninterr
   check_error(run(train + " --resume " + dir.file("missing")), 2, "no such run directory");
 }
 
+TEST_CASE("nco-train --nproc 2: the weights of one process with 2 shards; a killed worker stops the run, --resume finishes it") {
+  TempDir dir;
+  const std::string train = bin("nco-train");
+  const std::string options = " train.epochs=5 train.instances_per_epoch=128 train.checkpoint_every_steps=2 train.dist_timeout=20";
+  const Result single = run(train + " --config " + smoke_config() + options + " train.shards=2 run.dir=" + dir.file("single"));
+  REQUIRE(single.code == 0);
+  const Result two = run(train + " --nproc 2 --config " + smoke_config() + options + " run.dir=" + dir.file("two"));
+  INFO(two.output);
+  REQUIRE(two.code == 0);
+  CHECK(digest_line(two) == digest_line(single));
+  CHECK(read_file(dir.file("two/validation.csv")) == read_file(dir.file("single/validation.csv")));
+  const Result again = run(train + " --nproc 2 --config " + smoke_config() + options + " run.dir=" + dir.file("again"));
+  CHECK(digest_line(again) == digest_line(two));
+
+  // SIGKILL worker 1 once checkpointed steps exist: the launcher stops, names the worker, exits non-zero.
+  const std::string run_dir = dir.file("killed");
+  const std::string cmd = train + " --nproc 2 --config " + smoke_config() + options + " run.dir=" + run_dir + " > " + run_dir +
+                          ".log 2>&1 & pid=$!; for i in $(seq 1200); do [ -f " + run_dir +
+                          "/checkpoints/last.pt ] && break; sleep 0.05; done; sleep 0.3; "
+                          "kill -KILL $(pgrep -P $pid | sed -n 2p); start=$(date +%s); wait $pid; echo exit=$? after=$(( $(date +%s) - start ))";
+  const Result killed = run("bash -c '" + cmd + "'");
+  const std::string log = read_file(run_dir + ".log");
+  INFO(killed.output << log);
+  CHECK(killed.output.find("exit=137") != std::string::npos);
+  CHECK(log.find("worker 1 of 2 was killed by signal 9") != std::string::npos);
+  const auto after = killed.output.find("after=");
+  REQUIRE(after != std::string::npos);
+  CHECK(std::stoi(killed.output.substr(after + 6)) <= 30);  // within the 20 s timeout (and the grace)
+  const Result resumed = run(train + " --nproc 2 --resume " + run_dir);
+  INFO(resumed.output);
+  CHECK(resumed.code == 0);
+  CHECK(digest_line(resumed) == digest_line(two));
+  // A rank count that does not match the run's shards is refused.
+  const Result three = run(train + " --nproc 3 --resume " + dir.file("two"));
+  CHECK(three.code != 0);
+  CHECK(three.output.find("runs one shard per rank; train.shards is 2") != std::string::npos);
+}
+
 namespace {
 
 // Rows of a CSV file as field vectors (no quoted fields in what nco-eval writes here).

@@ -1,0 +1,22 @@
+// Local multi-process launch (`nco-train --nproc N`): N copies of this executable on loopback,
+// each with torchrun's variables (RANK, LOCAL_RANK, WORLD_SIZE, MASTER_ADDR, MASTER_PORT), so a
+// worker cannot tell a local launch from one across machines. The launcher forwards SIGINT and
+// SIGTERM, and when a worker fails (a non-zero exit, a signal) stops the others and reports which
+// rank failed and how.
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace nco::train {
+
+/// A free TCP port on the loopback interface.
+int free_loopback_port();
+
+/// Runs `argv` (argv[0] is replaced by this executable) as `nproc` workers and waits for them.
+/// Returns 0 if every worker exits 0, else the first failing worker's exit code (128 + signal
+/// for a signal); a failure is printed to stderr naming the rank. `grace_seconds`: how long the
+/// other workers get to stop after a failure before they are killed.
+int launch_local_workers(int nproc, const std::vector<std::string>& argv, int grace_seconds = 30);
+
+}  // namespace nco::train
