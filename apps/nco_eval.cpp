@@ -16,8 +16,10 @@
 #include "core/strings.h"
 #include "envs/dataset.h"
 #include "models/checkpoint.h"
+#include "train/distributed.h"
 #include "train/eval_report.h"
 #include "train/eval_run.h"
+#include "train/launcher.h"
 #include "train/run_config.h"
 #include "train/thread_layout.h"
 
@@ -79,6 +81,12 @@ int main(int argc, char** argv) {
   cli.add_option("--out", out, "summary CSV, one row per dataset (written atomically)");
   cli.add_option("--per-instance", per_instance, "per-instance CSV: dataset,index,obj,ref_obj,gap_pct,...");
   cli.add_flag("--describe", describe, "print the model's modules and, last, 'parameters: N'; then exit");
+  int nproc = 1;
+  cli.add_option("--nproc", nproc, "processes on this machine, each decoding a share of every dataset (rank 0 writes the "
+                                   "same CSVs as one process); across machines set RANK, WORLD_SIZE, MASTER_ADDR, "
+                                   "MASTER_PORT instead")
+      ->default_val(1)
+      ->check(CLI::PositiveNumber);
 
   return nco::app::run(cli, argc, argv, [&] {
     std::vector<std::string> flags;
@@ -105,10 +113,33 @@ int main(int argc, char** argv) {
     }
 
     const auto datasets = nco::train::evaluation_datasets(eval, data, references, variant);
+    const nco::train::DistributedOptions dist = nco::train::distributed_from_environment();
+    if (nproc > 1) {
+      if (dist.world > 1) throw ConfigError("--nproc: this process is already rank " + std::to_string(dist.rank) + " of a launched run");
+      std::vector<std::string> args(argv, argv + argc);
+      for (std::size_t i = 1; i < args.size(); ++i) {
+        if (args[i] == "--nproc") {
+          args.erase(args.begin() + static_cast<std::ptrdiff_t>(i), args.begin() + static_cast<std::ptrdiff_t>(i) + 2);
+          break;
+        }
+        if (nco::starts_with(args[i], "--nproc=")) {
+          args.erase(args.begin() + static_cast<std::ptrdiff_t>(i));
+          break;
+        }
+      }
+      return nco::train::launch_local_workers(nproc, args);
+    }
+    std::unique_ptr<nco::train::Communicator> communicator;
+    if (dist.world > 1) communicator = std::make_unique<nco::train::Communicator>(dist);
+    const bool writer = dist.rank == 0;
     nco::train::use_single_threaded_kernels();  // eval.threads workers decode the chunks
     spdlog::set_default_logger(spdlog::stderr_color_mt("nco-eval"));
     spdlog::set_pattern("[%H:%M:%S] %v");
-    const auto rows = nco::train::evaluate_datasets(m, checkpoint, datasets, eval, {out, per_instance});
+    if (!writer) spdlog::set_level(spdlog::level::warn);
+    const auto rows = nco::train::evaluate_datasets(m, checkpoint, datasets, eval,
+                                                    writer ? nco::train::EvalOutputs{out, per_instance} : nco::train::EvalOutputs{},
+                                                    communicator.get());
+    if (!writer) return 0;
     const std::string strategy = m.config.strategy.name();
     std::cout << nco::train::format_summary(rows);
     std::printf("%s %s (%s), %s, peak memory %.0f MiB\n", m.config.backbone.c_str(), strategy.c_str(), checkpoint.c_str(),

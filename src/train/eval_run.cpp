@@ -62,7 +62,7 @@ std::vector<DatasetSpec> evaluation_datasets(const EvalConfig& eval, const std::
 
 std::vector<SummaryRow> evaluate_datasets(const model::LoadedModel& m, const std::string& checkpoint,
                                           const std::vector<DatasetSpec>& datasets, const EvalConfig& eval,
-                                          const EvalOutputs& outputs) {
+                                          const EvalOutputs& outputs, Communicator* communicator) {
   const std::string strategy = m.config.strategy.name();
   std::vector<SummaryRow> rows;
   PerInstanceTable instances_table;
@@ -75,7 +75,7 @@ std::vector<SummaryRow> evaluate_datasets(const model::LoadedModel& m, const std
     Progress progress(ds.instances.batch(), 0);
     const auto result = evaluate(*m.model, ds, eval, [&](int64_t done, int64_t total) {
       progress.update(done, spec.name + " " + std::to_string(done) + "/" + std::to_string(total));
-    });
+    }, communicator);
     progress.finish();
     SummaryRow row;
     row.backbone = m.config.backbone;

@@ -30,8 +30,12 @@ struct EvalOutputs {
 /// Evaluates `model` on every dataset (a suite's datasets absent from the public copies are
 /// skipped with a warning) and returns the summary rows. `checkpoint` labels the rows. Throws
 /// DataError if none of the datasets exists.
+class Communicator;
+
+/// With a `communicator`, every rank decodes its share of each dataset (evaluate()) and all get
+/// the rows; give the outputs to rank 0 only.
 std::vector<SummaryRow> evaluate_datasets(const model::LoadedModel& model, const std::string& checkpoint,
                                           const std::vector<DatasetSpec>& datasets, const EvalConfig& eval,
-                                          const EvalOutputs& outputs);
+                                          const EvalOutputs& outputs, Communicator* communicator = nullptr);
 
 }  // namespace nco::train

@@ -12,6 +12,7 @@
 #include "envs/dataset.h"
 #include "envs/generator.h"
 #include "models/policy.h"
+#include "train/distributed.h"
 #include "train/thread_layout.h"
 
 namespace nco::train {
@@ -104,7 +105,7 @@ LoadedDataset load_dataset(const DatasetSpec& spec, Protocol protocol, const Eva
 }
 
 DatasetResult evaluate(model::RoutingModelImpl& model, const LoadedDataset& data, const EvalConfig& config,
-                       const EvalProgress& progress) {
+                       const EvalProgress& progress, Communicator* communicator) {
   model.eval();
   const auto start = std::chrono::steady_clock::now();
   const Instance& all = data.instances;
@@ -117,6 +118,9 @@ DatasetResult evaluate(model::RoutingModelImpl& model, const LoadedDataset& data
   // in order from one generator instead.
   const bool independent = model::eval_chunks_independent(model.config());
   const int workers = independent ? worker_count(config.threads) : 1;
+  // Ranks of a sharded evaluation: each takes every world-th task.
+  const int world = independent && communicator ? communicator->world() : 1;
+  const int rank = world > 1 ? communicator->rank() : 0;
   int64_t chunk = config.chunk_instances(all.size());
   int64_t groups = 1;  // augmentation groups per chunk: 1, 2, 4 or 8
   if (independent) {
@@ -124,14 +128,16 @@ DatasetResult evaluate(model::RoutingModelImpl& model, const LoadedDataset& data
     // for every worker; an instance too large for one task has its augmentations split.
     const int64_t per_instance = config.instance_elements(all.size());
     chunk = std::min(chunk, std::max<int64_t>(1, config.task_elements / per_instance));
-    if (workers > 1) chunk = std::min(chunk, (total + workers - 1) / workers);
+    if (workers * world > 1) chunk = std::min(chunk, (total + workers * world - 1) / (workers * world));
     while (groups < aug && per_instance / groups > config.task_elements) groups *= 2;
   }
   const int64_t chunks = (total + chunk - 1) / chunk;
-  while (independent && chunks * groups < workers && groups < aug) groups *= 2;
+  while (independent && chunks * groups < workers * world && groups < aug) groups *= 2;
   const int64_t per_group = aug / groups, tasks = chunks * groups;
+  std::vector<int64_t> mine;  // this rank's tasks
+  for (int64_t t = rank; t < tasks; t += world) mine.push_back(t);
 
-  const auto used = static_cast<std::size_t>(std::min<int64_t>(workers, tasks));
+  const auto used = static_cast<std::size_t>(std::max<int64_t>(1, std::min<int64_t>(workers, static_cast<int64_t>(mine.size()))));
   std::vector<std::shared_ptr<model::RoutingModelImpl>> replicas(used);
   for (std::size_t w = 1; w < used; ++w) replicas[w] = model::replicate(model);
   std::vector<model::RolloutOptions> options(used);
@@ -141,12 +147,14 @@ DatasetResult evaluate(model::RoutingModelImpl& model, const LoadedDataset& data
     o.gen = at::make_generator<at::CPUGeneratorImpl>(static_cast<uint64_t>(config.seed));
   }
 
-  // best_row[a][i]: the best tour over the POMO starts of instance i under augmentation a.
-  const auto best_row = torch::empty({aug, total}, torch::kDouble);
+  // best_row[a][i]: the best tour over the POMO starts of instance i under augmentation a (zero
+  // where another rank decodes: the ranks' rows are then summed, which is exact).
+  auto best_row = torch::zeros({aug, total}, torch::kDouble);
   std::vector<int64_t> steps(static_cast<std::size_t>(tasks), 0);
   std::mutex progress_mutex;
   int64_t rows_done = 0;
-  run_tasks(tasks, workers, [&](int64_t task, int worker) {
+  run_tasks(static_cast<int64_t>(mine.size()), workers, [&](int64_t k, int worker) {
+    const int64_t task = mine[static_cast<std::size_t>(k)];
     torch::InferenceMode inference;  // thread-local
     model::RoutingModelImpl& m = worker == 0 ? model : *replicas[static_cast<std::size_t>(worker)];
     const int64_t c = task / groups, g = task % groups;
@@ -167,6 +175,13 @@ DatasetResult evaluate(model::RoutingModelImpl& model, const LoadedDataset& data
   });
 
   DatasetResult result;
+  if (world > 1) {
+    best_row = communicator->sum_tensor(best_row);
+    int64_t local_steps = 0;
+    for (const auto s : steps) local_steps += s;
+    std::fill(steps.begin(), steps.end(), 0);
+    steps[0] = static_cast<int64_t>(communicator->sum({static_cast<double>(local_steps)}).front());
+  }
   const auto best = std::get<0>(best_row.min(0)).contiguous();
   const auto identity = best_row[0].contiguous();
   result.scores.reserve(static_cast<std::size_t>(total));

@@ -45,7 +45,12 @@ struct DatasetResult {
 /// Called after each chunk with (instances done, instances total).
 using EvalProgress = std::function<void(int64_t, int64_t)>;
 
+class Communicator;
+
+/// With a `communicator` (distributed.h) every rank decodes its share of the tasks and all ranks
+/// end with every instance's scores, the same as one process (the cut changes no result). A
+/// model that couples its batch (MVMoE-L) is decoded whole on every rank.
 DatasetResult evaluate(model::RoutingModelImpl& model, const LoadedDataset& data, const EvalConfig& config,
-                       const EvalProgress& progress = {});
+                       const EvalProgress& progress = {}, Communicator* communicator = nullptr);
 
 }  // namespace nco::train

@@ -334,6 +334,26 @@ std::vector<std::vector<std::string>> csv_rows(const std::string& path) {
 
 }  // namespace
 
+TEST_CASE("nco-eval --nproc 2 writes the CSVs of one process") {
+  TempDir dir;
+  const std::string golden = std::string(NCO_TEST_DATA_DIR) + "/../golden/";
+  const std::string args = " --from official --backbone mtpomo --checkpoint " + golden + "mtpomo/weights.pt --data " + kSlice +
+                           "vrpb50_uniform.pkl --reference " + kSlice + "or_tools_200s_vrpb50_uniform.pkl --num 9";
+  std::vector<std::vector<std::vector<std::string>>> summaries;
+  for (const char* n : {"1", "2"}) {
+    const Result r = run(bin("nco-eval") + " --nproc " + n + args + " --out " + dir.file(std::string("s") + n + ".csv") +
+                         " --per-instance " + dir.file(std::string("p") + n + ".csv"));
+    INFO(r.output);
+    REQUIRE(r.code == 0);
+    auto rows = csv_rows(dir.file(std::string("s") + n + ".csv"));
+    for (auto& row : rows) row.erase(row.begin() + 12, row.begin() + 14);  // time_s, instances_per_s
+    summaries.push_back(rows);
+  }
+  CHECK(read_file(dir.file("p1.csv")) == read_file(dir.file("p2.csv")));
+  CHECK(summaries[0] == summaries[1]);
+  CHECK(csv_rows(dir.file("p1.csv")).size() == 10);  // header + 9 instances
+}
+
 TEST_CASE("nco-eval: a freshly trained model on a suite, official checkpoints, and bad input") {
   TempDir dir;
   const std::string eval = bin("nco-eval");
