@@ -283,7 +283,7 @@ TEST_CASE("nco-train: a run stopped by SIGTERM or killed resumes to the uninterr
   check_error(run(train + " --resume " + dir.file("missing")), 2, "no such run directory");
 }
 
-TEST_CASE("nco-train --nproc 2: the weights of one process with 2 shards; a killed worker stops the run, --resume finishes it") {
+TEST_CASE("nco-train --nproc 2 reaches the weights of one process with 2 shards, and a killed worker stops the run that --resume finishes") {
   TempDir dir;
   const std::string train = bin("nco-train");
   const std::string options = " train.epochs=5 train.instances_per_epoch=128 train.checkpoint_every_steps=2 train.dist_timeout=20";
