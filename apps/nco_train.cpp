@@ -45,9 +45,9 @@ int main(int argc, char** argv) {
   cli.add_option("--resume", resume, "continue the run in this directory from its last checkpoint (its stored config "
                                      "is used; any --config/overrides given must agree with it)");
   cli.add_flag("--describe", describe, "print the model's modules and, last, 'parameters: N'; then exit without training");
-  cli.add_option("--nproc", nproc, "data-parallel workers on this machine (one shard of every batch each, on loopback); the "
+  auto* nproc_opt = cli.add_option("--nproc", nproc, "data-parallel workers on this machine (one shard of every batch each, on loopback); the "
                                    "weights equal a single process with train.shards=N. Across machines, start one "
-                                   "process per rank with RANK, WORLD_SIZE, MASTER_ADDR, MASTER_PORT set instead")
+                                   "process per rank with RANK, WORLD_SIZE, MASTER_ADDR, MASTER_PORT set instead (default: train.nproc)")
       ->default_val(1)
       ->check(CLI::PositiveNumber);
 
@@ -86,8 +86,11 @@ int main(int argc, char** argv) {
       o.timeout = std::chrono::seconds(config.get_int_at_least("train.dist_timeout", 1));
       return o;
     }();
-    if (nproc > 1) {
-      if (dist.world > 1) throw nco::ConfigError("--nproc: this process is already rank " + std::to_string(dist.rank) + " of a launched run");
+    if (*nproc_opt && dist.world > 1) {
+      throw nco::ConfigError("--nproc: this process is already rank " + std::to_string(dist.rank) + " of a launched run");
+    }
+    if (!*nproc_opt) nproc = static_cast<int>(config.get_int_at_least("train.nproc", 1));
+    if (nproc > 1 && dist.world == 1) {
       // The workers get this command line, with the run directory fixed for all of them.
       std::vector<std::string> args(argv, argv + argc);
       for (std::size_t i = 1; i < args.size(); ++i) {

@@ -48,7 +48,17 @@ int free_loopback_port() {
   return ntohs(addr.sin_port);
 }
 
-int launch_local_workers(int nproc, const std::vector<std::string>& argv, int grace_seconds) {
+std::string sibling_executable(const std::string& name) {
+  char self[4096];
+  const ssize_t n = ::readlink("/proc/self/exe", self, sizeof self - 1);
+  if (n <= 0) throw Error(std::string("cannot find this executable: ") + std::strerror(errno));
+  std::string path(self, static_cast<std::size_t>(n));
+  path = path.substr(0, path.find_last_of('/') + 1) + name;
+  if (::access(path.c_str(), X_OK) != 0) throw Error(path + ": not found next to this executable");
+  return path;
+}
+
+int launch_local_workers(int nproc, const std::vector<std::string>& argv, int grace_seconds, const std::string& executable) {
   if (nproc < 1) throw ConfigError("--nproc " + std::to_string(nproc) + ": needs at least 1 worker");
   const int port = free_loopback_port();
   struct sigaction action {};
@@ -68,10 +78,10 @@ int launch_local_workers(int nproc, const std::vector<std::string>& argv, int gr
       ::setenv("MASTER_ADDR", "127.0.0.1", 1);
       ::setenv("MASTER_PORT", std::to_string(port).c_str(), 1);
       std::vector<char*> args;
-      args.push_back(const_cast<char*>("/proc/self/exe"));
+      args.push_back(const_cast<char*>(executable.c_str()));
       for (std::size_t i = 1; i < argv.size(); ++i) args.push_back(const_cast<char*>(argv[i].c_str()));
       args.push_back(nullptr);
-      ::execv("/proc/self/exe", args.data());
+      ::execv(executable.c_str(), args.data());
       std::fprintf(stderr, "worker %d: cannot start: %s\n", rank, std::strerror(errno));
       std::_Exit(127);
     }

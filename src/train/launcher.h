@@ -13,10 +13,15 @@ namespace nco::train {
 /// A free TCP port on the loopback interface.
 int free_loopback_port();
 
-/// Runs `argv` (argv[0] is replaced by this executable) as `nproc` workers and waits for them.
+/// Runs `argv` as `nproc` workers of `executable` (default: this one; argv[0] is not used) and
+/// waits for them.
 /// Returns 0 if every worker exits 0, else the first failing worker's exit code (128 + signal
 /// for a signal); a failure is printed to stderr naming the rank. `grace_seconds`: how long the
 /// other workers get to stop after a failure before they are killed.
-int launch_local_workers(int nproc, const std::vector<std::string>& argv, int grace_seconds = 30);
+int launch_local_workers(int nproc, const std::vector<std::string>& argv, int grace_seconds = 30,
+                         const std::string& executable = "/proc/self/exe");
+
+/// The path of a sibling executable of this one (nco-sweep starting nco-train).
+std::string sibling_executable(const std::string& name);
 
 }  // namespace nco::train

@@ -24,6 +24,9 @@ void add_train_keys(ConfigSchema& s) {
          "independent pieces a training batch is split into (each its own rollout and sampling stream, gradients "
          "summed), run concurrently on train.threads workers; the numbers depend on the shards, never on the threads. "
          "0: 2 where the backbone's loss decomposes over instances (not MVMoE/MVMoE-L, not batch norm), else 1"});
+  s.add({"train.nproc", ValueType::Int, "1",
+         "data-parallel processes on this machine (what nco-train --nproc sets; a sweep point's training then runs "
+         "nco-train with as many workers)"});
   s.add({"train.dist_timeout", ValueType::Int, "120",
          "data-parallel runs (nco-train --nproc, or torchrun's RANK/WORLD_SIZE): seconds a rank waits for the others at "
          "the rendezvous or a collective before it stops with an error naming the operation"});

@@ -12,6 +12,7 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <regex>
 #include <map>
 #include <thread>
 
@@ -230,6 +231,23 @@ TEST_CASE("nco-sweep: a failing point does not stop the others, and the report m
   CHECK(again.code == 1);
   CHECK(again.output.find("1 of 2 points to run") != std::string::npos);
   CHECK(slurp(dir.file("out/o500/point.log")).find("trained already") != std::string::npos);  // only the failed stage ran again
+}
+
+TEST_CASE("nco-sweep: a point with train.nproc=2 trains with 2 nco-train workers, to the weights of train.shards=2") {
+  TempDir dir;
+  // Two points that must end with the same weights: one data-parallel, one sharded in-process.
+  dir.write("sweep.yaml", tiny_sweep("", "  - train.nproc: [1, 2]\n", "p{train.nproc}"));
+  const std::string sweep = slurp(dir.file("sweep.yaml"));
+  const std::string sharded = std::regex_replace(sweep, std::regex("log_every: 1\\}"), "log_every: 1, shards: 2}");
+  dir.write("sweep.yaml", std::regex_replace(sharded, std::regex("report: .*"), "report: {row: 'p{train.nproc}', baseline: p1}"));
+  const Result r = sweep_in(dir, "--jobs 1");
+  INFO(r.output);
+  REQUIRE(r.code == 0);
+  CHECK(slurp(dir.file("out/p2/point.log")).find("p2: training with 2 worker processes") != std::string::npos);
+  const std::string one = slurp(dir.file("out/p1/weights.sha256")), two = slurp(dir.file("out/p2/weights.sha256"));
+  CHECK(!one.empty());
+  CHECK(one == two);
+  CHECK(slurp(dir.file("out/p1/gaps.csv")).substr(0, 40) == slurp(dir.file("out/p2/gaps.csv")).substr(0, 40));
 }
 
 TEST_CASE("nco-sweep --emit slurm: a job array whose tasks run the points, and a report job") {

@@ -21,6 +21,7 @@
 #include "models/checkpoint.h"
 #include "models/model.h"
 #include "train/eval_run.h"
+#include "train/launcher.h"
 #include "train/run_dir.h"
 #include "train/signals.h"
 #include "train/sweep/point_state.h"
@@ -74,6 +75,29 @@ Config with_threads(Config config, int threads) {
   return config;
 }
 
+// A point with train.nproc > 1 trains as `nco-train --nproc N` would: its workers are nco-train
+// processes (the executable next to this one) on loopback, started fresh or resumed.
+std::optional<std::string> train_with_workers(const SweepPoint& point, int threads, int64_t nproc, int& stop_signal_out) {
+  const std::string& dir = point.dir;
+  std::vector<std::string> args{"nco-train"};
+  if (train::RunDirectory::at(dir).has_checkpoint()) {
+    args.insert(args.end(), {"--resume", dir});
+  } else {
+    for (const char* stale : {"config.resolved.yaml", "metrics.csv", "validation.csv", "log.txt"}) fs::remove(dir + "/" + stale);
+    const std::string request = dir + "/train.request.yaml";
+    write_file_atomic(request, with_threads(point.config, threads).dump());
+    args.insert(args.end(), {"--config", request, "run.dir=" + dir});
+  }
+  spdlog::info("{}: training with {} worker processes", point.name, nproc);
+  const int code = train::launch_local_workers(static_cast<int>(nproc), args, 30, train::sibling_executable("nco-train"));
+  if (code > 128 && file_exists(train::RunDirectory::at(dir).last_checkpoint())) {
+    stop_signal_out = code - 128;
+    return std::nullopt;
+  }
+  if (code != 0) throw Error(point.name + ": training with " + std::to_string(nproc) + " processes failed (exit code " + std::to_string(code) + "); see " + dir + "/log.txt");
+  return std::string(trim(read_file(dir + "/weights.sha256")));
+}
+
 // Trains the point, resuming from its checkpoint if it has one. Returns the weights digest, or
 // nullopt when a stop signal interrupted it (progress saved).
 std::optional<std::string> train_stage(const SweepPoint& point, int threads, int& stop_signal_out) {
@@ -82,6 +106,8 @@ std::optional<std::string> train_stage(const SweepPoint& point, int threads, int
     spdlog::info("{}: trained already ({})", point.name, point_files::model(dir));
     return std::string(trim(read_file(dir + "/weights.sha256")));
   }
+  const int64_t nproc = point.config.get_int_at_least("train.nproc", 1);
+  if (nproc > 1) return train_with_workers(point, threads, nproc, stop_signal_out);
   train::TrainResult result;
   if (train::RunDirectory::at(dir).has_checkpoint()) {
     // The fingerprint matched, so the stored configuration is this point's up to its thread
