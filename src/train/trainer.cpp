@@ -139,6 +139,8 @@ void Run::setup() {
     }
     comm_->broadcast_parameters(*model_);
     step_ = std::make_unique<ReinforceStep>(*model_, shards, 1, comm_);
+    spdlog::info("data-parallel: {} ranks, one shard each; {} bytes of gradients summed per step", comm_->world(),
+                 model::parameter_count(*model_) * static_cast<int64_t>(sizeof(float)));
   } else {
     step_ = std::make_unique<ReinforceStep>(*model_, training_shards(train_, model_config_), worker_count(train_.threads));
   }
