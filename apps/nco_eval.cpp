@@ -116,18 +116,7 @@ int main(int argc, char** argv) {
     const nco::train::DistributedOptions dist = nco::train::distributed_from_environment();
     if (nproc > 1) {
       if (dist.world > 1) throw ConfigError("--nproc: this process is already rank " + std::to_string(dist.rank) + " of a launched run");
-      std::vector<std::string> args(argv, argv + argc);
-      for (std::size_t i = 1; i < args.size(); ++i) {
-        if (args[i] == "--nproc") {
-          args.erase(args.begin() + static_cast<std::ptrdiff_t>(i), args.begin() + static_cast<std::ptrdiff_t>(i) + 2);
-          break;
-        }
-        if (nco::starts_with(args[i], "--nproc=")) {
-          args.erase(args.begin() + static_cast<std::ptrdiff_t>(i));
-          break;
-        }
-      }
-      return nco::train::launch_local_workers(nproc, args);
+      return nco::train::launch_local_workers(nproc, nco::train::worker_arguments(argc, argv));
     }
     std::unique_ptr<nco::train::Communicator> communicator;
     if (dist.world > 1) communicator = std::make_unique<nco::train::Communicator>(dist);

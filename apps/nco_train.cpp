@@ -92,17 +92,7 @@ int main(int argc, char** argv) {
     if (!*nproc_opt) nproc = static_cast<int>(config.get_int_at_least("train.nproc", 1));
     if (nproc > 1 && dist.world == 1) {
       // The workers get this command line, with the run directory fixed for all of them.
-      std::vector<std::string> args(argv, argv + argc);
-      for (std::size_t i = 1; i < args.size(); ++i) {
-        if (args[i] == "--nproc") {
-          args.erase(args.begin() + static_cast<std::ptrdiff_t>(i), args.begin() + static_cast<std::ptrdiff_t>(i) + 2);
-          break;
-        }
-        if (nco::starts_with(args[i], "--nproc=")) {
-          args.erase(args.begin() + static_cast<std::ptrdiff_t>(i));
-          break;
-        }
-      }
+      std::vector<std::string> args = nco::train::worker_arguments(argc, argv);
       if (resume.empty()) args.push_back("run.dir=" + config.get_string("run.dir"));
       return nco::train::launch_local_workers(nproc, args);
     }

@@ -5,6 +5,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <chrono>
 #include <csignal>
@@ -46,6 +47,22 @@ int free_loopback_port() {
   }
   ::close(fd);
   return ntohs(addr.sin_port);
+}
+
+std::vector<std::string> worker_arguments(int argc, char** argv) {
+  std::vector<std::string> args(argv, argv + argc);
+  for (std::size_t i = 1; i < args.size(); ++i) {
+    if (args[i] == "--nproc") {
+      const auto end = std::min(args.size(), i + 2);
+      args.erase(args.begin() + static_cast<std::ptrdiff_t>(i), args.begin() + static_cast<std::ptrdiff_t>(end));
+      break;
+    }
+    if (args[i].rfind("--nproc=", 0) == 0) {
+      args.erase(args.begin() + static_cast<std::ptrdiff_t>(i));
+      break;
+    }
+  }
+  return args;
 }
 
 std::string sibling_executable(const std::string& name) {

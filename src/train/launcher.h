@@ -21,6 +21,9 @@ int free_loopback_port();
 int launch_local_workers(int nproc, const std::vector<std::string>& argv, int grace_seconds = 30,
                          const std::string& executable = "/proc/self/exe");
 
+/// A launcher's command line as its workers get it: `argv` without its --nproc option.
+std::vector<std::string> worker_arguments(int argc, char** argv);
+
 /// The path of a sibling executable of this one (nco-sweep starting nco-train).
 std::string sibling_executable(const std::string& name);
 

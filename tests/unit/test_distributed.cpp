@@ -43,6 +43,16 @@ int free_port() {
   return ntohs(addr.sin_port);
 }
 
+// Rank `rank` of 2 on loopback.
+train::DistributedOptions loopback(int rank, int port, std::chrono::seconds timeout = std::chrono::seconds(60)) {
+  train::DistributedOptions o;
+  o.rank = rank;
+  o.world = 2;
+  o.master_port = port;
+  o.timeout = timeout;
+  return o;
+}
+
 constexpr int kSteps = 3;
 
 // kSteps REINFORCE steps of a small MTPOMO on CVRP20 batches of 6 in 2 shards, from fixed seeds;
@@ -101,12 +111,7 @@ TEST_CASE("two ranks on c10d train to the bitwise weights of one process running
   TempDir dir;
   const int port = free_port();
   const auto codes = run_two_ranks([&](int rank) {
-    train::DistributedOptions o;
-    o.rank = rank;
-    o.world = 2;
-    o.master_port = port;
-    o.timeout = std::chrono::seconds(60);
-    train::Communicator communicator(o);
+    train::Communicator communicator(loopback(rank, port));
     std::ofstream(dir.file("digest" + std::to_string(rank))) << train_two_shards(&communicator);
     return 0;
   });
@@ -135,12 +140,7 @@ TEST_CASE("the gradients summed over two ranks are those of one process on the u
   loss_on(whole, 0, 8).backward();
   const auto want = whole->weight.grad().clone();
   const auto codes = run_two_ranks([&](int rank) {
-    train::DistributedOptions o;
-    o.rank = rank;
-    o.world = 2;
-    o.master_port = port;
-    o.timeout = std::chrono::seconds(60);
-    train::Communicator communicator(o);
+    train::Communicator communicator(loopback(rank, port));
     torch::manual_seed(100 + rank);  // different initial weights: the broadcast makes them rank 0's
     torch::nn::Linear net(16, 3);
     torch::manual_seed(4);
@@ -167,13 +167,8 @@ TEST_CASE("a rank that never arrives makes the other fail with a clear error wit
   TempDir dir;
   const auto codes = run_two_ranks([&](int rank) {
     if (rank == 1) return 0;  // dies before joining
-    train::DistributedOptions o;
-    o.rank = 0;
-    o.world = 2;
-    o.master_port = port;
-    o.timeout = std::chrono::seconds(3);
     try {
-      train::Communicator communicator(o);
+      train::Communicator communicator(loopback(0, port, std::chrono::seconds(3)));
     } catch (const Error& e) {
       std::ofstream(dir.file("message")) << e.what();
       return 7;
