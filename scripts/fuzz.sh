@@ -22,6 +22,10 @@ for name in $targets; do
   corpus=fuzz-corpus/$name
   mkdir -p "$corpus"
   cp -n tests/fuzz/corpus/"$name"/* "$corpus"/ 2>/dev/null || true
+  case $name in  # the bundled test files seed the readers of their formats
+    pickle) cp -n tests/data/mvmoe/CVRP/*.pkl tests/data/mvmoe/VRPBLTW/*.pkl tests/data/mvmoe/VRPTW/*.pkl "$corpus"/ ;;
+    text_formats) cp -n tests/data/cvrplib/* tests/data/solomon/* tests/data/reld/* "$corpus"/ ;;
+  esac
   echo "== fuzz_$name for ${seconds}s"
   "$build"/tests/fuzz/fuzz_$name "$corpus" -max_total_time="$seconds" -max_len=65536 -rss_limit_mb=4096 \
     -artifact_prefix=fuzz-corpus/findings/ -print_final_stats=1 2>&1 | grep -E '^(stat::number_of_executed_units|stat::peak_rss|#[0-9]+ *DONE)|ERROR|SUMMARY' || true
