@@ -94,9 +94,13 @@ at::Tensor DecoderImpl::forward(const at::Tensor& h_last, const at::Tensor& cont
                                 const at::Tensor& feasible, at::Tensor& aux) {
   const QueryParts parts = context_->query(h_last, context);
   const auto q = reshape_by_heads(parts.query, options_.heads);
-  // Boolean masks (0 / -inf) go down as they are; CaDA's official glimpse adds the boolean mask to
-  // the scores instead: +1 on feasible nodes, none hidden.
-  const auto glimpse_mask = options_.strategy.mask == AttentionMask::FeasibleBias ? attend.to(torch::kFloat32) : attend;
+  // One float form per mask and step, shared by the glimpse and the pointer (PRE attends over the
+  // feasible nodes themselves). CaDA's official glimpse adds the boolean mask to the scores
+  // instead: +1 on feasible nodes, none hidden.
+  const NodeMask probability_mask = NodeMask::of(feasible);
+  const NodeMask glimpse_mask = options_.strategy.mask == AttentionMask::FeasibleBias ? NodeMask::of(attend.to(torch::kFloat32))
+                                : attend.is_same(feasible)                          ? probability_mask
+                                                                                    : NodeMask::of(attend);
   auto heads = glimpse(q, keys_, glimpse_mask);
   const bool early = parts.residual.defined() && options_.residual_before_projection;
   if (early) heads = heads + parts.residual;
@@ -105,7 +109,7 @@ at::Tensor DecoderImpl::forward(const at::Tensor& h_last, const at::Tensor& cont
   if (options_.idt) state = state + h_last + attr_mapping(context);
   if (options_.feed_forward) state = feed_forward(state) + state;
   if (record_logits_) last_logits_ = pointer_scores(state, pointer_keys_).detach();
-  return pointer_probs(state, pointer_keys_, feasible, options_.logit_clipping);
+  return pointer_probs(state, pointer_keys_, probability_mask, options_.logit_clipping);
 }
 
 }  // namespace nco::model

@@ -90,9 +90,9 @@ at::Tensor glimpse_forward(const at::Tensor& q, const GlimpseKeys& keys, const a
 class RecomputingGlimpse : public torch::autograd::Function<RecomputingGlimpse> {
  public:
   static at::Tensor forward(torch::autograd::AutogradContext* ctx, const at::Tensor& q, const at::Tensor& keys_t,
-                            const at::Tensor& values, const at::Tensor& mask) {
-    ctx->save_for_backward({q, keys_t, values, mask});
-    return glimpse_forward(q, {keys_t, values}, as_additive_mask(mask));
+                            const at::Tensor& values, const at::Tensor& additive, const at::Tensor& kept) {
+    ctx->save_for_backward({q, keys_t, values, kept});
+    return glimpse_forward(q, {keys_t, values}, additive);
   }
 
   static torch::autograd::tensor_list backward(torch::autograd::AutogradContext* ctx, torch::autograd::tensor_list grads) {
@@ -112,7 +112,7 @@ class RecomputingGlimpse : public torch::autograd::Function<RecomputingGlimpse> 
     const auto grad_scores = torch::_softmax_backward_data(grad_weights, weights, 2, weights.scalar_type()).div_(head_scale(d));
     const auto grad_q = batched_matmul_any(grad_scores, keys_t.transpose(1, 2));
     const auto grad_keys_t = batched_matmul_any(q.reshape({b * h, n, d}).transpose(1, 2), grad_scores);
-    return {grad_q.view({b, h, n, d}), grad_keys_t.view({b, h, d, m}), grad_values.view({b, h, m, d}), at::Tensor()};
+    return {grad_q.view({b, h, n, d}), grad_keys_t.view({b, h, d, m}), grad_values.view({b, h, m, d}), at::Tensor(), at::Tensor()};
   }
 };
 
@@ -124,49 +124,69 @@ at::Tensor plain_pointer(const at::Tensor& state, const at::Tensor& keys, const 
 class RecomputingPointer : public torch::autograd::Function<RecomputingPointer> {
  public:
   static at::Tensor forward(torch::autograd::AutogradContext* ctx, const at::Tensor& state, const at::Tensor& keys,
-                            const at::Tensor& mask, double clip) {
-    ctx->save_for_backward({state, keys, mask});
+                            const at::Tensor& additive, const at::Tensor& kept, double clip) {
+    ctx->save_for_backward({state, keys, kept});
     ctx->saved_data["clip"] = clip;
-    return plain_pointer(state, keys, as_additive_mask(mask), clip);
+    return plain_pointer(state, keys, additive, clip);
   }
 
   static torch::autograd::tensor_list backward(torch::autograd::AutogradContext* ctx, torch::autograd::tensor_list grads) {
     const auto saved = ctx->get_saved_variables();
-    const auto &state = saved[0], &keys = saved[1];
-    const auto mask = as_additive_mask(saved[2]);
+    const auto &state = saved[0], &keys = saved[1], &kept = saved[2];
     const double clip = ctx->saved_data["clip"].toDouble();
     const double scale = std::sqrt(static_cast<double>(state.size(2)));
     const auto t = torch::tanh(torch::matmul(state, keys) / scale);
-    const auto probs = torch::softmax(clip * t + mask, 2);
+    // The forward's logits: + 0 where allowed (exact) and -inf elsewhere, so a kept boolean mask
+    // fills in place instead of building its float form again.
+    auto logits = clip * t;
+    if (kept.scalar_type() == at::kBool) {
+      logits.masked_fill_(kept.logical_not(), -INFINITY);
+    } else {
+      logits.add_(kept);
+    }
+    const auto probs = torch::softmax(logits, 2);
     const auto grad_logits = torch::_softmax_backward_data(grads[0], probs, 2, probs.scalar_type());
     const auto grad_scores = grad_logits * clip * (1 - t * t) / scale;
     const auto grad_state = torch::matmul(grad_scores, keys.transpose(1, 2));
     const auto grad_keys = torch::matmul(state.transpose(1, 2), grad_scores);
-    return {grad_state, grad_keys, at::Tensor(), at::Tensor()};
+    return {grad_state, grad_keys, at::Tensor(), at::Tensor(), at::Tensor()};
   }
 };
 
 }  // namespace
 
-at::Tensor pointer_probs(const at::Tensor& state, const at::Tensor& keys, const at::Tensor& mask, double clip) {
+NodeMask NodeMask::of(const at::Tensor& mask) {
+  if (mask.scalar_type() == at::kBool) return {additive_mask(mask), mask};
+  return {mask, at::Tensor()};
+}
+
+at::Tensor pointer_probs(const at::Tensor& state, const at::Tensor& keys, const NodeMask& mask, double clip) {
   const bool tracked = at::GradMode::is_enabled() && (state.requires_grad() || keys.requires_grad());
-  if (!tracked || !recomputing) return plain_pointer(state, keys, as_additive_mask(mask), clip);
-  return RecomputingPointer::apply(state, keys, mask, clip);
+  if (!tracked || !recomputing) return plain_pointer(state, keys, mask.additive, clip);
+  return RecomputingPointer::apply(state, keys, mask.additive, mask.kept(), clip);
+}
+
+at::Tensor pointer_probs(const at::Tensor& state, const at::Tensor& keys, const at::Tensor& mask, double clip) {
+  return pointer_probs(state, keys, NodeMask::of(mask), clip);
 }
 
 GlimpseKeys prepare_glimpse_keys(const at::Tensor& k, const at::Tensor& v) {
   return {k.transpose(2, 3).contiguous(), v.contiguous()};
 }
 
-at::Tensor glimpse(const at::Tensor& q, const GlimpseKeys& keys, const at::Tensor& mask) {
+at::Tensor glimpse(const at::Tensor& q, const GlimpseKeys& keys, const NodeMask& mask) {
   const bool tracked =
       at::GradMode::is_enabled() && (q.requires_grad() || keys.keys_t.requires_grad() || keys.values.requires_grad());
-  if (!tracked) return glimpse_forward(q, keys, as_additive_mask(mask));
+  if (!tracked) return glimpse_forward(q, keys, mask.additive);
   if (!recomputing) {
     // The plain attention, for comparison: every intermediate recorded.
-    return multi_head_attention(q, keys.keys_t.transpose(2, 3), keys.values, as_additive_mask(mask));
+    return multi_head_attention(q, keys.keys_t.transpose(2, 3), keys.values, mask.additive);
   }
-  return RecomputingGlimpse::apply(q, keys.keys_t, keys.values, mask);
+  return RecomputingGlimpse::apply(q, keys.keys_t, keys.values, mask.additive, mask.kept());
+}
+
+at::Tensor glimpse(const at::Tensor& q, const GlimpseKeys& keys, const at::Tensor& mask) {
+  return glimpse(q, keys, NodeMask::of(mask));
 }
 
 bool glimpse_uses_fused_softmax() { return use_fused_softmax(); }

@@ -22,6 +22,20 @@ struct GlimpseKeys {
 /// From the per-head keys and values (B, H, M, d) of reshape_by_heads (any strides).
 GlimpseKeys prepare_glimpse_keys(const at::Tensor& k, const at::Tensor& v);
 
+/// The mask of one step's glimpse or pointer over the nodes: its 0 / -inf (or CaDA's 0 / 1 bias)
+/// float form, built once per step for both, and, for a 0 / -inf mask, the boolean it came from:
+/// what autograd keeps for the backward pass, a quarter of the float's memory at every step.
+struct NodeMask {
+  at::Tensor additive;  ///< (B, P, M) float, added to the scores
+  at::Tensor allowed;   ///< (B, P, M) bool, true where a node may be chosen; undefined for a bias
+  /// A bool tensor is an `allowed` mask, a float one an additive mask as it is.
+  static NodeMask of(const at::Tensor& mask);
+  const at::Tensor& kept() const { return allowed.defined() ? allowed : additive; }
+};
+
+at::Tensor glimpse(const at::Tensor& q, const GlimpseKeys& keys, const NodeMask& mask);
+at::Tensor pointer_probs(const at::Tensor& state, const at::Tensor& keys, const NodeMask& mask, double clip);
+
 /// q (B, H, P, d); `mask` (B, P, M): bool, true where a node may be attended (0 / -inf), or a
 /// float mask added to the scores as it is (CaDA's 0 / 1 bias). Returns (B, P, H*d), bitwise
 /// what multi_head_attention(q, k, v, additive mask) gives. Under autograd a bool mask is what

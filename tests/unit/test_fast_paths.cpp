@@ -228,6 +228,17 @@ TEST_CASE("the recomputing pointer has the plain expression's forward and gradie
     const auto gg = torch::autograd::grad({(got * w).sum()}, {state, keys});
     for (std::size_t i = 0; i < 2; ++i) CHECK(max_relative(gg[i], ge[i]) < 1e-5);
   }
+  SECTION("a boolean mask gives the float mask's probabilities and gradients, to the bit") {
+    const auto [state, keys, mask] = inputs(torch::kFloat32, 4, 20, 21, 128);
+    const auto allowed = mask == 0;
+    const auto from_float = model::pointer_probs(state, keys, mask, 10.0);
+    const auto from_bool = model::pointer_probs(state, keys, allowed, 10.0);
+    CHECK(torch::equal(from_float, from_bool));
+    const auto w = torch::randn(from_float.sizes());
+    const auto gf = torch::autograd::grad({(from_float * w).sum()}, {state, keys});
+    const auto gb = torch::autograd::grad({(from_bool * w).sum()}, {state, keys});
+    for (std::size_t i = 0; i < 2; ++i) CHECK(torch::equal(gf[i], gb[i]));
+  }
   SECTION("gradients match central finite differences (float64)") {
     const auto [state, keys, mask] = inputs(torch::kFloat64, 1, 3, 4, 2);
     const auto w = torch::randn({1, 3, 4}, torch::kFloat64);
