@@ -187,8 +187,10 @@ TEST_CASE("an RF-TE Lightning checkpoint (policy.-prefixed state_dict) imports a
 // instance's embeddings by ~1e-3. So: a difference is allowed only on an instance the goldens
 // mark as top-k fragile (its smallest official top-k margin under 1e-6: 17 of 64), or on a row
 // where even the official code decodes otherwise when the batch changes; everything else must
-// be the official value. Measured: 2 instances differ (VRPL and OVRPBTW instance 1, margins
-// 1.6e-7), both fragile; every other value within the tolerances below.
+// be the official value. Compared: the prompt, instance 0's encoder output, the first model step's
+// raw logits (the 4 full records) and log-probabilities, the multi-start tours and rewards, the
+// x8 scores. Measured: 2 instances differ (VRPL and OVRPBTW instance 1, margins 1.6e-7), both
+// fragile; every other value within the tolerances below (encoder 2e-6, logits 7e-7).
 namespace {
 
 std::string cada_golden() { return std::string(NCO_SHARED_DIR) + "/golden/cada/"; }
@@ -225,7 +227,17 @@ void check_cada(RoutingModelImpl& model, const std::string& variant, const json&
   // The first model-decoded step, after the forced POMO starts.
   Env env(batch);
   env.step(env.start_nodes());
+  cada.decoder()->record_logits(true);
   const auto logp = model.next_probs(env).log();
+  cada.decoder()->record_logits(false);
+  if (g["first_step"].contains("logits_raw")) {  // the full records
+    const auto want = float_tensor(g["first_step"]["logits_raw"]);
+    for (int64_t b = 0; b < batch.batch(); ++b) {
+      const double err = max_abs_diff(cada.decoder()->last_logits()[b], want[b]);
+      INFO(variant << ": instance " << b << ": first-step logits within " << err);
+      CHECK((err <= 1e-5 || fragile_instance(b)));
+    }
+  }
   const auto want_logp = float_tensor(g["first_step"]["logprobs"]);
   const auto feasible = long_tensor(g["first_step"]["mask"]).to(torch::kBool);
   CHECK(torch::equal(env.feasible(), feasible));
