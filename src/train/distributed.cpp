@@ -67,6 +67,23 @@ void Communicator::wait(const std::string& what, const std::function<void()>& op
   }
 }
 
+at::Tensor Communicator::ordered_sum(const at::Tensor& t, const std::string& what) {
+  std::vector<at::Tensor> one{t.contiguous()};
+  if (world() <= 2) {
+    // a + b is b + a: the ring's sum is the rank-order sum, bitwise.
+    wait(what, [&] { group_->allreduce(one)->wait(options_.timeout); });
+    return one[0];
+  }
+  // More ranks: every rank gathers every contribution and adds them in rank order, as one
+  // process adds its shards, so the result is the same bits on every layout.
+  std::vector<std::vector<at::Tensor>> all(1);
+  for (int r = 0; r < world(); ++r) all[0].push_back(torch::empty_like(one[0]));
+  wait(what, [&] { group_->allgather(all, one)->wait(options_.timeout); });
+  auto sum = all[0][0].clone();
+  for (int r = 1; r < world(); ++r) sum.add_(all[0][static_cast<std::size_t>(r)]);
+  return sum;
+}
+
 void Communicator::broadcast_parameters(torch::nn::Module& module) {
   torch::NoGradGuard no_grad;
   std::vector<at::Tensor> tensors;
@@ -96,12 +113,11 @@ int64_t Communicator::sum_gradients(torch::nn::Module& module, int64_t bucket_by
     } while (last < params.size() && bytes + params[last].grad().numel() * static_cast<int64_t>(sizeof(float)) <= bucket_bytes);
     std::vector<at::Tensor> grads;
     for (std::size_t i = first; i < last; ++i) grads.push_back(params[i].grad().reshape({-1}));
-    std::vector<at::Tensor> flat{torch::cat(grads)};
-    wait("summing the gradients", [&] { group_->allreduce(flat)->wait(options_.timeout); });
+    const auto flat = ordered_sum(torch::cat(grads), "summing the gradients");
     int64_t offset = 0;
     for (std::size_t i = first; i < last; ++i) {
       auto& g = params[i].mutable_grad();
-      g.copy_(flat[0].slice(0, offset, offset + g.numel()).view_as(g));
+      g.copy_(flat.slice(0, offset, offset + g.numel()).view_as(g));
       offset += g.numel();
     }
     total += bytes;
@@ -111,17 +127,11 @@ int64_t Communicator::sum_gradients(torch::nn::Module& module, int64_t bucket_by
 }
 
 std::vector<double> Communicator::sum(const std::vector<double>& values) {
-  std::vector<at::Tensor> t{torch::tensor(values, torch::kFloat64)};
-  wait("summing metrics", [&] { group_->allreduce(t)->wait(options_.timeout); });
-  const auto c = t[0].contiguous();
+  const auto c = ordered_sum(torch::tensor(values, torch::kFloat64), "summing metrics").contiguous();
   return std::vector<double>(c.data_ptr<double>(), c.data_ptr<double>() + c.numel());
 }
 
-at::Tensor Communicator::sum_tensor(const at::Tensor& t) {
-  std::vector<at::Tensor> one{t.detach().clone().contiguous()};
-  wait("summing a tensor", [&] { group_->allreduce(one)->wait(options_.timeout); });
-  return one[0];
-}
+at::Tensor Communicator::sum_tensor(const at::Tensor& t) { return ordered_sum(t.detach().clone(), "summing a tensor"); }
 
 void Communicator::barrier() { barrier(options_.timeout); }
 

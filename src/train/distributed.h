@@ -49,10 +49,10 @@ class Communicator {
   /// Rank 0's parameters and buffers to every rank.
   void broadcast_parameters(torch::nn::Module& module);
   /// Sums every parameter's gradient over the ranks (undefined gradients count as zeros, so
-  /// every rank sends the same buckets), in flat buckets of at most `bucket_bytes`. Returns the
-  /// bytes all-reduced.
+  /// every rank sends the same buckets), in flat buckets of at most `bucket_bytes`, in rank
+  /// order (see ordered_sum). Returns the bytes of one rank's gradients.
   int64_t sum_gradients(torch::nn::Module& module, int64_t bucket_bytes = 25 << 20);
-  /// Sums host values over the ranks (metrics).
+  /// Sums host values over the ranks, in rank order (metrics).
   std::vector<double> sum(const std::vector<double>& values);
   /// Sums a tensor over the ranks (a copy; the input is left as it is).
   at::Tensor sum_tensor(const at::Tensor& t);
@@ -62,6 +62,10 @@ class Communicator {
 
  private:
   void wait(const std::string& what, const std::function<void()>& op);
+  /// Every rank's `t` summed in rank order, on every rank: ((t0 + t1) + t2) + ..., the order in
+  /// which one process adds its shards, so W ranks give its bits exactly. Two ranks all-reduce;
+  /// more all-gather (W times the bytes) and add locally.
+  at::Tensor ordered_sum(const at::Tensor& t, const std::string& what);
   DistributedOptions options_;
   c10::intrusive_ptr<c10d::ProcessGroup> group_;
 };

@@ -296,6 +296,12 @@ TEST_CASE("nco-train --nproc 2 reaches the weights of one process with 2 shards,
   CHECK(read_file(dir.file("two/validation.csv")) == read_file(dir.file("single/validation.csv")));
   const Result again = run(train + " --nproc 2 --config " + smoke_config() + options + " run.dir=" + dir.file("again"));
   CHECK(digest_line(again) == digest_line(two));
+  // Three ranks add their gradients in rank order too: the bits of one process with 3 shards.
+  const Result three_ranks = run(train + " --nproc 3 --config " + smoke_config() + " train.batch_size=15 run.dir=" + dir.file("r3"));
+  const Result three_shards = run(train + " --config " + smoke_config() + " train.batch_size=15 train.shards=3 run.dir=" + dir.file("s3"));
+  INFO(three_ranks.output);
+  CHECK(three_ranks.code == 0);
+  CHECK(digest_line(three_ranks) == digest_line(three_shards));
 
   // SIGKILL worker 1 once checkpointed steps exist: the launcher stops, names the worker, exits non-zero.
   const std::string run_dir = dir.file("killed");
