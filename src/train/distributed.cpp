@@ -133,8 +133,6 @@ std::vector<double> Communicator::sum(const std::vector<double>& values) {
 
 at::Tensor Communicator::sum_tensor(const at::Tensor& t) { return ordered_sum(t.detach().clone(), "summing a tensor"); }
 
-void Communicator::barrier() { barrier(options_.timeout); }
-
 void Communicator::barrier(std::chrono::milliseconds timeout) {
   c10d::BarrierOptions o;
   o.timeout = timeout;

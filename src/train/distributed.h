@@ -56,8 +56,7 @@ class Communicator {
   std::vector<double> sum(const std::vector<double>& values);
   /// Sums a tensor over the ranks (a copy; the input is left as it is).
   at::Tensor sum_tensor(const at::Tensor& t);
-  void barrier();
-  /// A barrier with its own timeout (one rank validating while the others wait).
+  /// Waits for every rank, up to `timeout` (one rank validating while the others wait).
   void barrier(std::chrono::milliseconds timeout);
 
  private:

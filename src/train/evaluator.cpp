@@ -175,12 +175,10 @@ DatasetResult evaluate(model::RoutingModelImpl& model, const LoadedDataset& data
   });
 
   DatasetResult result;
+  for (const auto s : steps) result.decode_steps += s;  // this rank's tasks (the others' are 0)
   if (world > 1) {
     best_row = communicator->sum_tensor(best_row);
-    int64_t local_steps = 0;
-    for (const auto s : steps) local_steps += s;
-    std::fill(steps.begin(), steps.end(), 0);
-    steps[0] = static_cast<int64_t>(communicator->sum({static_cast<double>(local_steps)}).front());
+    result.decode_steps = static_cast<int64_t>(communicator->sum({static_cast<double>(result.decode_steps)}).front());
   }
   const auto best = std::get<0>(best_row.min(0)).contiguous();
   const auto identity = best_row[0].contiguous();
@@ -193,7 +191,6 @@ DatasetResult evaluate(model::RoutingModelImpl& model, const LoadedDataset& data
     if (data.references) s.ref = usable_reference(data.references->costs[static_cast<std::size_t>(i)]);
     result.scores.push_back(s);
   }
-  for (const auto s : steps) result.decode_steps += s;
   result.rollouts = tasks;
   result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return result;
