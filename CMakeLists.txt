@@ -6,13 +6,13 @@ project(nco VERSION 0.1.0 LANGUAGES CXX)
 #
 # Library layering (each links only those above it in this list):
 #   nco_core      torch-free: errors, strings, YAML config engine, atomic files, CSV
-#   nco_io        torch-free: pickle, zip, npy/npz, VRPLIB, Solomon readers and writers
+#   nco_io        torch-free: pickle, zip, npy/npz, VRPLIB, Solomon readers and writers; PNG figures
 #   nco_problem   torch-free: variants/protocols, host-side instance sets, dataset formats
 #   nco_run_config torch-free: the schema of run configurations, evaluation suites, gap arithmetic
 #   nco_sweep_plan torch-free: sweep files, point states, sweep reports and statistics, process pool
 #   nco_envs      torch: batched instances, generators, the environment, augmentation, checker
 #   nco_models    torch: blocks, encoders, query strategies, decoders, backbones, policy, checkpoints
-#   nco_train     torch: the trainer and the evaluator
+#   nco_train     torch: the trainer, the evaluator, the analyses (nco-analyze)
 # Apps in apps/ are thin CLIs over these.
 
 option(NCO_BUILD_TESTS "Build the Catch2 test suite" ON)
@@ -62,9 +62,11 @@ target_compile_options(nco_core PRIVATE ${NCO_WARNINGS})
 
 add_library(nco_io STATIC
   src/io/binary.cpp
+  src/io/canvas.cpp
   src/io/npy.cpp
   src/io/pickle_reader.cpp
   src/io/pickle_writer.cpp
+  src/io/png.cpp
   src/io/solomon.cpp
   src/io/torch_archive.cpp
   src/io/vrplib.cpp
@@ -99,6 +101,7 @@ target_compile_options(nco_run_config PRIVATE ${NCO_WARNINGS})
 # The torch-free half of nco-sweep: sweep files and their points, point states, the report and
 # its statistics, the local process pool and the Slurm script writer.
 add_library(nco_sweep_plan STATIC
+  src/train/sweep/analysis_report.cpp
   src/train/sweep/point_state.cpp
   src/train/sweep/report.cpp
   src/train/sweep/slurm.cpp
@@ -177,6 +180,10 @@ else()
 endif()
 
 add_library(nco_train STATIC
+  src/train/analysis/analyze_run.cpp
+  src/train/analysis/heatmap.cpp
+  src/train/analysis/mask_stats.cpp
+  src/train/analysis/similarity.cpp
   src/train/thread_layout.cpp
   src/train/bench/flop_counter.cpp
   src/train/bench/op_profiler.cpp
@@ -241,6 +248,7 @@ nco_app(nco-import apps/nco_import.cpp)
 nco_app(nco-train apps/nco_train.cpp)
 nco_app(nco-eval apps/nco_eval.cpp)
 nco_app(nco-sweep apps/nco_sweep.cpp)
+nco_app(nco-analyze apps/nco_analyze.cpp)
 
 if(NCO_BUILD_TESTS)
   enable_testing()

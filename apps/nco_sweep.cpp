@@ -19,6 +19,7 @@
 #include "envs/env_config.h"
 #include "train/progress.h"
 #include "train/suites.h"
+#include "train/sweep/analysis_report.h"
 #include "train/sweep/local_runner.h"
 #include "train/sweep/point_runner.h"
 #include "train/sweep/point_state.h"
@@ -93,8 +94,9 @@ std::string settings_text(const nco::sweep::SweepPoint& p) {
 
 void print_plan(const nco::sweep::Sweep& sweep, const std::vector<const nco::sweep::SweepPoint*>& selected,
                 const std::vector<nco::sweep::PointState>& states) {
-  std::printf("sweep %s (%s): %zu points in %s; stages: %s%s\n", sweep.name.c_str(), sweep.file.c_str(), sweep.points.size(),
-              sweep.dir.c_str(), sweep.train ? "train" : "", sweep.eval.enabled ? (sweep.train ? ", eval" : "eval") : "");
+  std::printf("sweep %s (%s): %zu points in %s; stages: %s%s%s\n", sweep.name.c_str(), sweep.file.c_str(), sweep.points.size(),
+              sweep.dir.c_str(), sweep.train ? "train" : "", sweep.eval.enabled ? (sweep.train ? ", eval" : "eval") : "",
+              sweep.analyze.enabled ? ", analyze" : "");
   Work total;
   std::size_t to_run = 0;
   for (const auto* p : selected) {
@@ -104,7 +106,13 @@ void print_plan(const nco::sweep::Sweep& sweep, const std::vector<const nco::swe
                 nco::sweep::status_name(state.status).c_str(), settings_text(*p).c_str(), w.text.c_str());
     if (state.status == PointStatus::Changed) std::printf("      changed: %s\n", nco::join(state.changes, "; ").c_str());
     if (state.status == PointStatus::Failed) std::printf("      failed: %s\n", state.error.c_str());
-    if (state.status == PointStatus::Done) continue;
+    if (state.status == PointStatus::Done) {
+      if (nco::sweep::analysis_pending(sweep, *p)) {
+        ++to_run;
+        std::printf("      analysis stage to run\n");
+      }
+      continue;
+    }
     ++to_run;
     total.train_instances += w.train_instances;
     total.train_steps += w.train_steps;
@@ -220,7 +228,7 @@ int main(int argc, char** argv) {
     for (const auto* p : selected) {
       const auto& state = states[static_cast<std::size_t>(p->index)];
       if (state.status == PointStatus::Changed) changed.push_back(p->name + " (" + nco::join(state.changes, "; ") + ")");
-      if (state.status != PointStatus::Done) pending.push_back(p);
+      if (state.status != PointStatus::Done || nco::sweep::analysis_pending(sweep, *p)) pending.push_back(p);
     }
     if (!changed.empty() && !force) {
       throw ConfigError(file + ": " + std::to_string(changed.size()) + " point(s) ran with another configuration: " +

@@ -21,6 +21,9 @@ point_name: "{model.backbone}-{model.strategy}-s{seed}"
 stages:
   train: true
   eval: {suite: mvmoe100}
+  # The paper's appendix "Comparison of Gaussian Similarity": heatmaps of PRE vs FGE (ReLD-MTL
+  # there, every backbone here), with the summary over 200 instances per test set.
+  analyze: {suite: mvmoe100, num: 200}
 report:
   row: "{model.backbone}-{model.strategy}"
 resources: {cpus_per_task: 16, mem: 32G, time: "7-00:00:00"}

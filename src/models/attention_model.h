@@ -28,6 +28,8 @@ class AttentionModelImpl : public RoutingModelImpl {
   void begin(const Instance& instance, c10::optional<at::Generator> gen) override;
   at::Tensor next_probs(const Env& env) override;
   at::Tensor aux_loss() const override;
+  DecoderImpl& light_decoder() override { return *decoder_; }
+  const at::Tensor& node_embeddings() const override { return encoded_; }
 
   Decoder& decoder() { return decoder_; }
   /// The encoder output of the current batch (B, N+1, d).

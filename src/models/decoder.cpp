@@ -108,6 +108,7 @@ at::Tensor DecoderImpl::forward(const at::Tensor& h_last, const at::Tensor& cont
   if (parts.residual.defined() && !early) state = state + parts.residual;
   if (options_.idt) state = state + h_last + attr_mapping(context);
   if (options_.feed_forward) state = feed_forward(state) + state;
+  if (record_state_) last_state_ = state.detach();
   if (record_logits_) last_logits_ = pointer_scores(state, pointer_keys_).detach();
   return pointer_probs(state, pointer_keys_, probability_mask, options_.logit_clipping);
 }

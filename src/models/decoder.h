@@ -70,6 +70,11 @@ class DecoderImpl : public torch::nn::Module {
   /// clipping and the mask (an extra product per step, so off by default).
   void record_logits(bool on) { record_logits_ = on; }
   const at::Tensor& last_logits() const { return last_logits_; }
+  /// Analysis (nco-analyze): keep each step's state embedding (B, P, d), the vector the pointer
+  /// scores the nodes with: the combined glimpse heads after the context module's refinement and
+  /// residual (CARM), ReLD's identity mapping and feed-forward.
+  void record_state(bool on) { record_state_ = on; }
+  const at::Tensor& last_state() const { return last_state_; }
 
  private:
   at::Tensor combine_heads(const at::Tensor& concat, at::Tensor& aux);
@@ -88,8 +93,8 @@ class DecoderImpl : public torch::nn::Module {
   GlimpseKeys keys_;  ///< the glimpse's keys and values of the batch
   at::Tensor pointer_keys_;
   at::Tensor gate_probs_;
-  bool record_logits_ = false;
-  at::Tensor last_logits_;
+  bool record_logits_ = false, record_state_ = false;
+  at::Tensor last_logits_, last_state_;
   c10::optional<at::Generator> gen_;
   std::vector<int64_t> branches_, forced_branches_;
 };

@@ -15,6 +15,8 @@
 
 namespace nco::model {
 
+class DecoderImpl;
+
 /// A constructive routing policy network: encodes a batch once, then gives next-node
 /// probabilities for the environment's state, step after step.
 class RoutingModelImpl : public torch::nn::Module {
@@ -26,6 +28,11 @@ class RoutingModelImpl : public torch::nn::Module {
   virtual at::Tensor next_probs(const Env& env) = 0;
   /// The MoE load-balancing losses of the rollout so far (a 0-d tensor; 0 without MoE).
   virtual at::Tensor aux_loss() const = 0;
+
+  /// For analysis (nco-analyze): the light decoder whose steps build the state embedding, and
+  /// H^(L), the encoder output of the current batch (B, N+1, d).
+  virtual DecoderImpl& light_decoder() = 0;
+  virtual const at::Tensor& node_embeddings() const = 0;
 
   /// The architecture it was built from (set by build_model).
   const ModelConfig& config() const { return config_; }

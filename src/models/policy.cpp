@@ -58,6 +58,7 @@ Rollout rollout(RoutingModelImpl& model, const Instance& instance, const Rollout
     } else {
       action = sample(probs.detach(), options.gen);
     }
+    if (options.observe) options.observe(env, probs, action);
     probs_of_chosen.push_back(probs.gather(2, action.unsqueeze(2)).squeeze(2));
     env.step(action);
   }

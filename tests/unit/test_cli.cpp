@@ -10,6 +10,7 @@
 #include "core/strings.h"
 #include "envs/dataset.h"
 #include "io/pickle.h"
+#include "io/png.h"
 #include "support/cli.h"
 #include "support/skip.h"
 #include "support/temp_dir.h"
@@ -485,4 +486,74 @@ TEST_CASE("nco-bench train and eval print one valid JSON line per workload, and 
   CHECK(table.output.find("| 1.00x |") != std::string::npos);
   write_file_atomic(dir.file("bad.jsonl"), "{\"workload\": \"x\", \"s\": [1]}\n");
   check_error(run(bin("nco-bench") + " compare " + dir.file("bad.jsonl") + " " + dir.file("a.jsonl")), 3, "bad.jsonl:1");
+}
+
+TEST_CASE("nco-analyze: similarity heatmaps and summaries of two models, the masks table, and bad input") {
+  TempDir dir;
+  const std::string analyze = bin("nco-analyze");
+  const Result help = run(analyze + " similarity --help");
+  CHECK(help.code == 0);
+  for (const char* opt : {"--checkpoint", "--label", "--from", "--data", "--suite", "--gamma", "--index", "--start", "--num",
+                          "--batch", "--out", "the combined glimpse heads"}) {
+    CHECK(help.output.find(opt) != std::string::npos);
+  }
+  const Result masks_help = run(analyze + " masks --help");
+  CHECK(masks_help.code == 0);
+  CHECK(masks_help.output.find("--reference") != std::string::npos);
+
+  // Two tiny models of the same run, PRE and FGE.
+  for (const char* s : {"pre", "fge"}) {
+    REQUIRE(run(bin("nco-train") + " --config " + smoke_config() + " train.epochs=1 model.strategy=" + s + " run.dir=" +
+                dir.file(std::string("run_") + s)).code == 0);
+  }
+  const std::string data = std::string(NCO_TEST_DATA_DIR) + "/mvmoe/VRPTW/vrptw50_uniform.pkl";
+  const std::string out = dir.file("sim");
+  const Result sim = run(analyze + " similarity --checkpoint " + dir.file("run_pre/model.pt") + " --checkpoint " +
+                         dir.file("run_fge/model.pt") + " --label PRE --label FGE --data " + data + " --index 1 --num 4 --out " + out);
+  INFO(sim.output);
+  REQUIRE(sim.code == 0);
+  CHECK(sim.output.find("| vrptw50_uniform | PRE | 4 |") != std::string::npos);
+  CHECK(sim.output.find("| vrptw50_uniform | FGE | 4 |") != std::string::npos);
+  const RgbImage png = decode_png(read_file(out + "/vrptw50_uniform/heatmap.png"), "heatmap.png");
+  CHECK(png.width > 2 * 400);  // two panels side by side
+  for (const char* label : {"PRE", "FGE"}) {
+    const auto matrix = csv_rows(out + "/vrptw50_uniform/similarity_" + std::string(label) + ".csv");
+    REQUIRE(matrix.size() == 51);  // header + one row per customer
+    REQUIRE(matrix[0].size() == 52);
+    CHECK(matrix[1][2].empty());   // row 0: the forced start
+    CHECK(matrix[2][2].empty());   // row 1 column 0: visited
+    CHECK(!matrix[2][3].empty());  // row 1 column 1: the customer it chose
+  }
+  const auto tours = csv_rows(out + "/vrptw50_uniform/tours.csv");
+  REQUIRE(tours.size() == 3);
+  CHECK(tours[1][2] == "1");  // the file index of --index 1
+  const auto summary = csv_rows(out + "/similarity_summary.csv");
+  REQUIRE(summary.size() == 3);
+  CHECK(summary[0][6] == "unvisited_mean");
+  CHECK(summary[1][4] == "4");
+
+  // masks: the reference tours of the bundled slices, and a model's own tours.
+  const std::string dm = std::string(NCO_TEST_DATA_DIR) + "/mvmoe/VRPTW/";
+  const Result masks = run(analyze + " masks --data " + dm + "vrptw50_uniform.pkl --reference " + dm + "hgs_vrptw50_uniform.pkl" +
+                           " --checkpoint " + dir.file("run_pre/model.pt") + " --num 5 --out " + dir.file("masks"));
+  INFO(masks.output);
+  REQUIRE(masks.code == 0);
+  const auto table = csv_rows(dir.file("masks/masks.csv"));
+  REQUIRE(table.size() == 3);
+  CHECK(table[1][2] == "reference");
+  CHECK(table[2][2] == "mtpomo-pre");
+  CHECK(table[1][3] == "5");
+  const auto hidden = parse_double(table[1][5]);
+  REQUIRE(hidden);
+  CHECK(*hidden > 0.0);
+  CHECK(*hidden < 1.0);
+  CHECK(read_file(dir.file("masks/masks.md")).find("| time_window |") != std::string::npos);
+
+  // Bad input: one line naming the problem.
+  check_error(run(analyze + " similarity --data " + data + " --out " + out), 2, "at least one --checkpoint");
+  check_error(run(analyze + " similarity --checkpoint " + dir.file("run_pre/model.pt") + " --data " + data + " --index 99 --out " + out),
+              2, "index 99");
+  check_error(run(analyze + " similarity --checkpoint " + dir.file("run_pre/model.pt") + " --label a/b --data " + data + " --out " + out),
+              2, "label 'a/b'");
+  check_error(run(analyze + " masks --data " + data), 2, "no reference solutions");
 }

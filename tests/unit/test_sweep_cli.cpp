@@ -308,3 +308,62 @@ TEST_CASE("nco-sweep: an eval-only sweep of an official checkpoint gives nco-eva
   CHECK(gap_of(dir.file("out/1/gaps.csv"), "cvrp50_uniform") > gap_of(dir.file("out/8/gaps.csv"), "cvrp50_uniform") - 1e-9);
   CHECK(slurp(dir.file("out/table.md")).find("| 463.1K |") != std::string::npos);  // parameters of the golden MTPOMO
 }
+
+TEST_CASE("nco-sweep: the analysis stage gives nco-analyze's numbers per point, their tables, and reruns alone when its settings change") {
+  TempDir dir;
+  const std::string golden = std::string(NCO_TEST_DATA_DIR) + "/../golden/mtpomo/weights.pt";
+  const std::string cvrp = kData + "CVRP/cvrp50_uniform.pkl", cvrp_ref = kData + "CVRP/hgs_cvrp50_uniform.pkl";
+  const std::string tw = kData + "VRPTW/vrptw50_uniform.pkl", tw_ref = kData + "VRPTW/hgs_vrptw50_uniform.pkl";
+  const auto sweep_file = [&](int num) {
+    return "name: analysed\ndir: out\nbase: " + std::string(NCO_SOURCE_DIR) + "/configs/base/mvmoe_protocol.yaml\n"
+           "set: {point: {checkpoint: " + golden + ", from: official, backbone: mtpomo}}\n"
+           "axes:\n  - eval.aug: [1, 8]\n"
+           "stages:\n  train: false\n  eval: {data: [" + cvrp + "], reference: [" + cvrp_ref + "], num: 2}\n"
+           "  analyze: {data: [" + cvrp + ", " + tw + "], reference: [" + cvrp_ref + ", " + tw_ref + "], num: " + std::to_string(num) + "}\n";
+  };
+  dir.write("sweep.yaml", sweep_file(3));
+  const Result r = sweep_in(dir, "");
+  INFO(r.output);
+  REQUIRE(r.code == 0);
+  const std::string analysis = dir.file("out/8/analysis/");
+  CHECK(fs::exists(analysis + "cvrp50_uniform/heatmap.png"));
+  const CsvTable summary = read_csv(analysis + "similarity_summary.csv");
+  REQUIRE(summary.rows() == 2);
+  CHECK(summary.row(0)[summary.column("instances")] == "3");
+  const CsvTable masks = read_csv(analysis + "masks.csv");
+  REQUIRE(masks.rows() == 4);  // reference and model tours, per dataset
+  CHECK(masks.row(0)[masks.column("tours")] == "reference");
+
+  // The point's numbers are nco-analyze's on the same model and data.
+  const Result direct = run(bin("nco-analyze") + " similarity --from official --backbone mtpomo --checkpoint " + golden + " --data " + cvrp +
+                            " --data " + tw + " --num 3 --no-heatmap --threads 1 --out " + dir.file("direct"));
+  INFO(direct.output);
+  REQUIRE(direct.code == 0);
+  const CsvTable own = read_csv(dir.file("direct/similarity_summary.csv"));
+  REQUIRE(own.rows() == 2);
+  for (const char* column : {"unvisited_mean", "chosen_mean", "chosen_rank_fraction_mean", "hidden_std"}) {
+    CHECK(own.row(1)[own.column(column)] == summary.row(1)[summary.column(column)]);
+  }
+
+  // The sweep's tables: a row per point and dataset, and the hidden shares beside the references'.
+  const std::string md = slurp(dir.file("out/similarity.md"));
+  INFO(md);
+  CHECK(md.find("| S unvisited | S chosen | rank fraction | S feasible | S hidden |") != std::string::npos);
+  CHECK(md.find("| 8 | vrptw50_uniform |") != std::string::npos);
+  const std::string masks_md = slurp(dir.file("out/masks.md"));
+  INFO(masks_md);
+  CHECK(masks_md.find("| dataset | reference | 1 | 8 |") != std::string::npos);
+  CHECK(masks_md.find("| vrptw50_uniform | ") != std::string::npos);
+
+  // Nothing to do again; other analysis settings rerun the analysis alone.
+  const Result again = sweep_in(dir, "");
+  CHECK(again.output.find("0 of 2 points to run") != std::string::npos);
+  const auto gaps_time = mtime(dir.file("out/8/gaps.csv"));
+  dir.write("sweep.yaml", sweep_file(2));
+  const Result changed = sweep_in(dir, "");
+  INFO(changed.output);
+  REQUIRE(changed.code == 0);
+  CHECK(changed.output.find("2 of 2 points to run") != std::string::npos);
+  CHECK(mtime(dir.file("out/8/gaps.csv")) == gaps_time);
+  CHECK(read_csv(analysis + "similarity_summary.csv").row(0)[summary.column("instances")] == "2");
+}

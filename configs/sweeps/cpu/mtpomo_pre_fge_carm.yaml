@@ -32,6 +32,11 @@ stages:
   eval:
     suite: mvmoe50
     num: 200
+  # nco-analyze on each model (its settings are not part of the point: adding or changing this
+  # reruns the analysis alone): similarity summary + heatmap, hidden-customer shares.
+  analyze:
+    suite: mvmoe50
+    num: 100
 report:
   row: "{model.strategy}"
   replicate: seed

@@ -20,10 +20,12 @@
 #include "envs/env_config.h"
 #include "models/checkpoint.h"
 #include "models/model.h"
+#include "train/analysis/analyze_run.h"
 #include "train/eval_run.h"
 #include "train/launcher.h"
 #include "train/run_dir.h"
 #include "train/signals.h"
+#include "train/sweep/analysis_report.h"
 #include "train/sweep/point_state.h"
 #include "train/thread_layout.h"
 #include "train/trainer.h"
@@ -151,6 +153,47 @@ model::LoadedModel point_model(const Sweep& sweep, const SweepPoint& point) {
   return model::load_model(checkpoint);
 }
 
+// nco-analyze on the point's model: the similarity summary (and heatmap) and the hidden-customer
+// shares, in the point's analysis/ folder; the marker with the settings is written last, so an
+// interrupted analysis runs again.
+void analysis_stage(const Sweep& sweep, const SweepPoint& point, const model::LoadedModel& m, int threads) {
+  const AnalyzeStage& a = sweep.analyze;
+  train::EvalConfig eval = train::read_eval_config(with_threads(point.config, threads));
+  eval.suite = a.suite.empty() ? std::nullopt : std::optional<std::string>(a.suite);
+  const auto datasets = train::evaluation_datasets(eval, a.data, a.reference, a.variant);
+  const std::string dir = point_files::analysis(point.dir);
+  fs::create_directories(dir);
+  fs::remove(point_files::analysis_marker(point.dir));
+  std::string label = point.name;
+  for (char& c : label) {
+    if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_' || c == '.')) c = '_';
+  }
+  const std::string checkpoint = sweep.train ? point_files::model(point.dir) : point.point.get_string("point.checkpoint");
+  const std::vector<train::StudiedModel> models{{label, checkpoint, m}};
+  train::use_single_threaded_kernels();
+  train::SimilarityJob job;
+  job.models = models;
+  job.datasets = datasets;
+  job.eval = eval;
+  job.gamma = a.gamma;
+  job.index = a.index;
+  job.heatmaps = a.heatmaps;
+  job.summary_num = a.num;
+  job.out_dir = dir;
+  train::run_similarity(job);
+  if (a.masks) {
+    train::MaskJob masks;
+    masks.datasets = datasets;
+    masks.models = models;
+    masks.protocol = m.config.protocol;
+    masks.eval = eval;
+    masks.eval.num = a.num;
+    masks.out_dir = dir;
+    train::run_masks(masks);
+  }
+  write_file_atomic(point_files::analysis_marker(point.dir), a.fingerprint_text());
+}
+
 }  // namespace
 
 int run_point(const Sweep& sweep, const SweepPoint& point, const PointRunOptions& options) {
@@ -159,7 +202,13 @@ int run_point(const Sweep& sweep, const SweepPoint& point, const PointRunOptions
   const std::string fingerprint = point.fingerprint_text(sweep.eval, sweep.train);
   const PointState state = inspect_point(point.dir, fingerprint, sweep.train, sweep.eval.enabled);
   if (state.status == PointStatus::Done) {
-    spdlog::info("{}: done already", point.name);
+    if (!analysis_pending(sweep, point)) {
+      spdlog::info("{}: done already", point.name);
+      return 0;
+    }
+    // A finished point whose analysis is missing or was made with other settings: analyse only.
+    spdlog::info("{}: done already; running its analysis stage", point.name);
+    analysis_stage(sweep, point, point_model(sweep, point), options.threads);
     return 0;
   }
   if (state.status == PointStatus::Changed) {
@@ -196,6 +245,10 @@ int run_point(const Sweep& sweep, const SweepPoint& point, const PointRunOptions
       if (sweep.eval.seen_only) datasets = trained_on(datasets, point.config);
       train::evaluate_datasets(m, label, datasets, eval, {point_files::gaps(point.dir), point_files::instances(point.dir)});
       record.eval_seconds = seconds_since(start);
+    }
+    if (sweep.analyze.enabled) {
+      if (const int sig = train::stop_signal()) return 128 + sig;
+      analysis_stage(sweep, point, m, options.threads);
     }
   } catch (const std::exception& e) {
     record.status = "failed";

@@ -131,4 +131,9 @@ PointState inspect_point(const std::string& dir, const std::string& fingerprint_
   return state;
 }
 
+bool analysis_current(const std::string& dir, const std::string& analysis_fingerprint_text) {
+  const std::string marker = point_files::analysis_marker(dir);
+  return file_exists(marker) && read_file(marker) == analysis_fingerprint_text;
+}
+
 }  // namespace nco::sweep

@@ -48,6 +48,10 @@ struct PointState {
 /// Inspects the point directory `dir` against the fingerprint text the point would run with now.
 PointState inspect_point(const std::string& dir, const std::string& fingerprint_text, bool needs_model, bool needs_gaps);
 
+/// Whether the analysis stage of the point in `dir` ran to its end with these settings (the
+/// marker it writes last holds them).
+bool analysis_current(const std::string& dir, const std::string& analysis_fingerprint_text);
+
 /// The keys whose lines differ between two fingerprint texts ("key: a -> b"; a key absent from
 /// one of them is at its default there: "key: (default) -> b").
 std::vector<std::string> fingerprint_changes(const std::string& before, const std::string& after);
@@ -62,6 +66,9 @@ inline std::string instances(const std::string& dir) { return dir + "/instances.
 inline std::string log(const std::string& dir) { return dir + "/point.log"; }
 inline std::string model(const std::string& dir) { return dir + "/model.pt"; }
 inline std::string checkpoint(const std::string& dir) { return dir + "/checkpoints/last.pt"; }
+/// The analysis stage's outputs, and the settings they were made with (written last).
+inline std::string analysis(const std::string& dir) { return dir + "/analysis"; }
+inline std::string analysis_marker(const std::string& dir) { return dir + "/analysis/analysis.resolved.yaml"; }
 }  // namespace point_files
 
 }  // namespace nco::sweep

@@ -14,6 +14,7 @@
 #include "core/strings.h"
 #include "envs/env_config.h"
 #include "envs/variant.h"
+#include "train/sweep/analysis_report.h"
 #include "train/sweep/point_state.h"
 #include "train/sweep/stats.h"
 
@@ -507,6 +508,7 @@ ReportOutcome write_report(const Sweep& sweep) {
   write_file_atomic(file("table.md"), out.markdown);
   numbers_table(l, rows).write(file("table.csv"));
   if (sweep.report.baseline) comparison_table(sweep, comparisons).write(file("comparison.csv"));
+  for (const auto& f : write_analysis_report(sweep)) out.files.push_back(f);
   return out;
 }
 

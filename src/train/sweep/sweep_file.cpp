@@ -14,6 +14,7 @@
 #include "models/model_config.h"
 #include "train/eval_config.h"
 #include "train/run_config.h"
+#include "train/suites.h"
 #include "train/train_config.h"
 
 namespace nco::sweep {
@@ -207,6 +208,51 @@ std::string safe_name(const std::string& s) {
   return out;
 }
 
+// stages.analyze: {suite, data, reference, variant, num, index, gamma, masks, heatmaps}.
+AnalyzeStage parse_analyze_stage(const YAML::Node& node, const std::string& file) {
+  if (!node.IsMap()) throw ConfigError(mark_of(node, file) + ": 'stages.analyze' must be a mapping (suite, data, num, ...)");
+  const std::vector<std::string> known{"suite", "data", "reference", "variant", "num", "index", "gamma", "masks", "heatmaps"};
+  check_keys(node, known, "stages.analyze", file);
+  AnalyzeStage a;
+  a.enabled = true;
+  const auto text = [&](const char* key) { return scalar(node[key], "'stages.analyze." + std::string(key) + "'", file); };
+  const auto flag = [&](const char* key, bool& out) {
+    if (!node[key]) return;
+    const std::string v = to_lower(text(key));
+    if (v != "true" && v != "false") throw ConfigError(mark_of(node[key], file) + ": 'stages.analyze." + key + "' must be true or false");
+    out = v == "true";
+  };
+  const auto count = [&](const char* key, int64_t& out, int64_t least) {
+    if (!node[key]) return;
+    const auto v = parse_int(text(key));
+    if (!v || *v < least) {
+      throw ConfigError(mark_of(node[key], file) + ": 'stages.analyze." + key + "' must be an integer >= " + std::to_string(least));
+    }
+    out = *v;
+  };
+  if (node["suite"]) a.suite = text("suite");
+  if (node["data"]) a.data = string_list(node["data"], "'stages.analyze.data'", file);
+  if (node["reference"]) a.reference = string_list(node["reference"], "'stages.analyze.reference'", file);
+  if (node["variant"]) a.variant = text("variant");
+  count("num", a.num, 1);
+  count("index", a.index, 0);
+  if (node["gamma"]) {
+    const auto g = parse_double(text("gamma"));
+    if (!g || !(*g > 0)) throw ConfigError(mark_of(node["gamma"], file) + ": 'stages.analyze.gamma' must be a number > 0");
+    a.gamma = *g;
+  }
+  flag("masks", a.masks);
+  flag("heatmaps", a.heatmaps);
+  if (a.suite.empty() && a.data.empty()) {
+    throw ConfigError(mark_of(node, file) + ": 'stages.analyze' names no datasets (give suite or data)");
+  }
+  if (!a.reference.empty() && a.reference.size() != a.data.size()) {
+    throw ConfigError(mark_of(node, file) + ": 'stages.analyze' has " + std::to_string(a.data.size()) + " data and " +
+                      std::to_string(a.reference.size()) + " reference files (one reference per data file; 'none' for none)");
+  }
+  return a;
+}
+
 }  // namespace
 
 std::string render_template(const std::string& pattern, const std::string& origin,
@@ -227,6 +273,19 @@ std::string render_template(const std::string& pattern, const std::string& origi
     i = close;
   }
   return out;
+}
+
+std::string AnalyzeStage::fingerprint_text() const {
+  std::string text = "stages.analyze.suite: '" + suite + "'\n";
+  text += "stages.analyze.data: [" + join(data, ", ") + "]\n";
+  text += "stages.analyze.reference: [" + join(reference, ", ") + "]\n";
+  text += "stages.analyze.variant: '" + variant + "'\n";
+  text += "stages.analyze.num: " + std::to_string(num) + "\n";
+  text += "stages.analyze.index: " + std::to_string(index) + "\n";
+  text += "stages.analyze.gamma: " + format_double(gamma) + "\n";
+  text += "stages.analyze.masks: " + std::string(masks ? "true" : "false") + "\n";
+  text += "stages.analyze.heatmaps: " + std::string(heatmaps ? "true" : "false") + "\n";
+  return text;
 }
 
 std::string SweepPoint::fingerprint_text(const EvalStage& eval, bool train) const {
@@ -296,7 +355,8 @@ Sweep load_sweep(const std::string& file, const std::vector<std::string>& overri
   // Stages.
   if (const auto stages = root["stages"]) {
     if (!stages.IsMap()) throw ConfigError(mark_of(stages, file) + ": 'stages' must be a mapping {train: bool, eval: {...}}");
-    check_keys(stages, {"train", "eval"}, "stages", file);
+    check_keys(stages, {"train", "eval", "analyze"}, "stages", file);
+    if (const auto analyze = stages["analyze"]; analyze && !analyze.IsNull()) sw.analyze = parse_analyze_stage(analyze, file);
     if (stages["train"]) {
       const std::string t = to_lower(scalar(stages["train"], "'stages.train'", file));
       if (t != "true" && t != "false") throw ConfigError(mark_of(stages["train"], file) + ": 'stages.train' must be true or false");
@@ -455,6 +515,7 @@ Sweep load_sweep(const std::string& file, const std::vector<std::string>& overri
     if (sw.eval.enabled && !eval.suite && sw.eval.data.empty()) {
       throw ConfigError(mark_of(root["stages"], file) + ": the eval stage names no datasets (give stages.eval.suite or stages.eval.data)");
     }
+    if (sw.analyze.enabled && !sw.analyze.suite.empty()) (void)train::suite_datasets(sw.analyze.suite, eval.data_root);
     const bool has_checkpoint = !p.point.is_null("point.checkpoint");
     if (sw.train && has_checkpoint) {
       throw ConfigError(p.point.origin("point.checkpoint") + ": point.checkpoint is for eval-only sweeps; this sweep trains (stages.train is true)");

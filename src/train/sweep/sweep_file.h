@@ -11,7 +11,7 @@
 //     - seed: [1, 2, 3]
 //     - zip: {model.backbone: [mtpomo, mvmoe], point.checkpoint: [a.pt, b.pt]}
 //   point_name: "{model.strategy}-seed{seed}"
-//   stages: {train: true, eval: {suite: mvmoe50, num: 200}}
+//   stages: {train: true, eval: {suite: mvmoe50, num: 200}, analyze: {suite: mvmoe50, num: 100}}
 //   report: {row: "{model.strategy}", replicate: seed, baseline: pre}
 //
 // Loading validates everything before any point runs: unknown keys get the nearest valid key,
@@ -40,6 +40,23 @@ struct EvalStage {
   /// Evaluate only the datasets of variants the point trained on (single-task sweeps, where
   /// each point is one variant's model).
   bool seen_only = false;
+};
+
+/// The analysis stage (nco-analyze on the point's model, after its eval stage): the similarity
+/// summary over `num` instances of each dataset (with the heatmap of instance `index`) and the
+/// share of hidden customers along the model's and the reference tours.
+struct AnalyzeStage {
+  bool enabled = false;
+  std::string suite;                          ///< a named suite under the point's data.root
+  std::vector<std::string> data, reference;   ///< explicit files ("none": no reference)
+  std::string variant;
+  int64_t num = 100, index = 0;
+  double gamma = 2e-3;
+  bool masks = true, heatmaps = true;
+
+  /// One "key: value" line per setting: a point whose analysis ran with other settings is
+  /// analysed again (its training and evaluation are kept).
+  std::string fingerprint_text() const;
 };
 
 struct ReportSpec {
@@ -100,6 +117,7 @@ struct Sweep {
   std::string name_template;
   bool train = true;
   EvalStage eval;
+  AnalyzeStage analyze;
   ReportSpec report;
   Resources resources;
   std::vector<SweepPoint> points;
