@@ -35,14 +35,14 @@ const std::vector<std::string> kContexts{"carm", "concat", "post_linear", "pre_l
 
 const std::vector<BackboneInfo>& backbone_registry() {
   static const std::vector<BackboneInfo> registry{
-      // name          official checkpoints           home protocol          couples: training  eval
-      {"cada", OfficialFormat::Cada, Protocol::RouteFinder, false, false},
-      {"mtpomo", OfficialFormat::PomoFamily, Protocol::Mvmoe, false, false},
-      {"mvmoe", OfficialFormat::PomoFamily, Protocol::Mvmoe, true, false},
-      {"mvmoe_light", OfficialFormat::PomoFamily, Protocol::Mvmoe, true, true},
-      {"pomo", OfficialFormat::PomoFamily, Protocol::Mvmoe, false, false},
-      {"reld", OfficialFormat::PomoFamily, Protocol::Mvmoe, false, false},
-      {"routefinder", OfficialFormat::RouteFinder, Protocol::RouteFinder, false, false},
+      // name          official checkpoints           home protocol          training batch coupling      eval couples
+      {"cada", OfficialFormat::Cada, Protocol::RouteFinder, BatchCoupling::None, false},
+      {"mtpomo", OfficialFormat::PomoFamily, Protocol::Mvmoe, BatchCoupling::None, false},
+      {"mvmoe", OfficialFormat::PomoFamily, Protocol::Mvmoe, BatchCoupling::BalanceSums, false},
+      {"mvmoe_light", OfficialFormat::PomoFamily, Protocol::Mvmoe, BatchCoupling::Whole, true},
+      {"pomo", OfficialFormat::PomoFamily, Protocol::Mvmoe, BatchCoupling::None, false},
+      {"reld", OfficialFormat::PomoFamily, Protocol::Mvmoe, BatchCoupling::None, false},
+      {"routefinder", OfficialFormat::RouteFinder, Protocol::RouteFinder, BatchCoupling::None, false},
   };
   return registry;
 }
@@ -56,7 +56,11 @@ const BackboneInfo& backbone_info(const std::string& name) {
 }
 
 bool training_batch_separable(const ModelConfig& c) {
-  return !backbone_info(c.backbone).couples_training_batch && c.norm != "batch";
+  return backbone_info(c.backbone).training_coupling != BatchCoupling::Whole && c.norm != "batch";
+}
+
+bool training_shards_sum_balance(const ModelConfig& c) {
+  return backbone_info(c.backbone).training_coupling == BatchCoupling::BalanceSums;
 }
 
 bool eval_chunks_independent(const ModelConfig& c) { return !backbone_info(c.backbone).couples_eval_batch; }

@@ -62,16 +62,22 @@ enum class OfficialFormat {
   Cada,         ///< CaDA's {'model_state_dict': ...} or a plain dict of VRPModel
 };
 
+/// How the instances of a training batch interact in a backbone's loss.
+enum class BatchCoupling {
+  None,         ///< the loss decomposes over instances
+  BalanceSums,  ///< only through MoE load-balancing losses: per-expert sums over the batch (MVMoE)
+  Whole,        ///< beyond sums (MVMoE-L's batch-mean gate and one branch draw per batch)
+};
+
 /// The backbones, by name: the one list config validation, help texts and errors read (the
 /// torch factories of model.cpp are keyed by the same names; a test keeps the two equal).
 struct BackboneInfo {
   std::string name;
   OfficialFormat official;  ///< its official checkpoints' layout
   Protocol home;         ///< the protocol its paper trains it on (nco-bench's workloads use it)
-  /// Its training loss does not decompose over the instances of a batch (MoE load-balancing
-  /// losses are taken over the whole batch; MVMoE-L draws one branch per batch), so a training
-  /// batch cannot be split into shards.
-  bool couples_training_batch;
+  /// How its training batch couples: shards of a batch are independent (None), add up their
+  /// per-expert balance sums in lockstep (BalanceSums), or cannot be split (Whole).
+  BatchCoupling training_coupling;
   /// Its evaluation of an instance depends on the rest of the batch or on draws made in order
   /// (MVMoE-L's batch-mean gate and per-step branch draws), so evaluation chunks run one after
   /// another from one generator.
@@ -82,9 +88,11 @@ const BackboneInfo& backbone_info(const std::string& name);
 const std::vector<BackboneInfo>& backbone_registry();
 std::vector<std::string> official_backbone_names();
 
-/// Whether a training batch of `c` may be split into independent shards (train.shards): the
-/// backbone's loss decomposes over instances and no batch norm couples them.
+/// Whether a training batch of `c` may be split into shards (train.shards): no batch norm, and
+/// the loss decomposes over instances or couples them through MoE balance sums only.
 bool training_batch_separable(const ModelConfig& c);
+/// Whether its shards must sum their MoE balance terms (and decode in lockstep to line them up).
+bool training_shards_sum_balance(const ModelConfig& c);
 /// Whether evaluation chunks of `c` are independent of each other (and may run concurrently).
 bool eval_chunks_independent(const ModelConfig& c);
 

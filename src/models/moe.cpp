@@ -29,6 +29,16 @@ at::Tensor prob_in_top_k(const at::Tensor& clean, const at::Tensor& noisy, const
 
 }  // namespace
 
+at::Tensor balance_loss(const at::Tensor& importance, const at::Tensor& load, double coefficient) {
+  return (cv_squared(importance) + cv_squared(load)) * coefficient;
+}
+
+void collect_balance_terms(torch::nn::Module& model, std::vector<BalanceTerm>* sink) {
+  for (const auto& m : model.modules(/*include_self=*/true)) {
+    if (auto* moe = dynamic_cast<MoEImpl*>(m.get())) moe->set_balance_sink(sink);
+  }
+}
+
 ExpertMlpImpl::ExpertMlpImpl(int64_t in, int64_t hidden, int64_t out) {
   fc1 = register_module("fc1", torch::nn::Linear(in, hidden));
   fc2 = register_module("fc2", torch::nn::Linear(hidden, out));
@@ -77,8 +87,12 @@ at::Tensor MoEImpl::forward(const at::Tensor& input, at::Tensor& aux, c10::optio
   const auto load = (is_training() && k < e_count)
                         ? prob_in_top_k(clean, noisy, noise_std, top_values, k, mean, std).sum(0)
                         : (gates > 0).sum(0).to(torch::kFloat32);
-  const auto loss = (cv_squared(gates.sum(0)) + cv_squared(load)) * options_.aux_coefficient;
-  aux = aux.defined() ? aux + loss : loss;
+  if (balance_sink_) {
+    balance_sink_->push_back({gates.sum(0), load, options_.aux_coefficient});
+  } else {
+    const auto loss = balance_loss(gates.sum(0), load, options_.aux_coefficient);
+    aux = aux.defined() ? aux + loss : loss;
+  }
 
   // Each token through its selected experts only, weighted by its gate, summed in ascending
   // expert order from zeros (as the official sparse dispatcher does).

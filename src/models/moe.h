@@ -3,10 +3,23 @@
 // load-balancing auxiliary loss 1e-3 * (cv^2(importance) + cv^2(load)).
 #pragma once
 
+#include <vector>
+
 #include <torch/nn/module.h>
 #include <torch/nn/modules/container/modulelist.h>
 
 namespace nco::model {
+
+/// One MoE call's load-balancing statistics over its tokens: the importance (gates summed per
+/// expert), the load (tokens per expert, or their expected count under the training noise) and
+/// the call's coefficient. Shards of one batch sum these per call to get the batch's loss.
+struct BalanceTerm {
+  at::Tensor importance, load;
+  double coefficient = 0.0;
+};
+
+/// coefficient * (cv²(importance) + cv²(load)): the auxiliary loss of one call.
+at::Tensor balance_loss(const at::Tensor& importance, const at::Tensor& load, double coefficient);
 
 struct MoEOptions {
   int64_t input = 128, output = 128;
@@ -35,13 +48,21 @@ class MoEImpl : public torch::nn::Module {
   /// the gating is noisy (drawn from `gen`, or the default generator if undefined).
   at::Tensor forward(const at::Tensor& x, at::Tensor& aux, c10::optional<at::Generator> gen = c10::nullopt);
 
+  /// With a sink, each call appends its BalanceTerm there instead of adding its loss to `aux`.
+  void set_balance_sink(std::vector<BalanceTerm>* sink) { balance_sink_ = sink; }
+
  private:
   at::Tensor run_expert(int64_t e, const at::Tensor& x);
 
   MoEOptions options_;
   at::Tensor w_gate, w_noise, mean, std;
   torch::nn::ModuleList experts{nullptr};
+  std::vector<BalanceTerm>* balance_sink_ = nullptr;
 };
 TORCH_MODULE(MoE);
+
+/// Points every MoE layer of `model` at `sink` (nullptr: back to adding their losses to aux).
+/// The terms arrive in call order: the encoder's layers, then the decoder's steps.
+void collect_balance_terms(torch::nn::Module& model, std::vector<BalanceTerm>* sink);
 
 }  // namespace nco::model

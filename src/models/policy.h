@@ -5,6 +5,7 @@
 #pragma once
 
 #include <functional>
+#include <memory>
 
 #include <ATen/core/Generator.h>
 
@@ -43,5 +44,30 @@ struct Rollout {
 /// Runs one rollout of `model` on `instance`. Throws Error if the episode does not end within
 /// 2 (N+1) + 2 steps (a model or env bug, never an expected outcome).
 Rollout rollout(RoutingModelImpl& model, const Instance& instance, const RolloutOptions& options = {});
+
+/// A rollout advanced one decoding step at a time; rollout() is one run to its end. Shards of
+/// one batch step in lockstep with it: a batch decodes until its last trajectory is done, its
+/// finished rows choosing the depot (probability 1) meanwhile, so every shard must make as many
+/// decoder calls as the longest one for the calls to line up (the MoE balance sums do).
+class RolloutRun {
+ public:
+  /// Encodes the batch and takes the depot and the POMO start (or the forced first customer).
+  RolloutRun(RoutingModelImpl& model, const Instance& instance, const RolloutOptions& options);
+  RolloutRun(RolloutRun&&) noexcept;
+  RolloutRun& operator=(RolloutRun&&) noexcept;
+  ~RolloutRun();
+
+  bool done() const;
+  int64_t steps() const;  ///< env steps so far (the initial depot included)
+  /// One decoding step, also once done (then every trajectory stays at the depot). Throws Error
+  /// if the episode runs past its step limit unfinished.
+  void step();
+  /// The rollout so far.
+  Rollout finish();
+
+ private:
+  struct State;
+  std::unique_ptr<State> state_;
+};
 
 }  // namespace nco::model

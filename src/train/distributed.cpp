@@ -133,6 +133,12 @@ std::vector<double> Communicator::sum(const std::vector<double>& values) {
 
 at::Tensor Communicator::sum_tensor(const at::Tensor& t) { return ordered_sum(t.detach().clone(), "summing a tensor"); }
 
+int64_t Communicator::max(int64_t value) {
+  auto mine = torch::zeros({options_.world}, torch::kFloat64);
+  mine[options_.rank] = static_cast<double>(value);
+  return static_cast<int64_t>(ordered_sum(mine, "agreeing on the decoding steps").max().item<double>());
+}
+
 void Communicator::barrier(std::chrono::milliseconds timeout) {
   c10d::BarrierOptions o;
   o.timeout = timeout;

@@ -56,6 +56,8 @@ class Communicator {
   std::vector<double> sum(const std::vector<double>& values);
   /// Sums a tensor over the ranks (a copy; the input is left as it is).
   at::Tensor sum_tensor(const at::Tensor& t);
+  /// The largest of the ranks' values (the decoding steps shards keep in lockstep to).
+  int64_t max(int64_t value);
   /// Waits for every rank, up to `timeout` (one rank validating while the others wait).
   void barrier(std::chrono::milliseconds timeout);
 

@@ -4,10 +4,15 @@
 
 #include <algorithm>
 #include <cmath>
+#include <condition_variable>
+#include <functional>
+#include <mutex>
+#include <thread>
 
 #include "envs/generator.h"
 #include "core/error.h"
 #include "models/model_config.h"
+#include "models/moe.h"
 #include "models/policy.h"
 #include "train/distributed.h"
 #include "train/thread_layout.h"
@@ -69,6 +74,120 @@ StepStats clip_and_step(torch::nn::Module& model, torch::optim::Optimizer& optim
   return s;
 }
 
+// The MoE balance sums of a batch cut into shards: call k's importance and load summed over the
+// shards (in shard order) and the ranks (in rank order), [calls, experts] each, and the batch's
+// balance loss they give.
+struct BalanceTotals {
+  at::Tensor importance, load;
+  double loss = 0.0;
+};
+
+BalanceTotals balance_totals(const std::vector<std::vector<model::BalanceTerm>>& terms, const std::vector<int64_t>& local,
+                             Communicator* communicator) {
+  const std::size_t calls = terms[static_cast<std::size_t>(local.front())].size();
+  for (const int64_t s : local) {
+    if (terms[static_cast<std::size_t>(s)].size() != calls) throw Error("the shards made different numbers of MoE calls");
+  }
+  const auto stacked = [&](int64_t s, bool importance) {
+    std::vector<at::Tensor> rows;
+    for (const auto& t : terms[static_cast<std::size_t>(s)]) rows.push_back((importance ? t.importance : t.load).detach());
+    return torch::stack(rows);
+  };
+  BalanceTotals out;
+  for (const int64_t s : local) {
+    out.importance = out.importance.defined() ? out.importance + stacked(s, true) : stacked(s, true);
+    out.load = out.load.defined() ? out.load + stacked(s, false) : stacked(s, false);
+  }
+  if (communicator) {
+    out.importance = communicator->sum_tensor(out.importance);
+    out.load = communicator->sum_tensor(out.load);
+  }
+  const auto& first = terms[static_cast<std::size_t>(local.front())];
+  for (std::size_t k = 0; k < calls; ++k) out.loss += model::balance_loss(out.importance[k], out.load[k], first[k].coefficient).item<double>();
+  return out;
+}
+
+// One shard's differentiable share of the batch's balance loss: its own terms lifted to the
+// totals, so that its value is the batch's and the shards' gradients sum to the batch's gradient.
+at::Tensor lifted_balance_loss(const std::vector<model::BalanceTerm>& terms, const BalanceTotals& totals) {
+  at::Tensor loss = torch::zeros({});
+  for (std::size_t k = 0; k < terms.size(); ++k) {
+    const auto& t = terms[k];
+    const auto importance = totals.importance[static_cast<int64_t>(k)], load = totals.load[static_cast<int64_t>(k)];
+    loss = loss + model::balance_loss(t.importance + (importance - t.importance).detach(), t.load + (load - t.load).detach(),
+                                      t.coefficient);
+  }
+  return loss;
+}
+
+// What a shard thread throws when another shard failed while it waited.
+class ShardAbandoned : public Error {
+ public:
+  ShardAbandoned() : Error("another shard of the step failed") {}
+};
+
+// A barrier for the shard threads of one step: the last to arrive runs `completion` (the work
+// that needs every shard) before all go on. A failing shard abandons it, releasing the others.
+class ShardBarrier {
+ public:
+  explicit ShardBarrier(int parties) : parties_(parties) {}
+  void arrive_and_wait(const std::function<void()>& completion) {
+    std::unique_lock<std::mutex> lock(mutex_);
+    if (broken_) throw ShardAbandoned();
+    const int64_t generation = generation_;
+    if (++arrived_ == parties_) {
+      completion();  // a throw here is this thread's failure; it abandons the barrier
+      arrived_ = 0;
+      ++generation_;
+      released_.notify_all();
+      return;
+    }
+    released_.wait(lock, [&] { return generation_ != generation || broken_; });
+    if (generation_ == generation) throw ShardAbandoned();
+  }
+  void abandon() {
+    const std::lock_guard<std::mutex> lock(mutex_);
+    broken_ = true;
+    released_.notify_all();
+  }
+
+ private:
+  std::mutex mutex_;
+  std::condition_variable released_;
+  int parties_, arrived_ = 0;
+  int64_t generation_ = 0;
+  bool broken_ = false;
+};
+
+// At most `n` shard threads compute at a time (train.threads); waiting at a barrier frees a slot.
+class ShardSlots {
+ public:
+  explicit ShardSlots(int n) : free_(std::max(1, n)) {}
+  class Held {
+   public:
+    explicit Held(ShardSlots& slots) : slots_(slots) {
+      std::unique_lock<std::mutex> lock(slots_.mutex_);
+      slots_.changed_.wait(lock, [&] { return slots_.free_ > 0; });
+      --slots_.free_;
+    }
+    ~Held() {
+      const std::lock_guard<std::mutex> lock(slots_.mutex_);
+      ++slots_.free_;
+      slots_.changed_.notify_one();
+    }
+    Held(const Held&) = delete;
+    Held& operator=(const Held&) = delete;
+
+   private:
+    ShardSlots& slots_;
+  };
+
+ private:
+  std::mutex mutex_;
+  std::condition_variable changed_;
+  int free_;
+};
+
 }  // namespace
 
 StepStats reinforce_update(model::RoutingModelImpl& model, torch::optim::Optimizer& optimizer, RewardNormalizer* normalizer,
@@ -96,8 +215,8 @@ int64_t training_shards(const TrainConfig& train, const model::ModelConfig& mode
   if (train.shards > 1 && !separable) {
     throw ConfigError("train.shards=" + std::to_string(train.shards) + ": backbone " + model.backbone +
                       (model.norm == "batch" ? " with batch norm" : "") +
-                      " couples the instances of a batch (MoE load-balancing losses, MVMoE-L's per-batch draws or batch "
-                      "statistics), so its batch cannot be split; use train.shards=1");
+                      " couples the instances of a batch beyond MoE balance sums (MVMoE-L's batch-mean gate and per-batch "
+                      "draws, or batch statistics), so its batch cannot be split; use train.shards=1");
   }
   if (train.shards > train.batch_size) {
     throw ConfigError("train.shards=" + std::to_string(train.shards) + " is more than train.batch_size=" +
@@ -144,39 +263,119 @@ StepStats ReinforceStep::run(torch::optim::Optimizer& optimizer, RewardNormalize
   std::vector<model::Rollout> rollouts(static_cast<std::size_t>(shards_));
   std::vector<int64_t> begin(static_cast<std::size_t>(shards_) + 1);
   for (int64_t s = 0; s <= shards_; ++s) begin[static_cast<std::size_t>(s)] = s * b / shards_;
-  run_tasks(static_cast<int64_t>(local.size()), workers_, [&](int64_t k, int) {
-    const int64_t s = local[static_cast<std::size_t>(k)];
-    const auto i = static_cast<std::size_t>(s);
+  const auto shard_rollout = [&](int64_t s) {
     const auto shard_gen = at::make_generator<at::CPUGeneratorImpl>(static_cast<uint64_t>(seeds[s].item<int64_t>()));
-    rollouts[i] = model::rollout(shard_model(s), batch.slice(begin[i], begin[i + 1]), sampling(env, shard_gen));
-  });
-
+    const auto i = static_cast<std::size_t>(s);
+    return model::RolloutRun(shard_model(s), batch.slice(begin[i], begin[i + 1]), sampling(env, shard_gen));
+  };
   // The whole batch's raw rewards on every process: each shard's rows, summed with zeros across
   // the ranks (exact), since the normaliser and the step's figures read the whole batch.
   int64_t decode_steps = 0;
-  at::Tensor raw_reward;
-  for (const int64_t s : local) {
-    const auto& r = rollouts[static_cast<std::size_t>(s)];
-    // A loss taken over the whole batch (MoE balancing) would not split; such backbones are
-    // registered as coupling their batch and never get here.
-    if (r.aux_loss.item<double>() != 0.0) throw Error("a sharded training step got an auxiliary loss; the backbone must use train.shards=1");
-    if (!raw_reward.defined()) raw_reward = torch::zeros({b, r.cost.size(1)});
-    raw_reward.slice(0, begin[static_cast<std::size_t>(s)], begin[static_cast<std::size_t>(s) + 1]).copy_(-r.cost);
-    decode_steps = std::max(decode_steps, r.steps);
-  }
-  if (communicator_) raw_reward = communicator_->sum_tensor(raw_reward);
-  const auto advantage = pomo_advantage(raw_reward, normalizer, batch);
-  const double trajectories = static_cast<double>(raw_reward.numel());
+  at::Tensor raw_reward, advantage;
+  double trajectories = 0.0;
+  const auto whole_batch_advantage = [&] {
+    for (const int64_t s : local) {
+      const auto& r = rollouts[static_cast<std::size_t>(s)];
+      // An auxiliary loss would not split; the MoE balance terms are summed apart.
+      if (r.aux_loss.item<double>() != 0.0) throw Error("a sharded training step got an auxiliary loss outside the balance sums");
+      if (!raw_reward.defined()) raw_reward = torch::zeros({b, r.cost.size(1)});
+      raw_reward.slice(0, begin[static_cast<std::size_t>(s)], begin[static_cast<std::size_t>(s) + 1]).copy_(-r.cost);
+      decode_steps = std::max(decode_steps, r.steps);
+    }
+    if (communicator_) raw_reward = communicator_->sum_tensor(raw_reward);
+    advantage = pomo_advantage(raw_reward, normalizer, batch);
+    trajectories = static_cast<double>(raw_reward.numel());
+  };
+  const auto policy_loss = [&](int64_t s) {
+    const auto i = static_cast<std::size_t>(s);
+    return (-advantage.slice(0, begin[i], begin[i + 1]) * rollouts[i].log_prob).sum() / trajectories;
+  };
   std::vector<double> shard_loss(static_cast<std::size_t>(shards_), 0.0);
+  double aux_total = 0.0;
   optimizer.zero_grad();
   for (auto& r : replicas_) r->zero_grad();
-  run_tasks(static_cast<int64_t>(local.size()), workers_, [&](int64_t k, int) {
-    const auto i = static_cast<std::size_t>(local[static_cast<std::size_t>(k)]);
-    const auto share = advantage.slice(0, begin[i], begin[i + 1]);
-    const auto loss = (-share * rollouts[i].log_prob).sum() / trajectories;
-    loss.backward();
-    shard_loss[i] = loss.item<double>();
-  });
+
+  if (!model::training_shards_sum_balance(model_.config())) {
+    // Independent shards: roll out, take the batch's advantages, back-propagate.
+    run_tasks(static_cast<int64_t>(local.size()), workers_, [&](int64_t k, int) {
+      const int64_t s = local[static_cast<std::size_t>(k)];
+      auto run = shard_rollout(s);
+      while (!run.done()) run.step();
+      rollouts[static_cast<std::size_t>(s)] = run.finish();
+    });
+    whole_batch_advantage();
+    run_tasks(static_cast<int64_t>(local.size()), workers_, [&](int64_t k, int) {
+      const int64_t s = local[static_cast<std::size_t>(k)];
+      const auto loss = policy_loss(s);
+      loss.backward();
+      shard_loss[static_cast<std::size_t>(s)] = loss.item<double>();
+    });
+  } else {
+    // Shards coupled through MoE balance sums decode in lockstep: the batch would run until its
+    // last trajectory is done (finished rows choosing the depot), so every shard makes as many
+    // decoder calls as the longest and call k lines up across the shards, whose terms are summed.
+    // Each shard keeps one thread for the whole step: autograd orders a backward by the
+    // sequence numbers of its graph's nodes, which count per thread, so a graph built on one
+    // thread back-propagates in the same order whatever the worker count.
+    std::vector<std::vector<model::BalanceTerm>> terms(static_cast<std::size_t>(shards_));
+    std::vector<int64_t> steps(static_cast<std::size_t>(shards_), 0);
+    int64_t longest = 0;
+    BalanceTotals totals;
+    ShardSlots slots(workers_);
+    ShardBarrier barrier(static_cast<int>(local.size()));
+    std::mutex failure_mutex;
+    std::exception_ptr failure;
+    bool failure_is_own = false;
+    const auto shard = [&](int64_t s) {
+      const auto i = static_cast<std::size_t>(s);
+      model::RoutingModelImpl& m = shard_model(s);
+      try {
+        std::unique_ptr<model::RolloutRun> run;
+        {
+          ShardSlots::Held slot(slots);
+          model::collect_balance_terms(m, &terms[i]);
+          run = std::make_unique<model::RolloutRun>(shard_rollout(s));
+          while (!run->done()) run->step();
+          steps[i] = run->steps();
+        }
+        barrier.arrive_and_wait([&] {
+          for (const int64_t t : local) longest = std::max(longest, steps[static_cast<std::size_t>(t)]);
+          if (communicator_) longest = communicator_->max(longest);
+        });
+        {
+          ShardSlots::Held slot(slots);
+          while (run->steps() < longest) run->step();
+          rollouts[i] = run->finish();
+          run.reset();
+          model::collect_balance_terms(m, nullptr);
+        }
+        barrier.arrive_and_wait([&] {
+          whole_batch_advantage();
+          totals = balance_totals(terms, local, communicator_);
+          aux_total = totals.loss;
+        });
+        ShardSlots::Held slot(slots);
+        const auto loss = policy_loss(s);
+        (loss + lifted_balance_loss(terms[i], totals)).backward();
+        shard_loss[i] = loss.item<double>();
+      } catch (const ShardAbandoned&) {
+        model::collect_balance_terms(m, nullptr);
+        const std::lock_guard<std::mutex> lock(failure_mutex);
+        if (!failure) failure = std::current_exception();
+      } catch (...) {
+        model::collect_balance_terms(m, nullptr);
+        barrier.abandon();
+        const std::lock_guard<std::mutex> lock(failure_mutex);
+        if (!failure_is_own) failure = std::current_exception();  // the first real failure, not its echo
+        failure_is_own = true;
+      }
+    };
+    std::vector<std::thread> threads;
+    for (const int64_t s : local) threads.emplace_back(shard, s);
+    for (auto& t : threads) t.join();
+    if (failure) std::rethrow_exception(failure);
+  }
+
   if (communicator_) {
     communicator_->sum_gradients(model_);
     shard_loss = communicator_->sum(shard_loss);
@@ -197,6 +396,8 @@ StepStats ReinforceStep::run(torch::optim::Optimizer& optimizer, RewardNormalize
   }
   StepStats st = clip_and_step(model_, optimizer, train, raw_reward);
   for (const double l : shard_loss) st.loss += l;
+  st.loss += aux_total;
+  st.aux_loss = aux_total;
   st.decode_steps = decode_steps;
   return st;
 }

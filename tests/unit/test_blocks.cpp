@@ -94,3 +94,63 @@ TEST_CASE("MoE training gating is noisy and differentiable") {
   }
   CHECK(noise_grad);  // the load estimate passes gradients to the noise scale
 }
+
+TEST_CASE("MoE balance terms: collected they give the aux loss, and summed over shards the union batch loss and gradient") {
+  torch::manual_seed(5);
+  MoE moe(MoEOptions{4, 4, 4, 2, 8, true});
+  {
+    torch::NoGradGuard no_grad;
+    for (auto& p : moe->parameters()) p.normal_(0, 0.5);  // non-zero gates, so the balance terms vary
+  }
+  const auto gate_grad = [&](const std::function<at::Tensor()>& loss) {
+    moe->zero_grad();
+    const auto l = loss();
+    l.backward();
+    return std::make_pair(l.item<double>(), moe->named_parameters()["w_gate"].grad().clone());
+  };
+
+  SECTION("one call collected: the loss the layer adds itself, bit for bit (training noise included)") {
+    moe->train();
+    const auto x = torch::randn({12, 4});
+    at::Tensor direct;
+    auto g1 = at::make_generator<at::CPUGeneratorImpl>(3);
+    moe(x, direct, g1);
+    std::vector<BalanceTerm> sink;
+    collect_balance_terms(*moe, &sink);
+    at::Tensor aux;
+    auto g2 = at::make_generator<at::CPUGeneratorImpl>(3);
+    moe(x, aux, g2);
+    collect_balance_terms(*moe, nullptr);
+    REQUIRE(sink.size() == 1);
+    CHECK_FALSE(aux.defined());  // nothing added while collecting
+    CHECK(torch::equal(balance_loss(sink[0].importance, sink[0].load, sink[0].coefficient), direct));
+  }
+
+  SECTION("two shards: the sums of their terms give the union batch's loss, and their lifted losses its gradient") {
+    moe->eval();  // deterministic gates: the union and the shards see the same ones
+    const auto x = torch::randn({10, 4});
+    const auto [union_loss, union_grad] = gate_grad([&] {
+      at::Tensor aux;
+      moe(x, aux);
+      return aux;
+    });
+    REQUIRE(union_loss > 0);
+    const auto [shard_loss, shard_grad] = gate_grad([&] {
+      std::vector<BalanceTerm> a, b;
+      collect_balance_terms(*moe, &a);
+      at::Tensor unused;
+      moe(x.slice(0, 0, 4), unused);
+      collect_balance_terms(*moe, &b);
+      moe(x.slice(0, 4, 10), unused);
+      collect_balance_terms(*moe, nullptr);
+      const auto importance = (a[0].importance + b[0].importance).detach(), load = (a[0].load + b[0].load).detach();
+      const auto lifted = [&](const BalanceTerm& t) {
+        return balance_loss(t.importance + (importance - t.importance).detach(), t.load + (load - t.load).detach(), t.coefficient);
+      };
+      return lifted(a[0]) + lifted(b[0]);  // the sum of the shards' losses, as their gradients add up
+    });
+    CHECK(shard_loss == Approx(2 * union_loss).epsilon(1e-6));  // each shard's value is the batch's
+    CHECK(torch::allclose(shard_grad, union_grad, 1e-5, 1e-9));
+    CHECK(union_grad.abs().sum().item<double>() > 0);
+  }
+}

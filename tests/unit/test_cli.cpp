@@ -303,6 +303,13 @@ TEST_CASE("nco-train --nproc 2 reaches the weights of one process with 2 shards,
   INFO(three_ranks.output);
   CHECK(three_ranks.code == 0);
   CHECK(digest_line(three_ranks) == digest_line(three_shards));
+  // MVMoE: the ranks sum their MoE balance terms per call and decode in lockstep: the bits of one process too.
+  const std::string mv = " model.backbone=mvmoe train.epochs=2 train.instances_per_epoch=64";
+  const Result mv_two = run(train + " --nproc 2 --config " + smoke_config() + mv + " run.dir=" + dir.file("mv2"));
+  const Result mv_single = run(train + " --config " + smoke_config() + mv + " train.shards=2 run.dir=" + dir.file("mv1"));
+  INFO(mv_two.output);
+  CHECK(mv_two.code == 0);
+  CHECK(digest_line(mv_two) == digest_line(mv_single));
 
   // SIGKILL worker 1 once checkpointed steps exist: the launcher stops, names the worker, exits non-zero.
   const std::string run_dir = dir.file("killed");

@@ -57,9 +57,9 @@ constexpr int kSteps = 3;
 
 // kSteps REINFORCE steps of a small MTPOMO on CVRP20 batches of 6 in 2 shards, from fixed seeds;
 // with `communicator` this process runs its rank's shard only. Returns the weights' digest.
-std::string train_two_shards(train::Communicator* communicator) {
+std::string train_two_shards(train::Communicator* communicator, const std::string& backbone = "mtpomo") {
   torch::manual_seed(21);  // the same initial weights on every rank (rank 0's are broadcast anyway)
-  auto model = model::build_model(small("mtpomo", "carm"));
+  auto model = model::build_model(small(backbone, "carm"));
   if (communicator) communicator->broadcast_parameters(*model);
   train::TrainConfig tc;
   tc.batch_size = 6;
@@ -107,21 +107,26 @@ std::vector<int> run_two_ranks(const std::function<int(int)>& body) {
 }  // namespace
 
 TEST_CASE("two ranks on c10d train to the bitwise weights of one process running the same two shards") {
-  const std::string reference = train_two_shards(nullptr);
-  TempDir dir;
-  const int port = free_port();
-  const auto codes = run_two_ranks([&](int rank) {
-    train::Communicator communicator(loopback(rank, port));
-    std::ofstream(dir.file("digest" + std::to_string(rank))) << train_two_shards(&communicator);
-    return 0;
-  });
-  REQUIRE(codes == std::vector<int>{0, 0});
-  for (int rank = 0; rank < 2; ++rank) {
-    std::ifstream in(dir.file("digest" + std::to_string(rank)));
-    std::string digest;
-    in >> digest;
-    INFO("rank " << rank);
-    CHECK(digest == reference);
+  // MVMoE: the ranks sum their MoE balance terms and agree on the decoding steps.
+  for (const std::string backbone : {"mtpomo", "mvmoe"}) {
+    DYNAMIC_SECTION(backbone) {
+      const std::string reference = train_two_shards(nullptr, backbone);
+      TempDir dir;
+      const int port = free_port();
+      const auto codes = run_two_ranks([&](int rank) {
+        train::Communicator communicator(loopback(rank, port));
+        std::ofstream(dir.file("digest" + std::to_string(rank))) << train_two_shards(&communicator, backbone);
+        return 0;
+      });
+      REQUIRE(codes == std::vector<int>{0, 0});
+      for (int rank = 0; rank < 2; ++rank) {
+        std::ifstream in(dir.file("digest" + std::to_string(rank)));
+        std::string digest;
+        in >> digest;
+        INFO("rank " << rank);
+        CHECK(digest == reference);
+      }
+    }
   }
 }
 

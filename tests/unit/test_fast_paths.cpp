@@ -278,36 +278,42 @@ TEST_CASE("evaluation gives the same scores on any number of workers") {
 }
 
 TEST_CASE("a sharded training step gives the same weights on any number of workers") {
-  TempDir dir;
-  auto digest = [&](const std::string& name, const std::vector<std::string>& extra) {
-    std::vector<std::string> o{"run.dir=" + dir.file(name), "env.size=20", "model.backbone=mtpomo", "model.strategy=carm",
-                               "model.embedding_dim=16", "model.heads=2", "model.encoder_layers=1", "model.ff_hidden=32",
-                               "train.epochs=1", "train.instances_per_epoch=12", "train.batch_size=6",
-                               "train.validate_every=0", "train.log_every=1"};
-    o.insert(o.end(), extra.begin(), extra.end());
-    const auto run = train::RunDirectory::create(dir.file(name));
-    return train::train(Config::load(run_config_schema(), {}, o), run, false).digest;
-  };
-  const auto three_shards = digest("a", {"train.shards=3", "train.threads=1"});
-  CHECK(digest("b", {"train.shards=3", "train.threads=2"}) == three_shards);
-  CHECK(digest("c", {"train.shards=3", "train.threads=3"}) == three_shards);
-  // The shards are part of the numbers: another split is another (equally valid) stream.
-  CHECK(digest("d", {"train.shards=1"}) != three_shards);
+  // MVMoE's shards also sum their MoE balance terms, decoding in lockstep.
+  for (const std::string backbone : {"mtpomo", "mvmoe"}) {
+    DYNAMIC_SECTION(backbone) {
+      TempDir dir;
+      auto digest = [&](const std::string& name, const std::vector<std::string>& extra) {
+        std::vector<std::string> o{"run.dir=" + dir.file(name), "env.size=20", "model.backbone=" + backbone, "model.strategy=carm",
+                                   "model.embedding_dim=16", "model.heads=2", "model.encoder_layers=1", "model.ff_hidden=32",
+                                   "train.epochs=1", "train.instances_per_epoch=12", "train.batch_size=6",
+                                   "train.validate_every=0", "train.log_every=1"};
+        o.insert(o.end(), extra.begin(), extra.end());
+        const auto run = train::RunDirectory::create(dir.file(name));
+        return train::train(Config::load(run_config_schema(), {}, o), run, false).digest;
+      };
+      const auto three_shards = digest("a", {"train.shards=3", "train.threads=1"});
+      CHECK(digest("b", {"train.shards=3", "train.threads=2"}) == three_shards);
+      CHECK(digest("c", {"train.shards=3", "train.threads=3"}) == three_shards);
+      // The shards are part of the numbers: another split is another (equally valid) stream.
+      CHECK(digest("d", {"train.shards=1"}) != three_shards);
+    }
+  }
 }
 
-TEST_CASE("train.shards: automatic where the loss decomposes, refused where the batch is coupled") {
+TEST_CASE("train.shards: automatic where the batch splits, refused where it is coupled beyond balance sums") {
   train::TrainConfig t;
   t.batch_size = 64;
   CHECK(train::training_shards(t, small("mtpomo")) == 2);
   CHECK(train::training_shards(t, small("routefinder")) == 2);
-  CHECK(train::training_shards(t, small("mvmoe")) == 1);
+  CHECK(train::training_shards(t, small("mvmoe")) == 2);  // its shards sum their MoE balance terms
   CHECK(train::training_shards(t, small("mvmoe_light")) == 1);
   auto batch_norm = small("mtpomo");
   batch_norm.norm = "batch";
   CHECK(train::training_shards(t, batch_norm) == 1);
   t.shards = 4;
   CHECK(train::training_shards(t, small("reld")) == 4);
-  CHECK_THROWS_WITH(train::training_shards(t, small("mvmoe")), Catch::Contains("couples the instances of a batch"));
+  CHECK(train::training_shards(t, small("mvmoe")) == 4);
+  CHECK_THROWS_WITH(train::training_shards(t, small("mvmoe_light")), Catch::Contains("couples the instances of a batch"));
   t.shards = 65;
   CHECK_THROWS_WITH(train::training_shards(t, small("mtpomo")), Catch::Contains("more than train.batch_size"));
 }
