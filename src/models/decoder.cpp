@@ -73,12 +73,24 @@ at::Tensor DecoderImpl::combine_heads(const at::Tensor& concat, at::Tensor& aux)
   // MVMoE-L: the dense/MoE gate comes from the mean attention output of the first decoder call
   // (over batch and POMO); every call then draws one branch for the whole batch, in training
   // and in evaluation alike, and scales the output by that branch's probability.
-  if (!gate_probs_.defined()) gate_probs_ = torch::softmax(dense_or_moe(concat.mean(0).mean(0)) / 1.0, 0);
+  if (!gate_probs_.defined()) {
+    at::Tensor batch_mean;
+    if (light_sharing_) {
+      // The batch's mean, with this shard's own part left differentiable: its value is the same
+      // on every shard (the added difference is exactly zero), so every shard draws alike.
+      const auto local = concat.sum(0);
+      const auto n = static_cast<double>(light_sharing_->batch_instances);
+      batch_mean = light_sharing_->batch_sum(local.detach()) / n + (local - local.detach()) / n;
+    } else {
+      batch_mean = concat.mean(0);
+    }
+    gate_probs_ = torch::softmax(dense_or_moe(batch_mean.mean(0)) / 1.0, 0);
+  }
   at::Tensor branch;
   if (branches_.size() < forced_branches_.size()) {
     branch = torch::tensor({forced_branches_[branches_.size()]}, torch::kLong);
   } else {
-    branch = torch::multinomial(gate_probs_, 1, false, gen_);
+    branch = torch::multinomial(gate_probs_, 1, false, light_sharing_ ? c10::optional<at::Generator>(light_sharing_->branch_gen) : gen_);
   }
   branches_.push_back(branch.item<int64_t>());
   const auto out = branches_.back() == 1 ? moe_combine_(concat, aux, gen_) : light_dense_(concat);

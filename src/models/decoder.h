@@ -11,7 +11,9 @@
 // project_fixed_context RL4CO keeps; RouteFinder's models).
 #pragma once
 
+#include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -66,6 +68,18 @@ class DecoderImpl : public torch::nn::Module {
   const std::vector<int64_t>& light_branches() const { return branches_; }
   void force_light_branches(std::vector<int64_t> branches) { forced_branches_ = std::move(branches); }
 
+  /// MVMoE-L over the shards of one batch. The gate is the whole batch's: `batch_sum` turns this
+  /// shard's sum over its instances of the first call's attention output (P, d) into the sum over
+  /// the batch (detached; the shards meet there), divided by `batch_instances`; this shard's own
+  /// part stays differentiable. The branches are drawn from `branch_gen`, one stream every shard
+  /// holds a copy of, so all draw the same. Unset: the rollout's batch and generator decide.
+  struct LightGateSharing {
+    std::function<at::Tensor(const at::Tensor& local_sum)> batch_sum;
+    int64_t batch_instances = 0;
+    at::Generator branch_gen;
+  };
+  void share_light_gate(std::optional<LightGateSharing> sharing) { light_sharing_ = std::move(sharing); }
+
   /// Diagnostics: keep each step's raw pointer scores (B, P, N+1), q . k / sqrt(d) before the
   /// clipping and the mask (an extra product per step, so off by default).
   void record_logits(bool on) { record_logits_ = on; }
@@ -97,6 +111,7 @@ class DecoderImpl : public torch::nn::Module {
   at::Tensor last_logits_, last_state_;
   c10::optional<at::Generator> gen_;
   std::vector<int64_t> branches_, forced_branches_;
+  std::optional<LightGateSharing> light_sharing_;
 };
 TORCH_MODULE(Decoder);
 

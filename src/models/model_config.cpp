@@ -39,7 +39,7 @@ const std::vector<BackboneInfo>& backbone_registry() {
       {"cada", OfficialFormat::Cada, Protocol::RouteFinder, BatchCoupling::None, false},
       {"mtpomo", OfficialFormat::PomoFamily, Protocol::Mvmoe, BatchCoupling::None, false},
       {"mvmoe", OfficialFormat::PomoFamily, Protocol::Mvmoe, BatchCoupling::BalanceSums, false},
-      {"mvmoe_light", OfficialFormat::PomoFamily, Protocol::Mvmoe, BatchCoupling::Whole, true},
+      {"mvmoe_light", OfficialFormat::PomoFamily, Protocol::Mvmoe, BatchCoupling::SharedGate, true},
       {"pomo", OfficialFormat::PomoFamily, Protocol::Mvmoe, BatchCoupling::None, false},
       {"reld", OfficialFormat::PomoFamily, Protocol::Mvmoe, BatchCoupling::None, false},
       {"routefinder", OfficialFormat::RouteFinder, Protocol::RouteFinder, BatchCoupling::None, false},
@@ -55,12 +55,15 @@ const BackboneInfo& backbone_info(const std::string& name) {
   throw ConfigError("unknown backbone '" + name + "': expected one of " + join(names, ", ") + did_you_mean(name, names));
 }
 
-bool training_batch_separable(const ModelConfig& c) {
-  return backbone_info(c.backbone).training_coupling != BatchCoupling::Whole && c.norm != "batch";
-}
+bool training_batch_separable(const ModelConfig& c) { return c.norm != "batch"; }
 
 bool training_shards_sum_balance(const ModelConfig& c) {
-  return backbone_info(c.backbone).training_coupling == BatchCoupling::BalanceSums;
+  const BatchCoupling k = backbone_info(c.backbone).training_coupling;
+  return k == BatchCoupling::BalanceSums || k == BatchCoupling::SharedGate;
+}
+
+bool training_shards_share_gate(const ModelConfig& c) {
+  return backbone_info(c.backbone).training_coupling == BatchCoupling::SharedGate;
 }
 
 bool eval_chunks_independent(const ModelConfig& c) { return !backbone_info(c.backbone).couples_eval_batch; }

@@ -66,7 +66,7 @@ enum class OfficialFormat {
 enum class BatchCoupling {
   None,         ///< the loss decomposes over instances
   BalanceSums,  ///< only through MoE load-balancing losses: per-expert sums over the batch (MVMoE)
-  Whole,        ///< beyond sums (MVMoE-L's batch-mean gate and one branch draw per batch)
+  SharedGate,   ///< those, and a gate from the batch's mean with one branch drawn per call (MVMoE-L)
 };
 
 /// The backbones, by name: the one list config validation, help texts and errors read (the
@@ -76,7 +76,8 @@ struct BackboneInfo {
   OfficialFormat official;  ///< its official checkpoints' layout
   Protocol home;         ///< the protocol its paper trains it on (nco-bench's workloads use it)
   /// How its training batch couples: shards of a batch are independent (None), add up their
-  /// per-expert balance sums in lockstep (BalanceSums), or cannot be split (Whole).
+  /// per-expert balance sums in lockstep (BalanceSums), and also share the batch-level gate and
+  /// its branch draws (SharedGate).
   BatchCoupling training_coupling;
   /// Its evaluation of an instance depends on the rest of the batch or on draws made in order
   /// (MVMoE-L's batch-mean gate and per-step branch draws), so evaluation chunks run one after
@@ -88,11 +89,13 @@ const BackboneInfo& backbone_info(const std::string& name);
 const std::vector<BackboneInfo>& backbone_registry();
 std::vector<std::string> official_backbone_names();
 
-/// Whether a training batch of `c` may be split into shards (train.shards): no batch norm, and
-/// the loss decomposes over instances or couples them through MoE balance sums only.
+/// Whether a training batch of `c` may be split into shards (train.shards): no batch norm (whose
+/// statistics couple the instances of a batch).
 bool training_batch_separable(const ModelConfig& c);
 /// Whether its shards must sum their MoE balance terms (and decode in lockstep to line them up).
 bool training_shards_sum_balance(const ModelConfig& c);
+/// Whether its shards must also share MVMoE-L's batch-level gate and branch draws.
+bool training_shards_share_gate(const ModelConfig& c);
 /// Whether evaluation chunks of `c` are independent of each other (and may run concurrently).
 bool eval_chunks_independent(const ModelConfig& c);
 

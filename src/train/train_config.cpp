@@ -23,8 +23,8 @@ void add_train_keys(ConfigSchema& s) {
   s.add({"train.shards", ValueType::Int, "0",
          "independent pieces a training batch is split into (each its own rollout and sampling stream, gradients "
          "summed), run concurrently on train.threads workers; the numbers depend on the shards, never on the threads. "
-         "MVMoE's shards sum their MoE balance terms per call, decoding in lockstep, so its loss stays the batch's. "
-         "0: 2 where the batch splits (every backbone but MVMoE-L, not batch norm), else 1"});
+         "MVMoE's shards sum their MoE balance terms per call, decoding in lockstep, and MVMoE-L's also share the batch's "
+         "gate and branch draws, so their losses stay the batch's. 0: 2, or 1 under batch norm"});
   s.add({"train.nproc", ValueType::Int, "1",
          "data-parallel processes on this machine (what nco-train --nproc sets; a sweep point's training then runs "
          "nco-train with as many workers)"});

@@ -11,6 +11,7 @@
 
 #include "envs/generator.h"
 #include "core/error.h"
+#include "models/decoder.h"
 #include "models/model_config.h"
 #include "models/moe.h"
 #include "models/policy.h"
@@ -163,18 +164,20 @@ class ShardBarrier {
 class ShardSlots {
  public:
   explicit ShardSlots(int n) : free_(std::max(1, n)) {}
+  void acquire() {
+    std::unique_lock<std::mutex> lock(mutex_);
+    changed_.wait(lock, [&] { return free_ > 0; });
+    --free_;
+  }
+  void release() {
+    const std::lock_guard<std::mutex> lock(mutex_);
+    ++free_;
+    changed_.notify_one();
+  }
   class Held {
    public:
-    explicit Held(ShardSlots& slots) : slots_(slots) {
-      std::unique_lock<std::mutex> lock(slots_.mutex_);
-      slots_.changed_.wait(lock, [&] { return slots_.free_ > 0; });
-      --slots_.free_;
-    }
-    ~Held() {
-      const std::lock_guard<std::mutex> lock(slots_.mutex_);
-      ++slots_.free_;
-      slots_.changed_.notify_one();
-    }
+    explicit Held(ShardSlots& slots) : slots_(slots) { slots_.acquire(); }
+    ~Held() { slots_.release(); }
     Held(const Held&) = delete;
     Held& operator=(const Held&) = delete;
 
@@ -214,9 +217,8 @@ int64_t training_shards(const TrainConfig& train, const model::ModelConfig& mode
   if (train.shards == 0) return separable ? std::min<int64_t>(2, train.batch_size) : 1;
   if (train.shards > 1 && !separable) {
     throw ConfigError("train.shards=" + std::to_string(train.shards) + ": backbone " + model.backbone +
-                      (model.norm == "batch" ? " with batch norm" : "") +
-                      " couples the instances of a batch beyond MoE balance sums (MVMoE-L's batch-mean gate and per-batch "
-                      "draws, or batch statistics), so its batch cannot be split; use train.shards=1");
+                      " with batch norm couples the instances of a batch through its statistics, so its batch cannot be "
+                      "split; use train.shards=1");
   }
   if (train.shards > train.batch_size) {
     throw ConfigError("train.shards=" + std::to_string(train.shards) + " is more than train.batch_size=" +
@@ -260,6 +262,9 @@ StepStats ReinforceStep::run(torch::optim::Optimizer& optimizer, RewardNormalize
   // One seed per shard from the run's generator: the shards' draws are fixed by the run's state
   // alone (so resumes stay exact), whatever order the workers take them in, and on every rank.
   const auto seeds = torch::randint(int64_t{1} << 62, {shards_}, gen, torch::kLong);
+  // MVMoE-L's branch draws: one stream, the same on every shard and rank.
+  const bool share_gate = model::training_shards_share_gate(model_.config());
+  const auto branch_seed = share_gate ? torch::randint(int64_t{1} << 62, {1}, gen, torch::kLong).item<int64_t>() : 0;
   std::vector<model::Rollout> rollouts(static_cast<std::size_t>(shards_));
   std::vector<int64_t> begin(static_cast<std::size_t>(shards_) + 1);
   for (int64_t s = 0; s <= shards_; ++s) begin[static_cast<std::size_t>(s)] = s * b / shards_;
@@ -314,6 +319,7 @@ StepStats ReinforceStep::run(torch::optim::Optimizer& optimizer, RewardNormalize
     // Shards coupled through MoE balance sums decode in lockstep: the batch would run until its
     // last trajectory is done (finished rows choosing the depot), so every shard makes as many
     // decoder calls as the longest and call k lines up across the shards, whose terms are summed.
+    // MVMoE-L's shards also meet at the first decoder call, where its gate takes the batch's mean.
     // Each shard keeps one thread for the whole step: autograd orders a backward by the
     // sequence numbers of its graph's nodes, which count per thread, so a graph built on one
     // thread back-propagates in the same order whatever the worker count.
@@ -323,6 +329,34 @@ StepStats ReinforceStep::run(torch::optim::Optimizer& optimizer, RewardNormalize
     BalanceTotals totals;
     ShardSlots slots(workers_);
     ShardBarrier barrier(static_cast<int>(local.size()));
+    std::vector<at::Tensor> gate_sums(static_cast<std::size_t>(shards_));
+    at::Tensor gate_total;
+    // MVMoE-L's first decoder call: the shards meet to sum their attention outputs for the gate.
+    const auto gate_sharing = [&](std::size_t i) {
+      model::DecoderImpl::LightGateSharing sharing;
+      sharing.batch_instances = b;
+      sharing.branch_gen = at::make_generator<at::CPUGeneratorImpl>(static_cast<uint64_t>(branch_seed));
+      sharing.batch_sum = [&, i](const at::Tensor& local_sum) {
+        gate_sums[i] = local_sum;
+        slots.release();
+        try {
+          barrier.arrive_and_wait([&] {
+            at::Tensor total;
+            for (const int64_t t : local) {
+              const auto& part = gate_sums[static_cast<std::size_t>(t)];
+              total = total.defined() ? total + part : part;
+            }
+            gate_total = communicator_ ? communicator_->sum_tensor(total) : total;
+          });
+        } catch (...) {
+          slots.acquire();
+          throw;
+        }
+        slots.acquire();
+        return gate_total;
+      };
+      return sharing;
+    };
     std::mutex failure_mutex;
     std::exception_ptr failure;
     bool failure_is_own = false;
@@ -334,6 +368,7 @@ StepStats ReinforceStep::run(torch::optim::Optimizer& optimizer, RewardNormalize
         {
           ShardSlots::Held slot(slots);
           model::collect_balance_terms(m, &terms[i]);
+          if (share_gate) m.light_decoder().share_light_gate(gate_sharing(i));
           run = std::make_unique<model::RolloutRun>(shard_rollout(s));
           while (!run->done()) run->step();
           steps[i] = run->steps();
@@ -348,6 +383,7 @@ StepStats ReinforceStep::run(torch::optim::Optimizer& optimizer, RewardNormalize
           rollouts[i] = run->finish();
           run.reset();
           model::collect_balance_terms(m, nullptr);
+          if (share_gate) m.light_decoder().share_light_gate(std::nullopt);
         }
         barrier.arrive_and_wait([&] {
           whole_batch_advantage();
@@ -360,10 +396,12 @@ StepStats ReinforceStep::run(torch::optim::Optimizer& optimizer, RewardNormalize
         shard_loss[i] = loss.item<double>();
       } catch (const ShardAbandoned&) {
         model::collect_balance_terms(m, nullptr);
+        if (share_gate) m.light_decoder().share_light_gate(std::nullopt);
         const std::lock_guard<std::mutex> lock(failure_mutex);
         if (!failure) failure = std::current_exception();
       } catch (...) {
         model::collect_balance_terms(m, nullptr);
+        if (share_gate) m.light_decoder().share_light_gate(std::nullopt);
         barrier.abandon();
         const std::lock_guard<std::mutex> lock(failure_mutex);
         if (!failure_is_own) failure = std::current_exception();  // the first real failure, not its echo

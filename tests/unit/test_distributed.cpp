@@ -107,8 +107,9 @@ std::vector<int> run_two_ranks(const std::function<int(int)>& body) {
 }  // namespace
 
 TEST_CASE("two ranks on c10d train to the bitwise weights of one process running the same two shards") {
-  // MVMoE: the ranks sum their MoE balance terms and agree on the decoding steps.
-  for (const std::string backbone : {"mtpomo", "mvmoe"}) {
+  // MVMoE: the ranks sum their MoE balance terms and agree on the decoding steps; MVMoE-L's also
+  // sum the first call's attention outputs for the batch's gate and draw the same branches.
+  for (const std::string backbone : {"mtpomo", "mvmoe", "mvmoe_light"}) {
     DYNAMIC_SECTION(backbone) {
       const std::string reference = train_two_shards(nullptr, backbone);
       TempDir dir;

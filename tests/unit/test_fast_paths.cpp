@@ -278,8 +278,8 @@ TEST_CASE("evaluation gives the same scores on any number of workers") {
 }
 
 TEST_CASE("a sharded training step gives the same weights on any number of workers") {
-  // MVMoE's shards also sum their MoE balance terms, decoding in lockstep.
-  for (const std::string backbone : {"mtpomo", "mvmoe"}) {
+  // MVMoE's shards also sum their MoE balance terms, decoding in lockstep; MVMoE-L's share its gate.
+  for (const std::string backbone : {"mtpomo", "mvmoe", "mvmoe_light"}) {
     DYNAMIC_SECTION(backbone) {
       TempDir dir;
       auto digest = [&](const std::string& name, const std::vector<std::string>& extra) {
@@ -300,20 +300,21 @@ TEST_CASE("a sharded training step gives the same weights on any number of worke
   }
 }
 
-TEST_CASE("train.shards: automatic where the batch splits, refused where it is coupled beyond balance sums") {
+TEST_CASE("train.shards: automatic where the batch splits, refused under batch norm") {
   train::TrainConfig t;
   t.batch_size = 64;
   CHECK(train::training_shards(t, small("mtpomo")) == 2);
   CHECK(train::training_shards(t, small("routefinder")) == 2);
   CHECK(train::training_shards(t, small("mvmoe")) == 2);  // its shards sum their MoE balance terms
-  CHECK(train::training_shards(t, small("mvmoe_light")) == 1);
+  CHECK(train::training_shards(t, small("mvmoe_light")) == 2);  // and share the batch-level gate
   auto batch_norm = small("mtpomo");
   batch_norm.norm = "batch";
   CHECK(train::training_shards(t, batch_norm) == 1);
   t.shards = 4;
   CHECK(train::training_shards(t, small("reld")) == 4);
   CHECK(train::training_shards(t, small("mvmoe")) == 4);
-  CHECK_THROWS_WITH(train::training_shards(t, small("mvmoe_light")), Catch::Contains("couples the instances of a batch"));
+  CHECK(train::training_shards(t, small("mvmoe_light")) == 4);
+  CHECK_THROWS_WITH(train::training_shards(t, batch_norm), Catch::Contains("batch norm couples the instances of a batch"));
   t.shards = 65;
   CHECK_THROWS_WITH(train::training_shards(t, small("mtpomo")), Catch::Contains("more than train.batch_size"));
 }
