@@ -27,22 +27,7 @@ namespace nco::train {
 
 namespace {
 
-bool file_name_safe(const std::string& s) {
-  if (s.empty()) return false;
-  for (char c : s) {
-    if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_' || c == '.')) return false;
-  }
-  return s != "." && s != "..";
-}
-
-// Dataset names become folder names ("X-n101-k25", "VRPTW50"); anything else becomes '_'.
-std::string folder_name(const std::string& name) {
-  std::string out = name;
-  for (char& c : out) {
-    if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_' || c == '.')) c = '_';
-  }
-  return out.empty() || out == "." || out == ".." ? "dataset" : out;
-}
+bool file_name_safe(const std::string& s) { return !s.empty() && file_safe_name(s) == s && s != "." && s != ".."; }
 
 std::string number(double v) { return std::isnan(v) ? "" : format_double(v); }
 
@@ -120,6 +105,14 @@ void write_matrix_csv(const std::string& path, const SimilarityMatrix& m) {
 
 }  // namespace
 
+std::string file_safe_name(const std::string& name) {
+  std::string out = name;
+  for (char& c : out) {
+    if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_' || c == '.')) c = '_';
+  }
+  return out.empty() || out == "." || out == ".." ? "dataset" : out;
+}
+
 std::vector<std::string> model_labels(const std::vector<model::ModelConfig>& models, const std::vector<std::string>& given) {
   if (!given.empty()) {
     if (given.size() != models.size()) {
@@ -135,7 +128,7 @@ std::vector<std::string> model_labels(const std::vector<model::ModelConfig>& mod
   std::vector<std::string> out;
   std::map<std::string, int> uses;
   for (const auto& m : models) {
-    const std::string base = folder_name(m.backbone + "-" + m.strategy.name());
+    const std::string base = file_safe_name(m.backbone + "-" + m.strategy.name());
     const int k = ++uses[base];
     out.push_back(k == 1 ? base : base + "_" + std::to_string(k));
   }
@@ -165,7 +158,7 @@ std::vector<SimilaritySummaryRow> run_similarity(const SimilarityJob& job) {
     options.start = job.start;
     options.env = env_options(job.eval, data);
     options.seed = static_cast<uint64_t>(job.eval.seed);
-    const std::string dir = job.out_dir + "/" + folder_name(spec.name);
+    const std::string dir = job.out_dir + "/" + file_safe_name(spec.name);
     if (job.heatmaps) {
       if (job.index >= data.instances.batch()) {
         throw ConfigError("index " + std::to_string(job.index) + ": " + spec.name + " has " + std::to_string(data.instances.batch()) +

@@ -25,6 +25,10 @@ struct StudiedModel {
   model::LoadedModel model;
 };
 
+/// `name` with every character but letters, digits, '-', '_' and '.' replaced by '_' (a file or
+/// folder name: dataset rows, model labels, sweep points).
+std::string file_safe_name(const std::string& name);
+
 /// Labels "<backbone>-<strategy>" for each model ("#2", "#3" appended to repeats), or the given
 /// ones. Throws ConfigError if `given` is not empty and does not have one label per model, or a
 /// label is not file-name safe.

@@ -6,6 +6,7 @@
 
 #include "core/error.h"
 #include "models/policy.h"
+#include "train/analysis/similarity.h"
 
 namespace nco::train {
 
@@ -38,11 +39,8 @@ at::Tensor best_greedy_tours(model::RoutingModelImpl& model, const Instance& ins
   o.env = env;
   o.gen = at::make_generator<at::CPUGeneratorImpl>(seed);
   const model::Rollout r = model::rollout(model, instances, o);
-  // The first shortest tour of each instance (argmin's choice among equals is unspecified).
-  const auto cost = r.cost.to(torch::kDouble);
-  const auto is_best = cost == std::get<0>(cost.min(1, true));
-  const auto first_best = (is_best.to(torch::kLong).cumsum(1) == 1) & is_best;
-  const auto index = first_best.to(torch::kLong).argmax(1);
+  const auto best = best_starts(r.cost);
+  const auto index = torch::tensor(best, torch::kLong);
   return r.actions.gather(1, index.view({-1, 1, 1}).expand({-1, 1, r.actions.size(2)})).squeeze(1);
 }
 

@@ -33,7 +33,15 @@ model::RolloutOptions greedy(const SimilarityOptions& o) {
   return r;
 }
 
-// Per instance, the POMO trajectory with the shortest tour (the first of equals).
+// An internal invariant (a bug if it fails, never bad input).
+void require(bool ok, const char* what) {
+  if (!ok) throw Error(what);
+}
+
+double ratio(double sum, double count) { return count > 0 ? sum / count : std::nan(""); }
+
+}  // namespace
+
 std::vector<int64_t> best_starts(const at::Tensor& cost) {
   const auto c = cost.to(torch::kDouble).contiguous();
   const auto a = c.accessor<double, 2>();
@@ -45,15 +53,6 @@ std::vector<int64_t> best_starts(const at::Tensor& cost) {
   }
   return best;
 }
-
-// An internal invariant (a bug if it fails, never bad input).
-void require(bool ok, const char* what) {
-  if (!ok) throw Error(what);
-}
-
-double ratio(double sum, double count) { return count > 0 ? sum / count : std::nan(""); }
-
-}  // namespace
 
 at::Tensor gaussian_similarity(const at::Tensor& state, const at::Tensor& nodes, double gamma) {
   require(state.dim() == 3 && nodes.dim() == 3 && state.size(0) == nodes.size(0) && state.size(2) == nodes.size(2),

@@ -26,6 +26,9 @@ namespace nco::train {
 /// (B, P, N+1), computed from the differences (no |a|² + |b|² - 2ab round-off).
 at::Tensor gaussian_similarity(const at::Tensor& state, const at::Tensor& nodes, double gamma);
 
+/// Per instance, the POMO trajectory with the shortest tour of `cost` (B, P): the first of equals.
+std::vector<int64_t> best_starts(const at::Tensor& cost);
+
 struct SimilarityOptions {
   double gamma = 2e-3;
   /// The POMO trajectory to follow (index into the starts); -1: the one with the shortest tour.

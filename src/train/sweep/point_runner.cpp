@@ -164,10 +164,7 @@ void analysis_stage(const Sweep& sweep, const SweepPoint& point, const model::Lo
   const std::string dir = point_files::analysis(point.dir);
   fs::create_directories(dir);
   fs::remove(point_files::analysis_marker(point.dir));
-  std::string label = point.name;
-  for (char& c : label) {
-    if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_' || c == '.')) c = '_';
-  }
+  const std::string label = train::file_safe_name(point.name);
   const std::string checkpoint = sweep.train ? point_files::model(point.dir) : point.point.get_string("point.checkpoint");
   const std::vector<train::StudiedModel> models{{label, checkpoint, m}};
   train::use_single_threaded_kernels();
