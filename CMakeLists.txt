@@ -10,6 +10,7 @@ project(nco VERSION 0.1.0 LANGUAGES CXX)
 #   nco_problem   torch-free: variants/protocols, host-side instance sets, dataset formats
 #   nco_run_config torch-free: the schema of run configurations, evaluation suites, gap arithmetic
 #   nco_sweep_plan torch-free: sweep files, point states, sweep reports and statistics, process pool
+#   nco_solver    torch-free: the classical solver (SISR) with the env's rules as its feasibility judge
 #   nco_envs      torch: batched instances, generators, the environment, augmentation, checker
 #   nco_models    torch: blocks, encoders, query strategies, decoders, backbones, policy, checkpoints
 #   nco_train     torch: the trainer, the evaluator, the analyses (nco-analyze)
@@ -110,6 +111,18 @@ add_library(nco_sweep_plan STATIC
 target_link_libraries(nco_sweep_plan PUBLIC nco_run_config)
 target_compile_options(nco_sweep_plan PRIVATE ${NCO_WARNINGS})
 
+# The classical solver (nco-solve, nco-eval --improve): torch-free, judged by the protocol rules.
+add_library(nco_solver STATIC
+  src/solver/problem.cpp
+  src/solver/route_rules.cpp
+  src/solver/search.cpp
+  src/solver/solution.cpp
+  src/solver/solve_set.cpp)
+target_link_libraries(nco_solver PUBLIC nco_problem)
+find_package(Threads REQUIRED)
+target_link_libraries(nco_solver PRIVATE Threads::Threads)
+target_compile_options(nco_solver PRIVATE ${NCO_WARNINGS})
+
 if(NCO_FUZZ AND NOT NCO_FUZZ_TORCH)
   add_subdirectory(tests/fuzz)
   return()
@@ -203,7 +216,7 @@ add_library(nco_train STATIC
   src/train/distributed.cpp
   src/train/launcher.cpp)
 target_link_libraries(nco_train PUBLIC spdlog::spdlog)
-target_link_libraries(nco_train PUBLIC nco_models nco_sweep_plan)
+target_link_libraries(nco_train PUBLIC nco_models nco_sweep_plan nco_solver)
 
 # Every other torch target reuses the one precompiled header of nco_envs (one .gch, not one per target).
 function(nco_torch_target target)
@@ -249,6 +262,7 @@ nco_app(nco-train apps/nco_train.cpp)
 nco_app(nco-eval apps/nco_eval.cpp)
 nco_app(nco-sweep apps/nco_sweep.cpp)
 nco_app(nco-analyze apps/nco_analyze.cpp)
+nco_app(nco-solve apps/nco_solve.cpp)
 
 if(NCO_BUILD_TESTS)
   enable_testing()

@@ -79,4 +79,10 @@ void save_instances(const std::string& path, const InstanceSet& set) {
   write_file_atomic(path, bytes);
 }
 
+void save_solutions(const std::string& path, const SolutionSet& set) {
+  const std::string bytes =
+      format_of(path) == FileFormat::MvmoePickle ? write_mvmoe_solutions(set) : write_rl4co_solutions(set);
+  write_file_atomic(path, bytes);
+}
+
 }  // namespace nco

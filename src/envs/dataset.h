@@ -39,4 +39,8 @@ SolutionSet load_solutions(const std::string& path, int64_t offset = 0, int64_t 
 /// Writes `set` atomically in the format of the path's extension.
 void save_instances(const std::string& path, const InstanceSet& set);
 
+/// Writes reference solutions atomically in the format of the path's extension (.pkl: MVMoE's
+/// [(cost, tour)] list; .npz: RL4CO's actions and negated costs), readable by load_solutions.
+void save_solutions(const std::string& path, const SolutionSet& set);
+
 }  // namespace nco

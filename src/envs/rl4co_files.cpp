@@ -164,4 +164,23 @@ SolutionSet read_rl4co_solutions(const io::NpzFile& f) {
   return out;
 }
 
+std::string write_rl4co_solutions(const SolutionSet& set) {
+  if (set.num() == 0) throw Error("no solutions to write");
+  std::vector<std::vector<int64_t>> rows;
+  std::size_t width = 1;
+  for (const auto& tour : set.tours) {
+    std::vector<int64_t> row{0};
+    for (const int64_t node : canonical_tour(tour)) row.push_back(node);
+    width = std::max(width, row.size());
+    rows.push_back(std::move(row));
+  }
+  std::vector<int64_t> actions(rows.size() * width, 0);
+  for (std::size_t i = 0; i < rows.size(); ++i) std::copy(rows[i].begin(), rows[i].end(), actions.begin() + static_cast<std::ptrdiff_t>(i * width));
+  std::vector<float> costs;
+  for (const double c : set.costs) costs.push_back(-static_cast<float>(c));
+  const auto num = static_cast<int64_t>(rows.size());
+  return io::write_npz({{"actions", io::NpyArray::from_ints(actions, {num, static_cast<int64_t>(width)})},
+                        {"costs", io::NpyArray::from_floats(costs, {num})}});
+}
+
 }  // namespace nco

@@ -25,4 +25,8 @@ std::string write_rl4co_instances(const InstanceSet& set);
 
 SolutionSet read_rl4co_solutions(const io::NpzFile& file);
 
+/// A solution .npz in that layout: actions [I, L] int64 (each route led by 0, right-padded with
+/// 0) and costs [I] float32, stored negated as RL4CO's rewards are.
+std::string write_rl4co_solutions(const SolutionSet& set);
+
 }  // namespace nco

@@ -564,3 +564,75 @@ TEST_CASE("nco-analyze: similarity heatmaps and summaries of two models, the mas
               2, "label 'a/b'");
   check_error(run(analyze + " masks --data " + data), 2, "no reference solutions");
 }
+
+TEST_CASE("nco-solve writes env-feasible references that nco-check reads, the same for any --jobs") {
+  TempDir dir;
+  const Result help = run(bin("nco-solve") + " --help");
+  CHECK(help.code == 0);
+  for (const char* opt : {"--data", "--variant", "--protocol", "--offset", "--num", "--time-limit", "--iterations", "--jobs",
+                          "--seed", "--out", "--initial", "--reference", "--csv"}) {
+    CHECK(help.output.find(opt) != std::string::npos);
+  }
+  const std::string tw = std::string(NCO_TEST_DATA_DIR) + "/mvmoe/VRPTW/";
+  const std::string solve = bin("nco-solve") + " --data " + tw + "vrptw50_uniform.pkl --num 4 --iterations 3000 --reference " +
+                            tw + "hgs_vrptw50_uniform.pkl";
+  const Result a = run(solve + " --jobs 2 --out " + dir.file("a.pkl") + " --csv " + dir.file("a.csv"));
+  INFO(a.output);
+  REQUIRE(a.code == 0);
+  CHECK(std::regex_search(a.output, std::regex("solved 4: mean cost [0-9.]+, [0-9.]+ s and 3000 iterations per instance, "
+                                               "all feasible in the env; mean reference [0-9.]+, mean gap -?[0-9.]+ %")));
+  CHECK(a.output.find("nco-solve: 4/4 solved") != std::string::npos);  // progress, on stderr
+  REQUIRE(run(solve + " --jobs 1 --out " + dir.file("b.pkl")).code == 0);
+  CHECK(read_file(dir.file("a.pkl")) == read_file(dir.file("b.pkl")));
+  const Result check = run(bin("nco-check") + " --quiet --num 4 --data " + tw + "vrptw50_uniform.pkl --solutions " + dir.file("a.pkl"));
+  CHECK(check.output.rfind("checked 4: 4 feasible, 0 infeasible", 0) == 0);
+  const auto meta = parse_json_line(read_file(dir.file("a.pkl.meta.json")), "meta");
+  CHECK(std::get<bool>(meta.at("deterministic")));
+  CHECK(!std::get<bool>(meta.at("stopped_by_time_limit")));
+  CHECK(json_number(meta, "iterations", 0) == 3000);
+  const std::string csv = read_file(dir.file("a.csv"));
+  CHECK(csv.rfind("index,cost,seconds,iterations,routes,reference,gap_pct\n", 0) == 0);
+  CHECK(std::count(csv.begin(), csv.end(), '\n') == 5);
+
+  // A time-limited run says so; RouteFinder .npz references read back through nco-check.
+  const std::string npz = dir.file("ovrpmbltw.npz");
+  REQUIRE(run(bin("nco-gen") + " --protocol routefinder --variant OVRPMBLTW --size 20 --num 3 --seed 4 --out " + npz).code == 0);
+  const Result rf = run(bin("nco-solve") + " --data " + npz + " --time-limit 0.2 --out " + dir.file("refs.npz"));
+  INFO(rf.output);
+  REQUIRE(rf.code == 0);
+  const auto rf_meta = parse_json_line(read_file(dir.file("refs.npz.meta.json")), "meta");
+  CHECK(std::get<bool>(rf_meta.at("stopped_by_time_limit")));
+  CHECK(!std::get<bool>(rf_meta.at("deterministic")));
+  const Result rf_check = run(bin("nco-check") + " --quiet --data " + npz + " --solutions " + dir.file("refs.npz"));
+  CHECK(rf_check.output.rfind("checked 3: 3 feasible, 0 infeasible", 0) == 0);
+}
+
+TEST_CASE("nco-solve --initial never returns worse tours than it was given") {
+  TempDir dir;
+  const std::string cvrp = std::string(NCO_TEST_DATA_DIR) + "/mvmoe/CVRP/";
+  const std::string refs = cvrp + "or_tools_200s_cvrp50_uniform.pkl";
+  const Result r = run(bin("nco-solve") + " --data " + cvrp + "cvrp50_uniform.pkl --num 6 --iterations 300 --initial " + refs +
+                       " --reference " + refs + " --out " + dir.file("x.pkl") + " --csv " + dir.file("x.csv"));
+  INFO(r.output);
+  REQUIRE(r.code == 0);
+  const auto table = read_file(dir.file("x.csv"));
+  int64_t rows = 0;
+  for (const auto& line : split(table, '\n')) {
+    if (line.empty() || line.rfind("index", 0) == 0) continue;
+    ++rows;
+    const double gap = std::stod(split(line, ',').back());
+    CHECK(gap <= 1e-4);  // the env's float32 cost of the same tour may differ from the stored one in the last bits
+  }
+  CHECK(rows == 6);
+}
+
+TEST_CASE("nco-solve refuses bad input with one line") {
+  TempDir dir;
+  const std::string data = std::string(NCO_TEST_DATA_DIR) + "/mvmoe/CVRP/cvrp50_uniform.pkl";
+  check_error(run(bin("nco-solve") + " --data " + data + " --iterations 10 --out " + dir.file("x.txt")), 3, "x.txt");
+  check_error(run(bin("nco-solve") + " --data " + data + " --num 2 --out " + dir.file("x.pkl")), 2,
+              "needs an iteration budget or a time limit");
+  check_error(run(bin("nco-solve") + " --data " + data + " --num 2 --iterations 10 --initial " + data + " --out " +
+                  dir.file("x.pkl")),
+              3, "cvrp50_uniform.pkl");
+}

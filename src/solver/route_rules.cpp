@@ -1,0 +1,160 @@
+#include "solver/route_rules.h"
+
+#include <algorithm>
+
+namespace nco::solver {
+
+namespace {
+
+// The env adds its tolerance as a float32 scalar (a double scalar meets a float32 tensor).
+constexpr float kEps = static_cast<float>(mvmoe::kEps);
+constexpr float kOnePlusEps = static_cast<float>(1.0 + mvmoe::kEps);
+
+}  // namespace
+
+RouteRules::RouteRules(const Problem& problem)
+    : p_(problem),
+      open_(problem.variant.open),
+      closed_(problem.variant.open ? 0.0f : 1.0f),
+      has_backhaul_(problem.variant.backhaul),
+      has_limit_(problem.variant.limit),
+      has_tw_(problem.variant.tw),
+      mixed_(problem.variant.mixed) {}
+
+VehicleState RouteRules::at_depot(bool deliveries_left) const {
+  VehicleState s;
+  if (p_.protocol == Protocol::Mvmoe && has_backhaul_ && !deliveries_left) s.load = 0.0f;
+  return s;
+}
+
+bool RouteRules::can_visit(const VehicleState& s, int node) const {
+  const std::size_t j = static_cast<std::size_t>(node);
+  const float from_current = p_.d(s.current, node);
+  const float to_depot = p_.d(0, node);
+  if (p_.protocol == Protocol::Mvmoe) {
+    if (node == 0 && s.current == 0) return false;  // the depot counts as visited while standing on it
+    if (s.load + kEps < p_.demand[j]) return false;
+    if (s.load - p_.demand[j] > kOnePlusEps) return false;
+    const bool exempt = node == 0 && open_;  // open routes need no return leg
+    if (has_limit_ && !exempt && (s.length + from_current) + to_depot * closed_ > p_.route_limit + kEps) return false;
+    if (has_tw_) {
+      const float arrival = std::max(s.time + from_current, p_.tw_start[j]);
+      if (!exempt && arrival > p_.tw_end[j] + kEps) return false;
+      if (!open_ && (arrival + p_.service[j]) + to_depot > p_.tw_end[0] + kEps) return false;
+    }
+    return true;
+  }
+  // RouteFinder: the depot is always allowed from a customer (the env's depot override).
+  if (node == 0) return s.current != 0;
+  const float linehaul = p_.linehaul[j], backhaul = p_.backhaul[j];
+  const bool delivery_over = linehaul + s.used_linehaul > 1.0f;
+  const bool pickup_over = backhaul + s.used_backhaul > 1.0f;
+  if (mixed_) {
+    if (delivery_over || pickup_over || linehaul > 1.0f - s.used_backhaul) return false;
+  } else {
+    const bool carrying_pickup = p_.backhaul[static_cast<std::size_t>(s.current)] > 0;
+    const bool delivery_ok = linehaul > 0 && !delivery_over && !carrying_pickup;
+    const bool pickup_ok = backhaul > 0 && !pickup_over;
+    if (!delivery_ok && !pickup_ok) return false;
+  }
+  if (has_limit_ && (s.length + from_current) + to_depot * closed_ > p_.route_limit) return false;
+  if (has_tw_) {
+    const float arrival = s.time + from_current;
+    if (!(arrival < p_.tw_end[j])) return false;
+    const float back = ((std::max(arrival, p_.tw_start[j]) + p_.service[j]) + to_depot) * closed_;
+    if (!(back < p_.tw_end[0])) return false;
+  }
+  return true;
+}
+
+void RouteRules::visit(VehicleState& s, int node) const {
+  const std::size_t j = static_cast<std::size_t>(node);
+  const float step = p_.d(s.current, node);
+  if (p_.protocol == Protocol::Mvmoe) {
+    s.load = s.load - p_.demand[j];
+    if (has_tw_) s.time = std::max(s.time + step, p_.tw_start[j]) + p_.service[j];
+  } else {
+    s.time = std::max(s.time + step, p_.tw_start[j]) + p_.service[j];
+    s.used_linehaul = s.used_linehaul + p_.linehaul[j];
+    s.used_backhaul = s.used_backhaul + p_.backhaul[j];
+  }
+  s.length = s.length + step;
+  s.current = node;
+}
+
+bool RouteRules::can_return(const VehicleState& s) const { return can_visit(s, 0); }
+
+bool RouteRules::continue_feasible(VehicleState s, const int* customers, int count) const {
+  for (int k = 0; k < count; ++k) {
+    if (!can_visit(s, customers[k])) return false;
+    visit(s, customers[k]);
+  }
+  return can_return(s);
+}
+
+int RouteRules::first_violation(const int* customers, int count) const {
+  bool has_delivery = false;
+  for (int k = 0; k < count && !has_delivery; ++k) has_delivery = p_.demand[static_cast<std::size_t>(customers[k])] > 0;
+  VehicleState s = at_depot(has_delivery);
+  for (int k = 0; k < count; ++k) {
+    if (!can_visit(s, customers[k])) return k;
+    visit(s, customers[k]);
+  }
+  return can_return(s) ? -1 : count - 1;
+}
+
+bool RouteRules::route_feasible(const int* customers, int count) const { return first_violation(customers, count) < 0; }
+
+double RouteRules::route_cost(const int* customers, int count) const {
+  if (count == 0) return 0.0;
+  double cost = p_.d(0, customers[0]);
+  for (int k = 1; k < count; ++k) cost += p_.d(customers[k - 1], customers[k]);
+  if (!open_) cost += p_.d(customers[count - 1], 0);
+  return cost;
+}
+
+bool tour_feasible(const Problem& problem, const std::vector<int>& tour, std::string* why) {
+  const RouteRules rules(problem);
+  auto fail = [&](std::size_t position, const std::string& reason) {
+    if (why) *why = "position " + std::to_string(position) + ": " + reason;
+    return false;
+  };
+  std::vector<char> visited(static_cast<std::size_t>(problem.nodes()), 0);
+  int deliveries_left = 0;
+  for (int i = 1; i <= problem.n; ++i) deliveries_left += problem.demand[static_cast<std::size_t>(i)] > 0;
+  VehicleState s = rules.at_depot(deliveries_left > 0);
+  for (std::size_t k = 0; k < tour.size(); ++k) {
+    const int node = tour[k];
+    if (node < 0 || node > problem.n) return fail(k, "node " + std::to_string(node) + " does not exist");
+    if (node == 0) {
+      if (!rules.can_return(s)) return fail(k, "the return to the depot from " + std::to_string(s.current) + " is not allowed");
+      s = rules.at_depot(deliveries_left > 0);
+      continue;
+    }
+    if (visited[static_cast<std::size_t>(node)]) return fail(k, "customer " + std::to_string(node) + " visited twice");
+    if (!rules.can_visit(s, node)) {
+      return fail(k, "customer " + std::to_string(node) + " is not allowed after " + std::to_string(s.current));
+    }
+    rules.visit(s, node);
+    visited[static_cast<std::size_t>(node)] = 1;
+    deliveries_left -= problem.demand[static_cast<std::size_t>(node)] > 0;
+  }
+  if (s.current != 0 && !rules.can_return(s)) return fail(tour.size(), "the final return to the depot is not allowed");
+  for (int i = 1; i <= problem.n; ++i) {
+    if (!visited[static_cast<std::size_t>(i)]) return fail(tour.size(), "customer " + std::to_string(i) + " is never served");
+  }
+  return true;
+}
+
+double tour_cost(const Problem& problem, const std::vector<int>& tour) {
+  double cost = 0.0;
+  int prev = 0;
+  for (const int node : tour) {
+    if (!(node == 0 && problem.variant.open)) cost += problem.d(prev, node);
+    prev = node;
+  }
+  if (prev != 0 && !problem.variant.open) cost += problem.d(prev, 0);
+  return cost;
+}
+
+}  // namespace nco::solver

@@ -1,0 +1,80 @@
+// The solver's one feasibility judge: the environment's step rules (envs/rules_mvmoe.cpp,
+// envs/rules_routefinder.cpp) for a single vehicle, in scalar float32 with the env's operation
+// order, so a move the judge allows is a move the env allows.
+//
+// The two protocols differ in more than constants:
+//  * MVMoE: one signed "load" counter starts at 1 and drops by the signed demand (a pickup, with
+//    negative demand, raises it); a delivery needs load + 1e-5 >= demand, a pickup must leave
+//    load - demand <= 1 + 1e-5, so a vehicle leaving with deliveries can pick up no more than it
+//    has delivered. Once no delivery is left anywhere, the vehicle leaves the depot with load 0
+//    and only collects. Every comparison has the 1e-5 tolerance; open routes skip the depot tests.
+//  * RouteFinder: separate delivery and pickup counters, both at most 1, no tolerance, strict
+//    time-window comparisons; under B no delivery may follow a pickup, under MB a delivery must
+//    also fit beside the pickups on board.
+#pragma once
+
+#include <vector>
+
+#include "solver/problem.h"
+
+namespace nco::solver {
+
+/// A vehicle's state after its last move.
+struct VehicleState {
+  int current = 0;
+  float load = 1.0f;           ///< MVMoE's signed counter
+  float used_linehaul = 0.0f;  ///< RouteFinder's delivered amount on this route
+  float used_backhaul = 0.0f;  ///< RouteFinder's collected amount on this route
+  float length = 0.0f;         ///< distance travelled on this route
+  float time = 0.0f;           ///< time after service at `current`
+};
+
+class RouteRules {
+ public:
+  explicit RouteRules(const Problem& problem);
+
+  /// A vehicle at the depot. MVMoE: `deliveries_left` says whether any delivery customer is
+  /// still unserved in the whole tour (if none, it leaves empty for pickups only).
+  VehicleState at_depot(bool deliveries_left) const;
+
+  /// Whether the env allows moving from `s.current` to customer `node` (1..n). `node` must be
+  /// unvisited; the caller tracks visits. (RouteFinder's B rule also asks that some delivery be
+  /// left unserved, which holds whenever `node` itself is an unserved delivery.)
+  bool can_visit(const VehicleState& s, int node) const;
+  /// Moves the vehicle to customer `node`.
+  void visit(VehicleState& s, int node) const;
+  /// Whether the vehicle may go back to the depot from its current customer.
+  bool can_return(const VehicleState& s) const;
+
+  /// A whole route (customers in order, depot at both ends implied) from a fresh vehicle.
+  /// MVMoE: a route with no delivery leaves with load 0, which the env allows only after the
+  /// last delivery route (`Solution::tour` orders routes so).
+  bool route_feasible(const int* customers, int count) const;
+  /// The position of the first customer of a route (from a fresh vehicle) that the rules do not
+  /// allow, `count - 1` if only the return fails, or -1 if the route is feasible.
+  int first_violation(const int* customers, int count) const;
+  /// Continues a route from `s`, visiting `count` more customers and returning.
+  bool continue_feasible(VehicleState s, const int* customers, int count) const;
+
+  /// Length of a route as the env charges it: the leg out of the depot, the legs between
+  /// customers and, unless open, the leg back (summed in double).
+  double route_cost(const int* customers, int count) const;
+
+  const Problem& problem() const { return p_; }
+
+ private:
+  const Problem& p_;
+  bool open_;
+  float closed_;          ///< 1 for closed routes, 0 for open (the env multiplies by it)
+  bool has_backhaul_, has_limit_, has_tw_, mixed_;
+};
+
+/// Replays a whole tour in the env's encoding (customers, single 0 between routes, no leading or
+/// trailing 0) with the env's global state: every customer once, every move allowed, the final
+/// return allowed. On failure `why` (if given) names the position and the reason.
+bool tour_feasible(const Problem& problem, const std::vector<int>& tour, std::string* why = nullptr);
+
+/// The tour's length under the env's cost function (double accumulation of float32 legs).
+double tour_cost(const Problem& problem, const std::vector<int>& tour);
+
+}  // namespace nco::solver

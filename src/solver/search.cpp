@@ -1,0 +1,305 @@
+#include "solver/search.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <numeric>
+#include <random>
+
+#include "core/error.h"
+#include "solver/route_rules.h"
+
+namespace nco::solver {
+
+namespace {
+
+/// Uniform draws from one 64-bit Mersenne twister, by our own arithmetic (the standard
+/// distributions may differ between library versions; these do not).
+class Random {
+ public:
+  explicit Random(uint64_t seed) : engine_(seed) {}
+  double uniform() { return static_cast<double>(engine_() >> 11) * 0x1.0p-53; }
+  /// In [0, bound).
+  int below(int bound) { return std::min(bound - 1, static_cast<int>(uniform() * bound)); }
+
+ private:
+  std::mt19937_64 engine_;
+};
+
+class Sisr {
+ public:
+  Sisr(const Problem& problem, const SearchOptions& options)
+      : p_(problem), rules_(problem), options_(options), random_(options.seed) {
+    const int n = p_.n;
+    neighbours_.resize(static_cast<std::size_t>(n) + 1);
+    for (int c = 1; c <= n; ++c) {
+      auto& list = neighbours_[static_cast<std::size_t>(c)];
+      for (int o = 1; o <= n; ++o) {
+        if (o != c) list.push_back(o);
+      }
+      std::stable_sort(list.begin(), list.end(), [&](int a, int b) { return p_.d(c, a) < p_.d(c, b); });
+    }
+    double total = 0.0;
+    for (const float v : p_.dist) total += v;
+    mean_distance_ = total / static_cast<double>(std::max<std::size_t>(1, p_.dist.size() - static_cast<std::size_t>(n) - 1));
+    for (int c = 1; c <= n; ++c) pickups_ |= p_.is_pickup(c);
+    route_of_.assign(static_cast<std::size_t>(n) + 1, -1);
+  }
+
+  Solution construct() {
+    Solution s;
+    std::vector<int> all(static_cast<std::size_t>(p_.n));
+    std::iota(all.begin(), all.end(), 1);
+    recreate(s, all);
+    return s;
+  }
+
+  SearchResult run(Solution start) {
+    using Clock = std::chrono::steady_clock;
+    const auto begin = Clock::now();
+    SearchResult result;
+    Solution current = std::move(start);
+    result.best = current;
+    const double t0 = options_.start_temperature * mean_distance_;
+    const double t1 = options_.end_temperature * mean_distance_;
+    for (int64_t it = 0;; ++it) {
+      const double elapsed = std::chrono::duration<double>(Clock::now() - begin).count();
+      double progress = 0.0;
+      if (options_.iterations > 0) {
+        if (it >= options_.iterations) break;
+        progress = static_cast<double>(it) / static_cast<double>(options_.iterations);
+      }
+      if (options_.time_limit > 0) {
+        if (elapsed >= options_.time_limit) {
+          result.stopped_by_time = true;
+          break;
+        }
+        progress = std::max(progress, elapsed / options_.time_limit);
+      }
+      const double temperature = t0 * std::pow(t1 / t0, progress);
+      Solution candidate = current;
+      const std::vector<int> removed = ruin(candidate);
+      recreate(candidate, removed);
+      if (candidate.cost < current.cost - temperature * std::log(random_.uniform() + 1e-300)) current = candidate;
+      if (candidate.cost < result.best.cost - 1e-12) result.best = std::move(candidate);
+      result.iterations = it + 1;
+    }
+    result.seconds = std::chrono::duration<double>(Clock::now() - begin).count();
+    std::string why;
+    if (!tour_feasible(p_, result.best.tour(p_), &why)) {
+      throw Error(p_.label + ": the search produced an infeasible solution (" + why + "); this is a solver bug");
+    }
+    return result;
+  }
+
+ private:
+  double price(const std::vector<int>& route) const { return rules_.route_cost(route.data(), static_cast<int>(route.size())); }
+
+  void reprice(Solution& s) const {
+    s.cost = 0.0;
+    for (const auto& r : s.routes) s.cost += price(r);
+  }
+
+  // Removes strings of customers from routes near a random seed customer; returns them.
+  std::vector<int> ruin(Solution& s) {
+    const int n = p_.n;
+    for (std::size_t r = 0; r < s.routes.size(); ++r) {
+      for (const int c : s.routes[r]) route_of_[static_cast<std::size_t>(c)] = static_cast<int>(r);
+    }
+    const double mean_cardinality = static_cast<double>(n) / static_cast<double>(std::max<std::size_t>(1, s.routes.size()));
+    const double longest = std::min<double>(options_.max_string, mean_cardinality);
+    const double most_strings = 4.0 * options_.mean_removed / (1.0 + longest) - 1.0;
+    const int strings = static_cast<int>(random_.uniform() * most_strings) + 1;
+    const int seed = 1 + random_.below(n);
+
+    std::vector<char> ruined(s.routes.size(), 0);
+    std::vector<int> removed;
+    int done = 0;
+    auto ruin_route_at = [&](int c) {
+      const int r = route_of_[static_cast<std::size_t>(c)];
+      if (r < 0 || ruined[static_cast<std::size_t>(r)]) return;
+      ruined[static_cast<std::size_t>(r)] = 1;
+      ++done;
+      auto& route = s.routes[static_cast<std::size_t>(r)];
+      const int size = static_cast<int>(route.size());
+      const int at = static_cast<int>(std::find(route.begin(), route.end(), c) - route.begin());
+      const int cap = std::max(1, std::min(size, static_cast<int>(longest)));
+      const int length = 1 + random_.below(cap);
+      int kept = 0;
+      if (length < size && random_.uniform() < options_.split_rate) {
+        kept = 1;
+        while (length + kept < size && random_.uniform() < options_.split_keep) ++kept;
+      }
+      // A window of length + kept consecutive customers containing c; the kept part is a
+      // contiguous block inside it that stays in place.
+      const int window = length + kept;
+      const int lo = std::max(0, at - window + 1), hi = std::min(at, size - window);
+      const int first = lo + random_.below(hi - lo + 1);
+      const int keep_from = kept > 0 ? first + random_.below(length + 1) : first + window;
+      std::vector<int> rest;
+      for (int k = 0; k < size; ++k) {
+        const bool in_window = k >= first && k < first + window;
+        const bool kept_here = k >= keep_from && k < keep_from + kept;
+        if (in_window && !kept_here) {
+          removed.push_back(route[static_cast<std::size_t>(k)]);
+          route_of_[static_cast<std::size_t>(route[static_cast<std::size_t>(k)])] = -1;
+        } else {
+          rest.push_back(route[static_cast<std::size_t>(k)]);
+        }
+      }
+      // Taking customers out can break a route: under MVMoE a pickup may only follow enough
+      // deliveries and itself makes room for later ones, and float32 sums need not obey the
+      // triangle inequality to the last bit. Customers the rules then refuse are removed too.
+      for (int bad; (bad = rules_.first_violation(rest.data(), static_cast<int>(rest.size()))) >= 0;) {
+        removed.push_back(rest[static_cast<std::size_t>(bad)]);
+        rest.erase(rest.begin() + bad);
+      }
+      route = std::move(rest);
+    };
+    ruin_route_at(seed);
+    for (const int c : neighbours_[static_cast<std::size_t>(seed)]) {
+      if (done >= strings) break;
+      ruin_route_at(c);
+    }
+    s.routes.erase(std::remove_if(s.routes.begin(), s.routes.end(), [](const auto& r) { return r.empty(); }), s.routes.end());
+    for (const int c : removed) route_of_[static_cast<std::size_t>(c)] = -1;
+    return removed;
+  }
+
+  // The order the removed customers go back in: random, largest demand, farthest from or
+  // closest to the depot, or (with time windows) earliest deadline first.
+  void order(std::vector<int>& customers) {
+    const double draw = random_.uniform() * (p_.variant.tw ? 13.0 : 11.0);
+    if (draw < 4.0) {
+      for (int k = static_cast<int>(customers.size()) - 1; k > 0; --k) std::swap(customers[k], customers[random_.below(k + 1)]);
+      return;
+    }
+    auto by = [&](auto key) {
+      std::stable_sort(customers.begin(), customers.end(), [&](int a, int b) { return key(a) > key(b); });
+    };
+    if (draw < 8.0) {
+      by([&](int c) { return p_.linehaul[c] + p_.backhaul[c]; });
+    } else if (draw < 10.0) {
+      by([&](int c) { return p_.d(0, c); });
+    } else if (draw < 11.0) {
+      by([&](int c) { return -p_.d(0, c); });
+    } else {
+      by([&](int c) { return -p_.tw_end[c]; });
+    }
+  }
+
+  // Greedy insertion with blinks: each customer at its cheapest allowed position, or alone.
+  void recreate(Solution& s, std::vector<int> customers) {
+    order(customers);
+    std::vector<VehicleState> prefix;
+    std::vector<char> prefix_ok;
+    for (const int c : customers) {
+      double best = std::numeric_limits<double>::infinity();
+      int best_route = -1, best_position = 0;
+      // A route of its own first (unlimited fleet, so it is always an option).
+      if (rules_.route_feasible(&c, 1)) best = price({c});
+      for (std::size_t r = 0; r < s.routes.size(); ++r) {
+        const auto& route = s.routes[r];
+        const int size = static_cast<int>(route.size());
+        if (!may_fit(route, c)) continue;
+        bool prefix_ready = false;
+        for (int pos = 0; pos <= size; ++pos) {
+          if (random_.uniform() < options_.blink_rate) continue;
+          const int a = pos == 0 ? 0 : route[static_cast<std::size_t>(pos - 1)];
+          const int b = pos == size ? 0 : route[static_cast<std::size_t>(pos)];
+          const bool free_return = b == 0 && p_.variant.open;
+          const double delta = static_cast<double>(p_.d(a, c)) + (free_return ? 0.0 : static_cast<double>(p_.d(c, b)) - p_.d(a, b));
+          if (delta >= best) continue;
+          if (!prefix_ready) {
+            fill_prefix(route, c, prefix, prefix_ok);
+            prefix_ready = true;
+          }
+          if (!prefix_ok[static_cast<std::size_t>(pos)]) continue;
+          VehicleState state = prefix[static_cast<std::size_t>(pos)];
+          if (!rules_.can_visit(state, c)) continue;
+          rules_.visit(state, c);
+          if (!rules_.continue_feasible(state, route.data() + pos, size - pos)) continue;
+          best = delta;
+          best_route = static_cast<int>(r);
+          best_position = pos;
+        }
+      }
+      if (best == std::numeric_limits<double>::infinity()) {
+        // Unreachable after require_servable: a route of its own always works.
+        throw Error(p_.label + ": customer " + std::to_string(c) + " fits nowhere");
+      }
+      if (best_route < 0) {
+        s.routes.push_back({c});
+      } else {
+        auto& route = s.routes[static_cast<std::size_t>(best_route)];
+        route.insert(route.begin() + best_position, c);
+      }
+    }
+    reprice(s);
+  }
+
+  // A necessary condition on the route's totals (cheap): RouteFinder's counters and, without
+  // pickups, MVMoE's load can never exceed one vehicle's capacity on one route.
+  bool may_fit(const std::vector<int>& route, int c) const {
+    if (p_.protocol == Protocol::Mvmoe && pickups_) return true;
+    double delivered = p_.linehaul[static_cast<std::size_t>(c)], collected = p_.backhaul[static_cast<std::size_t>(c)];
+    for (const int o : route) {
+      delivered += p_.linehaul[static_cast<std::size_t>(o)];
+      collected += p_.backhaul[static_cast<std::size_t>(o)];
+    }
+    return delivered <= 1.0 + 1e-4 && collected <= 1.0 + 1e-4;
+  }
+
+  // The vehicle's state before each position of `route`, for a route that will also hold `c`
+  // (under MVMoE that decides whether it leaves loaded), and whether that prefix is allowed.
+  void fill_prefix(const std::vector<int>& route, int c, std::vector<VehicleState>& prefix, std::vector<char>& ok) const {
+    bool has_delivery = p_.demand[static_cast<std::size_t>(c)] > 0;
+    for (const int o : route) has_delivery |= p_.demand[static_cast<std::size_t>(o)] > 0;
+    prefix.resize(route.size() + 1);
+    ok.assign(route.size() + 1, 0);
+    VehicleState s = rules_.at_depot(has_delivery);
+    prefix[0] = s;
+    ok[0] = 1;
+    for (std::size_t k = 0; k < route.size(); ++k) {
+      if (!rules_.can_visit(s, route[k])) break;
+      rules_.visit(s, route[k]);
+      prefix[k + 1] = s;
+      ok[k + 1] = 1;
+    }
+  }
+
+  const Problem& p_;
+  RouteRules rules_;
+  SearchOptions options_;
+  Random random_;
+  std::vector<std::vector<int>> neighbours_;
+  std::vector<int> route_of_;
+  double mean_distance_ = 1.0;
+  bool pickups_ = false;
+};
+
+}  // namespace
+
+SearchResult search(const Problem& problem, const SearchOptions& options, const Solution* initial) {
+  if (options.iterations <= 0 && options.time_limit <= 0) {
+    throw ConfigError("the solver needs an iteration budget or a time limit (or both)");
+  }
+  require_servable(problem);
+  Sisr sisr(problem, options);
+  Solution start;
+  if (initial) {
+    std::string why;
+    if (!tour_feasible(problem, initial->tour(problem), &why)) {
+      throw ConfigError(problem.label + ": the initial solution is infeasible (" + why + ")");
+    }
+    start = *initial;
+    start.cost = 0.0;
+    const RouteRules rules(problem);
+    for (const auto& r : start.routes) start.cost += rules.route_cost(r.data(), static_cast<int>(r.size()));
+  } else {
+    start = sisr.construct();
+  }
+  return sisr.run(std::move(start));
+}
+
+}  // namespace nco::solver

@@ -1,0 +1,45 @@
+// The classical solver: Slack Induction by String Removals (SISR; Christiaens & Vanden Berghe,
+// Transportation Science 2020), a ruin-and-recreate search under simulated annealing. Each
+// iteration removes a few strings of consecutive customers from routes close to a random seed
+// customer, then re-inserts the removed customers greedily, each at its cheapest position the
+// judge (route_rules.h) allows, skipping positions at random ("blinks"). It needs nothing from
+// a variant but a route feasibility test, which is why it serves all 40 variants unchanged.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+
+#include "solver/problem.h"
+#include "solver/solution.h"
+
+namespace nco::solver {
+
+struct SearchOptions {
+  int64_t iterations = 0;      ///< stop after this many (0: only the time limit stops it)
+  double time_limit = 0.0;     ///< seconds (0: only the iterations stop it)
+  uint64_t seed = 1;
+  double mean_removed = 10.0;  ///< c-bar: customers removed per iteration on average
+  int max_string = 10;         ///< L-max: the longest removed string
+  double split_rate = 0.5;     ///< probability of a split string (keeps a middle part in place)
+  double split_keep = 0.5;     ///< probability of keeping one more customer of a split string
+  double blink_rate = 0.01;    ///< probability of skipping an insertion position
+  /// Annealing temperatures as fractions of the instance's mean pairwise distance; the
+  /// temperature falls geometrically from start to end over the budget.
+  double start_temperature = 0.2;
+  double end_temperature = 0.002;
+};
+
+struct SearchResult {
+  Solution best;
+  int64_t iterations = 0;
+  double seconds = 0.0;
+  bool stopped_by_time = false;   ///< the time limit, not the iteration budget, ended the search
+};
+
+/// Searches from `initial` (must be feasible; the result is never worse) or, if null, from a
+/// greedy construction. Deterministic for a seed and an iteration budget without time limit.
+/// Throws DataError if a customer cannot be served at all, ConfigError if neither budget is set
+/// or `initial` is infeasible.
+SearchResult search(const Problem& problem, const SearchOptions& options, const Solution* initial = nullptr);
+
+}  // namespace nco::solver
