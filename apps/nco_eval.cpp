@@ -78,6 +78,19 @@ int main(int argc, char** argv) {
   auto* offset_opt = cli.add_option("--offset", offset, "first instance of every file (sets eval.offset)");
   auto* aug_opt = cli.add_option("--aug", aug, "1 or 8 transforms (sets eval.aug; default 8)");
   auto* threads_opt = cli.add_option("--threads", threads, "cores: chunks decode on this many single-threaded workers, 0 = every core (sets eval.threads)");
+  std::string decode;
+  int64_t samples = 16, improve_iterations = 0;
+  double temperature = 1.0, improve_seconds = 0.0;
+  auto* decode_opt = cli.add_option("--decode", decode, "greedy (one tour from every POMO start) or sampling (--samples "
+                                                        "tours from every start, best kept); sets eval.decode")
+                         ->check(CLI::IsMember({"greedy", "sampling"}));
+  auto* samples_opt = cli.add_option("--samples", samples, "sampled rollouts per instance and transform (sets eval.samples; default 16)");
+  auto* temperature_opt = cli.add_option("--temperature", temperature, "sampling temperature (sets eval.temperature; default 1)");
+  auto* improve_opt = cli.add_option("--improve", improve_seconds,
+                                     "seconds of nco's classical solver (nco-solve's SISR) from each instance's best tour; "
+                                     "adds obj_improved and gap_improved_pct (sets eval.improve.seconds)");
+  auto* improve_iterations_opt = cli.add_option("--improve-iterations", improve_iterations,
+                                                "the same with a deterministic iteration budget (sets eval.improve.iterations)");
   cli.add_option("--out", out, "summary CSV, one row per dataset (written atomically)");
   cli.add_option("--per-instance", per_instance, "per-instance CSV: dataset,index,obj,ref_obj,gap_pct,...");
   cli.add_flag("--describe", describe, "print the model's modules and, last, 'parameters: N'; then exit");
@@ -95,6 +108,11 @@ int main(int argc, char** argv) {
     if (*offset_opt) flags.push_back("eval.offset=" + std::to_string(offset));
     if (*aug_opt) flags.push_back("eval.aug=" + std::to_string(aug));
     if (*threads_opt) flags.push_back("eval.threads=" + std::to_string(threads));
+    if (*decode_opt) flags.push_back("eval.decode=" + decode);
+    if (*samples_opt) flags.push_back("eval.samples=" + std::to_string(samples));
+    if (*temperature_opt) flags.push_back("eval.temperature=" + nco::format_double(temperature));
+    if (*improve_opt) flags.push_back("eval.improve.seconds=" + nco::format_double(improve_seconds));
+    if (*improve_iterations_opt) flags.push_back("eval.improve.iterations=" + std::to_string(improve_iterations));
     const nco::Config config = nco::app::load_config(config_args, flags);
     if (config_args.dump) {
       std::cout << config.dump();

@@ -86,7 +86,11 @@ void RolloutRun::step() {
       s.min_gap = s.min_gap.defined() ? torch::minimum(s.min_gap, gap) : gap;
     }
   } else {
-    action = sample(probs.detach(), options.gen);
+    auto draw_from = probs.detach();
+    // softmax(log p / T) rather than p^(1/T) renormalised: the same distribution, without the
+    // underflow of every entry that small temperatures would bring.
+    if (options.temperature != 1.0) draw_from = torch::softmax(draw_from.log() / options.temperature, 2);
+    action = sample(draw_from, options.gen);
   }
   if (options.observe) options.observe(env, probs, action);
   s.probs_of_chosen.push_back(probs.gather(2, action.unsqueeze(2)).squeeze(2));

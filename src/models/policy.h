@@ -18,6 +18,8 @@ enum class Decode { Greedy, Sample };
 
 struct RolloutOptions {
   Decode decode = Decode::Greedy;
+  /// Sampling: draw from softmax(logits / T), i.e. the probabilities raised to 1/T and renormalised.
+  double temperature = 1.0;
   EnvOptions env;                            ///< POMO size, cost rounding
   c10::optional<at::Generator> gen;          ///< sampling and the model's own draws
   /// Teacher forcing: (B, P, T) action sequences starting [0, start, ...] to replay instead of

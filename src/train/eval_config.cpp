@@ -28,7 +28,18 @@ void add_eval_keys(ConfigSchema& s) {
          "seed of MVMoE-L's test-time dense/MoE draws (the official test.py uses 2024) and of generated sets"});
   s.add({"eval.generated_num", ValueType::Int, "128", "instances of each generated set (suite 'large')"});
   s.add({"eval.threads", ValueType::Int, "0",
-         "cores: the tasks decode on this many single-threaded workers (0: every core; never changes a result)"});
+         "cores: the tasks decode on this many single-threaded workers (0: every core; never changes a greedy result)"});
+  s.add({"eval.decode", ValueType::String, "greedy",
+         "greedy: one tour from every POMO start; sampling: eval.samples tours sampled from every POMO start (best kept; "
+         "deterministic for eval.seed and the same eval.threads and chunking, not independent of them)",
+         {"greedy", "sampling"}});
+  s.add({"eval.samples", ValueType::Int, "16", "sampling: sampled rollouts per instance and augmentation"});
+  s.add({"eval.temperature", ValueType::Float, "1.0", "sampling: softmax temperature (below 1 sharper, above 1 flatter)"});
+  s.add({"eval.improve.seconds", ValueType::Float, "0",
+         "after decoding, run nco's classical solver from each instance's best tour for this many seconds (0: off); "
+         "adds obj_improved and gap_improved_pct"});
+  s.add({"eval.improve.iterations", ValueType::Int, "0",
+         "the same with an iteration budget per instance (deterministic; with both, whichever ends first)"});
 }
 
 EvalConfig read_eval_config(const Config& config) {
@@ -50,6 +61,18 @@ EvalConfig read_eval_config(const Config& config) {
   e.seed = config.get_int("eval.seed");
   e.generated_num = at_least("eval.generated_num", 1);
   e.threads = static_cast<int>(at_least("eval.threads", 0));
+  e.decode = config.get_string("eval.decode") == "sampling" ? EvalConfig::Decode::Sampling : EvalConfig::Decode::Greedy;
+  e.samples = at_least("eval.samples", 1);
+  e.temperature = config.get_float("eval.temperature");
+  if (!(e.temperature > 0)) {
+    throw ConfigError(config.origin("eval.temperature") + ": key 'eval.temperature': must be positive, got " +
+                      config.text("eval.temperature"));
+  }
+  e.improve_seconds = config.get_float("eval.improve.seconds");
+  if (e.improve_seconds < 0) {
+    throw ConfigError(config.origin("eval.improve.seconds") + ": key 'eval.improve.seconds': must be 0 (off) or positive");
+  }
+  e.improve_iterations = at_least("eval.improve.iterations", 0);
   return e;
 }
 

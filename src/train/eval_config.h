@@ -22,6 +22,14 @@ struct EvalConfig {
   int64_t seed = 2024;                   ///< MVMoE-L's test-time draws, generated sets
   int64_t generated_num = 128;           ///< instances of each generated (large-scale) set
   int threads = 0;
+  enum class Decode { Greedy, Sampling };
+  Decode decode = Decode::Greedy;
+  int64_t samples = 16;                  ///< sampling: sampled rollouts (each from every POMO start)
+  double temperature = 1.0;              ///< sampling: softmax temperature
+  double improve_seconds = 0.0;          ///< local search from each instance's best tour (0: off)
+  int64_t improve_iterations = 0;        ///< ... or for this many solver iterations (0: off)
+
+  bool improving() const { return improve_seconds > 0 || improve_iterations > 0; }
 
   /// Instances per chunk for instances of `size` customers.
   int64_t chunk_instances(int64_t size) const;

@@ -11,6 +11,10 @@ namespace {
 
 std::string opt(const std::optional<double>& v) { return v ? format_double(*v) : ""; }
 
+bool any_improved(const std::vector<SummaryRow>& rows) {
+  return std::any_of(rows.begin(), rows.end(), [](const SummaryRow& r) { return r.gaps.obj_improved.has_value(); });
+}
+
 std::string significant(double v, int digits) {
   char buf[64];
   std::snprintf(buf, sizeof buf, "%.*g", digits, v);
@@ -26,32 +30,55 @@ std::string fixed(double v, int digits) {
 }  // namespace
 
 CsvTable summary_table(const std::vector<SummaryRow>& rows) {
-  CsvTable t({"backbone", "strategy", "checkpoint", "dataset", "variant", "size", "instances", "augment", "obj", "ref_obj",
-              "gap_pct", "ref_name", "time_s", "instances_per_s", "obj_noaug", "gap_noaug_pct", "ref_missing"});
+  std::vector<std::string> header{"backbone", "strategy", "checkpoint", "dataset", "variant", "size", "instances", "augment",
+                                  "obj", "ref_obj", "gap_pct", "ref_name", "time_s", "instances_per_s", "obj_noaug",
+                                  "gap_noaug_pct", "ref_missing"};
+  const bool improved = any_improved(rows);
+  if (improved) header.insert(header.end(), {"obj_improved", "gap_improved_pct"});
+  CsvTable t(header);
   for (const auto& r : rows) {
     const double rate = r.seconds > 0 ? static_cast<double>(r.gaps.instances) / r.seconds : 0.0;
-    t.add_row({r.backbone, r.strategy, r.checkpoint, r.dataset, r.variant, std::to_string(r.size),
-               std::to_string(r.gaps.instances), std::to_string(r.augment), format_double(r.gaps.obj), opt(r.gaps.ref_obj),
-               opt(r.gaps.gap_pct), r.ref_name, fixed(r.seconds, 3), significant(rate, 4), format_double(r.gaps.obj_noaug),
-               opt(r.gaps.gap_noaug_pct), std::to_string(r.gaps.reference_missing)});
+    std::vector<std::string> row{r.backbone, r.strategy, r.checkpoint, r.dataset, r.variant, std::to_string(r.size),
+                                 std::to_string(r.gaps.instances), std::to_string(r.augment), format_double(r.gaps.obj),
+                                 opt(r.gaps.ref_obj), opt(r.gaps.gap_pct), r.ref_name, fixed(r.seconds, 3),
+                                 significant(rate, 4), format_double(r.gaps.obj_noaug), opt(r.gaps.gap_noaug_pct),
+                                 std::to_string(r.gaps.reference_missing)};
+    if (improved) row.insert(row.end(), {opt(r.gaps.obj_improved), opt(r.gaps.gap_improved_pct)});
+    t.add_row(row);
   }
   return t;
 }
 
-PerInstanceTable::PerInstanceTable()
-    : table_({"dataset", "index", "obj", "ref_obj", "gap_pct", "obj_noaug", "gap_noaug_pct"}) {}
+namespace {
+
+std::vector<std::string> per_instance_header(bool improved) {
+  std::vector<std::string> h{"dataset", "index", "obj", "ref_obj", "gap_pct", "obj_noaug", "gap_noaug_pct"};
+  if (improved) h.insert(h.end(), {"obj_improved", "gap_improved_pct"});
+  return h;
+}
+
+}  // namespace
+
+PerInstanceTable::PerInstanceTable(bool improved) : improved_(improved), table_(per_instance_header(improved)) {}
 
 void PerInstanceTable::add(const std::string& dataset, const std::vector<InstanceScore>& scores) {
   for (const auto& s : scores) {
-    table_.add_row({dataset, std::to_string(s.index), format_double(s.obj), opt(s.ref),
-                    s.ref ? format_double(gap_pct(s.obj, *s.ref)) : "", format_double(s.obj_noaug),
-                    s.ref ? format_double(gap_pct(s.obj_noaug, *s.ref)) : ""});
+    std::vector<std::string> row{dataset, std::to_string(s.index), format_double(s.obj), opt(s.ref),
+                                 s.ref ? format_double(gap_pct(s.obj, *s.ref)) : "", format_double(s.obj_noaug),
+                                 s.ref ? format_double(gap_pct(s.obj_noaug, *s.ref)) : ""};
+    if (improved_) {
+      row.push_back(opt(s.obj_improved));
+      row.push_back(s.ref && s.obj_improved ? format_double(gap_pct(*s.obj_improved, *s.ref)) : "");
+    }
+    table_.add_row(row);
   }
 }
 
 std::string format_summary(const std::vector<SummaryRow>& rows) {
-  const std::vector<std::string> header{"dataset", "instances", "aug", "obj", "ref_obj", "gap%", "no-aug gap%", "ref",
-                                        "time", "inst/s"};
+  std::vector<std::string> header{"dataset", "instances", "aug", "obj", "ref_obj", "gap%", "no-aug gap%", "ref",
+                                  "time", "inst/s"};
+  const bool improved = any_improved(rows);
+  if (improved) header.insert(header.end(), {"improved obj", "improved gap%"});
   std::vector<std::vector<std::string>> cells{header};
   for (const auto& r : rows) {
     const auto& g = r.gaps;
@@ -62,6 +89,10 @@ std::string format_summary(const std::vector<SummaryRow>& rows) {
                      g.ref_obj ? fixed(*g.ref_obj, 4) : "-", g.gap_pct ? fixed(*g.gap_pct, 3) + "%" : "-",
                      g.gap_noaug_pct ? fixed(*g.gap_noaug_pct, 3) + "%" : "-", ref, fixed(r.seconds, 1) + "s",
                      significant(rate, 3)});
+    if (improved) {
+      cells.back().push_back(g.obj_improved ? fixed(*g.obj_improved, 4) : "-");
+      cells.back().push_back(g.gap_improved_pct ? fixed(*g.gap_improved_pct, 3) + "%" : "-");
+    }
   }
   std::vector<std::size_t> width(header.size(), 0);
   for (const auto& row : cells) {

@@ -19,17 +19,20 @@ struct SummaryRow {
 };
 
 /// backbone,strategy,checkpoint,dataset,variant,size,instances,augment,obj,ref_obj,gap_pct,ref_name,time_s,
-/// instances_per_s, then obj_noaug,gap_noaug_pct,ref_missing. Means without a reference are empty fields.
+/// instances_per_s, then obj_noaug,gap_noaug_pct,ref_missing, and where any row was improved by the
+/// classical solver obj_improved,gap_improved_pct. Means without a reference are empty fields.
 CsvTable summary_table(const std::vector<SummaryRow>& rows);
 
-/// dataset,index,obj,ref_obj,gap_pct,obj_noaug,gap_noaug_pct (empty ref/gap where the reference is missing).
+/// dataset,index,obj,ref_obj,gap_pct,obj_noaug,gap_noaug_pct (empty ref/gap where the reference is missing),
+/// with `improved` also obj_improved,gap_improved_pct.
 class PerInstanceTable {
  public:
-  PerInstanceTable();
+  explicit PerInstanceTable(bool improved = false);
   void add(const std::string& dataset, const std::vector<InstanceScore>& scores);
   void write(const std::string& path) const { table_.write(path); }
 
  private:
+  bool improved_;
   CsvTable table_;
 };
 

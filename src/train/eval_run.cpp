@@ -65,7 +65,7 @@ std::vector<SummaryRow> evaluate_datasets(const model::LoadedModel& m, const std
                                           const EvalOutputs& outputs, Communicator* communicator) {
   const std::string strategy = m.config.strategy.name();
   std::vector<SummaryRow> rows;
-  PerInstanceTable instances_table;
+  PerInstanceTable instances_table(eval.improving());
   for (const auto& spec : datasets) {
     if (spec.skip_if_missing && !spec.data.empty() && !file_exists(spec.data)) {
       spdlog::warn("skipped {}: {} does not exist (absent from the published copies)", spec.name, spec.data);

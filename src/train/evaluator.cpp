@@ -2,6 +2,8 @@
 
 #include <torch/torch.h>
 
+#include <spdlog/spdlog.h>
+
 #include <chrono>
 #include <mutex>
 
@@ -11,7 +13,9 @@
 #include "envs/benchmark_files.h"
 #include "envs/dataset.h"
 #include "envs/generator.h"
+#include "envs/checker.h"
 #include "models/policy.h"
+#include "solver/solve_set.h"
 #include "train/distributed.h"
 #include "train/thread_layout.h"
 
@@ -58,6 +62,58 @@ RawDataset read_files(const DatasetSpec& spec, Protocol protocol) {
   raw.cost_scale = bench.cost_scale;
   raw.cost_rounding_scale = bench.cost_rounding_scale;
   return raw;
+}
+
+// A sampling task's own stream: which worker runs a task never changes what it draws.
+at::Generator task_generator(int64_t seed, int64_t task) {
+  return at::make_generator<at::CPUGeneratorImpl>(static_cast<uint64_t>(seed) * 0x9E3779B97F4A7C15ull +
+                                                  static_cast<uint64_t>(task) + 1);
+}
+
+// The tour of one action row [0, start, ..., 0, 0] in the solution encoding.
+std::vector<int> tour_of(const int64_t* actions, int64_t length) {
+  std::vector<int64_t> raw(actions, actions + length);
+  const auto canonical = canonical_tour(raw);
+  return std::vector<int>(canonical.begin(), canonical.end());
+}
+
+// Runs the classical solver from each instance's best decoded tour (this rank's block of the
+// instances) and returns the improved env costs, in the env's units, zero outside the block.
+at::Tensor improve_tours(const LoadedDataset& data, const EvalConfig& config, const std::vector<std::vector<int>>& tours,
+                         int world, int rank) {
+  const Instance& all = data.instances;
+  const int64_t total = all.batch();
+  const int64_t begin = total * rank / world, end = total * (rank + 1) / world;
+  auto improved = torch::zeros({total}, torch::kDouble);
+  if (begin == end) return improved;
+  const Instance block = all.slice(begin, end);
+  InstanceSet set = block.to_set(Instance::DemandUnits::Normalised);
+  set.source = all.source;
+  solver::SetSearch how;
+  how.options.time_limit = config.improve_seconds;
+  how.options.iterations = config.improve_iterations;
+  how.options.seed = static_cast<uint64_t>(config.seed);
+  how.jobs = worker_count(config.threads);
+  how.first_index = data.first_index + begin;
+  const std::vector<std::vector<int>> starts(tours.begin() + begin, tours.begin() + end);
+  const auto results = solver::solve_set(set, how, starts);
+  SolutionSet solved;
+  solved.source = "the improved tours of " + all.source;
+  for (int64_t i = 0; i < end - begin; ++i) {
+    const auto tour = results[static_cast<std::size_t>(i)].best.tour(solver::Problem::from_set(set, i));
+    solved.tours.emplace_back(tour.begin(), tour.end());
+    solved.costs.push_back(results[static_cast<std::size_t>(i)].best.cost);
+  }
+  CheckOptions check;
+  check.cost_rounding_scale = data.cost_rounding_scale;
+  for (const auto& r : check_solutions(block, solved, check)) {
+    if (!r.feasible) {
+      throw Error(all.source + ": instance " + std::to_string(data.first_index + begin + r.index) +
+                  ": the improved tour fails the env's " + r.rule + " rule (a bug of the solver's judge)");
+    }
+    improved[begin + r.index] = r.cost;
+  }
+  return improved;
 }
 
 std::string variant_label(const std::vector<Variant>& variants) {
@@ -148,8 +204,14 @@ DatasetResult evaluate(model::RoutingModelImpl& model, const LoadedDataset& data
   }
 
   // best_row[a][i]: the best tour over the POMO starts of instance i under augmentation a (zero
-  // where another rank decodes: the ranks' rows are then summed, which is exact).
+  // where another rank decodes: the ranks' rows are then summed, which is exact). With
+  // eval.improve, best_tour[a][i] holds that tour's actions, zero-padded.
   auto best_row = torch::zeros({aug, total}, torch::kDouble);
+  const bool sampling = config.decode == EvalConfig::Decode::Sampling;
+  const int64_t rounds = sampling ? config.samples : 1;
+  const int64_t longest = 2 * (all.size() + 1) + 4;
+  at::Tensor best_tour;
+  if (config.improving()) best_tour = torch::zeros({aug, total, longest}, torch::kLong);
   std::vector<int64_t> steps(static_cast<std::size_t>(tasks), 0);
   std::mutex progress_mutex;
   int64_t rows_done = 0;
@@ -163,10 +225,38 @@ DatasetResult evaluate(model::RoutingModelImpl& model, const LoadedDataset& data
     // augment8 lays its rows out augmentation-major: rows [a b, (a + 1) b) are augmentation a.
     Instance input = aug == 8 ? augment8(part) : part;
     if (groups > 1) input = input.slice(g * per_group * b, (g + 1) * per_group * b);
-    const model::Rollout r = model::rollout(m, input, options[static_cast<std::size_t>(worker)]);
-    steps[static_cast<std::size_t>(task)] = r.steps;
-    const auto best = std::get<0>(r.cost.min(1)).to(torch::kDouble).view({per_group, b});
+    model::RolloutOptions run_options = options[static_cast<std::size_t>(worker)];
+    if (sampling) {
+      run_options.decode = model::Decode::Sample;
+      run_options.temperature = config.temperature;
+      if (independent) run_options.gen = task_generator(config.seed, task);
+    }
+    at::Tensor best_cost, best_actions;
+    for (int64_t round = 0; round < rounds; ++round) {
+      const model::Rollout r = model::rollout(m, input, run_options);
+      steps[static_cast<std::size_t>(task)] += r.steps;
+      const auto [cost, start] = r.cost.min(1);
+      at::Tensor actions;
+      if (best_tour.defined()) {
+        const int64_t t = r.actions.size(2);
+        if (t > longest) throw Error("a rollout of " + std::to_string(t) + " steps exceeds the evaluator's bound");
+        actions = torch::zeros({cost.size(0), longest}, torch::kLong);
+        actions.slice(1, 0, t).copy_(r.actions.gather(1, start.view({-1, 1, 1}).expand({-1, 1, t})).squeeze(1));
+      }
+      if (round == 0) {
+        best_cost = cost;
+        best_actions = actions;
+        continue;
+      }
+      const auto better = cost < best_cost;
+      best_cost = torch::where(better, cost, best_cost);
+      if (actions.defined()) best_actions = torch::where(better.unsqueeze(1), actions, best_actions);
+    }
+    const auto best = best_cost.to(torch::kDouble).view({per_group, b});
     best_row.slice(0, g * per_group, (g + 1) * per_group).slice(1, begin, end).copy_(best);
+    if (best_tour.defined()) {
+      best_tour.slice(0, g * per_group, (g + 1) * per_group).slice(1, begin, end).copy_(best_actions.view({per_group, b, longest}));
+    }
     if (progress) {
       const std::lock_guard<std::mutex> lock(progress_mutex);
       rows_done += per_group * b;
@@ -178,21 +268,41 @@ DatasetResult evaluate(model::RoutingModelImpl& model, const LoadedDataset& data
   for (const auto s : steps) result.decode_steps += s;  // this rank's tasks (the others' are 0)
   if (world > 1) {
     best_row = communicator->sum_tensor(best_row);
+    if (best_tour.defined()) best_tour = communicator->sum_tensor(best_tour);
     result.decode_steps = static_cast<int64_t>(communicator->sum({static_cast<double>(result.decode_steps)}).front());
   }
-  const auto best = std::get<0>(best_row.min(0)).contiguous();
+  const auto [best, best_aug] = best_row.min(0);
   const auto identity = best_row[0].contiguous();
+  // The decoding time; the local search's is logged on its own.
+  result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  at::Tensor improved;
+  if (config.improving()) {
+    const auto improve_start = std::chrono::steady_clock::now();
+    std::vector<std::vector<int>> tours;
+    for (int64_t i = 0; i < total; ++i) {
+      const auto row = best_tour[best_aug[i].item<int64_t>()][i].contiguous();
+      tours.push_back(tour_of(row.data_ptr<int64_t>(), longest));
+    }
+    // Each rank improves a block of the instances; the sum gives every rank all of them.
+    const int improve_world = communicator ? communicator->world() : 1;
+    const int improve_rank = communicator ? communicator->rank() : 0;
+    improved = improve_tours(data, config, tours, improve_world, improve_rank);
+    if (improve_world > 1) improved = communicator->sum_tensor(improved);
+    spdlog::info("improved {} tours with the classical solver in {:.1f}s", total,
+                 std::chrono::duration<double>(std::chrono::steady_clock::now() - improve_start).count());
+  }
   result.scores.reserve(static_cast<std::size_t>(total));
   for (int64_t i = 0; i < total; ++i) {
     InstanceScore s;
     s.index = data.first_index + i;
-    s.obj = best.data_ptr<double>()[i] * data.cost_scale;
+    s.obj = best[i].item<double>() * data.cost_scale;
+    // Never worse than the decoded tour (whose cost was taken under its best transform).
+    if (improved.defined()) s.obj_improved = std::min(s.obj, improved[i].item<double>() * data.cost_scale);
     s.obj_noaug = identity.data_ptr<double>()[i] * data.cost_scale;
     if (data.references) s.ref = usable_reference(data.references->costs[static_cast<std::size_t>(i)]);
     result.scores.push_back(s);
   }
   result.rollouts = tasks;
-  result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return result;
 }
 

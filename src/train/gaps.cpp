@@ -13,8 +13,14 @@ double gap_pct(double obj, double ref) { return (obj - ref) / ref * 100.0; }
 
 GapSummary summarize(const std::vector<InstanceScore>& scores) {
   GapSummary s;
-  double ref_sum = 0.0, gap_sum = 0.0, gap_noaug_sum = 0.0;
+  double ref_sum = 0.0, gap_sum = 0.0, gap_noaug_sum = 0.0, improved_sum = 0.0, gap_improved_sum = 0.0;
+  bool all_improved = !scores.empty();
   for (const auto& x : scores) {
+    all_improved &= x.obj_improved.has_value();
+    if (x.obj_improved) {
+      improved_sum += *x.obj_improved;
+      if (x.ref) gap_improved_sum += gap_pct(*x.obj_improved, *x.ref);
+    }
     ++s.instances;
     s.obj += x.obj;
     s.obj_noaug += x.obj_noaug;
@@ -36,7 +42,9 @@ GapSummary summarize(const std::vector<InstanceScore>& scores) {
     s.ref_obj = ref_sum / n;
     s.gap_pct = gap_sum / n;
     s.gap_noaug_pct = gap_noaug_sum / n;
+    if (all_improved) s.gap_improved_pct = gap_improved_sum / n;
   }
+  if (all_improved) s.obj_improved = improved_sum / static_cast<double>(s.instances);
   return s;
 }
 

@@ -15,6 +15,7 @@ struct InstanceScore {
   double obj = 0.0;             ///< best cost over starts and augmentations (file units)
   double obj_noaug = 0.0;       ///< best over starts of the identity transform
   std::optional<double> ref;    ///< usable reference cost
+  std::optional<double> obj_improved;  ///< after the classical solver's local search (eval.improve)
 };
 
 /// A reference cost if it can serve as a gap denominator.
@@ -28,6 +29,8 @@ struct GapSummary {
   int64_t reference_missing = 0;  ///< instances whose reference was absent or unusable
   double obj = 0.0, obj_noaug = 0.0;  ///< means over every instance
   std::optional<double> ref_obj, gap_pct, gap_noaug_pct;  ///< means over instances with a reference
+  std::optional<double> obj_improved;     ///< mean over every instance, when every instance was improved
+  std::optional<double> gap_improved_pct; ///< mean over instances with a reference, likewise
 };
 
 GapSummary summarize(const std::vector<InstanceScore>& scores);

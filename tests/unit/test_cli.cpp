@@ -636,3 +636,27 @@ TEST_CASE("nco-solve refuses bad input with one line") {
                   dir.file("x.pkl")),
               3, "cvrp50_uniform.pkl");
 }
+
+TEST_CASE("nco-eval --improve adds the improved columns, --decode sampling samples") {
+  TempDir dir;
+  const std::string cvrp = std::string(NCO_TEST_DATA_DIR) + "/mvmoe/CVRP/";
+  const std::string eval = bin("nco-eval") + " --from official --backbone mtpomo --checkpoint " + std::string(NCO_TEST_DATA_DIR) +
+                           "/../golden/mtpomo/checkpoint_official.pt --data " + cvrp + "cvrp50_uniform.pkl --reference " + cvrp +
+                           "hgs_cvrp50_uniform.pkl --num 4";
+  const Result help = run(bin("nco-eval") + " --help");
+  for (const char* opt : {"--decode", "--samples", "--temperature", "--improve", "--improve-iterations"}) {
+    CHECK(help.output.find(opt) != std::string::npos);
+  }
+  const Result r = run(eval + " --improve-iterations 200 --out " + dir.file("s.csv") + " --per-instance " + dir.file("i.csv"));
+  INFO(r.output);
+  REQUIRE(r.code == 0);
+  CHECK(r.output.find("improved gap%") != std::string::npos);
+  const std::string summary = read_file(dir.file("s.csv"));
+  CHECK(summary.find(",ref_missing,obj_improved,gap_improved_pct\n") != std::string::npos);
+  CHECK(read_file(dir.file("i.csv")).rfind("dataset,index,obj,ref_obj,gap_pct,obj_noaug,gap_noaug_pct,obj_improved,gap_improved_pct\n", 0) == 0);
+  const Result s = run(eval + " --decode sampling --samples 2 --temperature 0.5 --aug 1 --out " + dir.file("t.csv"));
+  INFO(s.output);
+  REQUIRE(s.code == 0);
+  CHECK(read_file(dir.file("t.csv")).find("obj_improved") == std::string::npos);
+  check_error(run(eval + " --decode sampling --temperature 0"), 2, "eval.temperature");
+}

@@ -287,3 +287,51 @@ TEST_CASE("evaluation refuses bad input with errors that name the file") {
   CHECK_THROWS_WITH(model::load_official(golden_dir("mtpomo") + "checkpoint_official.pt", "mvmoe"),
                     Catch::Contains("checkpoint_official.pt"));
 }
+
+TEST_CASE("eval.improve: the classical solver's tours are never worse than the decoded ones") {
+  const model::LoadedModel m = model::load_official(golden_dir("mtpomo") + "weights.pt", "mtpomo");
+  for (const char* variant : {"CVRP", "VRPBTW", "OVRPLTW"}) {
+    DYNAMIC_SECTION(variant) {
+      EvalConfig config;
+      config.num = 6;
+      config.improve_iterations = 300;
+      const LoadedDataset ds = load_dataset(bundled_spec(variant), Protocol::Mvmoe, config);
+      const DatasetResult r = evaluate(*m.model, ds, config);  // throws if a tour fails the env
+      int64_t better = 0;
+      for (const auto& s : r.scores) {
+        REQUIRE(s.obj_improved);
+        CHECK(*s.obj_improved <= s.obj);
+        better += *s.obj_improved < s.obj - 1e-6;
+      }
+      CHECK(better >= 3);  // a 2-layer test model leaves plenty to improve
+      const GapSummary g = summarize(r.scores);
+      REQUIRE(g.gap_improved_pct);
+      CHECK(*g.gap_improved_pct < *g.gap_pct);
+    }
+  }
+}
+
+TEST_CASE("eval.decode sampling: reproducible for a seed, and greedy in the zero-temperature limit") {
+  const model::LoadedModel m = model::load_official(golden_dir("mtpomo") + "weights.pt", "mtpomo");
+  EvalConfig greedy;
+  greedy.num = 4;
+  const LoadedDataset ds = load_dataset(bundled_spec("VRPTW"), Protocol::Mvmoe, greedy);
+  const DatasetResult g = evaluate(*m.model, ds, greedy);
+  EvalConfig sampling = greedy;
+  sampling.decode = EvalConfig::Decode::Sampling;
+  sampling.samples = 3;
+  sampling.seed = 5;
+  const DatasetResult a = evaluate(*m.model, ds, sampling);
+  const DatasetResult b = evaluate(*m.model, ds, sampling);
+  sampling.seed = 6;
+  const DatasetResult c = evaluate(*m.model, ds, sampling);
+  sampling.temperature = 1e-4;
+  const DatasetResult cold = evaluate(*m.model, ds, sampling);
+  int64_t reseeded_differ = 0;
+  for (std::size_t i = 0; i < g.scores.size(); ++i) {
+    CHECK(a.scores[i].obj == b.scores[i].obj);
+    reseeded_differ += a.scores[i].obj != c.scores[i].obj;
+    CHECK(cold.scores[i].obj == Approx(g.scores[i].obj).margin(1e-6));
+  }
+  CHECK(reseeded_differ > 0);
+}
