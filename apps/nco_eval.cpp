@@ -62,8 +62,8 @@ int main(int argc, char** argv) {
   int64_t heads = 8, num = -1, offset = 0, aug = 8;
   int threads = 0;
   bool describe = false;
-  cli.add_option("--checkpoint", checkpoint, "model file: an nco model or training checkpoint, or with --from official an "
-                                             "official checkpoint")->required();
+  auto* checkpoint_opt = cli.add_option("--checkpoint", checkpoint, "model file: an nco model or training checkpoint, or with "
+                                                                    "--from official an official checkpoint (required)");
   cli.add_option("--from", from, "official: --checkpoint is an official checkpoint of --backbone (MTPOMO/MVMoE/MVMoE-L/ReLD, RF-TE plain or Lightning, CaDA)")
       ->check(CLI::IsMember({"official"}));
   cli.add_option("--backbone", backbone, "with --from official: " + nco::join(nco::model::official_backbone_names(), ", "));
@@ -94,6 +94,10 @@ int main(int argc, char** argv) {
   cli.add_option("--out", out, "summary CSV, one row per dataset (written atomically)");
   cli.add_option("--per-instance", per_instance, "per-instance CSV: dataset,index,obj,ref_obj,gap_pct,...");
   cli.add_flag("--describe", describe, "print the model's modules and, last, 'parameters: N'; then exit");
+  std::string list_suite;
+  cli.add_option("--list-datasets", list_suite, "print the datasets of a suite under data.root, one per line (name, variant, "
+                                                "generated size or 0, capacity, data file, reference file; '-' = none) and "
+                                                "exit; --checkpoint is then not needed");
   int nproc = 1;
   cli.add_option("--nproc", nproc, "processes on this machine, each decoding a share of every dataset (rank 0 writes the "
                                    "same CSVs as one process); across machines set RANK, WORLD_SIZE, MASTER_ADDR, "
@@ -119,6 +123,15 @@ int main(int argc, char** argv) {
       return 0;
     }
     const nco::train::EvalConfig eval = nco::train::read_eval_config(config);
+    if (!list_suite.empty()) {
+      for (const auto& d : nco::train::suite_datasets(list_suite, eval.data_root)) {
+        auto or_dash = [](const std::string& s) { return s.empty() ? std::string("-") : s; };
+        std::cout << d.name << "\t" << (d.variant ? d.variant->name() : "-") << "\t" << d.generated_size << "\t"
+                  << d.generated_capacity << "\t" << or_dash(d.data) << "\t" << or_dash(d.reference) << "\n";
+      }
+      return 0;
+    }
+    if (!*checkpoint_opt) throw ConfigError("--checkpoint is required");
     if (!from.empty() && backbone.empty()) throw ConfigError("--from official needs --backbone (" + nco::join(nco::model::official_backbone_names(), ", ") + ")");
     if (from.empty() && !backbone.empty()) throw ConfigError("--backbone applies to --from official only");
 

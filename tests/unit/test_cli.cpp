@@ -660,3 +660,29 @@ TEST_CASE("nco-eval --improve adds the improved columns, --decode sampling sampl
   CHECK(read_file(dir.file("t.csv")).find("obj_improved") == std::string::npos);
   check_error(run(eval + " --decode sampling --temperature 0"), 2, "eval.temperature");
 }
+
+TEST_CASE("scripts/make_references.sh gives the generated suites nco-solve references") {
+  TempDir dir;
+  const std::string script = "NCO_BIN=" + std::string(NCO_BIN_DIR) + " " + std::string(NCO_SOURCE_DIR) + "/scripts/make_references.sh --root " +
+                             dir.path();
+  const Result large = run(script + " --suite large --sizes 200 --variants 'CVRP VRPB' --num 3 --iterations 100");
+  INFO(large.output);
+  REQUIRE(large.code == 0);
+  const Result rf = run(script + " --suite routefinder50-generated --variants VRPMBTW --num 2 --iterations 100");
+  INFO(rf.output);
+  REQUIRE(rf.code == 0);
+  const Result listed = run(bin("nco-eval") + " --list-datasets large data.root=" + dir.path());
+  INFO(listed.output);
+  REQUIRE(listed.code == 0);
+  const std::string g = dir.path() + "/generated/large/";
+  CHECK(listed.output.find("CVRP200\tCVRP\t0\t0\t" + g + "cvrp200.pkl\t" + g + "nco_sisr_cvrp200.pkl\n") != std::string::npos);
+  CHECK(listed.output.find("VRPB200\tVRPB\t0\t0\t" + g + "vrpb200.pkl\t" + g + "nco_sisr_vrpb200.pkl\n") != std::string::npos);
+  CHECK(listed.output.find("VRPL200\tVRPL\t200\t50\t-\t-\n") != std::string::npos);  // not made: still generated
+  const Result check = run(bin("nco-check") + " --quiet --data " + g + "vrpb200.pkl --solutions " + g + "nco_sisr_vrpb200.pkl");
+  CHECK(check.output.rfind("checked 3: 3 feasible, 0 infeasible", 0) == 0);
+  const Result rf_listed = run(bin("nco-eval") + " --list-datasets routefinder50-generated data.root=" + dir.path());
+  CHECK(rf_listed.output.find("VRPMBTW50\tVRPMBTW\t0\t0\t") != std::string::npos);
+  CHECK(rf_listed.output.find("VRPMBL50\tVRPMBL\t50\t0\t-\t-\n") != std::string::npos);
+  const Result again = run(script + " --suite large --sizes 200 --variants CVRP --num 3 --iterations 100");
+  CHECK(again.output.find("exists: " + g + "nco_sisr_cvrp200.pkl") != std::string::npos);
+}

@@ -335,3 +335,32 @@ TEST_CASE("eval.decode sampling: reproducible for a seed, and greedy in the zero
   }
   CHECK(reseeded_differ > 0);
 }
+
+TEST_CASE("a generated set written to a file reads back as the very instances the suite generates") {
+  TempDir dir;
+  EvalConfig config;
+  config.num = 3;
+  config.seed = 2024;
+  for (const char* name : {"VRPB", "VRPTW"}) {
+    DatasetSpec generated;
+    generated.name = name;
+    generated.variant = Variant::parse(name);
+    generated.generated_size = 200;
+    generated.generated_capacity = 50;
+    const LoadedDataset g = load_dataset(generated, Protocol::Mvmoe, config);
+    const std::string file = dir.file(std::string(name) + ".pkl");
+    // What nco-gen writes: the .pkl layout holds demands in capacity units.
+    InstanceSet set = g.instances.to_set(Instance::DemandUnits::Capacity);
+    save_instances(file, set);
+    DatasetSpec from_file;
+    from_file.name = name;
+    from_file.data = file;
+    from_file.variant = generated.variant;
+    const LoadedDataset f = load_dataset(from_file, Protocol::Mvmoe, config);
+    for (const auto& [a, b] : {std::pair{g.instances.locs, f.instances.locs}, {g.instances.linehaul, f.instances.linehaul},
+                               {g.instances.backhaul, f.instances.backhaul}, {g.instances.tw_end, f.instances.tw_end},
+                               {g.instances.service, f.instances.service}, {g.instances.route_limit, f.instances.route_limit}}) {
+      CHECK(torch::equal(a, b));
+    }
+  }
+}

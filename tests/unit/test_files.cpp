@@ -79,8 +79,9 @@ TEST_CASE("no test case name holds a semicolon, which CMake would split into nam
   CHECK(files > 10);
 }
 
-TEST_CASE("layers include only those below them: core, io, envs, models, train") {
-  const std::map<std::string, int> rank{{"core", 0}, {"io", 1}, {"envs", 2}, {"models", 3}, {"train", 4}};
+TEST_CASE("layers include only those below them: core, io, envs, solver, models, train") {
+  // The classical solver sits beside the models (neither uses the other) and below train.
+  const std::map<std::string, int> rank{{"core", 0}, {"io", 1}, {"envs", 2}, {"solver", 3}, {"models", 4}, {"train", 5}};
   const std::string src = std::string(NCO_TEST_DATA_DIR) + "/../../src";
   int files = 0;
   for (const auto& entry : std::filesystem::recursive_directory_iterator(src)) {
@@ -90,6 +91,12 @@ TEST_CASE("layers include only those below them: core, io, envs, models, train")
     REQUIRE(rank.count(layer));
     ++files;
     const std::string text = nco::read_file(entry.path().string());
+    if (layer == "solver") {
+      INFO(entry.path().string() << " is in the torch-free solver");
+      CHECK(text.find("#include <torch") == std::string::npos);
+      CHECK(text.find("#include <ATen") == std::string::npos);
+      CHECK(text.find("#include \"models/") == std::string::npos);
+    }
     for (std::size_t at = text.find("#include \""); at != std::string::npos; at = text.find("#include \"", at + 1)) {
       const std::size_t start = at + 10, slash = text.find('/', start), quote = text.find('"', start);
       if (slash == std::string::npos || slash > quote) continue;
