@@ -4,7 +4,6 @@
 #include <chrono>
 #include <cmath>
 #include <numeric>
-#include <random>
 
 #include "core/error.h"
 #include "solver/route_rules.h"
@@ -13,23 +12,68 @@ namespace nco::solver {
 
 namespace {
 
-/// Uniform draws from one 64-bit Mersenne twister, by our own arithmetic (the standard
-/// distributions may differ between library versions; these do not).
+/// Uniform draws from xoshiro256** (Blackman & Vigna), seeded through splitmix64, by our own
+/// arithmetic: the standard library's distributions may differ between versions, these do not,
+/// and the generator costs a few instructions a draw (the search draws once per insertion position).
 class Random {
  public:
-  explicit Random(uint64_t seed) : engine_(seed) {}
-  double uniform() { return static_cast<double>(engine_() >> 11) * 0x1.0p-53; }
+  explicit Random(uint64_t seed) {
+    for (auto& word : state_) {
+      seed += 0x9E3779B97F4A7C15ull;
+      uint64_t z = seed;
+      z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+      z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+      word = z ^ (z >> 31);
+    }
+  }
+  uint64_t next() {
+    const uint64_t result = rotl(state_[1] * 5, 7) * 9;
+    const uint64_t t = state_[1] << 17;
+    state_[2] ^= state_[0];
+    state_[3] ^= state_[1];
+    state_[1] ^= state_[2];
+    state_[0] ^= state_[3];
+    state_[2] ^= t;
+    state_[3] = rotl(state_[3], 45);
+    return result;
+  }
+  /// In [0, 1).
+  double uniform() { return static_cast<double>(next() >> 11) * 0x1.0p-53; }
   /// In [0, bound).
   int below(int bound) { return std::min(bound - 1, static_cast<int>(uniform() * bound)); }
 
  private:
-  std::mt19937_64 engine_;
+  static uint64_t rotl(uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
+  uint64_t state_[4];
+};
+
+/// Independent skips with probability p, drawn as geometric gaps between skips: one draw per
+/// skip instead of one per trial, with the same distribution.
+class Blinks {
+ public:
+  Blinks(double p, Random& random) : log_keep_(p > 0 ? std::log1p(-p) : 0.0), random_(random) { draw(); }
+  bool skip() {
+    if (log_keep_ == 0.0) return false;
+    if (gap_-- > 0) return false;
+    draw();
+    return true;
+  }
+
+ private:
+  void draw() {
+    if (log_keep_ == 0.0) return;
+    const double g = std::floor(std::log(1.0 - random_.uniform()) / log_keep_);
+    gap_ = g > 1e9 ? int64_t{1000000000} : static_cast<int64_t>(g);
+  }
+  double log_keep_;
+  Random& random_;
+  int64_t gap_ = 0;
 };
 
 class Sisr {
  public:
   Sisr(const Problem& problem, const SearchOptions& options)
-      : p_(problem), rules_(problem), options_(options), random_(options.seed) {
+      : p_(problem), rules_(problem), options_(options), random_(options.seed), blinks_(options.blink_rate, random_) {
     const int n = p_.n;
     neighbours_.resize(static_cast<std::size_t>(n) + 1);
     for (int c = 1; c <= n; ++c) {
@@ -43,6 +87,7 @@ class Sisr {
     for (const float v : p_.dist) total += v;
     mean_distance_ = total / static_cast<double>(std::max<std::size_t>(1, p_.dist.size() - static_cast<std::size_t>(n) - 1));
     for (int c = 1; c <= n; ++c) pickups_ |= p_.is_pickup(c);
+    capacity_only_ = !pickups_ && !p_.variant.limit && !p_.variant.tw;
     route_of_.assign(static_cast<std::size_t>(n) + 1, -1);
   }
 
@@ -77,11 +122,11 @@ class Sisr {
         progress = std::max(progress, elapsed / options_.time_limit);
       }
       const double temperature = t0 * std::pow(t1 / t0, progress);
-      Solution candidate = current;
-      const std::vector<int> removed = ruin(candidate);
-      recreate(candidate, removed);
-      if (candidate.cost < current.cost - temperature * std::log(random_.uniform() + 1e-300)) current = candidate;
-      if (candidate.cost < result.best.cost - 1e-12) result.best = std::move(candidate);
+      candidate_ = current;
+      const std::vector<int> removed = ruin(candidate_);
+      recreate(candidate_, removed);
+      if (candidate_.cost < result.best.cost - 1e-12) result.best = candidate_;
+      if (candidate_.cost < current.cost - temperature * std::log(random_.uniform() + 1e-300)) std::swap(current, candidate_);
       result.iterations = it + 1;
     }
     result.seconds = std::chrono::duration<double>(Clock::now() - begin).count();
@@ -191,8 +236,14 @@ class Sisr {
   // Greedy insertion with blinks: each customer at its cheapest allowed position, or alone.
   void recreate(Solution& s, std::vector<int> customers) {
     order(customers);
-    std::vector<VehicleState> prefix;
-    std::vector<char> prefix_ok;
+    // Each route's delivered and collected totals, for the cheap capacity test (may_fit).
+    totals_.assign(s.routes.size(), {0.0, 0.0});
+    for (std::size_t r = 0; r < s.routes.size(); ++r) {
+      for (const int o : s.routes[r]) {
+        totals_[r].first += p_.linehaul[static_cast<std::size_t>(o)];
+        totals_[r].second += p_.backhaul[static_cast<std::size_t>(o)];
+      }
+    }
     for (const int c : customers) {
       double best = std::numeric_limits<double>::infinity();
       int best_route = -1, best_position = 0;
@@ -201,21 +252,28 @@ class Sisr {
       for (std::size_t r = 0; r < s.routes.size(); ++r) {
         const auto& route = s.routes[r];
         const int size = static_cast<int>(route.size());
-        if (!may_fit(route, c)) continue;
+        if (!may_fit(totals_[r], c)) continue;
+        const bool fits_anywhere = surely_fits(totals_[r], c);
         bool prefix_ready = false;
         for (int pos = 0; pos <= size; ++pos) {
-          if (random_.uniform() < options_.blink_rate) continue;
+          if (blinks_.skip()) continue;
           const int a = pos == 0 ? 0 : route[static_cast<std::size_t>(pos - 1)];
           const int b = pos == size ? 0 : route[static_cast<std::size_t>(pos)];
           const bool free_return = b == 0 && p_.variant.open;
           const double delta = static_cast<double>(p_.d(a, c)) + (free_return ? 0.0 : static_cast<double>(p_.d(c, b)) - p_.d(a, b));
           if (delta >= best) continue;
+          if (fits_anywhere) {
+            best = delta;
+            best_route = static_cast<int>(r);
+            best_position = pos;
+            continue;
+          }
           if (!prefix_ready) {
-            fill_prefix(route, c, prefix, prefix_ok);
+            fill_prefix(route, c, prefix_, prefix_ok_);
             prefix_ready = true;
           }
-          if (!prefix_ok[static_cast<std::size_t>(pos)]) continue;
-          VehicleState state = prefix[static_cast<std::size_t>(pos)];
+          if (!prefix_ok_[static_cast<std::size_t>(pos)]) continue;
+          VehicleState state = prefix_[static_cast<std::size_t>(pos)];
           if (!rules_.can_visit(state, c)) continue;
           rules_.visit(state, c);
           if (!rules_.continue_feasible(state, route.data() + pos, size - pos)) continue;
@@ -228,11 +286,15 @@ class Sisr {
         // Unreachable after require_servable: a route of its own always works.
         throw Error(p_.label + ": customer " + std::to_string(c) + " fits nowhere");
       }
+      const std::pair<double, double> load{p_.linehaul[static_cast<std::size_t>(c)], p_.backhaul[static_cast<std::size_t>(c)]};
       if (best_route < 0) {
         s.routes.push_back({c});
+        totals_.push_back(load);
       } else {
         auto& route = s.routes[static_cast<std::size_t>(best_route)];
         route.insert(route.begin() + best_position, c);
+        totals_[static_cast<std::size_t>(best_route)].first += load.first;
+        totals_[static_cast<std::size_t>(best_route)].second += load.second;
       }
     }
     reprice(s);
@@ -240,14 +302,18 @@ class Sisr {
 
   // A necessary condition on the route's totals (cheap): RouteFinder's counters and, without
   // pickups, MVMoE's load can never exceed one vehicle's capacity on one route.
-  bool may_fit(const std::vector<int>& route, int c) const {
+  bool may_fit(const std::pair<double, double>& route_totals, int c) const {
     if (p_.protocol == Protocol::Mvmoe && pickups_) return true;
-    double delivered = p_.linehaul[static_cast<std::size_t>(c)], collected = p_.backhaul[static_cast<std::size_t>(c)];
-    for (const int o : route) {
-      delivered += p_.linehaul[static_cast<std::size_t>(o)];
-      collected += p_.backhaul[static_cast<std::size_t>(o)];
-    }
-    return delivered <= 1.0 + 1e-4 && collected <= 1.0 + 1e-4;
+    return route_totals.first + p_.linehaul[static_cast<std::size_t>(c)] <= 1.0 + 1e-4 &&
+           route_totals.second + p_.backhaul[static_cast<std::size_t>(c)] <= 1.0 + 1e-4;
+  }
+
+  // Whether the judge would accept `c` anywhere in the route without walking it: with capacity
+  // the only constraint and the totals clear of the capacity by far more than float32 round-off
+  // (or the 1e-5 tolerance) could ever matter.
+  bool surely_fits(const std::pair<double, double>& route_totals, int c) const {
+    if (!capacity_only_) return false;
+    return route_totals.first + p_.linehaul[static_cast<std::size_t>(c)] <= 1.0 - 1e-4;
   }
 
   // The vehicle's state before each position of `route`, for a route that will also hold `c`
@@ -272,10 +338,16 @@ class Sisr {
   RouteRules rules_;
   SearchOptions options_;
   Random random_;
+  Blinks blinks_;
+  Solution candidate_;                     // reused every iteration (keeps its buffers)
+  std::vector<VehicleState> prefix_;
+  std::vector<std::pair<double, double>> totals_;  // per route: delivered, collected
+  std::vector<char> prefix_ok_;
   std::vector<std::vector<int>> neighbours_;
   std::vector<int> route_of_;
   double mean_distance_ = 1.0;
   bool pickups_ = false;
+  bool capacity_only_ = false;  // no pickups, no duration limit, no time windows
 };
 
 }  // namespace
