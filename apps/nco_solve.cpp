@@ -15,9 +15,11 @@
 #include "core/error.h"
 #include "core/json_line.h"
 #include "core/strings.h"
+#include "envs/benchmark_files.h"
 #include "envs/checker.h"
 #include "envs/dataset.h"
 #include "envs/env.h"
+#include "io/vrplib.h"
 #include "solver/solve_set.h"
 #include "train/gaps.h"
 #include "train/progress.h"
@@ -44,7 +46,7 @@ int main(int argc, char** argv) {
   int jobs = 1;
   uint64_t seed = 1;
   nco::solver::SearchOptions search;
-  cli.add_option("--data", data, "instance file (.pkl MVMoE layout or .npz RL4CO layout)")->required();
+  cli.add_option("--data", data, "instance file (.pkl MVMoE layout, .npz RL4CO layout, or a CVRPLib .vrp)")->required();
   cli.add_option("--protocol", protocol, "mvmoe or routefinder; default: .pkl -> mvmoe, .npz -> routefinder");
   cli.add_option("--variant", variant, "variant of a .pkl file; default: from its name (e.g. vrptw50_uniform.pkl)");
   cli.add_option("--offset", offset, "first instance to solve")->default_val(0);
@@ -54,12 +56,14 @@ int main(int argc, char** argv) {
       ->default_val(0);
   cli.add_option("--jobs", jobs, "instances solved in parallel, one thread each")->default_val(1)->check(CLI::PositiveNumber);
   cli.add_option("--seed", seed, "base seed")->default_val(1);
-  cli.add_option("--out", out, "solution file to write: .pkl ([(cost, tour)], MVMoE) or .npz (actions, costs; RL4CO); "
-                               "metadata goes beside it in OUT.meta.json")
+  cli.add_option("--out", out, "solution file to write: .pkl ([(cost, tour)], MVMoE), .npz (actions, costs; RL4CO) or, "
+                               "for a .vrp, .sol (CVRPLib, costs in file units with every edge rounded); metadata goes "
+                               "beside it in OUT.meta.json")
       ->required();
   cli.add_option("--initial", initial, "start from these solutions (a reference file of the same instances, e.g. a "
                                        "model's tours); the result is never worse than them");
-  cli.add_option("--reference", reference, "compare with these solutions: gap per instance in --csv, mean gap printed");
+  cli.add_option("--reference", reference, "compare with these solutions (a .sol for a .vrp): gap per instance in --csv, "
+                                           "mean gap printed");
   cli.add_option("--csv", csv, "per-instance results (index, cost, seconds, iterations, routes, reference, gap_pct)");
   cli.add_option("--removed", search.mean_removed, "mean customers removed per iteration (SISR's c-bar)")->default_val(10.0);
   cli.add_option("--max-string", search.max_string, "longest removed string (SISR's L-max)")->default_val(10);
@@ -76,8 +80,26 @@ int main(int argc, char** argv) {
     if (!variant.empty()) load.variant = nco::Variant::parse(variant);
     load.offset = offset;
     load.num = num;
-    nco::format_of(out);  // a bad extension fails before the work, not after
-    const nco::InstanceSet set = nco::load_instances(data, load);
+    // CVRPLib .vrp files hold one instance whose costs round every edge; their solutions are .sol files.
+    const bool vrplib = nco::ends_with(data, ".vrp");
+    if (vrplib != nco::ends_with(out, ".sol")) {
+      throw nco::ConfigError("--out " + out + ": a .vrp instance is written as a .sol solution, other data as .pkl or .npz");
+    }
+    if (!vrplib) nco::format_of(out);  // a bad extension fails before the work, not after
+    nco::InstanceSet set;
+    double cost_scale = 1.0, cost_rounding_scale = 0.0;
+    std::optional<nco::SolutionSet> refs;
+    if (vrplib) {
+      if (offset != 0 || num > 1) throw nco::ConfigError(data + ": a .vrp file holds one instance (no --offset/--num)");
+      nco::BenchmarkSet bench = nco::read_cvrplib(data, reference, load.protocol.value_or(nco::Protocol::Mvmoe));
+      set = std::move(bench.instances);
+      cost_scale = bench.cost_scale;
+      cost_rounding_scale = bench.cost_rounding_scale;
+      refs = std::move(bench.references);
+    } else {
+      set = nco::load_instances(data, load);
+      if (!reference.empty()) refs = nco::load_solutions(reference, offset, set.num);
+    }
     const nco::Instance instances = nco::Instance::from_set(set);
     nco::check_servable(instances);
 
@@ -88,6 +110,7 @@ int main(int argc, char** argv) {
     how.options.seed = seed;
     how.jobs = jobs;
     how.first_index = offset;
+    how.cost_rounding_scale = cost_rounding_scale;
     std::vector<std::vector<int>> starts;
     if (!initial.empty()) starts = as_int_tours(nco::load_solutions(initial, offset, set.num));
 
@@ -95,7 +118,7 @@ int main(int argc, char** argv) {
     double cost_sum = 0.0;
     auto last_report = begin;
     how.on_solved = [&](int64_t done, int64_t, const nco::solver::SearchResult& r) {
-      cost_sum += r.best.cost;
+      cost_sum += r.best.cost * cost_scale;
       const auto now = std::chrono::steady_clock::now();
       if (done < set.num && std::chrono::duration<double>(now - last_report).count() < 2.0) return;
       last_report = now;
@@ -117,7 +140,9 @@ int main(int argc, char** argv) {
       solutions.tours.emplace_back(tour.begin(), tour.end());
       solutions.costs.push_back(results[static_cast<std::size_t>(i)].best.cost);
     }
-    const auto records = nco::check_solutions(instances, solutions);
+    nco::CheckOptions check;
+    check.cost_rounding_scale = cost_rounding_scale;
+    const auto records = nco::check_solutions(instances, solutions, check);
     for (const auto& r : records) {
       if (!r.feasible) {
         // Kept for the bug report under a name no reader mistakes for references.
@@ -127,12 +152,14 @@ int main(int argc, char** argv) {
                          r.rule + " rule at step " + std::to_string(r.step) + " (node " + std::to_string(r.node) +
                          "); this is a bug of the solver's judge: " + out + " was not written, the tours are in " + rejected);
       }
-      solutions.costs[static_cast<std::size_t>(r.index)] = r.cost;
+      // In the file's units. Where every edge is rounded the exact sum lies on the rounding grid,
+      // which the env's float32 sum misses by a few ulps: snap it back.
+      double cost = r.cost;
+      if (cost_rounding_scale > 0) cost = std::round(cost * cost_rounding_scale) / cost_rounding_scale;
+      solutions.costs[static_cast<std::size_t>(r.index)] = cost * cost_scale;
     }
 
     std::vector<nco::train::InstanceScore> scores;
-    std::optional<nco::SolutionSet> refs;
-    if (!reference.empty()) refs = nco::load_solutions(reference, offset, set.num);
     bool stopped_by_time = false;
     double seconds = 0.0;
     int64_t total_iterations = 0;
@@ -154,7 +181,23 @@ int main(int argc, char** argv) {
     }
     const auto summary = nco::train::summarize(scores);
 
-    nco::save_solutions(out, solutions);
+    if (vrplib) {
+      nco::io::VrplibSolution sol;
+      sol.cost = solutions.costs.front();
+      std::vector<int64_t> route;
+      for (const int64_t node : solutions.tours.front()) {
+        if (node == 0) {
+          sol.routes.push_back(route);
+          route.clear();
+        } else {
+          route.push_back(node);
+        }
+      }
+      if (!route.empty()) sol.routes.push_back(route);
+      nco::write_file_atomic(out, nco::io::write_vrplib_solution(sol));
+    } else {
+      nco::save_solutions(out, solutions);
+    }
     nco::JsonLine meta;
     meta.add("solver", "nco-sisr")
         .add("data", data)

@@ -139,4 +139,15 @@ VrplibSolution parse_vrplib_solution(std::string_view text, const std::string& c
   return sol;
 }
 
+std::string write_vrplib_solution(const VrplibSolution& solution) {
+  std::string out;
+  for (std::size_t r = 0; r < solution.routes.size(); ++r) {
+    out += "Route #" + std::to_string(r + 1) + ":";
+    for (const int64_t id : solution.routes[r]) out += " " + std::to_string(id);
+    out += "\n";
+  }
+  if (solution.cost) out += "Cost " + format_double(*solution.cost) + "\n";
+  return out;
+}
+
 }  // namespace nco::io

@@ -30,5 +30,7 @@ struct VrplibSolution {
 /// Throws DataError naming `context` and the line at fault.
 VrplibInstance parse_vrplib(std::string_view text, const std::string& context);
 VrplibSolution parse_vrplib_solution(std::string_view text, const std::string& context);
+/// The CVRPLib .sol layout parse_vrplib_solution reads: "Route #k: ids..." lines, then "Cost C".
+std::string write_vrplib_solution(const VrplibSolution& solution);
 
 }  // namespace nco::io

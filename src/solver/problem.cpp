@@ -6,7 +6,7 @@
 
 namespace nco::solver {
 
-Problem Problem::from_set(const InstanceSet& set, int64_t index) {
+Problem Problem::from_set(const InstanceSet& set, int64_t index, double cost_rounding_scale) {
   if (index < 0 || index >= set.num) {
     throw Error(set.source + ": instance " + std::to_string(index) + " out of range (" + std::to_string(set.num) + " instances)");
   }
@@ -40,6 +40,18 @@ Problem Problem::from_set(const InstanceSet& set, int64_t index) {
       const float dx = xy[2 * i] - xy[2 * j];
       const float dy = xy[2 * i + 1] - xy[2 * j + 1];
       p.dist[static_cast<std::size_t>(i) * n1 + j] = std::sqrt(std::fma(dy, dy, dx * dx));
+    }
+  }
+  if (cost_rounding_scale > 0) {
+    const auto scale = static_cast<float>(cost_rounding_scale);
+    p.leg_cost.resize(p.dist.size());
+    for (int i = 0; i < n1; ++i) {
+      for (int j = 0; j < n1; ++j) {
+        const float dx = xy[2 * i] - xy[2 * j];
+        const float dy = xy[2 * i + 1] - xy[2 * j + 1];
+        const float length = std::sqrt(dx * dx + dy * dy);
+        p.leg_cost[static_cast<std::size_t>(i) * n1 + j] = std::nearbyint(length * scale) / scale;
+      }
     }
   }
   return p;

@@ -107,9 +107,9 @@ bool RouteRules::route_feasible(const int* customers, int count) const { return 
 
 double RouteRules::route_cost(const int* customers, int count) const {
   if (count == 0) return 0.0;
-  double cost = p_.d(0, customers[0]);
-  for (int k = 1; k < count; ++k) cost += p_.d(customers[k - 1], customers[k]);
-  if (!open_) cost += p_.d(customers[count - 1], 0);
+  double cost = p_.leg(0, customers[0]);
+  for (int k = 1; k < count; ++k) cost += p_.leg(customers[k - 1], customers[k]);
+  if (!open_) cost += p_.leg(customers[count - 1], 0);
   return cost;
 }
 
@@ -150,10 +150,10 @@ double tour_cost(const Problem& problem, const std::vector<int>& tour) {
   double cost = 0.0;
   int prev = 0;
   for (const int node : tour) {
-    if (!(node == 0 && problem.variant.open)) cost += problem.d(prev, node);
+    if (!(node == 0 && problem.variant.open)) cost += problem.leg(prev, node);
     prev = node;
   }
-  if (prev != 0 && !problem.variant.open) cost += problem.d(prev, 0);
+  if (prev != 0 && !problem.variant.open) cost += problem.leg(prev, 0);
   return cost;
 }
 

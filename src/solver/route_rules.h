@@ -56,8 +56,8 @@ class RouteRules {
   /// Continues a route from `s`, visiting `count` more customers and returning.
   bool continue_feasible(VehicleState s, const int* customers, int count) const;
 
-  /// Length of a route as the env charges it: the leg out of the depot, the legs between
-  /// customers and, unless open, the leg back (summed in double).
+  /// Cost of a route as the env charges it: the leg out of the depot, the legs between
+  /// customers and, unless open, the leg back (Problem::leg, summed in double).
   double route_cost(const int* customers, int count) const;
 
   const Problem& problem() const { return p_; }

@@ -260,7 +260,8 @@ class Sisr {
           const int a = pos == 0 ? 0 : route[static_cast<std::size_t>(pos - 1)];
           const int b = pos == size ? 0 : route[static_cast<std::size_t>(pos)];
           const bool free_return = b == 0 && p_.variant.open;
-          const double delta = static_cast<double>(p_.d(a, c)) + (free_return ? 0.0 : static_cast<double>(p_.d(c, b)) - p_.d(a, b));
+          const double delta =
+              static_cast<double>(p_.leg(a, c)) + (free_return ? 0.0 : static_cast<double>(p_.leg(c, b)) - p_.leg(a, b));
           if (delta >= best) continue;
           if (fits_anywhere) {
             best = delta;

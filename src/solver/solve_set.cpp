@@ -29,7 +29,7 @@ std::vector<SearchResult> solve_set(const InstanceSet& set, const SetSearch& how
       const int64_t i = next.fetch_add(1);
       if (i >= set.num || failed.load()) return;
       try {
-        const Problem problem = Problem::from_set(set, i);
+        const Problem problem = Problem::from_set(set, i, how.cost_rounding_scale);
         SearchOptions options = how.options;
         options.seed = how.options.seed + static_cast<uint64_t>(how.first_index + i);
         SearchResult result;

@@ -16,6 +16,7 @@ struct SetSearch {
   SearchOptions options;                ///< options.seed is the base seed
   int jobs = 1;                         ///< worker threads
   int64_t first_index = 0;              ///< index of set's first instance in its file (the seed offset)
+  double cost_rounding_scale = 0.0;     ///< > 0: legs cost as the env rounds them (Problem::from_set)
   /// Called after each instance (from the finishing worker, serialised): done count, result.
   std::function<void(int64_t done, int64_t index, const SearchResult& result)> on_solved;
 };

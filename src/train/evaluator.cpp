@@ -95,6 +95,7 @@ at::Tensor improve_tours(const LoadedDataset& data, const EvalConfig& config, co
   how.options.seed = static_cast<uint64_t>(config.seed);
   how.jobs = worker_count(config.threads);
   how.first_index = data.first_index + begin;
+  how.cost_rounding_scale = data.cost_rounding_scale;
   const std::vector<std::vector<int>> starts(tours.begin() + begin, tours.begin() + end);
   const auto results = solver::solve_set(set, how, starts);
   SolutionSet solved;

@@ -8,6 +8,7 @@
 #include "core/atomic_file.h"
 #include "core/json_line.h"
 #include "core/strings.h"
+#include "envs/benchmark_files.h"
 #include "envs/dataset.h"
 #include "io/pickle.h"
 #include "io/png.h"
@@ -685,4 +686,25 @@ TEST_CASE("scripts/make_references.sh gives the generated suites nco-solve refer
   CHECK(rf_listed.output.find("VRPMBL50\tVRPMBL\t50\t0\t-\t-\n") != std::string::npos);
   const Result again = run(script + " --suite large --sizes 200 --variants CVRP --num 3 --iterations 100");
   CHECK(again.output.find("exists: " + g + "nco_sisr_cvrp200.pkl") != std::string::npos);
+}
+
+TEST_CASE("nco-solve solves a CVRPLib instance into a .sol that reads back as its reference") {
+  TempDir dir;
+  const std::string x = std::string(NCO_TEST_DATA_DIR) + "/cvrplib/X-n101-k25";
+  const Result r = run(bin("nco-solve") + " --data " + x + ".vrp --reference " + x + ".sol --iterations 20000 --out " +
+                       dir.file("x.sol") + " --csv " + dir.file("x.csv"));
+  INFO(r.output);
+  REQUIRE(r.code == 0);
+  std::smatch m;
+  REQUIRE(std::regex_search(r.output, m, std::regex("mean cost ([0-9.]+),.*mean reference ([0-9.]+), mean gap (-?[0-9.]+) %")));
+  const double cost = std::stod(m[1]), bks = std::stod(m[2]), gap = std::stod(m[3]);
+  CHECK(bks == 27591);                      // the best-known cost, in file units
+  CHECK(cost == std::round(cost));          // every edge rounded, as the BKS counts them
+  CHECK(gap >= 0.0);
+  CHECK(gap < 5.0);
+  // The .sol is a reference the readers take: its stated cost is the one the env replays.
+  const auto bench = read_cvrplib(x + ".vrp", dir.file("x.sol"), Protocol::Mvmoe);
+  REQUIRE(bench.references);
+  CHECK(bench.references->costs.front() == cost);
+  check_error(run(bin("nco-solve") + " --data " + x + ".vrp --iterations 10 --out " + dir.file("x.pkl")), 2, ".sol");
 }
