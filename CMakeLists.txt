@@ -208,6 +208,7 @@ add_library(nco_train STATIC
   src/train/reward_normalizer.cpp
   src/train/run_dir.cpp
   src/train/signals.cpp
+  src/train/solver_replay.cpp
   src/train/sweep/local_runner.cpp
   src/train/sweep/point_runner.cpp
   src/train/train_step.cpp

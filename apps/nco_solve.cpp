@@ -23,6 +23,7 @@
 #include "solver/solve_set.h"
 #include "train/gaps.h"
 #include "train/progress.h"
+#include "train/solver_replay.h"
 
 namespace {
 
@@ -132,31 +133,22 @@ int main(int argc, char** argv) {
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
 
     // The env is the judge of record: every tour must replay feasible there.
-    nco::SolutionSet solutions;
+    auto replay = nco::train::replay_solver_results(instances, set, results, cost_rounding_scale);
+    nco::SolutionSet& solutions = replay.solutions;
     solutions.source = out;
-    for (int64_t i = 0; i < set.num; ++i) {
-      const auto problem = nco::solver::Problem::from_set(set, i);
-      const auto tour = results[static_cast<std::size_t>(i)].best.tour(problem);
-      solutions.tours.emplace_back(tour.begin(), tour.end());
-      solutions.costs.push_back(results[static_cast<std::size_t>(i)].best.cost);
+    if (const auto& r = replay.failure) {
+      // Kept for the bug report under a name no reader mistakes for references.
+      const std::string rejected = out + ".rejected" + (vrplib ? std::string(".pkl") : out.substr(out.rfind('.')));
+      nco::save_solutions(rejected, solutions);
+      throw nco::Error(data + ": instance " + std::to_string(offset + r->index) + ": the solver's tour fails the env's " +
+                       r->rule + " rule at step " + std::to_string(r->step) + " (node " + std::to_string(r->node) +
+                       "); this is a bug of the solver's judge: " + out + " was not written, the tours are in " + rejected);
     }
-    nco::CheckOptions check;
-    check.cost_rounding_scale = cost_rounding_scale;
-    const auto records = nco::check_solutions(instances, solutions, check);
-    for (const auto& r : records) {
-      if (!r.feasible) {
-        // Kept for the bug report under a name no reader mistakes for references.
-        const std::string rejected = out + ".rejected" + out.substr(out.rfind('.'));
-        nco::save_solutions(rejected, solutions);
-        throw nco::Error(data + ": instance " + std::to_string(offset + r.index) + ": the solver's tour fails the env's " +
-                         r.rule + " rule at step " + std::to_string(r.step) + " (node " + std::to_string(r.node) +
-                         "); this is a bug of the solver's judge: " + out + " was not written, the tours are in " + rejected);
-      }
+    for (double& cost : solutions.costs) {
       // In the file's units. Where every edge is rounded the exact sum lies on the rounding grid,
       // which the env's float32 sum misses by a few ulps: snap it back.
-      double cost = r.cost;
       if (cost_rounding_scale > 0) cost = std::round(cost * cost_rounding_scale) / cost_rounding_scale;
-      solutions.costs[static_cast<std::size_t>(r.index)] = cost * cost_scale;
+      cost *= cost_scale;
     }
 
     std::vector<nco::train::InstanceScore> scores;

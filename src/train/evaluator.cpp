@@ -13,9 +13,9 @@
 #include "envs/benchmark_files.h"
 #include "envs/dataset.h"
 #include "envs/generator.h"
-#include "envs/checker.h"
 #include "models/policy.h"
 #include "solver/solve_set.h"
+#include "train/solver_replay.h"
 #include "train/distributed.h"
 #include "train/thread_layout.h"
 
@@ -98,22 +98,12 @@ at::Tensor improve_tours(const LoadedDataset& data, const EvalConfig& config, co
   how.cost_rounding_scale = data.cost_rounding_scale;
   const std::vector<std::vector<int>> starts(tours.begin() + begin, tours.begin() + end);
   const auto results = solver::solve_set(set, how, starts);
-  SolutionSet solved;
-  solved.source = "the improved tours of " + all.source;
-  for (int64_t i = 0; i < end - begin; ++i) {
-    const auto tour = results[static_cast<std::size_t>(i)].best.tour(solver::Problem::from_set(set, i));
-    solved.tours.emplace_back(tour.begin(), tour.end());
-    solved.costs.push_back(results[static_cast<std::size_t>(i)].best.cost);
+  const SolverReplay replay = replay_solver_results(block, set, results, data.cost_rounding_scale);
+  if (replay.failure) {
+    throw Error(all.source + ": instance " + std::to_string(data.first_index + begin + replay.failure->index) +
+                ": the improved tour fails the env's " + replay.failure->rule + " rule (a bug of the solver's judge)");
   }
-  CheckOptions check;
-  check.cost_rounding_scale = data.cost_rounding_scale;
-  for (const auto& r : check_solutions(block, solved, check)) {
-    if (!r.feasible) {
-      throw Error(all.source + ": instance " + std::to_string(data.first_index + begin + r.index) +
-                  ": the improved tour fails the env's " + r.rule + " rule (a bug of the solver's judge)");
-    }
-    improved[begin + r.index] = r.cost;
-  }
+  for (int64_t i = 0; i < end - begin; ++i) improved[begin + i] = replay.solutions.costs[static_cast<std::size_t>(i)];
   return improved;
 }
 
