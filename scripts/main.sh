@@ -3,7 +3,8 @@
 # solutions bundled in tests/data through the environment's rules for all 16 MVMoE variants,
 # then trains MTPOMO-CARM on the six MVMoE training variants at CPU size (about 5 minutes),
 # validating after every epoch, and evaluates the trained model on the bundled slices of all 16
-# N=50 test sets (x8 augmentation, gaps against the official references). Results go to runs/demo/.
+# N=50 test sets (x8 augmentation, gaps against the official references); last, nco-solve on the
+# bundled VRPTW slice against its HGS references. Results go to runs/demo/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/setup.sh --plots
@@ -31,5 +32,9 @@ echo "== evaluating it on the 16 bundled N=50 slices (suite mvmoe50 over tests/d
 build/nco-eval --checkpoint "$out/train/model.pt" --suite mvmoe50 data.root=tests/data \
   --out "$out/gaps.csv" --per-instance "$out/gaps_per_instance.csv"
 /usr/bin/python3 scripts/plot_gaps.py "$out/gaps.csv" --png "$out/gaps.png" --md "$out/gaps.md"
+
+echo "== nco's classical solver on the bundled VRPTW slice (20 instances, 1 s each), against HGS"
+build/nco-solve --data "$data/VRPTW/vrptw50_uniform.pkl" --time-limit 1 --jobs "$(nproc)" \
+  --reference "$data/VRPTW/hgs_vrptw50_uniform.pkl" --out "$out/sisr_vrptw50.pkl" --csv "$out/sisr_vrptw50.csv"
 echo "per-instance verdicts: $out/check_*.csv; training run: $out/train (metrics.csv, validation.csv, model.pt);"
-echo "gaps: $out/gaps.csv, $out/gaps.md, $out/gaps.png"
+echo "gaps: $out/gaps.csv, $out/gaps.md, $out/gaps.png; solver: $out/sisr_vrptw50.pkl, $out/sisr_vrptw50.csv"
