@@ -140,11 +140,6 @@ class Sisr {
  private:
   double price(const std::vector<int>& route) const { return rules_.route_cost(route.data(), static_cast<int>(route.size())); }
 
-  void reprice(Solution& s) const {
-    s.cost = 0.0;
-    for (const auto& r : s.routes) s.cost += price(r);
-  }
-
   // Removes strings of customers from routes near a random seed customer; returns them.
   std::vector<int> ruin(Solution& s) {
     const int n = p_.n;
@@ -187,7 +182,6 @@ class Sisr {
         const bool kept_here = k >= keep_from && k < keep_from + kept;
         if (in_window && !kept_here) {
           removed.push_back(route[static_cast<std::size_t>(k)]);
-          route_of_[static_cast<std::size_t>(route[static_cast<std::size_t>(k)])] = -1;
         } else {
           rest.push_back(route[static_cast<std::size_t>(k)]);
         }
@@ -207,7 +201,6 @@ class Sisr {
       ruin_route_at(c);
     }
     s.routes.erase(std::remove_if(s.routes.begin(), s.routes.end(), [](const auto& r) { return r.empty(); }), s.routes.end());
-    for (const int c : removed) route_of_[static_cast<std::size_t>(c)] = -1;
     return removed;
   }
 
@@ -298,7 +291,7 @@ class Sisr {
         totals_[static_cast<std::size_t>(best_route)].second += load.second;
       }
     }
-    reprice(s);
+    s.reprice(rules_);
   }
 
   // A necessary condition on the route's totals (cheap): RouteFinder's counters and, without
@@ -366,9 +359,7 @@ SearchResult search(const Problem& problem, const SearchOptions& options, const 
       throw ConfigError(problem.label + ": the initial solution is infeasible (" + why + ")");
     }
     start = *initial;
-    start.cost = 0.0;
-    const RouteRules rules(problem);
-    for (const auto& r : start.routes) start.cost += rules.route_cost(r.data(), static_cast<int>(r.size()));
+    start.reprice(RouteRules(problem));
   } else {
     start = sisr.construct();
   }

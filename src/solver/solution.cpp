@@ -16,6 +16,11 @@ bool has_delivery(const Problem& problem, const std::vector<int>& route) {
 
 }  // namespace
 
+void Solution::reprice(const RouteRules& rules) {
+  cost = 0.0;
+  for (const auto& r : routes) cost += rules.route_cost(r.data(), static_cast<int>(r.size()));
+}
+
 std::vector<int> Solution::tour(const Problem& problem) const {
   std::vector<const std::vector<int>*> order;
   for (const auto& r : routes) {
@@ -46,8 +51,7 @@ Solution Solution::from_tour(const Problem& problem, const std::vector<int>& tou
     }
   }
   if (!route.empty()) s.routes.push_back(std::move(route));
-  const RouteRules rules(problem);
-  for (const auto& r : s.routes) s.cost += rules.route_cost(r.data(), static_cast<int>(r.size()));
+  s.reprice(RouteRules(problem));
   return s;
 }
 

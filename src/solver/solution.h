@@ -5,12 +5,16 @@
 #include <vector>
 
 #include "solver/problem.h"
+#include "solver/route_rules.h"
 
 namespace nco::solver {
 
 struct Solution {
   std::vector<std::vector<int>> routes;  ///< customers of each route, depot implied at both ends
   double cost = 0.0;                     ///< sum of RouteRules::route_cost
+
+  /// Sets `cost` from the routes.
+  void reprice(const RouteRules& rules);
 
   /// The env encoding. Under MVMoE, routes with a delivery come first: a vehicle leaves the
   /// depot empty for a pickup-only route only once no delivery is left.
