@@ -175,6 +175,7 @@ add_library(nco_models STATIC
   src/models/query/post_linear.cpp
   src/models/query/pre_linear.cpp
   src/models/routefinder_model.cpp
+  src/models/saved_activations.cpp
   src/models/transformer.cpp)
 target_link_libraries(nco_models PUBLIC nco_envs nco_run_config)
 # The glimpse's one-pass masked softmax uses ATen's AVX2 vector code (and SLEEF, as ATen does), so

@@ -93,9 +93,13 @@ void print_comparison(const std::vector<nco::JsonObject>& before, const std::vec
     if (it == by_key.end()) continue;
     const auto& b = *it->second;
     const double tb = unit_seconds(b), ta = unit_seconds(a);
-    std::printf("| %s | %.4g | %.4g | %.2fx | %.2f | %.2f | %.1f %% |\n", nco::json_string(a, "workload").c_str(), tb, ta,
+    // A line measured with --no-flops has no fraction: a dash, not 0 %.
+    const double fraction = nco::json_number(a, "fraction_of_mm", -1);
+    char fraction_cell[32] = "—";
+    if (fraction >= 0) std::snprintf(fraction_cell, sizeof fraction_cell, "%.1f %%", 100.0 * fraction);
+    std::printf("| %s | %.4g | %.4g | %.2fx | %.2f | %.2f | %s |\n", nco::json_string(a, "workload").c_str(), tb, ta,
                 ta > 0 ? tb / ta : 0.0, nco::json_number(b, "peak_rss_gib", 0), nco::json_number(a, "peak_rss_gib", 0),
-                100.0 * nco::json_number(a, "fraction_of_mm", 0));
+                fraction_cell);
     ++matched;
   }
   if (matched == 0) std::printf("(no workload in common)\n");

@@ -8,11 +8,13 @@
 #include "models/batched_gemm.h"
 #include "models/blocks.h"
 #include "models/kernels/masked_softmax.h"
+#include "models/saved_activations.h"
 
 namespace nco::model {
 
 at::Tensor pointer_scores(const at::Tensor& state, const at::Tensor& keys) {
-  return torch::matmul(state, keys) / std::sqrt(static_cast<double>(state.size(2)));
+  // BLAS directly where the layouts allow (not under autograd): the arguments bmm would pass it.
+  return batched_matmul_any(state, keys) / std::sqrt(static_cast<double>(state.size(2)));
 }
 
 namespace {
@@ -85,23 +87,29 @@ at::Tensor glimpse_forward(const at::Tensor& q, const GlimpseKeys& keys, const a
   return combine_values(attention_weights(q, keys, mask), keys);
 }
 
-// Keeps q, the keys and the mask (boolean where it was given so: a quarter of the float mask's
-// memory, kept for every decoding step); recomputes the weights in backward.
+// Keeps q, the keys and either the attention weights, while the training step's budget for them
+// lasts (saved_activations.h), or the mask (boolean where it was given so: a quarter of the float
+// mask's memory), from which the backward recomputes the weights.
 class RecomputingGlimpse : public torch::autograd::Function<RecomputingGlimpse> {
  public:
   static at::Tensor forward(torch::autograd::AutogradContext* ctx, const at::Tensor& q, const at::Tensor& keys_t,
                             const at::Tensor& values, const at::Tensor& additive, const at::Tensor& kept) {
-    ctx->save_for_backward({q, keys_t, values, kept});
-    return glimpse_forward(q, {keys_t, values}, additive);
+    const GlimpseKeys keys{keys_t, values};
+    const auto weights = attention_weights(q, keys, additive);
+    const bool keep = SavedActivationBudget::reserve(weights.numel() * static_cast<int64_t>(sizeof(float)));
+    ctx->saved_data["kept_weights"] = keep;
+    ctx->save_for_backward({q, keys_t, values, keep ? weights : kept});
+    return combine_values(weights, keys);
   }
 
   static torch::autograd::tensor_list backward(torch::autograd::AutogradContext* ctx, torch::autograd::tensor_list grads) {
     const auto saved = ctx->get_saved_variables();
     const auto& q = saved[0];
-    const auto mask = as_additive_mask(saved[3]);
     const GlimpseKeys keys{saved[1], saved[2]};
     const int64_t b = q.size(0), h = q.size(1), n = q.size(2), d = q.size(3), m = keys.keys_t.size(3);
-    const auto weights = attention_weights(q, keys, mask).view({b * h, n, m});
+    // The forward's weights, kept or recomputed from its inputs: the same bits either way.
+    const auto weights = (ctx->saved_data["kept_weights"].toBool() ? saved[3] : attention_weights(q, keys, as_additive_mask(saved[3])))
+                             .view({b * h, n, m});
     // The output was weights @ values with the heads moved back and concatenated: undo that first.
     const auto grad_heads = grads[0].reshape({b, n, h, d}).transpose(1, 2).contiguous().view({b * h, n, d});
     const auto values = keys.values.view({b * h, m, d});
@@ -116,39 +124,59 @@ class RecomputingGlimpse : public torch::autograd::Function<RecomputingGlimpse> 
   }
 };
 
-// The plain pointer expression (what the decoder always computed).
+// The plain pointer expression (what the decoder always computed), in two halves: the clipped
+// scores' tanh, and the probabilities from it.
+at::Tensor pointer_tanh(const at::Tensor& state, const at::Tensor& keys) { return torch::tanh(pointer_scores(state, keys)); }
+
+at::Tensor pointer_from_tanh(const at::Tensor& t, const at::Tensor& mask, double clip) { return torch::softmax(clip * t + mask, 2); }
+
 at::Tensor plain_pointer(const at::Tensor& state, const at::Tensor& keys, const at::Tensor& mask, double clip) {
-  return torch::softmax(clip * torch::tanh(pointer_scores(state, keys)) + mask, 2);
+  return pointer_from_tanh(pointer_tanh(state, keys), mask, clip);
 }
 
 class RecomputingPointer : public torch::autograd::Function<RecomputingPointer> {
  public:
   static at::Tensor forward(torch::autograd::AutogradContext* ctx, const at::Tensor& state, const at::Tensor& keys,
                             const at::Tensor& additive, const at::Tensor& kept, double clip) {
-    ctx->save_for_backward({state, keys, kept});
+    const auto t = pointer_tanh(state, keys);
+    const auto probs = pointer_from_tanh(t, additive, clip);
+    const bool keep = SavedActivationBudget::reserve((t.numel() + probs.numel()) * static_cast<int64_t>(sizeof(float)));
     ctx->saved_data["clip"] = clip;
-    return plain_pointer(state, keys, additive, clip);
+    ctx->saved_data["kept_activations"] = keep;
+    if (keep) {
+      ctx->save_for_backward({state, keys, t, probs});
+    } else {
+      ctx->save_for_backward({state, keys, kept});
+    }
+    return probs;
   }
 
   static torch::autograd::tensor_list backward(torch::autograd::AutogradContext* ctx, torch::autograd::tensor_list grads) {
     const auto saved = ctx->get_saved_variables();
-    const auto &state = saved[0], &keys = saved[1], &kept = saved[2];
+    const auto &state = saved[0], &keys = saved[1];
     const double clip = ctx->saved_data["clip"].toDouble();
     const double scale = std::sqrt(static_cast<double>(state.size(2)));
-    const auto t = torch::tanh(torch::matmul(state, keys) / scale);
-    // The forward's logits: + 0 where allowed (exact) and -inf elsewhere, so a kept boolean mask
-    // fills in place instead of building its float form again.
-    auto logits = clip * t;
-    if (kept.scalar_type() == at::kBool) {
-      logits.masked_fill_(kept.logical_not(), -INFINITY);
+    at::Tensor t, probs;
+    if (ctx->saved_data["kept_activations"].toBool()) {
+      t = saved[2];
+      probs = saved[3];
     } else {
-      logits.add_(kept);
+      // The forward's operations again. Its logits were + 0 where allowed (exact) and -inf
+      // elsewhere, so a kept boolean mask fills in place instead of building its float form.
+      const auto& kept = saved[2];
+      t = pointer_tanh(state, keys);
+      auto logits = clip * t;
+      if (kept.scalar_type() == at::kBool) {
+        logits.masked_fill_(kept.logical_not(), -INFINITY);
+      } else {
+        logits.add_(kept);
+      }
+      probs = torch::softmax(logits, 2);
     }
-    const auto probs = torch::softmax(logits, 2);
     const auto grad_logits = torch::_softmax_backward_data(grads[0], probs, 2, probs.scalar_type());
     const auto grad_scores = grad_logits * clip * (1 - t * t) / scale;
-    const auto grad_state = torch::matmul(grad_scores, keys.transpose(1, 2));
-    const auto grad_keys = torch::matmul(state.transpose(1, 2), grad_scores);
+    const auto grad_state = batched_matmul_any(grad_scores, keys.transpose(1, 2));
+    const auto grad_keys = batched_matmul_any(state.transpose(1, 2), grad_scores);
     return {grad_state, grad_keys, at::Tensor(), at::Tensor(), at::Tensor()};
   }
 };

@@ -6,9 +6,10 @@
 //   * the products go to BLAS directly (batched_gemm.h), without bmm's per-matrix dispatch;
 //   * the scale, the mask and the softmax are one pass per row of the scores, while it is in
 //     cache (kernels/masked_softmax.h), instead of three passes over the (B, H, P, N+1) tensor;
-//   * under autograd the attention weights are not kept for the backward pass: the plain path
-//     records them at every step, most of a training rollout's memory (about 20 MB per step at
-//     N = 100, batch 64); here a hand-written backward recomputes them from the same operations.
+//   * under autograd the attention weights are kept for the backward pass only while the
+//     training step's budget lasts (saved_activations.h): the plain path records them at every
+//     step, most of a training rollout's memory (about 20 MB per step at N = 100, batch 64);
+//     beyond the budget a hand-written backward recomputes them from the same operations.
 #pragma once
 
 #include <ATen/core/Tensor.h>
@@ -44,9 +45,9 @@ at::Tensor glimpse(const at::Tensor& q, const GlimpseKeys& keys, const at::Tenso
 
 /// The pointer: softmax(clip * tanh(state . keys / sqrt(d)) + mask) over the nodes, state
 /// (B, P, d), keys (B, d, M), mask (B, P, M) bool (allowed) or additive float: bitwise the
-/// plain expression. Under autograd it
-/// keeps its inputs and recomputes in its backward, instead of recording the (B, P, M) tanh and
-/// softmax outputs of every step.
+/// plain expression. Under autograd it keeps its inputs and, while the step's budget lasts
+/// (saved_activations.h), its (B, P, M) tanh and probabilities; beyond it, its backward
+/// recomputes them instead of the graph recording them at every step.
 at::Tensor pointer_probs(const at::Tensor& state, const at::Tensor& keys, const at::Tensor& mask, double clip);
 /// The pointer's raw scores state . keys / sqrt(d) (B, P, M), before the clipping and the mask.
 at::Tensor pointer_scores(const at::Tensor& state, const at::Tensor& keys);

@@ -25,6 +25,10 @@ void add_train_keys(ConfigSchema& s) {
          "summed), run concurrently on train.threads workers; the numbers depend on the shards, never on the threads. "
          "MVMoE's shards sum their MoE balance terms per call, decoding in lockstep, and MVMoE-L's also share the batch's "
          "gate and branch draws, so their losses stay the batch's. 0: 2, or 1 under batch norm"});
+  s.add({"train.saved_activations_mib", ValueType::Int, "256",
+         "MiB of the decoder's attention weights and pointer activations a training step (per process) keeps for its "
+         "backward pass; beyond it they are recomputed there. Time and memory only: the numbers are the same for any "
+         "value (0: recompute everything, the least memory)"});
   s.add({"train.nproc", ValueType::Int, "1",
          "data-parallel processes on this machine (what nco-train --nproc sets; a sweep point's training then runs "
          "nco-train with as many workers)"});
@@ -77,6 +81,10 @@ TrainConfig read_train_config(const Config& config, Protocol protocol) {
   }
   t.shards = config.get_int_at_least("train.shards", 0);
   t.threads = static_cast<int>(non_negative("train.threads"));
+  t.saved_activations_mib = non_negative("train.saved_activations_mib");
+  if (t.saved_activations_mib > (int64_t{1} << 20)) {
+    throw ConfigError(config.origin("train.saved_activations_mib") + ": key 'train.saved_activations_mib': at most 1048576 (1 TiB)");
+  }
   t.per_instance_variants = config.is_null("train.variant_sampling") ? protocol == Protocol::RouteFinder
                                                                       : config.get_string("train.variant_sampling") == "per_instance";
   t.reward_normalization = config.get_string("train.reward_normalization");

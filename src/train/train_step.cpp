@@ -15,6 +15,7 @@
 #include "models/model_config.h"
 #include "models/moe.h"
 #include "models/policy.h"
+#include "models/saved_activations.h"
 #include "train/distributed.h"
 #include "train/thread_layout.h"
 
@@ -241,6 +242,8 @@ ReinforceStep::ReinforceStep(model::RoutingModelImpl& model, int64_t shards, int
 
 StepStats ReinforceStep::run(torch::optim::Optimizer& optimizer, RewardNormalizer* normalizer, const TrainConfig& train,
                              const EnvConfig& env, const Instance& batch, at::Generator& gen) {
+  // Every graph of the step is alive until its backward: one budget for all of them.
+  const model::SavedActivationBudget saved_activations(train.saved_activations_mib << 20);
   if (shards_ == 1 && !communicator_) return reinforce_step(model_, optimizer, normalizer, train, env, batch, gen);
   const int64_t b = batch.batch();
   if (b < shards_) throw Error("a training batch of " + std::to_string(b) + " instances cannot make " + std::to_string(shards_) + " shards");

@@ -492,6 +492,14 @@ TEST_CASE("nco-bench train and eval print one valid JSON line per workload, and 
   CHECK(table.code == 0);
   CHECK(table.output.find("| train mtpomo carm N=20 batch=4") != std::string::npos);
   CHECK(table.output.find("| 1.00x |") != std::string::npos);
+  CHECK(table.output.find("| — |") == std::string::npos);
+  // Without the FLOP pass a line has no fraction of the mm rate: the table says so, not 0 %.
+  const auto quick = run(bin("nco-bench") + " train --batch 4 --repeats 1 --strategy pre --no-flops" + common + " --out " + dir.file("c.jsonl"));
+  REQUIRE(quick.code == 0);
+  const auto dashed = run(bin("nco-bench") + " compare " + dir.file("a.jsonl") + " " + dir.file("c.jsonl"));
+  INFO(dashed.output);
+  CHECK(dashed.output.find("| train mtpomo pre N=20 batch=4") != std::string::npos);
+  CHECK(dashed.output.find("| — |") != std::string::npos);
   write_file_atomic(dir.file("bad.jsonl"), "{\"workload\": \"x\", \"s\": [1]}\n");
   check_error(run(bin("nco-bench") + " compare " + dir.file("bad.jsonl") + " " + dir.file("a.jsonl")), 3, "bad.jsonl:1");
 }

@@ -1,6 +1,6 @@
 // What the performance work may not change: the batched product and the glimpse give torch's
 // bits, the recomputing glimpse's gradients equal the plain autograd path's (and finite
-// differences), evaluation gives the same scores on any number of
+// differences), keeping its activations instead of recomputing them changes no bit, evaluation gives the same scores on any number of
 // workers and task cuts, a sharded training step gives the same weights on any number of
 // workers, replicas copy a model without disturbing the default generator, and the FLOP counter
 // counts products from their shapes.
@@ -10,6 +10,7 @@
 
 #include <atomic>
 #include <functional>
+#include <optional>
 #include <stdexcept>
 
 #include "core/error.h"
@@ -20,6 +21,7 @@
 #include "models/kernels/masked_softmax.h"
 #include "models/model.h"
 #include "models/policy.h"
+#include "models/saved_activations.h"
 #include "support/models.h"
 #include "support/temp_dir.h"
 #include "train/bench/flop_counter.h"
@@ -204,6 +206,70 @@ TEST_CASE("the recomputing glimpse has the plain attention's forward and gradien
   }
 }
 
+TEST_CASE("the saved-activation budget keeps what fits, refuses the rest, and ends with its scope") {
+  CHECK_FALSE(model::SavedActivationBudget::reserve(1));  // no scope: nothing is kept
+  {
+    const model::SavedActivationBudget budget(100);
+    CHECK(model::SavedActivationBudget::reserve(60));
+    CHECK_FALSE(model::SavedActivationBudget::reserve(41));  // refused whole, nothing taken
+    CHECK(model::SavedActivationBudget::reserve(40));
+    CHECK(model::SavedActivationBudget::reserved() == 100);
+    CHECK_FALSE(model::SavedActivationBudget::reserve(1));
+    {
+      const model::SavedActivationBudget inner(10);
+      CHECK(model::SavedActivationBudget::reserved() == 0);
+      CHECK(model::SavedActivationBudget::reserve(10));
+    }
+    CHECK(model::SavedActivationBudget::reserved() == 100);  // the outer scope's account again
+  }
+  CHECK_FALSE(model::SavedActivationBudget::reserve(1));
+  CHECK(model::SavedActivationBudget::reserved() == 0);
+}
+
+TEST_CASE("kept and recomputed decoder activations give the same probabilities and gradients, to the bit") {
+  // One sampled training rollout and its gradients three times: everything recomputed (no
+  // budget), everything kept, and a budget that runs out part-way through the rollout.
+  for (const std::string strategy : {"pre", "carm"}) {
+    DYNAMIC_SECTION(strategy) {
+      torch::manual_seed(3);
+      auto m = model::build_model(small("mtpomo", strategy));
+      auto gen = at::make_generator<at::CPUGeneratorImpl>(11);
+      const auto inst = generate({Protocol::Mvmoe, 20, 0}, Variant::parse("VRPTW"), 3, gen);
+      m->train();
+      const auto params = m->parameters();
+      struct Run {
+        at::Tensor probs;
+        std::vector<at::Tensor> grads;
+        int64_t kept_bytes;
+      };
+      auto run = [&](std::optional<int64_t> budget) {
+        std::optional<model::SavedActivationBudget> scope;
+        if (budget) scope.emplace(*budget);
+        model::RolloutOptions o;
+        o.decode = model::Decode::Sample;
+        o.gen = at::make_generator<at::CPUGeneratorImpl>(5);
+        const auto r = model::rollout(*m, inst, o);
+        const int64_t kept = model::SavedActivationBudget::reserved();
+        return Run{r.chosen_prob, torch::autograd::grad({r.log_prob.sum()}, params, {}, c10::nullopt, false, true), kept};
+      };
+      const auto recomputed = run(std::nullopt);
+      const auto kept = run(int64_t{1} << 30);
+      CHECK(recomputed.kept_bytes == 0);
+      CHECK(kept.kept_bytes > 0);
+      const auto partly = run(kept.kept_bytes / 3);
+      CHECK(partly.kept_bytes > 0);
+      CHECK(partly.kept_bytes < kept.kept_bytes);
+      for (const auto* other : {&kept, &partly}) {
+        CHECK(torch::equal(other->probs, recomputed.probs));
+        for (std::size_t i = 0; i < params.size(); ++i) {
+          REQUIRE(other->grads[i].defined() == recomputed.grads[i].defined());
+          if (other->grads[i].defined()) CHECK(torch::equal(other->grads[i], recomputed.grads[i]));
+        }
+      }
+    }
+  }
+}
+
 TEST_CASE("the recomputing pointer has the plain expression's forward and gradients") {
   auto inputs = [](torch::Dtype dtype, int64_t b, int64_t p, int64_t m, int64_t d) {
     torch::manual_seed(17);
@@ -293,6 +359,8 @@ TEST_CASE("a sharded training step gives the same weights on any number of worke
       };
       const auto three_shards = digest("a", {"train.shards=3", "train.threads=1"});
       CHECK(digest("b", {"train.shards=3", "train.threads=2"}) == three_shards);
+      // Keeping the decoder's activations or recomputing them changes no bit either.
+      CHECK(digest("e", {"train.shards=3", "train.threads=2", "train.saved_activations_mib=0"}) == three_shards);
       CHECK(digest("c", {"train.shards=3", "train.threads=3"}) == three_shards);
       // The shards are part of the numbers: another split is another (equally valid) stream.
       CHECK(digest("d", {"train.shards=1"}) != three_shards);

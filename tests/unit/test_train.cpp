@@ -262,3 +262,16 @@ TEST_CASE("validation on published files with references reports gaps as nco-eva
                                             Protocol::Mvmoe),
                     Catch::Contains("2 entries for 1 train.validation_files"));
 }
+
+TEST_CASE("train.saved_activations_mib: a non-negative budget, refused beyond 1 TiB") {
+  TempDir dir;
+  CHECK(train::read_train_config(tiny("mtpomo", "pre", dir.file("a"), {}), Protocol::Mvmoe).saved_activations_mib == 256);
+  CHECK(train::read_train_config(tiny("mtpomo", "pre", dir.file("b"), {"train.saved_activations_mib=0"}), Protocol::Mvmoe)
+            .saved_activations_mib == 0);
+  CHECK_THROWS_WITH(train::read_train_config(tiny("mtpomo", "pre", dir.file("c"), {"train.saved_activations_mib=-1"}),
+                                             Protocol::Mvmoe),
+                    Catch::Contains("train.saved_activations_mib"));
+  CHECK_THROWS_WITH(train::read_train_config(tiny("mtpomo", "pre", dir.file("d"), {"train.saved_activations_mib=2000000"}),
+                                             Protocol::Mvmoe),
+                    Catch::Contains("at most 1048576"));
+}
