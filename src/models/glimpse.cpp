@@ -96,7 +96,9 @@ class RecomputingGlimpse : public torch::autograd::Function<RecomputingGlimpse> 
                             const at::Tensor& values, const at::Tensor& additive, const at::Tensor& kept) {
     const GlimpseKeys keys{keys_t, values};
     const auto weights = attention_weights(q, keys, additive);
-    const bool keep = SavedActivationBudget::reserve(weights.numel() * static_cast<int64_t>(sizeof(float)));
+    // Per byte, the weights save far less than the pointer's tanh (H times its size for about
+    // the same time), so they may fill only half the budget: the pointer keeps the rest.
+    const bool keep = SavedActivationBudget::reserve(weights.numel() * static_cast<int64_t>(sizeof(float)), 0.5);
     ctx->saved_data["kept_weights"] = keep;
     ctx->save_for_backward({q, keys_t, values, keep ? weights : kept});
     return combine_values(weights, keys);
@@ -134,45 +136,40 @@ at::Tensor plain_pointer(const at::Tensor& state, const at::Tensor& keys, const 
   return pointer_from_tanh(pointer_tanh(state, keys), mask, clip);
 }
 
+// Keeps its inputs, the mask and, while the step's budget lasts, the tanh of the scores: the
+// expensive half (a product over the embedding). The cheap half, the probabilities from the tanh,
+// is recomputed in the backward either way.
 class RecomputingPointer : public torch::autograd::Function<RecomputingPointer> {
  public:
   static at::Tensor forward(torch::autograd::AutogradContext* ctx, const at::Tensor& state, const at::Tensor& keys,
                             const at::Tensor& additive, const at::Tensor& kept, double clip) {
     const auto t = pointer_tanh(state, keys);
-    const auto probs = pointer_from_tanh(t, additive, clip);
-    const bool keep = SavedActivationBudget::reserve((t.numel() + probs.numel()) * static_cast<int64_t>(sizeof(float)));
+    const bool keep = SavedActivationBudget::reserve(t.numel() * static_cast<int64_t>(sizeof(float)));
     ctx->saved_data["clip"] = clip;
-    ctx->saved_data["kept_activations"] = keep;
+    ctx->saved_data["kept_tanh"] = keep;
     if (keep) {
-      ctx->save_for_backward({state, keys, t, probs});
+      ctx->save_for_backward({state, keys, kept, t});
     } else {
       ctx->save_for_backward({state, keys, kept});
     }
-    return probs;
+    return pointer_from_tanh(t, additive, clip);
   }
 
   static torch::autograd::tensor_list backward(torch::autograd::AutogradContext* ctx, torch::autograd::tensor_list grads) {
     const auto saved = ctx->get_saved_variables();
-    const auto &state = saved[0], &keys = saved[1];
+    const auto &state = saved[0], &keys = saved[1], &kept = saved[2];
     const double clip = ctx->saved_data["clip"].toDouble();
     const double scale = std::sqrt(static_cast<double>(state.size(2)));
-    at::Tensor t, probs;
-    if (ctx->saved_data["kept_activations"].toBool()) {
-      t = saved[2];
-      probs = saved[3];
+    const auto t = ctx->saved_data["kept_tanh"].toBool() ? saved[3] : pointer_tanh(state, keys);
+    // The forward's logits: + 0 where allowed (exact) and -inf elsewhere, so a kept boolean mask
+    // fills in place instead of building its float form again.
+    auto logits = clip * t;
+    if (kept.scalar_type() == at::kBool) {
+      logits.masked_fill_(kept.logical_not(), -INFINITY);
     } else {
-      // The forward's operations again. Its logits were + 0 where allowed (exact) and -inf
-      // elsewhere, so a kept boolean mask fills in place instead of building its float form.
-      const auto& kept = saved[2];
-      t = pointer_tanh(state, keys);
-      auto logits = clip * t;
-      if (kept.scalar_type() == at::kBool) {
-        logits.masked_fill_(kept.logical_not(), -INFINITY);
-      } else {
-        logits.add_(kept);
-      }
-      probs = torch::softmax(logits, 2);
+      logits.add_(kept);
     }
+    const auto probs = torch::softmax(logits, 2);
     const auto grad_logits = torch::_softmax_backward_data(grads[0], probs, 2, probs.scalar_type());
     const auto grad_scores = grad_logits * clip * (1 - t * t) / scale;
     const auto grad_state = batched_matmul_any(grad_scores, keys.transpose(1, 2));

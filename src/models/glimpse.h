@@ -46,8 +46,8 @@ at::Tensor glimpse(const at::Tensor& q, const GlimpseKeys& keys, const at::Tenso
 /// The pointer: softmax(clip * tanh(state . keys / sqrt(d)) + mask) over the nodes, state
 /// (B, P, d), keys (B, d, M), mask (B, P, M) bool (allowed) or additive float: bitwise the
 /// plain expression. Under autograd it keeps its inputs and, while the step's budget lasts
-/// (saved_activations.h), its (B, P, M) tanh and probabilities; beyond it, its backward
-/// recomputes them instead of the graph recording them at every step.
+/// (saved_activations.h), its (B, P, M) tanh; its backward recomputes the probabilities (and,
+/// beyond the budget, the tanh) instead of the graph recording them at every step.
 at::Tensor pointer_probs(const at::Tensor& state, const at::Tensor& keys, const at::Tensor& mask, double clip);
 /// The pointer's raw scores state . keys / sqrt(d) (B, P, M), before the clipping and the mask.
 at::Tensor pointer_scores(const at::Tensor& state, const at::Tensor& keys);

@@ -1,5 +1,6 @@
 #include "models/saved_activations.h"
 
+#include <algorithm>
 #include <atomic>
 
 namespace nco::model {
@@ -21,11 +22,12 @@ SavedActivationBudget::~SavedActivationBudget() {
   used = previous_used_;
 }
 
-bool SavedActivationBudget::reserve(int64_t bytes) {
+bool SavedActivationBudget::reserve(int64_t bytes, double share) {
   if (bytes <= 0) return true;
-  // Optimistic take, given back on overflow: concurrent callers never overshoot the limit.
+  const auto cap = static_cast<int64_t>(static_cast<double>(limit.load()) * std::clamp(share, 0.0, 1.0));
+  // Optimistic take, given back on overflow: concurrent callers never overshoot the cap.
   const int64_t before = used.fetch_add(bytes);
-  if (before + bytes <= limit.load()) return true;
+  if (before + bytes <= cap) return true;
   used.fetch_sub(bytes);
   return false;
 }

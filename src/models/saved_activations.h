@@ -1,7 +1,7 @@
 // How much a training step may keep of the decoder's per-step activations for its backward pass.
 //
-// The glimpse's attention weights (B, H, P, N+1) and the pointer's tanh and probabilities
-// (B, P, N+1) are cheaper to keep than to recompute, but at N = 100 and batch 64 keeping all of
+// The glimpse's attention weights (B, H, P, N+1) and the pointer's tanh (B, P, N+1) are cheaper
+// to keep than to recompute, but at N = 100 and batch 64 keeping all of
 // them costs gigabytes. So the recomputing glimpse and pointer (glimpse.h) keep them while a
 // process-wide byte budget lasts and recompute the rest in their backward. The two paths give the
 // same bits (the recomputation runs the forward's operations on the forward's inputs), so the
@@ -24,9 +24,10 @@ class SavedActivationBudget {
   SavedActivationBudget(const SavedActivationBudget&) = delete;
   SavedActivationBudget& operator=(const SavedActivationBudget&) = delete;
 
-  /// Takes `bytes` from the open scope's budget: true if they fit (the caller keeps its
-  /// activations), false if not (it recomputes them). Thread-safe.
-  static bool reserve(int64_t bytes);
+  /// Takes `bytes` from the open scope's budget if the total stays within `share` of it: true if
+  /// so (the caller keeps its activations), false if not (it recomputes them). A share below 1
+  /// leaves the rest of the budget to activations that save more time per byte. Thread-safe.
+  static bool reserve(int64_t bytes, double share = 1.0);
   /// Bytes reserved in the open scope so far (for tests and benchmarks).
   static int64_t reserved();
 

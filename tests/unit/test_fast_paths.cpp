@@ -222,6 +222,12 @@ TEST_CASE("the saved-activation budget keeps what fits, refuses the rest, and en
     }
     CHECK(model::SavedActivationBudget::reserved() == 100);  // the outer scope's account again
   }
+  {
+    const model::SavedActivationBudget budget(100);
+    CHECK(model::SavedActivationBudget::reserve(50, 0.5));        // up to half the budget
+    CHECK_FALSE(model::SavedActivationBudget::reserve(1, 0.5));   // the half is full
+    CHECK(model::SavedActivationBudget::reserve(50));             // the rest is the others'
+  }
   CHECK_FALSE(model::SavedActivationBudget::reserve(1));
   CHECK(model::SavedActivationBudget::reserved() == 0);
 }
