@@ -302,19 +302,27 @@ struct FakeSweep {
                                          "set: {point.checkpoint: m.pt}\n"
                                          "stages: {train: false, eval: {data: [a.pkl, b.pkl]}}\n" + extra))) {}
 
-  // Writes a finished point: per dataset the per-instance gaps; gaps.csv holds their means.
-  void finish(std::size_t point, const std::map<std::string, std::vector<double>>& gaps) {
+  // Writes a finished point: per dataset the per-instance gaps; gaps.csv holds their means (and,
+  // where `improved` is given, the gaps after --improve, as nco-eval adds them).
+  void finish(std::size_t point, const std::map<std::string, std::vector<double>>& gaps,
+              const std::map<std::string, double>& improved = {}) {
     const SweepPoint& p = sweep.points.at(point);
     std::filesystem::create_directories(p.dir);
     const std::string fp = p.fingerprint_text(sweep.eval, sweep.train);
     write_file_atomic(point_files::fingerprint(p.dir), fp);
-    CsvTable summary({"backbone", "strategy", "checkpoint", "dataset", "variant", "size", "instances", "augment", "obj", "ref_obj",
-                      "gap_pct", "ref_name", "time_s", "instances_per_s", "obj_noaug", "gap_noaug_pct", "ref_missing"});
+    std::vector<std::string> header{"backbone", "strategy", "checkpoint", "dataset", "variant", "size", "instances", "augment", "obj",
+                                    "ref_obj", "gap_pct", "ref_name", "time_s", "instances_per_s", "obj_noaug", "gap_noaug_pct",
+                                    "ref_missing"};
+    if (!improved.empty()) header.insert(header.end(), {"obj_improved", "gap_improved_pct"});
+    CsvTable summary(header);
     CsvTable instances({"dataset", "index", "obj", "ref_obj", "gap_pct", "obj_noaug", "gap_noaug_pct"});
     for (const auto& [dataset, values] : gaps) {
       const std::string variant = dataset == "A50" ? "CVRP" : "VRPTW";
-      summary.add_row({"mtpomo", p.config.get_string("model.strategy"), "m.pt", dataset, variant, "50", std::to_string(values.size()),
-                       "8", "1", "1", format_double(mean(values)), "hgs", "0.5", "10", "1", "1", "0"});
+      std::vector<std::string> row{"mtpomo", p.config.get_string("model.strategy"), "m.pt", dataset, variant, "50",
+                                   std::to_string(values.size()), "8", "1", "1", format_double(mean(values)), "hgs", "0.5", "10", "1",
+                                   "1", "0"};
+      if (!improved.empty()) row.insert(row.end(), {"1", format_double(improved.at(dataset))});
+      summary.add_row(row);
       for (std::size_t i = 0; i < values.size(); ++i) {
         instances.add_row({dataset, std::to_string(i), "1", "1", format_double(values[i]), "1", "1"});
       }
@@ -420,6 +428,24 @@ TEST_CASE("report: unfinished and failed points are marked, and cells say over h
   CHECK(results.row(2)[0] == "pre-2");
   CHECK(results.row(2)[1] == "failed");
   CHECK(results.row(2)[results.column("dataset")] == "");
+}
+
+TEST_CASE("report: report.metric tabulates the gap after --improve, empty where a point did not improve") {
+  FakeSweep f("report: {metric: gap_improved_pct, seen: [CVRP]}\n");
+  f.finish(0, {{"A50", {4, 6}}, {"B50", {10, 12}}}, {{"A50", 1.25}, {"B50", 2.5}});
+  f.finish(1, {{"A50", {5, 7}}, {"B50", {11, 13}}}, {{"A50", 1.75}, {"B50", 3.5}});
+  f.finish(2, {{"A50", {3, 5}}, {"B50", {10, 12}}}, {{"A50", 0.5}, {"B50", 1.5}});
+  f.finish(3, {{"A50", {3, 4}}, {"B50", {9, 11}}});  // evaluated without --improve
+  const ReportOutcome out = write_report(f.sweep);
+  INFO(out.markdown);
+  CHECK(out.markdown.find("after nco-eval --improve") != std::string::npos);
+  CHECK(out.markdown.find("| pre | 1.0K | " + fixed2(1.5) + " ± " + fixed2(sample_std({1.25, 1.75}))) != std::string::npos);
+  CHECK(out.markdown.find("| carm | 1.0K | **" + fixed2(0.5) + " (n=1)** |") != std::string::npos);  // carm-2 has none
+  const CsvTable results = read_csv(f.sweep.dir + "/results.csv");
+  CHECK(results.row(0)[results.column("gap_improved_pct")] == format_double(1.25));
+  CHECK(results.row(7)[results.column("gap_improved_pct")] == "");
+  CHECK_THAT(error_of(sweep_file(f.dir, "stages: {train: true}\naxes:\n  - seed: [1]\nreport: {metric: gap_improve_pct}\n")),
+             Catch::Contains("'report.metric' is 'gap_improve_pct'") && Catch::Contains("did you mean 'gap_improved_pct'"));
 }
 
 TEST_CASE("report: single-task rows take each dataset from the point that trained on its variant") {

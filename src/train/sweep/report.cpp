@@ -159,6 +159,8 @@ const PointData* evaluated_by(const Replicate& rep, const std::string& dataset) 
 std::optional<double> replicate_value(const Replicate& rep, const std::string& dataset, const std::string& metric) {
   const PointData* d = evaluated_by(rep, dataset);
   if (!d) return std::nullopt;
+  // A point evaluated without --improve has no gap_improved_pct: an empty cell, not an error.
+  if (!d->gaps->has_column(metric)) return std::nullopt;
   const std::size_t name = d->gaps->column("dataset"), value = d->gaps->column(metric);
   for (std::size_t r = 0; r < d->gaps->rows(); ++r) {
     if (d->gaps->row(r)[name] == dataset) return parse_double(d->gaps->row(r)[value]);
@@ -202,7 +204,11 @@ Layout layout(const Sweep& sweep, const std::vector<PointData>& points) {
       }
     }
   }
-  if (!any_gap) l.metric = "obj";
+  if (!sweep.report.metric.empty()) {
+    l.metric = sweep.report.metric;
+  } else if (!any_gap) {
+    l.metric = "obj";
+  }
   const auto seen = seen_variants(sweep);
   for (auto& c : all) {
     const auto v = parse_variant(c.variant);
@@ -362,7 +368,9 @@ std::string markdown(const Sweep& sweep, const std::vector<PointData>& points, c
   md += std::to_string(sweep.points.size()) + " points: " + std::to_string(counts.done) + " done, " + std::to_string(counts.failed) +
         " failed, " + std::to_string(counts.pending) + " not run or unfinished.";
   md += l.metric == "gap_pct" ? " Cells: optimality gap (%) to the reference solutions, as nco-eval computes it (mean of the per-instance gaps)"
-                              : " Cells: mean cost (the datasets have no reference solutions)";
+         : l.metric == "gap_improved_pct"
+             ? " Cells: optimality gap (%) after nco-eval --improve's local search from each decoded tour (eval.improve.*)"
+             : " Cells: mean cost" + std::string(sweep.report.metric.empty() ? " (the datasets have no reference solutions)" : "");
   if (!sweep.report.replicate_key.empty()) {
     std::vector<std::string> values;
     for (const auto& a : sweep.axes) {

@@ -400,7 +400,15 @@ Sweep load_sweep(const std::string& file, const std::vector<std::string>& overri
   std::string baseline_origin = file;
   if (const auto report = root["report"]; report && !report.IsNull()) {
     if (!report.IsMap()) throw ConfigError(mark_of(report, file) + ": 'report' must be a mapping");
-    check_keys(report, {"row", "replicate", "baseline", "seen", "bootstrap_resamples", "bootstrap_seed"}, "report", file);
+    check_keys(report, {"row", "replicate", "baseline", "seen", "metric", "bootstrap_resamples", "bootstrap_seed"}, "report", file);
+    if (report["metric"]) {
+      sw.report.metric = scalar(report["metric"], "'report.metric'", file);
+      const auto& metrics = report_metrics();
+      if (std::find(metrics.begin(), metrics.end(), sw.report.metric) == metrics.end()) {
+        throw ConfigError(mark_of(report["metric"], file) + ": 'report.metric' is '" + sw.report.metric + "'; one of " +
+                          join(metrics, ", ") + did_you_mean(sw.report.metric, metrics));
+      }
+    }
     if (report["row"]) sw.report.row_template = scalar(report["row"], "'report.row'", file);
     if (report["replicate"]) {
       sw.report.replicate_key = scalar(report["replicate"], "'report.replicate'", file);
@@ -538,6 +546,11 @@ Sweep load_sweep(const std::string& file, const std::vector<std::string>& overri
     }
   }
   return sw;
+}
+
+const std::vector<std::string>& report_metrics() {
+  static const std::vector<std::string> metrics{"gap_pct", "gap_improved_pct", "obj"};
+  return metrics;
 }
 
 }  // namespace nco::sweep

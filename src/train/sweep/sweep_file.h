@@ -64,9 +64,15 @@ struct ReportSpec {
   std::string replicate_key;         ///< axis whose values are replicates (mean ± std over it); "" = none
   std::optional<std::string> baseline;  ///< row label every other row is compared with
   std::vector<std::string> seen;     ///< variants counted as seen; empty: every variant a point trained on
+  /// nco-eval column the tables show (report_metrics()); "" = gap_pct, or obj where no dataset has a reference
+  std::string metric;
   int64_t bootstrap_resamples = 2000;
   int64_t bootstrap_seed = 0;
 };
+
+/// The nco-eval summary columns a report's tables can show: the gap, the gap after `--improve`'s
+/// local search, the mean cost.
+const std::vector<std::string>& report_metrics();
 
 /// What `--emit slurm` asks of the scheduler for each point.
 struct Resources {
