@@ -126,8 +126,8 @@ class RecomputingGlimpse : public torch::autograd::Function<RecomputingGlimpse> 
   }
 };
 
-// The plain pointer expression (what the decoder always computed), in two halves: the clipped
-// scores' tanh, and the probabilities from it.
+// The plain pointer expression (what the decoder always computed), in two halves: the tanh of
+// the scaled scores, and the probabilities from it (clipped, masked, softmax).
 at::Tensor pointer_tanh(const at::Tensor& state, const at::Tensor& keys) { return torch::tanh(pointer_scores(state, keys)); }
 
 at::Tensor pointer_from_tanh(const at::Tensor& t, const at::Tensor& mask, double clip) { return torch::softmax(clip * t + mask, 2); }
