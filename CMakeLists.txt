@@ -157,6 +157,7 @@ add_library(nco_models STATIC
   src/models/backbones/reld.cpp
   src/models/backbones/routefinder.cpp
   src/models/batched_gemm.cpp
+  src/models/blocked_decoder.cpp
   src/models/blocks.cpp
   src/models/cada_model.cpp
   src/models/checkpoint.cpp

@@ -45,12 +45,7 @@ at::Tensor product(const at::Tensor& a, const at::Tensor& b, bool any_layout) {
     return torch::bmm(a, b);
   }
   const int64_t batch = a.size(0), rows = a.size(1), inner = a.size(2), cols = b.size(2);
-  // ATen multiplies tiny matrices with its own loops, not BLAS, and treats vectors specially:
-  // leave those to it.
-  if (inner * rows * cols < 400 || rows == 1 || cols == 1 || inner == 1 || !fits_int(rows * cols) ||
-      !fits_int(rows * inner) || !fits_int(inner * cols)) {
-    return torch::bmm(a, b);
-  }
+  if (!product_goes_to_blas(rows, inner, cols)) return torch::bmm(a, b);
   // Seen by the dispatcher's observers as a product of its own (nco-bench's FLOP counter counts it).
   RECORD_FUNCTION("nco::batched_matmul", std::vector<c10::IValue>({a, b}));
   auto out = at::empty({batch, rows, cols}, a.options());
@@ -72,6 +67,28 @@ at::Tensor product(const at::Tensor& a, const at::Tensor& b, bool any_layout) {
 }
 
 }  // namespace
+
+bool product_goes_to_blas(int64_t rows, int64_t inner, int64_t cols) {
+  // ATen multiplies tiny matrices with its own loops, not BLAS, and treats vectors specially:
+  // those stay with it.
+  return inner * rows * cols >= 400 && rows > 1 && cols > 1 && inner > 1 && fits_int(rows * cols) &&
+         fits_int(rows * inner) && fits_int(inner * cols);
+}
+
+bool row_major_sgemm(int64_t rows, int64_t inner, int64_t cols, const float* a, int64_t lda, const float* b, int64_t ldb,
+                     float* c, int64_t ldc, OperandB b_layout) {
+  const Sgemm sgemm = blas_sgemm();
+  if (!sgemm || !fits_int(rows) || !fits_int(inner) || !fits_int(cols) || !fits_int(lda) || !fits_int(ldb) || !fits_int(ldc)) {
+    return false;
+  }
+  // Column-major C^T = B^T A^T, as in product().
+  const char trans_a = 'N', trans_b = b_layout == OperandB::Rows ? 'N' : 'T';
+  const int m = static_cast<int>(cols), n = static_cast<int>(rows), k = static_cast<int>(inner);
+  const int ld_b = static_cast<int>(ldb), ld_a = static_cast<int>(lda), ld_c = static_cast<int>(ldc);
+  const float alpha = 1.0f, beta = 0.0f;
+  sgemm(&trans_b, &trans_a, &m, &n, &k, &alpha, b, &ld_b, a, &ld_a, &beta, c, &ld_c);
+  return true;
+}
 
 at::Tensor batched_matmul(const at::Tensor& a, const at::Tensor& b) { return product(a, b, false); }
 

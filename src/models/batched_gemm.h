@@ -20,4 +20,19 @@ at::Tensor batched_matmul(const at::Tensor& a, const at::Tensor& b);
 /// gradients: not guaranteed to give torch's bits (BLAS kernels differ by transposition).
 at::Tensor batched_matmul_any(const at::Tensor& a, const at::Tensor& b);
 
+/// How B lies in memory for row_major_sgemm: rows of B (inner x cols), or rows of B's transpose.
+enum class OperandB { Rows, TransposedRows };
+
+/// One row-major product C (rows x cols) = A (rows x inner) B (inner x cols) whose rows lie
+/// `lda`, `ldb`, `ldc` floats apart, through the BLAS routine batched_matmul_any calls and with
+/// the arguments it passes for those layouts but those row strides (which change no bit): for
+/// kernels that multiply blocks of a tensor in place. False, and nothing done, where no BLAS
+/// sgemm was found or a size does not fit BLAS's int.
+bool row_major_sgemm(int64_t rows, int64_t inner, int64_t cols, const float* a, int64_t lda, const float* b, int64_t ldb,
+                     float* c, int64_t ldc, OperandB b_layout = OperandB::Rows);
+
+/// Whether batched_matmul hands a (rows x inner) @ (inner x cols) product to BLAS at all (ATen
+/// multiplies tiny ones with its own loops and treats vectors specially, and so does it).
+bool product_goes_to_blas(int64_t rows, int64_t inner, int64_t cols);
+
 }  // namespace nco::model

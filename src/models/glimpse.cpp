@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "models/batched_gemm.h"
+#include "models/blocked_decoder.h"
 #include "models/blocks.h"
 #include "models/kernels/masked_softmax.h"
 #include "models/saved_activations.h"
@@ -25,6 +26,8 @@ at::Tensor as_additive_mask(const at::Tensor& mask) {
 }
 
 std::atomic<bool> recomputing{true};
+// Whether the forward without autograd may go blocked (see glimpse_forward).
+std::atomic<bool> blocking{true};
 
 // The official code divides by the float32 tensor sqrt(d).
 at::Tensor head_scale(int64_t d) { return torch::sqrt(torch::tensor(static_cast<float>(d))); }
@@ -83,8 +86,48 @@ at::Tensor combine_values(const at::Tensor& weights, const GlimpseKeys& keys) {
   return out.view({b, h, n, d}).transpose(1, 2).reshape({b, n, h * d});
 }
 
-at::Tensor glimpse_forward(const at::Tensor& q, const GlimpseKeys& keys, const at::Tensor& mask) {
+at::Tensor unblocked_forward(const at::Tensor& q, const GlimpseKeys& keys, const at::Tensor& mask) {
   return combine_values(attention_weights(q, keys, mask), keys);
+}
+
+// Whether the blocked glimpse (blocked_decoder.h) gives the unblocked path's bits in this process
+// (its BLAS): checked once, on probes at the decoder's shapes from N = 20 to N = 1000 with blocks
+// of 48 rows and a rest of 1 or 4 (the products' bits must not depend on how many rows BLAS sees at once).
+bool blocked_matches_unblocked() {
+  if (!use_fused_softmax()) return false;
+  const at::NoGradGuard no_grad;
+  auto gen = at::make_generator<at::CPUGeneratorImpl>(4321);
+  struct Probe {
+    int64_t p, m, block_floats;
+  };
+  for (const Probe probe : {Probe{20, 21, 0}, Probe{50, 51, 0}, Probe{100, 101, 0}, Probe{97, 98, 300}, Probe{100, 101, 505},
+                            Probe{1000, 1001, 0}}) {
+    const int64_t b = 2, h = 2, d = 16;
+    const auto q = torch::randn({b, probe.p, h, d}, gen).transpose(1, 2);  // reshape_by_heads' layout
+    const GlimpseKeys keys = prepare_glimpse_keys(torch::randn({b, h, probe.m, d}, gen), torch::randn({b, h, probe.m, d}, gen));
+    auto allowed = torch::rand({b, probe.p, probe.m}, gen) > 0.3;
+    allowed.select(2, 0).fill_(true);
+    const auto mask = additive_mask(allowed);
+    const auto blocked = blocked_glimpse(q, keys.keys_t, keys.values, mask, probe.block_floats);
+    if (!blocked.defined() || !torch::equal(blocked, unblocked_forward(q, keys, mask))) return false;
+  }
+  return true;
+}
+
+bool use_blocked() {
+  static const bool matches = blocked_matches_unblocked();
+  return matches;
+}
+
+// Without autograd: blocked where that is proven to give the same bits. Measured faster at every
+// decoder shape from N = 50 to 1000 (1.04x to 1.27x, docs/PERFORMANCE.md), not only where the
+// scores outgrow the cache: the softmax finds each head's scores in cache either way.
+at::Tensor glimpse_forward(const at::Tensor& q, const GlimpseKeys& keys, const at::Tensor& mask) {
+  if (blocking && use_blocked()) {
+    auto out = blocked_glimpse(q, keys.keys_t, keys.values, mask);
+    if (out.defined()) return out;
+  }
+  return unblocked_forward(q, keys, mask);
 }
 
 // Keeps q, the keys and either the attention weights, while the training step's budget for them
@@ -95,11 +138,20 @@ class RecomputingGlimpse : public torch::autograd::Function<RecomputingGlimpse> 
   static at::Tensor forward(torch::autograd::AutogradContext* ctx, const at::Tensor& q, const at::Tensor& keys_t,
                             const at::Tensor& values, const at::Tensor& additive, const at::Tensor& kept) {
     const GlimpseKeys keys{keys_t, values};
-    const auto weights = attention_weights(q, keys, additive);
+    const int64_t weight_bytes = q.size(0) * q.size(1) * q.size(2) * keys_t.size(3) * static_cast<int64_t>(sizeof(float));
     // Per byte, the weights save far less than the pointer's tanh (H times its size for about
     // the same time), so they may fill only half the budget: the pointer keeps the rest.
-    const bool keep = SavedActivationBudget::reserve(weights.numel() * static_cast<int64_t>(sizeof(float)), 0.5);
+    const bool keep = SavedActivationBudget::reserve(weight_bytes, 0.5);
     ctx->saved_data["kept_weights"] = keep;
+    if (!keep && blocking && use_blocked()) {
+      // Weights not kept need not be written out at all: the blocked forward, the same bits.
+      auto out = blocked_glimpse(q, keys_t, values, additive);
+      if (out.defined()) {
+        ctx->save_for_backward({q, keys_t, values, kept});
+        return out;
+      }
+    }
+    const auto weights = attention_weights(q, keys, additive);
     ctx->save_for_backward({q, keys_t, values, keep ? weights : kept});
     return combine_values(weights, keys);
   }
@@ -134,6 +186,30 @@ at::Tensor pointer_from_tanh(const at::Tensor& t, const at::Tensor& mask, double
 
 at::Tensor plain_pointer(const at::Tensor& state, const at::Tensor& keys, const at::Tensor& mask, double clip) {
   return pointer_from_tanh(pointer_tanh(state, keys), mask, clip);
+}
+
+// Whether the one-pass pointer (blocked_decoder.h) gives the plain expression's bits in this
+// process (torch's tanh and softmax): checked once, like the glimpse, at the decoder's width d = 128.
+bool fused_pointer_matches_plain() {
+  if (!kernels::masked_softmax_supported()) return false;
+  const at::NoGradGuard no_grad;
+  auto gen = at::make_generator<at::CPUGeneratorImpl>(2468);
+  for (const int64_t n : {3, 20, 50, 101, 1000}) {
+    const int64_t b = 2, d = 128;
+    const auto state = torch::randn({b, n, d}, gen) * 3;
+    const auto keys = torch::randn({b, n + 1, d}, gen).transpose(1, 2);  // the encoder's output, transposed
+    auto allowed = torch::rand({b, n, n + 1}, gen) > 0.3;
+    allowed.select(2, 0).fill_(true);
+    const auto mask = additive_mask(allowed);
+    const auto fused = fused_pointer(state, keys, mask, 10.0);
+    if (!fused.defined() || !torch::equal(fused, plain_pointer(state, keys, mask, 10.0))) return false;
+  }
+  return true;
+}
+
+bool use_fused_pointer() {
+  static const bool matches = fused_pointer_matches_plain();
+  return matches;
 }
 
 // Keeps its inputs, the mask and, while the step's budget lasts, the tanh of the scores: the
@@ -187,6 +263,10 @@ NodeMask NodeMask::of(const at::Tensor& mask) {
 
 at::Tensor pointer_probs(const at::Tensor& state, const at::Tensor& keys, const NodeMask& mask, double clip) {
   const bool tracked = at::GradMode::is_enabled() && (state.requires_grad() || keys.requires_grad());
+  if (!tracked && use_fused_pointer()) {
+    auto out = fused_pointer(state, keys, mask.additive, clip);
+    if (out.defined()) return out;
+  }
   if (!tracked || !recomputing) return plain_pointer(state, keys, mask.additive, clip);
   return RecomputingPointer::apply(state, keys, mask.additive, mask.kept(), clip);
 }
@@ -217,5 +297,11 @@ at::Tensor glimpse(const at::Tensor& q, const GlimpseKeys& keys, const at::Tenso
 bool glimpse_uses_fused_softmax() { return use_fused_softmax(); }
 
 void set_recomputing_glimpse(bool on) { recomputing = on; }
+
+bool glimpse_uses_blocked_forward() { return use_blocked(); }
+
+bool pointer_uses_fused_forward() { return use_fused_pointer(); }
+
+void set_blocked_glimpse(bool on) { blocking = on; }
 
 }  // namespace nco::model

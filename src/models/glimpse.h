@@ -56,6 +56,17 @@ at::Tensor pointer_scores(const at::Tensor& state, const at::Tensor& keys);
 /// kernel is built and reproduces this process's torch softmax bit for bit (checked once).
 bool glimpse_uses_fused_softmax();
 
+/// Whether glimpse() without autograd (and under autograd, where the training step keeps no
+/// weights) multiplies one head and block of query rows at a time (blocked_decoder.h): where its
+/// bits proved equal to the unblocked path's.
+bool glimpse_uses_blocked_forward();
+/// Whether pointer_probs() without autograd makes its probabilities in one pass per row
+/// (blocked_decoder.h): where its bits proved equal to the plain expression's.
+bool pointer_uses_fused_forward();
+/// Turns the blocked glimpse off (or back on) where it would be used: for the tests that compare
+/// the two paths, and to measure them.
+void set_blocked_glimpse(bool on);
+
 /// Whether glimpse() and pointer_probs() under autograd recompute (the default) or record the
 /// plain graph: for the tests that hold the two paths' gradients equal, and to measure what
 /// recomputing saves.

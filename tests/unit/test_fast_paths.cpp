@@ -16,6 +16,7 @@
 #include "core/error.h"
 #include "envs/generator.h"
 #include "models/batched_gemm.h"
+#include "models/blocked_decoder.h"
 #include "models/blocks.h"
 #include "models/glimpse.h"
 #include "models/kernels/masked_softmax.h"
@@ -110,6 +111,74 @@ TEST_CASE("batched_matmul gives torch::bmm's bits, and falls back where its path
   const auto recorded = model::batched_matmul(a, w);  // autograd: torch's own op, with its graph
   CHECK(recorded.requires_grad());
   CHECK(torch::equal(recorded, torch::bmm(a, w)));
+}
+
+TEST_CASE("the blocked glimpse: blocks of rows, and the unblocked path's bits") {
+  // As every nco program runs its kernels: a multi-threaded BLAS splits a product's rows between
+  // its threads at offsets of its own, and the bits with them.
+  train::use_single_threaded_kernels();
+  CHECK(model::glimpse_uses_blocked_forward());  // the probe passed with this BLAS
+  CHECK(model::decoder_block_rows(50, 51, 16384) == 50);     // all rows at once
+  CHECK(model::decoder_block_rows(1000, 1001, 16384) == 48);  // at least 48 rows
+  CHECK(model::decoder_block_rows(1000, 101, 16384) == 144);  // 162 rows fit: whole 48s
+  CHECK(model::decoder_block_rows(100, 101, 16384) == 100);
+  torch::NoGradGuard no_grad;
+  struct Shape {
+    int64_t b, h, p, m, floats;
+  };
+  // Whole blocks, blocks and a rest of 1 (97 = 2 x 48 + 1) or 4 rows, N = 20 to 1000.
+  for (const Shape s : {Shape{3, 8, 20, 21, 0}, Shape{2, 8, 50, 51, 0}, Shape{2, 8, 50, 51, 300}, Shape{1, 8, 97, 98, 300},
+                        Shape{1, 8, 100, 101, 1000}, Shape{1, 4, 300, 301, 0}, Shape{1, 2, 1000, 1001, 0}}) {
+    auto in = glimpse_inputs(torch::kFloat32, s.b, s.h, s.p, s.m, 16);
+    const auto q = in.q.detach().transpose(1, 2).contiguous().transpose(1, 2);  // reshape_by_heads' strides
+    const auto keys = model::prepare_glimpse_keys(in.k.detach(), in.v.detach());
+    const auto blocked = model::blocked_glimpse(q, keys.keys_t, keys.values, in.mask, s.floats);
+    const auto plain = model::multi_head_attention(q, in.k.detach(), in.v.detach(), in.mask);
+    INFO(s.b << "x" << s.h << "x" << s.p << "x" << s.m << " block floats " << s.floats << ": max difference "
+                 << (blocked - plain).abs().max().item<double>());
+    REQUIRE(blocked.defined());
+    CHECK(torch::equal(blocked, plain));
+    // What the decoder calls, blocked (the probe passed) and unblocked.
+    CHECK(torch::equal(model::glimpse(q, keys, in.mask), plain));
+    model::set_blocked_glimpse(false);
+    CHECK(torch::equal(model::glimpse(q, keys, in.mask), plain));
+    model::set_blocked_glimpse(true);
+  }
+}
+
+TEST_CASE("the one-pass pointer gives the plain pointer's bits") {
+  train::use_single_threaded_kernels();
+  CHECK(model::pointer_uses_fused_forward());  // the probe passed with this BLAS and torch
+  torch::NoGradGuard no_grad;
+  torch::manual_seed(3);
+  struct Shape {
+    int64_t b, p, m;
+  };
+  for (const Shape s : {Shape{3, 20, 21}, Shape{4, 50, 51}, Shape{1, 97, 98}, Shape{2, 100, 101}, Shape{1, 300, 301},
+                        Shape{1, 1000, 1001}, Shape{5, 1, 2}}) {
+    const auto state = torch::randn({s.b, s.p, 128}) * 3;
+    const auto encoded = torch::randn({s.b, s.m, 128});
+    auto allowed = torch::rand({s.b, s.p, s.m}) > 0.4;
+    allowed.select(2, 0).fill_(true);
+    const auto mask = model::additive_mask(allowed);
+    const auto keys = encoded.transpose(1, 2);
+    const auto plain = torch::softmax(10.0 * torch::tanh(torch::bmm(state, keys) / std::sqrt(128.0)) + mask, 2);
+    INFO(s.b << "x" << s.p << "x" << s.m);
+    const auto fused = model::fused_pointer(state, keys, mask, 10.0);
+    // One row per instance is a vector product, which BLAS is not handed: not this path's.
+    REQUIRE(fused.defined() == (s.p > 1));
+    if (fused.defined()) CHECK(torch::equal(fused, plain));
+    CHECK(torch::equal(model::pointer_probs(state, keys, allowed, 10.0), plain));  // what the decoder calls
+    // Keys laid out (B, d, M) contiguous, as an instance-normalised encoder leaves them.
+    const auto keys_rows = keys.contiguous();
+    const auto fused_rows = model::fused_pointer(state, keys_rows, mask, 10.0);
+    REQUIRE(fused_rows.defined() == (s.p > 1));
+    if (fused_rows.defined()) CHECK(torch::equal(fused_rows, plain));
+  }
+  // Layouts it does not take (an RL4CO-style strided slice, a strided state).
+  const auto state = torch::randn({2, 50, 128}), mask = torch::zeros({2, 50, 51});
+  CHECK_FALSE(model::fused_pointer(torch::randn({2, 128, 50}).transpose(1, 2), torch::randn({2, 128, 51}), mask, 10.0).defined());
+  CHECK_FALSE(model::fused_pointer(state, torch::randn({2, 51, 384}).narrow(2, 256, 128).transpose(1, 2), mask, 10.0).defined());
 }
 
 TEST_CASE("the recomputing glimpse has the plain attention's forward and gradients") {
@@ -441,5 +510,14 @@ TEST_CASE("the FLOP counter counts 2 m k n per product, forward and backward") {
   const auto p = torch::rand({3, 20, 16}), q = torch::rand({3, 16, 21});
   (void)model::batched_matmul(p, q);  // BLAS called directly, counted all the same
   CHECK(counter.flops() - before_direct == 2.0 * 3 * 20 * 16 * 21);
+  // The decoder's own kernels: the blocked glimpse's two products, the fused pointer's one.
+  const double before_decoder = counter.flops();
+  const auto heads_q = torch::rand({2, 8, 30, 16}), k = torch::rand({2, 8, 31, 16}), v = torch::rand({2, 8, 31, 16});
+  const auto keys = model::prepare_glimpse_keys(k, v);
+  REQUIRE(model::blocked_glimpse(heads_q, keys.keys_t, keys.values, torch::zeros({2, 30, 31})).defined());
+  CHECK(counter.flops() - before_decoder == 2 * (2.0 * 2 * 8 * 30 * 16 * 31));
+  const double before_pointer = counter.flops();
+  REQUIRE(model::fused_pointer(torch::rand({2, 30, 128}), torch::rand({2, 128, 31}), torch::zeros({2, 30, 31}), 10.0).defined());
+  CHECK(counter.flops() - before_pointer == 2.0 * 2 * 30 * 128 * 31);
   CHECK_THROWS_AS(train::FlopCounter(), Error);
 }

@@ -11,8 +11,21 @@ namespace nco::model::kernels {
 
 bool masked_softmax_supported() { return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma"); }
 
+namespace {
+
+using Vec = at::vec::Vectorized<float>;
+
+// The last-dimension softmax of ATen's kernel: max, exp(x - max), sum, times the reciprocal of the sum.
+void softmax_row(float* row, int64_t width) {
+  const float max = at::vec::reduce_all<float>([](Vec& x, Vec& y) { return at::vec::maximum(x, y); }, row, width);
+  at::vec::map([max](Vec x) { return (x - Vec(max)).exp(); }, row, row, width);
+  const float inverse = 1 / at::vec::reduce_all<float>([](Vec x, Vec y) { return x + y; }, row, width);
+  at::vec::map([inverse](Vec x) { return x * Vec(inverse); }, row, row, width);
+}
+
+}  // namespace
+
 void masked_softmax(float* scores, const float* mask, int64_t batch, int64_t heads, int64_t rows, int64_t width, float scale) {
-  using Vec = at::vec::Vectorized<float>;
   for (int64_t b = 0; b < batch; ++b) {
     for (int64_t h = 0; h < heads; ++h) {
       for (int64_t p = 0; p < rows; ++p) {
@@ -20,13 +33,19 @@ void masked_softmax(float* scores, const float* mask, int64_t batch, int64_t hea
         const float* mask_row = mask + (b * rows + p) * width;
         // div_ then add_: two roundings, as the two separate tensor operations make them.
         at::vec::map2([scale](Vec x, Vec m) { return x / Vec(scale) + m; }, row, row, mask_row, width);
-        // The last-dimension softmax: max, exp(x - max), sum, times the reciprocal of the sum.
-        const float max = at::vec::reduce_all<float>([](Vec& x, Vec& y) { return at::vec::maximum(x, y); }, row, width);
-        at::vec::map([max](Vec x) { return (x - Vec(max)).exp(); }, row, row, width);
-        const float inverse = 1 / at::vec::reduce_all<float>([](Vec x, Vec y) { return x + y; }, row, width);
-        at::vec::map([inverse](Vec x) { return x * Vec(inverse); }, row, row, width);
+        softmax_row(row, width);
       }
     }
+  }
+}
+
+void pointer_softmax(float* scores, const float* mask, int64_t rows, int64_t width, float scale, float clip) {
+  for (int64_t p = 0; p < rows; ++p) {
+    float* row = scores + p * width;
+    // Four tensor operations, four roundings: / scale, tanh, * clip, + mask.
+    at::vec::map2([scale, clip](Vec x, Vec m) { return Vec(clip) * (x / Vec(scale)).tanh() + m; }, row, row,
+                  mask + p * width, width);
+    softmax_row(row, width);
   }
 }
 
@@ -35,6 +54,8 @@ void masked_softmax(float* scores, const float* mask, int64_t batch, int64_t hea
 bool masked_softmax_supported() { return false; }
 
 void masked_softmax(float*, const float*, int64_t, int64_t, int64_t, int64_t, float) {}
+
+void pointer_softmax(float*, const float*, int64_t, int64_t, float, float) {}
 
 #endif
 

@@ -1,6 +1,6 @@
 // Counts the floating-point operations of the matrix products a piece of code runs, from the
 // shapes of the operands of every aten::mm / addmm / bmm / baddbmm / addbmm call and of nco's own
-// batched_matmul, which calls BLAS directly (2 m k n per product; backward products included,
+// batched_matmul, blocked glimpse and fused pointer, which call BLAS directly (2 m k n per product; backward products included,
 // since autograd dispatches them the same way). Matrix
 // products are what a machine's `mm` rate measures, so achieved GFLOP/s over this count is the
 // fraction of the limit. Elementwise work (softmax, masks, tanh) is not counted: it is cheap in

@@ -198,7 +198,9 @@ JsonLine run_bench(const BenchWorkload& w, double mm_gflops) {
   line.add("workload", w.key()).add("mode", w.mode).add("backbone", w.backbone).add("strategy", w.strategy);
   line.add("n", w.size).add("batch", w.batch).add("workers", m.workers).add("intra_op_threads", at::get_num_threads());
   if (w.mode == "train") line.add("shards", m.shards);
-  line.add("parameters", m.parameters).add("fused_softmax", model::glimpse_uses_fused_softmax());
+  line.add("parameters", m.parameters).add("fused_softmax", model::glimpse_uses_fused_softmax())
+      .add("blocked_glimpse", model::glimpse_uses_blocked_forward())
+      .add("fused_pointer", model::pointer_uses_fused_forward());
   line.add("instances_per_s", m.instances / m.seconds);
   if (w.mode == "train") {
     line.add("s_per_step", m.seconds / static_cast<double>(m.units)).add("steps_timed", m.units);
