@@ -1,6 +1,8 @@
 #include "solver/route_rules.h"
 
 #include <algorithm>
+#include <cmath>
+#include <limits>
 
 namespace nco::solver {
 
@@ -104,6 +106,36 @@ int RouteRules::first_violation(const int* customers, int count) const {
 }
 
 bool RouteRules::route_feasible(const int* customers, int count) const { return first_violation(customers, count) < 0; }
+
+double RouteRules::lateness_margin() const {
+  return 1e-3 * std::max(1.0, std::fabs(static_cast<double>(p_.tw_end[0])));
+}
+
+void RouteRules::latest_arrivals(const int* customers, int count, std::vector<double>& latest) const {
+  // From the depot back along the route, with the judge's comparisons: under MVMoE the window and
+  // the return are checked on the arrival after waiting, with the tolerance; under RouteFinder the
+  // window on the arrival before waiting, the return after.
+  const double inf = std::numeric_limits<double>::infinity();
+  const bool mvmoe_rules = p_.protocol == Protocol::Mvmoe;
+  const double eps = mvmoe_rules ? mvmoe::kEps : 0.0;
+  const double depot_end = static_cast<double>(p_.tw_end[0]) + eps;
+  const double margin = lateness_margin();
+  latest.assign(static_cast<std::size_t>(std::max(0, count)), -inf);
+  double next_latest = open_ ? inf : depot_end;  // arrival back at the depot
+  for (int k = count; k-- > 0;) {
+    const int node = customers[k];
+    const std::size_t j = static_cast<std::size_t>(node);
+    const int next = k + 1 < count ? customers[k + 1] : 0;
+    const double service = p_.service[j], start = p_.tw_start[j], end = static_cast<double>(p_.tw_end[j]) + eps;
+    // The latest start of service (arrival after waiting) that keeps the return and what follows.
+    double serve_by = next_latest - service - p_.d(node, next);
+    if (!open_) serve_by = std::min(serve_by, depot_end - service - p_.d(node, 0));
+    if (mvmoe_rules) serve_by = std::min(serve_by, end);
+    if (serve_by < start - margin) break;  // no arrival works here, nor anywhere before
+    latest[static_cast<std::size_t>(k)] = mvmoe_rules ? serve_by : std::min(serve_by, end);
+    next_latest = latest[static_cast<std::size_t>(k)];
+  }
+}
 
 double RouteRules::route_cost(const int* customers, int count) const {
   if (count == 0) return 0.0;

@@ -56,6 +56,17 @@ class RouteRules {
   /// Continues a route from `s`, visiting `count` more customers and returning.
   bool continue_feasible(VehicleState s, const int* customers, int count) const;
 
+  /// With time windows, a necessary condition for inserting before a customer without walking the
+  /// rest of the route: `latest[k]` (k < count) is, in double, the latest arrival at customers[k]
+  /// (before waiting for its window) from which the rest of the route can still keep every window
+  /// and the return, -inf where no arrival can. Loads and the duration limit are not in it. The
+  /// judge's float32 times differ from these doubles by far less than lateness_margin(), so an
+  /// arrival later than latest[k] + lateness_margin() always fails the judge.
+  void latest_arrivals(const int* customers, int count, std::vector<double>& latest) const;
+  /// 1e-3 of the depot's closing time (at least 1e-3): a route's times sum a few hundred float32
+  /// roundings of 6e-8 relative each.
+  double lateness_margin() const;
+
   /// Cost of a route as the env charges it: the leg out of the depot, the legs between
   /// customers and, unless open, the leg back (Problem::leg, summed in double).
   double route_cost(const int* customers, int count) const;

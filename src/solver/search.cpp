@@ -88,6 +88,7 @@ class Sisr {
     mean_distance_ = total / static_cast<double>(std::max<std::size_t>(1, p_.dist.size() - static_cast<std::size_t>(n) - 1));
     for (int c = 1; c <= n; ++c) pickups_ |= p_.is_pickup(c);
     capacity_only_ = !pickups_ && !p_.variant.limit && !p_.variant.tw;
+    if (p_.variant.tw) margin_ = rules_.lateness_margin();
     route_of_.assign(static_cast<std::size_t>(n) + 1, -1);
   }
 
@@ -237,6 +238,8 @@ class Sisr {
         totals_[r].second += p_.backhaul[static_cast<std::size_t>(o)];
       }
     }
+    prefixes_.resize(s.routes.size());
+    for (auto& prefix : prefixes_) prefix.valid = false;
     for (const int c : customers) {
       double best = std::numeric_limits<double>::infinity();
       int best_route = -1, best_position = 0;
@@ -247,7 +250,7 @@ class Sisr {
         const int size = static_cast<int>(route.size());
         if (!may_fit(totals_[r], c)) continue;
         const bool fits_anywhere = surely_fits(totals_[r], c);
-        bool prefix_ready = false;
+        const RoutePrefix* prefix = nullptr;
         for (int pos = 0; pos <= size; ++pos) {
           if (blinks_.skip()) continue;
           const int a = pos == 0 ? 0 : route[static_cast<std::size_t>(pos - 1)];
@@ -262,14 +265,18 @@ class Sisr {
             best_position = pos;
             continue;
           }
-          if (!prefix_ready) {
-            fill_prefix(route, c, prefix_, prefix_ok_);
-            prefix_ready = true;
-          }
-          if (!prefix_ok_[static_cast<std::size_t>(pos)]) continue;
-          VehicleState state = prefix_[static_cast<std::size_t>(pos)];
+          if (!prefix) prefix = &prefix_for(r, c, s.routes[r]);
+          if (!prefix->ok[static_cast<std::size_t>(pos)]) continue;
+          VehicleState state = prefix->states[static_cast<std::size_t>(pos)];
           if (!rules_.can_visit(state, c)) continue;
           rules_.visit(state, c);
+          // The time windows' necessary test first (no walk): arriving at the next customer after
+          // its latest feasible arrival, by more than any float32 round-off, fails for sure.
+          if (p_.variant.tw && pos < size &&
+              static_cast<double>(state.time) + p_.d(c, route[static_cast<std::size_t>(pos)]) >
+                  prefix->latest[static_cast<std::size_t>(pos)] + margin_) {
+            continue;
+          }
           if (!rules_.continue_feasible(state, route.data() + pos, size - pos)) continue;
           best = delta;
           best_route = static_cast<int>(r);
@@ -284,9 +291,12 @@ class Sisr {
       if (best_route < 0) {
         s.routes.push_back({c});
         totals_.push_back(load);
+        prefixes_.resize(s.routes.size());
+        prefixes_.back().valid = false;
       } else {
         auto& route = s.routes[static_cast<std::size_t>(best_route)];
         route.insert(route.begin() + best_position, c);
+        prefixes_[static_cast<std::size_t>(best_route)].valid = false;
         totals_[static_cast<std::size_t>(best_route)].first += load.first;
         totals_[static_cast<std::size_t>(best_route)].second += load.second;
       }
@@ -310,22 +320,46 @@ class Sisr {
     return route_totals.first + p_.linehaul[static_cast<std::size_t>(c)] <= 1.0 - 1e-4;
   }
 
-  // The vehicle's state before each position of `route`, for a route that will also hold `c`
-  // (under MVMoE that decides whether it leaves loaded), and whether that prefix is allowed.
-  void fill_prefix(const std::vector<int>& route, int c, std::vector<VehicleState>& prefix, std::vector<char>& ok) const {
-    bool has_delivery = p_.demand[static_cast<std::size_t>(c)] > 0;
-    for (const int o : route) has_delivery |= p_.demand[static_cast<std::size_t>(o)] > 0;
-    prefix.resize(route.size() + 1);
-    ok.assign(route.size() + 1, 0);
-    VehicleState s = rules_.at_depot(has_delivery);
-    prefix[0] = s;
-    ok[0] = 1;
-    for (std::size_t k = 0; k < route.size(); ++k) {
-      if (!rules_.can_visit(s, route[k])) break;
-      rules_.visit(s, route[k]);
-      prefix[k + 1] = s;
-      ok[k + 1] = 1;
+  // The vehicle's states before each position of a route (and whether that prefix is allowed),
+  // kept per route while one recreate inserts its customers: they depend on the route's customers
+  // and, under MVMoE, on whether the vehicle leaves loaded (the route, with the customer to be
+  // inserted, holds a delivery), so a route is walked again only after an insertion changed it or
+  // for a customer that changes how it leaves.
+  struct RoutePrefix {
+    bool valid = false;
+    bool route_has_delivery = false;
+    bool leaves_loaded = false;
+    std::vector<VehicleState> states;
+    std::vector<char> ok;
+    /// With time windows: the latest arrival at each customer (before waiting for its window to
+    /// open) from which the rest of the route can still keep every window, in double; -inf where
+    /// none can. Loads and the duration limit are not in it: a necessary condition only.
+    std::vector<double> latest;
+  };
+
+  const RoutePrefix& prefix_for(std::size_t r, int c, const std::vector<int>& route) {
+    RoutePrefix& prefix = prefixes_[r];
+    if (!prefix.valid) {
+      prefix.route_has_delivery = false;
+      for (const int o : route) prefix.route_has_delivery |= p_.demand[static_cast<std::size_t>(o)] > 0;
     }
+    const bool leaves_loaded = prefix.route_has_delivery || p_.demand[static_cast<std::size_t>(c)] > 0;
+    if (prefix.valid && prefix.leaves_loaded == leaves_loaded) return prefix;
+    prefix.valid = true;
+    prefix.leaves_loaded = leaves_loaded;
+    prefix.states.resize(route.size() + 1);
+    prefix.ok.assign(route.size() + 1, 0);
+    VehicleState state = rules_.at_depot(leaves_loaded);
+    prefix.states[0] = state;
+    prefix.ok[0] = 1;
+    for (std::size_t k = 0; k < route.size(); ++k) {
+      if (!rules_.can_visit(state, route[k])) break;
+      rules_.visit(state, route[k]);
+      prefix.states[k + 1] = state;
+      prefix.ok[k + 1] = 1;
+    }
+    if (p_.variant.tw) rules_.latest_arrivals(route.data(), static_cast<int>(route.size()), prefix.latest);
+    return prefix;
   }
 
   const Problem& p_;
@@ -334,14 +368,14 @@ class Sisr {
   Random random_;
   Blinks blinks_;
   Solution candidate_;                     // reused every iteration (keeps its buffers)
-  std::vector<VehicleState> prefix_;
+  std::vector<RoutePrefix> prefixes_;      // per route of the solution being recreated
   std::vector<std::pair<double, double>> totals_;  // per route: delivered, collected
-  std::vector<char> prefix_ok_;
   std::vector<std::vector<int>> neighbours_;
   std::vector<int> route_of_;
   double mean_distance_ = 1.0;
   bool pickups_ = false;
   bool capacity_only_ = false;  // no pickups, no duration limit, no time windows
+  double margin_ = 0.0;          // RouteRules::lateness_margin(), with time windows
 };
 
 }  // namespace

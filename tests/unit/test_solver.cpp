@@ -193,6 +193,49 @@ TEST_CASE("the solver's judge says what the env says, on every variant of both p
   CHECK(infeasible_seen > 500);
 }
 
+TEST_CASE("the latest-arrival bound never refuses what the judge allows, and does refuse, under time windows") {
+  // For every suffix of every route of solved instances, vehicles arriving at random times: the
+  // judge's walk succeeds only if the arrival is within latest_arrivals() + lateness_margin().
+  int64_t allowed_seen = 0, refused_seen = 0;
+  std::mt19937_64 rng(5);
+  for (const auto& [protocol, variant] : all_variants()) {
+    if (!variant.tw) continue;
+    INFO(label(protocol, variant));
+    const auto g = generate_set(protocol, variant, 12, 4, 17, 20);
+    for (int64_t i = 0; i < g.set.num; ++i) {
+      const Problem problem = Problem::from_set(g.set, i);
+      const RouteRules rules(problem);
+      SearchOptions options;
+      options.iterations = 200;
+      options.seed = 3 + static_cast<uint64_t>(i);
+      for (const auto& route : search(problem, options).best.routes) {
+        std::vector<double> latest;
+        const int count = static_cast<int>(route.size());
+        rules.latest_arrivals(route.data(), count, latest);
+        REQUIRE(latest.size() == route.size());
+        bool has_delivery = false;
+        for (const int c : route) has_delivery |= problem.demand[static_cast<std::size_t>(c)] > 0;
+        VehicleState before = rules.at_depot(has_delivery);
+        for (int k = 0; k < count; ++k) {
+          for (int draw = 0; draw < 40; ++draw) {
+            VehicleState s = before;
+            s.time = static_cast<float>(std::uniform_real_distribution<double>(0.0, problem.tw_end[0])(rng));
+            const double arrival = static_cast<double>(s.time) + problem.d(s.current, route[static_cast<std::size_t>(k)]);
+            const bool walks = rules.continue_feasible(s, route.data() + k, count - k);
+            const bool bound_allows = arrival <= latest[static_cast<std::size_t>(k)] + rules.lateness_margin();
+            INFO("route position " << k << ", arrival " << arrival << ", latest " << latest[static_cast<std::size_t>(k)]);
+            if (walks) CHECK(bound_allows);
+            (bound_allows ? allowed_seen : refused_seen) += 1;
+          }
+          rules.visit(before, route[static_cast<std::size_t>(k)]);
+        }
+      }
+    }
+  }
+  CHECK(allowed_seen > 1000);
+  CHECK(refused_seen > 1000);
+}
+
 TEST_CASE("the solver finds the exhaustive optimum on 8-customer instances of every variant") {
   for (const auto& [protocol, variant] : all_variants()) {
     const auto g = generate_set(protocol, variant, 8, 2, 21, 15);
