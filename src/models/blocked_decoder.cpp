@@ -35,11 +35,12 @@ at::Tensor blocked_glimpse(const at::Tensor& q, const at::Tensor& keys_t, const 
   const int64_t b = q.size(0), h = q.size(1), p = q.size(2), d = q.size(3), m = keys_t.size(3);
   const bool types = q.scalar_type() == at::kFloat && keys_t.scalar_type() == at::kFloat &&
                      values.scalar_type() == at::kFloat && mask.scalar_type() == at::kFloat;
-  const bool layouts = q.stride(3) == 1 && keys_t.is_contiguous() && values.is_contiguous() && mask.is_contiguous() &&
-                       keys_t.size(2) == d && values.size(2) == m && values.size(3) == d && mask.size(0) == b &&
-                       mask.size(1) == p && mask.size(2) == m;
+  const bool shapes = keys_t.size(0) == b && keys_t.size(1) == h && keys_t.size(2) == d && values.size(0) == b &&
+                      values.size(1) == h && values.size(2) == m && values.size(3) == d && mask.size(0) == b &&
+                      mask.size(1) == p && mask.size(2) == m;
+  const bool layouts = q.stride(3) == 1 && keys_t.is_contiguous() && values.is_contiguous() && mask.is_contiguous();
   // Both of the unblocked path's products must be BLAS's, or the bits would be ATen's loops'.
-  if (!types || !layouts || !product_goes_to_blas(p, d, m) || !product_goes_to_blas(p, m, d)) return {};
+  if (!types || !shapes || !layouts || !product_goes_to_blas(p, d, m) || !product_goes_to_blas(p, m, d)) return {};
   RECORD_FUNCTION("nco::blocked_glimpse", std::vector<c10::IValue>({q, keys_t, values}));
 
   const int64_t block = decoder_block_rows(p, m, block_floats > 0 ? block_floats : default_block_floats);

@@ -144,6 +144,12 @@ TEST_CASE("the blocked glimpse: blocks of rows, and the unblocked path's bits") 
     CHECK(torch::equal(model::glimpse(q, keys, in.mask), plain));
     model::set_blocked_glimpse(true);
   }
+  // Inputs it does not take: keys of another batch or head count, a float64 mask.
+  const auto in = glimpse_inputs(torch::kFloat32, 2, 8, 20, 21, 16);
+  const auto keys = model::prepare_glimpse_keys(in.k.detach(), in.v.detach());
+  CHECK_FALSE(model::blocked_glimpse(in.q.detach().narrow(0, 0, 1), keys.keys_t, keys.values, in.mask.narrow(0, 0, 1)).defined());
+  CHECK_FALSE(model::blocked_glimpse(in.q.detach().narrow(1, 0, 4), keys.keys_t, keys.values, in.mask).defined());
+  CHECK_FALSE(model::blocked_glimpse(in.q.detach(), keys.keys_t, keys.values, in.mask.to(torch::kFloat64)).defined());
 }
 
 TEST_CASE("the one-pass pointer gives the plain pointer's bits") {
