@@ -90,13 +90,13 @@ at::Tensor fused_pointer(const at::Tensor& state, const at::Tensor& keys, const 
   const float* state_data = state.data_ptr<float>();
   const float* keys_data = keys.data_ptr<float>();
   float* out_data = out.data_ptr<float>();
+  const int64_t keys_ld = keys_rows ? m : d;
+  const OperandB keys_layout = keys_rows ? OperandB::Rows : OperandB::TransposedRows;
   for (int64_t i = 0; i < b; ++i) {
     // The whole instance at once: with d = 128 BLAS packs the keys once per call, and that costs
     // more, per block of rows, than reading the scores back from memory (measured).
-    const bool ok = keys_rows ? row_major_sgemm(p, d, m, state_data + i * p * d, d, keys_data + i * d * m, m, out_data + i * p * m, m)
-                              : row_major_sgemm(p, d, m, state_data + i * p * d, d, keys_data + i * m * d, d, out_data + i * p * m, m,
-                                                OperandB::TransposedRows);
-    if (!ok) {
+    if (!row_major_sgemm(p, d, m, state_data + i * p * d, d, keys_data + i * d * m, keys_ld, out_data + i * p * m, m,
+                         keys_layout)) {
       return {};
     }
   }

@@ -39,6 +39,13 @@ at::Tensor plain_softmax(at::Tensor& scores, const at::Tensor& mask, const at::T
   return torch::softmax(scores, 3);
 }
 
+// The probes' masks: about 30 % of the nodes hidden at random, never the first (no row is all -inf).
+at::Tensor probe_allowed(at::Generator& gen, int64_t b, int64_t p, int64_t m) {
+  auto allowed = torch::rand({b, p, m}, gen) > 0.3;
+  allowed.select(2, 0).fill_(true);
+  return allowed;
+}
+
 // Whether the one-pass kernel gives this process's torch bits: checked once, on probes with
 // row widths around the vector width, -inf masks and an inexact scale.
 bool fused_softmax_matches_torch() {
@@ -48,8 +55,7 @@ bool fused_softmax_matches_torch() {
   for (const int64_t width : {3, 8, 13, 51, 101}) {
     for (const int64_t d : {16, 8}) {
       auto scores = torch::randn({2, 3, 5, width}, gen) * 7;
-      auto allowed = torch::rand({2, 5, width}, gen) > 0.4;
-      allowed.select(2, 0).fill_(true);
+      const auto allowed = probe_allowed(gen, 2, 5, width);
       const auto mask = torch::zeros({2, 5, width}).masked_fill_(~allowed, -INFINITY);
       auto plain_scores = scores.clone();
       const auto expected = plain_softmax(plain_scores, mask, head_scale(d));
@@ -105,9 +111,7 @@ bool blocked_matches_unblocked() {
     const int64_t b = 2, h = 2, d = 16;
     const auto q = torch::randn({b, probe.p, h, d}, gen).transpose(1, 2);  // reshape_by_heads' layout
     const GlimpseKeys keys = prepare_glimpse_keys(torch::randn({b, h, probe.m, d}, gen), torch::randn({b, h, probe.m, d}, gen));
-    auto allowed = torch::rand({b, probe.p, probe.m}, gen) > 0.3;
-    allowed.select(2, 0).fill_(true);
-    const auto mask = additive_mask(allowed);
+    const auto mask = additive_mask(probe_allowed(gen, b, probe.p, probe.m));
     const auto blocked = blocked_glimpse(q, keys.keys_t, keys.values, mask, probe.block_floats);
     if (!blocked.defined() || !torch::equal(blocked, unblocked_forward(q, keys, mask))) return false;
   }
@@ -198,9 +202,7 @@ bool fused_pointer_matches_plain() {
     const int64_t b = 2, d = 128;
     const auto state = torch::randn({b, n, d}, gen) * 3;
     const auto keys = torch::randn({b, n + 1, d}, gen).transpose(1, 2);  // the encoder's output, transposed
-    auto allowed = torch::rand({b, n, n + 1}, gen) > 0.3;
-    allowed.select(2, 0).fill_(true);
-    const auto mask = additive_mask(allowed);
+    const auto mask = additive_mask(probe_allowed(gen, b, n, n + 1));
     const auto fused = fused_pointer(state, keys, mask, 10.0);
     if (!fused.defined() || !torch::equal(fused, plain_pointer(state, keys, mask, 10.0))) return false;
   }
