@@ -10,7 +10,7 @@ project(nco VERSION 0.1.0 LANGUAGES CXX)
 #   nco_problem   torch-free: variants/protocols, host-side instance sets, dataset formats
 #   nco_run_config torch-free: the schema of run configurations, evaluation suites, gap arithmetic
 #   nco_sweep_plan torch-free: sweep files, point states, sweep reports and statistics, process pool
-#   nco_solver    torch-free: the classical solver (SISR) with the env's rules as its feasibility judge
+#   nco_solver    torch-free: the classical solvers (SISR, HGS) with the env's rules as its feasibility judge
 #   nco_envs      torch: batched instances, generators, the environment, augmentation, checker
 #   nco_models    torch: blocks, encoders, query strategies, decoders, backbones, policy, checkpoints
 #   nco_train     torch: the trainer, the evaluator, the analyses (nco-analyze)
@@ -96,7 +96,7 @@ add_library(nco_run_config STATIC
   src/train/run_config.cpp
   src/train/suites.cpp
   src/train/train_config.cpp)
-target_link_libraries(nco_run_config PUBLIC nco_problem)
+target_link_libraries(nco_run_config PUBLIC nco_problem nco_solver)
 target_compile_options(nco_run_config PRIVATE ${NCO_WARNINGS})
 
 # The torch-free half of nco-sweep: sweep files and their points, point states, the report and
@@ -113,6 +113,12 @@ target_compile_options(nco_sweep_plan PRIVATE ${NCO_WARNINGS})
 
 # The classical solver (nco-solve, nco-eval --improve): torch-free, judged by the protocol rules.
 add_library(nco_solver STATIC
+  src/solver/hgs.cpp
+  src/solver/hgs_individual.cpp
+  src/solver/hgs_local_search.cpp
+  src/solver/hgs_population.cpp
+  src/solver/hgs_split.cpp
+  src/solver/method.cpp
   src/solver/problem.cpp
   src/solver/route_rules.cpp
   src/solver/search.cpp

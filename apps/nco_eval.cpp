@@ -16,6 +16,7 @@
 #include "core/strings.h"
 #include "envs/dataset.h"
 #include "models/checkpoint.h"
+#include "solver/method.h"
 #include "train/distributed.h"
 #include "train/eval_report.h"
 #include "train/eval_run.h"
@@ -87,10 +88,15 @@ int main(int argc, char** argv) {
   auto* samples_opt = cli.add_option("--samples", samples, "sampled rollouts per instance and transform (sets eval.samples; default 16)");
   auto* temperature_opt = cli.add_option("--temperature", temperature, "sampling temperature (sets eval.temperature; default 1)");
   auto* improve_opt = cli.add_option("--improve", improve_seconds,
-                                     "seconds of nco's classical solver (nco-solve's SISR) from each instance's best tour; "
-                                     "adds obj_improved and gap_improved_pct (sets eval.improve.seconds)");
+                                     "seconds of nco's classical solver (nco-solve's, see --improve-method) from each "
+                                     "instance's best tour; adds obj_improved and gap_improved_pct (sets eval.improve.seconds)");
   auto* improve_iterations_opt = cli.add_option("--improve-iterations", improve_iterations,
                                                 "the same with a deterministic iteration budget (sets eval.improve.iterations)");
+  std::string improve_method;
+  auto* improve_method_opt = cli.add_option("--improve-method", improve_method,
+                                            "the classical solver's method (sets eval.improve.method; default auto: HGS for "
+                                            "CVRP, SISR for every other variant)")
+                                 ->check(CLI::IsMember(nco::solver::method_names()));
   cli.add_option("--out", out, "summary CSV, one row per dataset (written atomically)");
   cli.add_option("--per-instance", per_instance, "per-instance CSV: dataset,index,obj,ref_obj,gap_pct,...");
   cli.add_flag("--describe", describe, "print the model's modules and, last, 'parameters: N'; then exit");
@@ -117,6 +123,7 @@ int main(int argc, char** argv) {
     if (*temperature_opt) flags.push_back("eval.temperature=" + nco::format_double(temperature));
     if (*improve_opt) flags.push_back("eval.improve.seconds=" + nco::format_double(improve_seconds));
     if (*improve_iterations_opt) flags.push_back("eval.improve.iterations=" + std::to_string(improve_iterations));
+    if (*improve_method_opt) flags.push_back("eval.improve.method=" + improve_method);
     const nco::Config config = nco::app::load_config(config_args, flags);
     if (config_args.dump) {
       std::cout << config.dump();

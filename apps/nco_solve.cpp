@@ -1,9 +1,10 @@
-// nco-solve: solves every instance of a dataset file with the native classical solver (SISR,
-// src/solver) and writes the solutions as a reference file of that dataset family, so
+// nco-solve: solves every instance of a dataset file with the native classical solver
+// (src/solver: HGS where capacity is the only constraint, SISR elsewhere) and writes the solutions as a reference file of that dataset family, so
 // nco-eval --reference and nco-check read it unchanged. Every tour is replayed through the
 // environment before anything is written; its cost there is the cost written.
 #include <torch/torch.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -36,8 +37,9 @@ std::vector<std::vector<int>> as_int_tours(const nco::SolutionSet& set) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App cli{"nco-solve: solve VRP instances with nco's classical solver (SISR: string removals and greedy\n"
-               "re-insertion under simulated annealing, judged by the env's own rules) and write reference\n"
+  CLI::App cli{"nco-solve: solve VRP instances with nco's classical solver (a hybrid genetic search with SWAP*\n"
+               "where capacity is the only constraint; string removals and greedy re-insertion under simulated\n"
+               "annealing for every other variant; both judged by the env's own rules) and write reference\n"
                "solutions. Each instance gets seed = --seed + its index in the file, so the result is the same\n"
                "for any --jobs and any --offset/--num slice. With --iterations and no --time-limit a run is\n"
                "deterministic; a time limit makes it depend on the machine's speed (the metadata says so)."};
@@ -47,13 +49,19 @@ int main(int argc, char** argv) {
   int jobs = 1;
   uint64_t seed = 1;
   nco::solver::SearchOptions search;
+  std::string method = "auto";
+  std::string method_help = "search method:";
+  for (const auto& m : nco::solver::method_registry()) method_help += std::string("\n  ") + m.name + ": " + m.summary;
   cli.add_option("--data", data, "instance file (.pkl MVMoE layout, .npz RL4CO layout, or a CVRPLib .vrp)")->required();
   cli.add_option("--protocol", protocol, "mvmoe or routefinder; default: .pkl -> mvmoe, .npz -> routefinder");
   cli.add_option("--variant", variant, "variant of a .pkl file; default: from its name (e.g. vrptw50_uniform.pkl)");
   cli.add_option("--offset", offset, "first instance to solve")->default_val(0);
   cli.add_option("--num", num, "number of instances; default: all from the offset");
   cli.add_option("--time-limit", time_limit, "seconds per instance (0: none; then --iterations is needed)")->default_val(0.0);
-  cli.add_option("--iterations", iterations, "ruin-and-recreate iterations per instance (0: none; then --time-limit is needed)")
+  cli.add_option("--method", method, method_help)->default_val("auto")->check(CLI::IsMember(nco::solver::method_names()));
+  cli.add_option("--iterations", iterations,
+                 "iterations per instance: SISR's ruin-and-recreate steps or HGS's offspring (0: none; then "
+                 "--time-limit is needed)")
       ->default_val(0);
   cli.add_option("--jobs", jobs, "instances solved in parallel, one thread each")->default_val(1)->check(CLI::PositiveNumber);
   cli.add_option("--seed", seed, "base seed")->default_val(1);
@@ -106,6 +114,7 @@ int main(int argc, char** argv) {
 
     nco::solver::SetSearch how;
     how.options = search;
+    how.options.method = nco::solver::parse_method(method);
     how.options.iterations = iterations;
     how.options.time_limit = time_limit;
     how.options.seed = seed;
@@ -155,12 +164,15 @@ int main(int argc, char** argv) {
     bool stopped_by_time = false;
     double seconds = 0.0;
     int64_t total_iterations = 0;
+    std::vector<std::string> methods_used;
     nco::CsvTable table({"index", "cost", "seconds", "iterations", "routes", "reference", "gap_pct"});
     for (int64_t i = 0; i < set.num; ++i) {
       const auto& r = results[static_cast<std::size_t>(i)];
       stopped_by_time |= r.stopped_by_time;
       seconds += r.seconds;
       total_iterations += r.iterations;
+      const std::string used = nco::solver::method_name(r.method);
+      if (std::find(methods_used.begin(), methods_used.end(), used) == methods_used.end()) methods_used.push_back(used);
       nco::train::InstanceScore score;
       score.index = offset + i;
       score.obj = score.obj_noaug = solutions.costs[static_cast<std::size_t>(i)];
@@ -191,7 +203,9 @@ int main(int argc, char** argv) {
       nco::save_solutions(out, solutions);
     }
     nco::JsonLine meta;
-    meta.add("solver", "nco-sisr")
+    meta.add("solver", "nco-solve")
+        .add("method", method)
+        .add("methods_used", nco::join(methods_used, ","))
         .add("data", data)
         .add("protocol", nco::protocol_name(set.protocol))
         .add("offset", offset)

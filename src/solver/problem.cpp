@@ -35,6 +35,12 @@ Problem Problem::from_set(const InstanceSet& set, int64_t index, double cost_rou
   p.route_limit = set.route_limit[static_cast<std::size_t>(index)];
   p.dist.resize(static_cast<std::size_t>(n1) * n1);
   const float* xy = set.locs.data() + set.node_index(index, 0) * 2;
+  p.x.resize(n1);
+  p.y.resize(n1);
+  for (int i = 0; i < n1; ++i) {
+    p.x[i] = xy[2 * i];
+    p.y[i] = xy[2 * i + 1];
+  }
   for (int i = 0; i < n1; ++i) {
     for (int j = 0; j < n1; ++j) {
       const float dx = xy[2 * i] - xy[2 * j];

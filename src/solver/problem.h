@@ -17,6 +17,7 @@ struct Problem {
   Variant variant;
   int n = 0;                      ///< customers; nodes are 0 (depot) .. n
   std::vector<float> dist;        ///< [(n+1) * (n+1)] row-major, float32 as the env computes them
+  std::vector<float> x, y;        ///< [n+1] coordinates (only geometry: polar angles around the depot)
   std::vector<float> linehaul;    ///< [n+1] deliveries as fractions of the capacity (float32 division, as the env)
   std::vector<float> backhaul;    ///< [n+1] pickups, likewise
   std::vector<float> demand;      ///< [n+1] MVMoE's signed demand linehaul - backhaul (float32)

@@ -6,46 +6,14 @@
 #include <numeric>
 
 #include "core/error.h"
+#include "solver/hgs.h"
+#include "solver/hgs_individual.h"
+#include "solver/random.h"
 #include "solver/route_rules.h"
 
 namespace nco::solver {
 
 namespace {
-
-/// Uniform draws from xoshiro256** (Blackman & Vigna), seeded through splitmix64, by our own
-/// arithmetic: the standard library's distributions may differ between versions, these do not,
-/// and the generator costs a few instructions a draw (the search draws once per insertion position).
-class Random {
- public:
-  explicit Random(uint64_t seed) {
-    for (auto& word : state_) {
-      seed += 0x9E3779B97F4A7C15ull;
-      uint64_t z = seed;
-      z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-      z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-      word = z ^ (z >> 31);
-    }
-  }
-  uint64_t next() {
-    const uint64_t result = rotl(state_[1] * 5, 7) * 9;
-    const uint64_t t = state_[1] << 17;
-    state_[2] ^= state_[0];
-    state_[3] ^= state_[1];
-    state_[1] ^= state_[2];
-    state_[0] ^= state_[3];
-    state_[2] ^= t;
-    state_[3] = rotl(state_[3], 45);
-    return result;
-  }
-  /// In [0, 1).
-  double uniform() { return static_cast<double>(next() >> 11) * 0x1.0p-53; }
-  /// In [0, bound).
-  int below(int bound) { return std::min(bound - 1, static_cast<int>(uniform() * bound)); }
-
- private:
-  static uint64_t rotl(uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
-  uint64_t state_[4];
-};
 
 /// Independent skips with probability p, drawn as geometric gaps between skips: one draw per
 /// skip instead of one per trial, with the same distribution.
@@ -210,7 +178,7 @@ class Sisr {
   void order(std::vector<int>& customers) {
     const double draw = random_.uniform() * (p_.variant.tw ? 13.0 : 11.0);
     if (draw < 4.0) {
-      for (int k = static_cast<int>(customers.size()) - 1; k > 0; --k) std::swap(customers[k], customers[random_.below(k + 1)]);
+      random_.shuffle(customers);
       return;
     }
     auto by = [&](auto key) {
@@ -385,7 +353,6 @@ SearchResult search(const Problem& problem, const SearchOptions& options, const 
     throw ConfigError("the solver needs an iteration budget or a time limit (or both)");
   }
   require_servable(problem);
-  Sisr sisr(problem, options);
   Solution start;
   if (initial) {
     std::string why;
@@ -394,10 +361,19 @@ SearchResult search(const Problem& problem, const SearchOptions& options, const 
     }
     start = *initial;
     start.reprice(RouteRules(problem));
-  } else {
-    start = sisr.construct();
   }
-  return sisr.run(std::move(start));
+  const Method method =
+      options.method == Method::Auto ? (HgsData::applies(problem) ? Method::Hgs : Method::Sisr) : options.method;
+  SearchResult result;
+  if (method == Method::Hgs) {
+    result = hybrid_genetic_search(problem, options, initial ? &start : nullptr);
+  } else {
+    Sisr sisr(problem, options);
+    if (!initial) start = sisr.construct();
+    result = sisr.run(std::move(start));
+  }
+  result.method = method;
+  return result;
 }
 
 }  // namespace nco::solver

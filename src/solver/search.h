@@ -1,20 +1,28 @@
-// The classical solver: Slack Induction by String Removals (SISR; Christiaens & Vanden Berghe,
-// Transportation Science 2020), a ruin-and-recreate search under simulated annealing. Each
-// iteration removes a few strings of consecutive customers from routes close to a random seed
-// customer, then re-inserts the removed customers greedily, each at its cheapest position the
-// judge (route_rules.h) allows, skipping positions at random ("blinks"). It needs nothing from
-// a variant but a route feasibility test, which is why it serves all 40 variants unchanged.
+// The classical solver's entry point and its methods:
+//  * SISR, Slack Induction by String Removals (Christiaens & Vanden Berghe, Transportation Science
+//    2020), a ruin-and-recreate search under simulated annealing. Each iteration removes a few
+//    strings of consecutive customers from routes close to a random seed customer, then re-inserts
+//    the removed customers greedily, each at its cheapest position the judge (route_rules.h)
+//    allows, skipping positions at random ("blinks"). It needs nothing from a variant but a route
+//    feasibility test, which is why it serves all 40 variants unchanged.
+//  * HGS, Vidal's hybrid genetic search (hgs.h), for the variants where capacity is the only
+//    constraint: stronger on CVRP, where SISR stalls about 0.1-0.2 % above the best known.
 #pragma once
 
 #include <cstdint>
 #include <functional>
+#include <string>
+#include <vector>
 
+#include "solver/method.h"
 #include "solver/problem.h"
 #include "solver/solution.h"
 
 namespace nco::solver {
 
 struct SearchOptions {
+  Method method = Method::Auto;
+  /// Iterations: SISR's ruin-and-recreate steps, or HGS's offspring (each a full local search).
   int64_t iterations = 0;      ///< stop after this many (0: only the time limit stops it)
   double time_limit = 0.0;     ///< seconds (0: only the iterations stop it)
   uint64_t seed = 1;
@@ -31,15 +39,16 @@ struct SearchOptions {
 
 struct SearchResult {
   Solution best;
+  Method method = Method::Sisr;   ///< the method that ran (never Auto)
   int64_t iterations = 0;
   double seconds = 0.0;
   bool stopped_by_time = false;   ///< the time limit, not the iteration budget, ended the search
 };
 
 /// Searches from `initial` (must be feasible; the result is never worse) or, if null, from a
-/// greedy construction. Deterministic for a seed and an iteration budget without time limit.
-/// Throws DataError if a customer cannot be served at all, ConfigError if neither budget is set
-/// or `initial` is infeasible.
+/// greedy construction (SISR) or random giant tours (HGS). Deterministic for a seed and an
+/// iteration budget without time limit. Throws DataError if a customer cannot be served at all,
+/// ConfigError if neither budget is set, `initial` is infeasible or the method does not apply.
 SearchResult search(const Problem& problem, const SearchOptions& options, const Solution* initial = nullptr);
 
 }  // namespace nco::solver

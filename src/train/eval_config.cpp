@@ -40,6 +40,10 @@ void add_eval_keys(ConfigSchema& s) {
          "adds obj_improved and gap_improved_pct"});
   s.add({"eval.improve.iterations", ValueType::Int, "0",
          "the same with an iteration budget per instance (deterministic; with both, whichever ends first)"});
+  std::string methods = "the classical solver's method:";
+  for (const auto& m : solver::method_registry()) methods += std::string(" ") + m.name + " (" + m.summary + ");";
+  methods.back() = '.';
+  s.add({"eval.improve.method", ValueType::String, "auto", methods, solver::method_names()});
 }
 
 EvalConfig read_eval_config(const Config& config) {
@@ -73,6 +77,7 @@ EvalConfig read_eval_config(const Config& config) {
     throw ConfigError(config.origin("eval.improve.seconds") + ": key 'eval.improve.seconds': must be 0 (off) or positive");
   }
   e.improve_iterations = at_least("eval.improve.iterations", 0);
+  e.improve_method = solver::parse_method(config.get_string("eval.improve.method"));
   return e;
 }
 

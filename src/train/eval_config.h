@@ -7,6 +7,7 @@
 #include <string>
 
 #include "core/config.h"
+#include "solver/method.h"
 
 namespace nco::train {
 
@@ -28,6 +29,7 @@ struct EvalConfig {
   double temperature = 1.0;              ///< sampling: softmax temperature
   double improve_seconds = 0.0;          ///< local search from each instance's best tour (0: off)
   int64_t improve_iterations = 0;        ///< ... or for this many solver iterations (0: off)
+  solver::Method improve_method = solver::Method::Auto;
 
   bool improving() const { return improve_seconds > 0 || improve_iterations > 0; }
 

@@ -92,6 +92,7 @@ at::Tensor improve_tours(const LoadedDataset& data, const EvalConfig& config, co
   solver::SetSearch how;
   how.options.time_limit = config.improve_seconds;
   how.options.iterations = config.improve_iterations;
+  how.options.method = config.improve_method;
   how.options.seed = static_cast<uint64_t>(config.seed);
   how.jobs = worker_count(config.threads);
   how.first_index = data.first_index + begin;

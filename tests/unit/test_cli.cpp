@@ -579,7 +579,7 @@ TEST_CASE("nco-solve writes env-feasible references that nco-check reads, the sa
   const Result help = run(bin("nco-solve") + " --help");
   CHECK(help.code == 0);
   for (const char* opt : {"--data", "--variant", "--protocol", "--offset", "--num", "--time-limit", "--iterations", "--jobs",
-                          "--seed", "--out", "--initial", "--reference", "--csv"}) {
+                          "--seed", "--out", "--initial", "--reference", "--csv", "--method"}) {
     CHECK(help.output.find(opt) != std::string::npos);
   }
   const std::string tw = std::string(NCO_TEST_DATA_DIR) + "/mvmoe/VRPTW/";
@@ -599,6 +599,8 @@ TEST_CASE("nco-solve writes env-feasible references that nco-check reads, the sa
   CHECK(std::get<bool>(meta.at("deterministic")));
   CHECK(!std::get<bool>(meta.at("stopped_by_time_limit")));
   CHECK(json_number(meta, "iterations", 0) == 3000);
+  CHECK(std::get<std::string>(meta.at("method")) == "auto");
+  CHECK(std::get<std::string>(meta.at("methods_used")) == "sisr");  // time windows: SISR
   const std::string csv = read_file(dir.file("a.csv"));
   CHECK(csv.rfind("index,cost,seconds,iterations,routes,reference,gap_pct\n", 0) == 0);
   CHECK(std::count(csv.begin(), csv.end(), '\n') == 5);
@@ -633,6 +635,12 @@ TEST_CASE("nco-solve --initial never returns worse tours than it was given") {
     CHECK(gap <= 1e-4);  // the env's float32 cost of the same tour may differ from the stored one in the last bits
   }
   CHECK(rows == 6);
+  // CVRP: auto chose the genetic search, which refuses time windows by name.
+  const auto meta = parse_json_line(read_file(dir.file("x.pkl.meta.json")), "meta");
+  CHECK(std::get<std::string>(meta.at("methods_used")) == "hgs");
+  const std::string tw = std::string(NCO_TEST_DATA_DIR) + "/mvmoe/VRPTW/vrptw50_uniform.pkl";
+  check_error(run(bin("nco-solve") + " --data " + tw + " --num 1 --iterations 10 --method hgs --out " + dir.file("y.pkl")), 2,
+              "use the SISR method");
 }
 
 TEST_CASE("nco-solve refuses bad input with one line") {
@@ -653,7 +661,7 @@ TEST_CASE("nco-eval --improve adds the improved columns, --decode sampling sampl
                            "/../golden/mtpomo/checkpoint_official.pt --data " + cvrp + "cvrp50_uniform.pkl --reference " + cvrp +
                            "hgs_cvrp50_uniform.pkl --num 4";
   const Result help = run(bin("nco-eval") + " --help");
-  for (const char* opt : {"--decode", "--samples", "--temperature", "--improve", "--improve-iterations"}) {
+  for (const char* opt : {"--decode", "--samples", "--temperature", "--improve", "--improve-iterations", "--improve-method"}) {
     CHECK(help.output.find(opt) != std::string::npos);
   }
   const Result r = run(eval + " --improve-iterations 200 --out " + dir.file("s.csv") + " --per-instance " + dir.file("i.csv"));
@@ -699,7 +707,7 @@ TEST_CASE("scripts/make_references.sh gives the generated suites nco-solve refer
 TEST_CASE("nco-solve solves a CVRPLib instance into a .sol that reads back as its reference") {
   TempDir dir;
   const std::string x = std::string(NCO_TEST_DATA_DIR) + "/cvrplib/X-n101-k25";
-  const Result r = run(bin("nco-solve") + " --data " + x + ".vrp --reference " + x + ".sol --iterations 20000 --out " +
+  const Result r = run(bin("nco-solve") + " --data " + x + ".vrp --reference " + x + ".sol --iterations 1000 --out " +
                        dir.file("x.sol") + " --csv " + dir.file("x.csv"));
   INFO(r.output);
   REQUIRE(r.code == 0);

@@ -16,54 +16,23 @@
 #include "envs/checker.h"
 #include "envs/env.h"
 #include "envs/generator.h"
+#include "solver/hgs_individual.h"
 #include "solver/route_rules.h"
 #include "solver/search.h"
 #include "solver/solve_set.h"
+#include "support/solver_sets.h"
 
 using namespace nco;
 using namespace nco::solver;
+using namespace nco::test;
 
 namespace {
 
-/// Every variant of both protocols: the 16 under MVMoE's rules, the 24 under RouteFinder's.
-std::vector<std::pair<Protocol, Variant>> all_variants() {
-  std::vector<std::pair<Protocol, Variant>> out;
-  for (const Protocol p : {Protocol::Mvmoe, Protocol::RouteFinder}) {
-    for (const Variant& v : protocol_variants(p)) out.emplace_back(p, v);
-  }
-  return out;
-}
-
-std::string label(Protocol p, const Variant& v) { return protocol_name(p) + " " + v.name(); }
-
-/// Generated instances as both the env's batch and the solver's host arrays (capacity 1, the
-/// demands already divided, so both sides hold the same float32 fractions).
-struct Generated {
-  Instance batch;
-  InstanceSet set;
-};
-
-Generated generate_set(Protocol p, const Variant& v, int64_t size, int64_t num, uint64_t seed, int64_t capacity) {
-  GeneratorOptions options;
-  options.protocol = p;
-  options.size = size;
-  options.capacity = capacity;
-  auto gen = at::make_generator<at::CPUGeneratorImpl>(seed);
-  Generated g;
-  g.batch = generate(options, v, num, gen);
-  g.set = g.batch.to_set(Instance::DemandUnits::Normalised);
-  g.set.source = "generated " + label(p, v);
-  return g;
-}
-
-std::vector<CheckRecord> replay(const Instance& batch, const std::vector<std::vector<int>>& tours) {
-  SolutionSet sols;
-  sols.source = "test tours";
-  for (const auto& t : tours) {
-    sols.tours.emplace_back(t.begin(), t.end());
-    sols.costs.push_back(0.0);
-  }
-  return check_solutions(batch, sols);
+/// The methods that serve the problem's variant.
+std::vector<Method> methods_for(const Problem& problem) {
+  std::vector<Method> methods{Method::Sisr};
+  if (HgsData::applies(problem)) methods.push_back(Method::Hgs);
+  return methods;
 }
 
 /// The optimum by depth-first search over every tour the env's rules allow (its global state:
@@ -245,33 +214,42 @@ TEST_CASE("the solver finds the exhaustive optimum on 8-customer instances of ev
       std::vector<int> optimal_tour;
       const double optimum = exhaustive_optimum(problem, optimal_tour);
       REQUIRE(std::isfinite(optimum));
-      SearchOptions options;
-      options.iterations = 3000;
-      options.seed = 1;
-      const SearchResult found = search(problem, options);
-      const std::vector<int> tour = found.best.tour(problem);
-      const auto records = replay(g.batch.slice(i, i + 1).repeat_blocks(2), {tour, optimal_tour});
-      CHECK(records[0].feasible);
-      CHECK(records[1].feasible);
-      CHECK(found.best.cost == Approx(optimum).epsilon(1e-9));
+      // Every method that serves the variant (SISR all of them, HGS the capacity-only ones).
+      for (const Method method : methods_for(problem)) {
+        INFO("method " << method_name(method));
+        SearchOptions options;
+        options.method = method;
+        options.iterations = 3000;
+        options.seed = 1;
+        const SearchResult found = search(problem, options);
+        CHECK(found.method == method);
+        const std::vector<int> tour = found.best.tour(problem);
+        const auto records = replay(g.batch.slice(i, i + 1).repeat_blocks(2), {tour, optimal_tour});
+        CHECK(records[0].feasible);
+        CHECK(records[1].feasible);
+        CHECK(found.best.cost == Approx(optimum).epsilon(1e-9));
+      }
     }
   }
 }
 
 TEST_CASE("every solution solve_set returns replays feasible through the env at the cost it reports") {
   for (const auto& [protocol, variant] : all_variants()) {
-    INFO(label(protocol, variant));
     const auto g = generate_set(protocol, variant, 20, 4, 31, 30);
-    SetSearch how;
-    how.options.iterations = 300;
-    how.jobs = 2;
-    const auto results = solve_set(g.set, how);
-    std::vector<std::vector<int>> tours;
-    for (int64_t i = 0; i < g.set.num; ++i) tours.push_back(results[static_cast<std::size_t>(i)].best.tour(Problem::from_set(g.set, i)));
-    const auto records = replay(g.batch, tours);
-    for (std::size_t i = 0; i < records.size(); ++i) {
-      CHECK(records[i].feasible);
-      CHECK(std::abs(records[i].cost - results[i].best.cost) <= 1e-5 * results[i].best.cost);
+    for (const Method method : methods_for(Problem::from_set(g.set, 0))) {
+      INFO(label(protocol, variant) << ", method " << method_name(method));
+      SetSearch how;
+      how.options.method = method;
+      how.options.iterations = 300;
+      how.jobs = 2;
+      const auto results = solve_set(g.set, how);
+      std::vector<std::vector<int>> tours;
+      for (int64_t i = 0; i < g.set.num; ++i) tours.push_back(results[static_cast<std::size_t>(i)].best.tour(Problem::from_set(g.set, i)));
+      const auto records = replay(g.batch, tours);
+      for (std::size_t i = 0; i < records.size(); ++i) {
+        CHECK(records[i].feasible);
+        CHECK(std::abs(records[i].cost - results[i].best.cost) <= 1e-5 * results[i].best.cost);
+      }
     }
   }
 }

@@ -1,0 +1,138 @@
+#include "solver/hgs.h"
+
+#include <chrono>
+#include <numeric>
+
+#include "core/error.h"
+#include "solver/hgs_individual.h"
+#include "solver/hgs_local_search.h"
+#include "solver/hgs_population.h"
+#include "solver/hgs_split.h"
+#include "solver/random.h"
+
+namespace nco::solver {
+
+namespace {
+
+/// Ordered crossover (OX) on giant tours: a random circular slice of the first parent in place,
+/// the other customers in the second parent's order from the slice's end on.
+void ordered_crossover(const std::vector<int>& first, const std::vector<int>& second, std::vector<int>& child, Random& random) {
+  const int n = static_cast<int>(first.size());
+  child = first;
+  if (n < 2) return;
+  const int start = random.below(n);
+  int end = random.below(n);
+  while (end == start) end = random.below(n);
+  std::vector<char> taken(static_cast<std::size_t>(n) + 1, 0);
+  int j = start;
+  for (; j % n != (end + 1) % n; ++j) {
+    child[static_cast<std::size_t>(j % n)] = first[static_cast<std::size_t>(j % n)];
+    taken[static_cast<std::size_t>(child[static_cast<std::size_t>(j % n)])] = 1;
+  }
+  for (int i = 1; i <= n; ++i) {
+    const int c = second[static_cast<std::size_t>((end + i) % n)];
+    if (taken[static_cast<std::size_t>(c)]) continue;
+    child[static_cast<std::size_t>(j % n)] = c;
+    ++j;
+  }
+}
+
+}  // namespace
+
+SearchResult hybrid_genetic_search(const Problem& problem, const SearchOptions& options, const Solution* initial) {
+  if (!HgsData::applies(problem)) {
+    throw ConfigError(problem.label + ": the hybrid genetic search serves " + problem.variant.name() +
+                      " only where capacity is the only constraint (CVRP); use the SISR method");
+  }
+  using Clock = std::chrono::steady_clock;
+  const auto begin = Clock::now();
+  auto out_of_time = [&] {
+    return options.time_limit > 0 && std::chrono::duration<double>(Clock::now() - begin).count() >= options.time_limit;
+  };
+  const HgsParameters parameters;
+  const HgsData data(problem, parameters);
+  Random random(options.seed);
+  HgsLocalSearch local_search(data, random);
+  HgsPopulation population(data, random);
+
+  // The local search is the mutation; an infeasible output is, half the time, repaired by a
+  // second search at ten times the penalty (Vidal's rule).
+  auto educate_and_add = [&](HgsIndividual& individual) {
+    local_search.run(individual, population.penalty(), population.penalty());
+    bool best = population.add(individual, true);
+    if (!individual.feasible && random.below(2) == 0) {
+      local_search.run(individual, 10.0 * population.penalty(), population.penalty());
+      if (individual.feasible) best = population.add(individual, false) || best;
+    }
+    return best;
+  };
+  std::vector<int> customers(static_cast<std::size_t>(problem.n));
+  std::iota(customers.begin(), customers.end(), 1);
+  auto seed_population = [&] {
+    for (int k = 0; k < 4 * parameters.min_population && !out_of_time(); ++k) {
+      HgsIndividual individual;
+      individual.giant = customers;
+      random.shuffle(individual.giant);
+      split(data, individual, population.penalty());
+      educate_and_add(individual);
+    }
+  };
+
+  if (initial) {
+    HgsIndividual start;
+    start.routes = initial->routes;
+    start.evaluate(data, population.penalty());
+    start.giant_from_routes(data);
+    population.add(start, false);
+    educate_and_add(start);
+  }
+  seed_population();
+
+  SearchResult result;
+  int64_t idle = 0;
+  HgsIndividual child;
+  for (int64_t it = 0;; ++it) {
+    if (options.iterations > 0 && it >= options.iterations) break;
+    if (out_of_time()) {
+      result.stopped_by_time = true;
+      break;
+    }
+    if (population.size() == 0) break;  // only if the time ran out while seeding
+    const HgsIndividual& first = population.tournament();
+    const HgsIndividual& second = population.tournament();
+    ordered_crossover(first.giant, second.giant, child.giant, random);
+    split(data, child, population.penalty());
+    idle = educate_and_add(child) ? 0 : idle + 1;
+    result.iterations = it + 1;
+    if (it % parameters.penalty_every == 0) population.adapt_penalty();
+    if (idle >= parameters.restart_after) {
+      population.restart();
+      seed_population();
+      idle = 0;
+    }
+  }
+
+  const RouteRules rules(problem);
+  if (const auto& best = population.best()) {
+    result.best.routes = best->routes;
+    result.best.reprice(rules);
+  }
+  if (initial && (result.best.routes.empty() || initial->cost < result.best.cost)) {
+    result.best = *initial;
+    result.best.reprice(rules);
+  }
+  if (result.best.routes.empty()) {
+    // No feasible individual yet (a budget of almost nothing): every customer on its own vehicle,
+    // which require_servable has proven feasible.
+    for (int c = 1; c <= problem.n; ++c) result.best.routes.push_back({c});
+    result.best.reprice(rules);
+  }
+  result.seconds = std::chrono::duration<double>(Clock::now() - begin).count();
+  std::string why;
+  if (!tour_feasible(problem, result.best.tour(problem), &why)) {
+    throw Error(problem.label + ": the genetic search produced an infeasible solution (" + why + "); this is a solver bug");
+  }
+  return result;
+}
+
+}  // namespace nco::solver

@@ -1,0 +1,20 @@
+// Hybrid genetic search for the capacitated VRP (T. Vidal, "Hybrid genetic search for the CVRP:
+// Open-source implementation and SWAP* neighborhood", Computers & Operations Research 140, 2022),
+// written from the paper's description: a population of giant tours, ordered crossover, Split
+// into routes, a granular local search with SWAP* as the mutation, capacity as a soft constraint
+// at an adaptive penalty, survivors chosen by cost and diversity, restarts when it stalls.
+// It serves the variants where capacity is the only constraint (HgsData::applies); SISR
+// (search.h) serves every variant.
+#pragma once
+
+#include "solver/problem.h"
+#include "solver/search.h"
+#include "solver/solution.h"
+
+namespace nco::solver {
+
+/// One offspring per iteration. Deterministic for a seed and an iteration budget without time
+/// limit. From `initial` (feasible) the result is never worse. Requires HgsData::applies(problem).
+SearchResult hybrid_genetic_search(const Problem& problem, const SearchOptions& options, const Solution* initial);
+
+}  // namespace nco::solver

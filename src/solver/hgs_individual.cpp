@@ -1,0 +1,120 @@
+#include "solver/hgs_individual.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace nco::solver {
+
+HgsData::HgsData(const Problem& p, const HgsParameters& params) : problem(p), parameters(params), rules(p) {
+  const int n = p.n;
+  demand.resize(static_cast<std::size_t>(n) + 1);
+  angle.resize(static_cast<std::size_t>(n) + 1);
+  for (int i = 0; i <= n; ++i) {
+    demand[static_cast<std::size_t>(i)] = static_cast<double>(p.linehaul[static_cast<std::size_t>(i)]);
+    max_demand = std::max(max_demand, demand[static_cast<std::size_t>(i)]);
+    if (demand[static_cast<std::size_t>(i)] > 0) min_demand = std::min(min_demand, demand[static_cast<std::size_t>(i)]);
+    if (!p.x.empty()) {
+      angle[static_cast<std::size_t>(i)] = std::atan2(static_cast<double>(p.y[static_cast<std::size_t>(i)]) - p.y[0],
+                                                      static_cast<double>(p.x[static_cast<std::size_t>(i)]) - p.x[0]);
+    }
+    for (int j = 0; j <= n; ++j) max_leg = std::max(max_leg, leg(i, j));
+  }
+  // Each customer's `granular` nearest, made symmetric: if j is among i's nearest, i is j's
+  // neighbour too (Vidal's correlated vertices).
+  std::vector<std::vector<char>> related(static_cast<std::size_t>(n) + 1, std::vector<char>(static_cast<std::size_t>(n) + 1, 0));
+  std::vector<int> order;
+  for (int i = 1; i <= n; ++i) {
+    order.clear();
+    for (int j = 1; j <= n; ++j) {
+      if (j != i) order.push_back(j);
+    }
+    std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return leg(i, a) < leg(i, b); });
+    const int keep = std::min<int>(params.granular, static_cast<int>(order.size()));
+    for (int k = 0; k < keep; ++k) {
+      related[static_cast<std::size_t>(i)][static_cast<std::size_t>(order[static_cast<std::size_t>(k)])] = 1;
+      related[static_cast<std::size_t>(order[static_cast<std::size_t>(k)])][static_cast<std::size_t>(i)] = 1;
+    }
+  }
+  neighbours.resize(static_cast<std::size_t>(n) + 1);
+  for (int i = 1; i <= n; ++i) {
+    for (int j = 1; j <= n; ++j) {
+      if (related[static_cast<std::size_t>(i)][static_cast<std::size_t>(j)]) neighbours[static_cast<std::size_t>(i)].push_back(j);
+    }
+  }
+}
+
+double HgsData::route_excess(const std::vector<int>& route, double load) const {
+  const double over = excess(load);
+  if (over > 0.0 || load <= 1.0 - 1e-4) return over;
+  return rules.route_feasible(route.data(), static_cast<int>(route.size())) ? 0.0 : min_demand;
+}
+
+bool HgsData::applies(const Problem& p) {
+  const Variant& v = p.variant;
+  if (v.open || v.backhaul || v.mixed || v.limit || v.tw) return false;
+  for (int i = 0; i <= p.n; ++i) {
+    for (int j = 0; j < i; ++j) {
+      if (p.leg(i, j) != p.leg(j, i)) return false;
+    }
+  }
+  return true;
+}
+
+void HgsIndividual::evaluate(const HgsData& data, double penalty) {
+  const int n = data.problem.n;
+  routes.erase(std::remove_if(routes.begin(), routes.end(), [](const auto& r) { return r.empty(); }), routes.end());
+  successor.assign(static_cast<std::size_t>(n) + 1, 0);
+  predecessor.assign(static_cast<std::size_t>(n) + 1, 0);
+  distance = 0.0;
+  excess = 0.0;
+  for (const auto& route : routes) {
+    double load = 0.0;
+    int previous = 0;
+    for (const int c : route) {
+      distance += data.leg(previous, c);
+      load += data.demand[static_cast<std::size_t>(c)];
+      predecessor[static_cast<std::size_t>(c)] = previous;
+      if (previous != 0) successor[static_cast<std::size_t>(previous)] = c;
+      previous = c;
+    }
+    distance += data.leg(previous, 0);
+    excess += data.route_excess(route, load);
+  }
+  feasible = excess == 0.0;
+  reprice(penalty);
+}
+
+void HgsIndividual::giant_from_routes(const HgsData& data) {
+  std::vector<std::pair<double, std::size_t>> by_angle;
+  for (std::size_t r = 0; r < routes.size(); ++r) {
+    double sx = 0.0, sy = 0.0;
+    for (const int c : routes[r]) {
+      sx += std::cos(data.angle[static_cast<std::size_t>(c)]);
+      sy += std::sin(data.angle[static_cast<std::size_t>(c)]);
+    }
+    by_angle.emplace_back(std::atan2(sy, sx), r);
+  }
+  std::sort(by_angle.begin(), by_angle.end());
+  giant.clear();
+  for (const auto& [a, r] : by_angle) giant.insert(giant.end(), routes[r].begin(), routes[r].end());
+}
+
+double HgsIndividual::mean_distance_to_closest(int count) const {
+  const int k = std::min<int>(count, static_cast<int>(proximity.size()));
+  if (k == 0) return 0.0;
+  double sum = 0.0;
+  for (int i = 0; i < k; ++i) sum += proximity[static_cast<std::size_t>(i)].first;
+  return sum / k;
+}
+
+double broken_pairs_distance(const HgsIndividual& a, const HgsIndividual& b, int customers) {
+  int differences = 0;
+  for (int j = 1; j <= customers; ++j) {
+    const auto u = static_cast<std::size_t>(j);
+    if (a.successor[u] != b.successor[u] && a.successor[u] != b.predecessor[u]) ++differences;
+    if (a.predecessor[u] == 0 && b.predecessor[u] != 0 && b.successor[u] != 0) ++differences;
+  }
+  return static_cast<double>(differences) / customers;
+}
+
+}  // namespace nco::solver

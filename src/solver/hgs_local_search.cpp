@@ -1,0 +1,480 @@
+#include "solver/hgs_local_search.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numeric>
+
+namespace nco::solver {
+
+namespace {
+
+/// A move must gain more than this to be applied (costs are sums of float32 legs in double, so
+/// a real gain is far larger; this only stops cycling on round-off).
+constexpr double kGain = 1e-9;
+constexpr int kTurn = 65536;
+
+int positive_mod(int a) { return ((a % kTurn) + kTurn) % kTurn; }
+
+}  // namespace
+
+HgsLocalSearch::HgsLocalSearch(const HgsData& data, Random& random)
+    : data_(data), random_(random), neighbours_(data.neighbours) {
+  const int n = data.problem.n;
+  order_.resize(static_cast<std::size_t>(n));
+  std::iota(order_.begin(), order_.end(), 1);
+  route_of_.assign(static_cast<std::size_t>(n) + 1, -1);
+  position_of_.assign(static_cast<std::size_t>(n) + 1, -1);
+  insertion_.resize(static_cast<std::size_t>(n) + 1);
+  removal_.resize(static_cast<std::size_t>(n) + 1);
+}
+
+void HgsLocalSearch::load(const HgsIndividual& individual) {
+  routes_.clear();
+  moves_ = 0;
+  for (const auto& nodes : individual.routes) {
+    if (nodes.empty()) continue;
+    routes_.emplace_back();
+    routes_.back().nodes = nodes;
+  }
+  for (int r = 0; r < static_cast<int>(routes_.size()); ++r) refresh(r);
+  empty_route();
+  tested_.assign(static_cast<std::size_t>(data_.problem.n) + 1, -1);
+}
+
+void HgsLocalSearch::refresh(int r) {
+  Route& route = routes_[static_cast<std::size_t>(r)];
+  route.cumulative.resize(route.nodes.size());
+  double load = 0.0;
+  for (std::size_t k = 0; k < route.nodes.size(); ++k) {
+    const int c = route.nodes[k];
+    route_of_[static_cast<std::size_t>(c)] = r;
+    position_of_[static_cast<std::size_t>(c)] = static_cast<int>(k);
+    load += q(c);
+    route.cumulative[k] = load;
+  }
+  route.load = load;
+  route.penalty = penalty_ * data_.route_excess(route.nodes, load);
+  route.modified = moves_;
+  // The smallest arc of the circle holding every customer's polar angle (grown one customer at a
+  // time towards the nearer side, as Vidal's CircleSector).
+  for (std::size_t k = 0; k < route.nodes.size(); ++k) {
+    const double a = data_.angle[static_cast<std::size_t>(route.nodes[k])];
+    const int point = positive_mod(static_cast<int>(std::lround(a / (2.0 * M_PI) * kTurn)));
+    if (k == 0) {
+      route.sector_start = route.sector_end = point;
+    } else if (positive_mod(point - route.sector_start) > positive_mod(route.sector_end - route.sector_start)) {
+      if (positive_mod(point - route.sector_end) <= positive_mod(route.sector_start - point)) {
+        route.sector_end = point;
+      } else {
+        route.sector_start = point;
+      }
+    }
+  }
+}
+
+bool HgsLocalSearch::sectors_overlap(const Route& a, const Route& b) {
+  return positive_mod(b.sector_start - a.sector_start) <= positive_mod(a.sector_end - a.sector_start) ||
+         positive_mod(a.sector_start - b.sector_start) <= positive_mod(b.sector_end - b.sector_start);
+}
+
+int HgsLocalSearch::empty_route() {
+  for (int r = 0; r < static_cast<int>(routes_.size()); ++r) {
+    if (routes_[static_cast<std::size_t>(r)].nodes.empty()) return r;
+  }
+  routes_.emplace_back();
+  refresh(static_cast<int>(routes_.size()) - 1);
+  return static_cast<int>(routes_.size()) - 1;
+}
+
+bool HgsLocalSearch::inter_delta(int ru, int rv, double distance, double new_load_u, double new_load_v,
+                                 double& delta) const {
+  const Route& u = routes_[static_cast<std::size_t>(ru)];
+  const Route& v = routes_[static_cast<std::size_t>(rv)];
+  // Penalties are never negative, so a move whose distance change exceeds both routes' current
+  // penalties cannot gain.
+  if (distance >= u.penalty + v.penalty) return false;
+  delta = distance + penalty_of(new_load_u) - u.penalty + penalty_of(new_load_v) - v.penalty;
+  return true;
+}
+
+void HgsLocalSearch::save(int ru, int rv) {
+  saved_u_ = routes_[static_cast<std::size_t>(ru)].nodes;
+  saved_v_ = routes_[static_cast<std::size_t>(rv)].nodes;
+}
+
+bool HgsLocalSearch::commit(int ru, int rv) {
+  // Moves are priced by their loads in double; near the capacity the float32 judge has the last
+  // word (RouteFinder compares strictly, so an exact fit can be refused), and a move that would
+  // leave a route it refuses is undone.
+  for (const int r : {ru, rv}) {
+    const auto& nodes = routes_[static_cast<std::size_t>(r)].nodes;
+    double load = 0.0;
+    for (const int c : nodes) load += q(c);
+    if (HgsData::excess(load) == 0.0 && data_.route_excess(nodes, load) > 0.0) {
+      routes_[static_cast<std::size_t>(ru)].nodes = saved_u_;
+      routes_[static_cast<std::size_t>(rv)].nodes = saved_v_;
+      return false;
+    }
+  }
+  ++moves_;
+  refresh(ru);
+  if (rv != ru) refresh(rv);
+  improved_ = true;
+  return true;
+}
+
+// Moves the segment of `length` customers starting at u (reversed or not) to after v.
+bool HgsLocalSearch::relocate(int ru, int iu, int rv, int iv, int length, bool reversed) {
+  if (iu + length > size_of(ru)) return false;
+  if (ru == rv && iv >= iu - 1 && iv <= iu + length - 1) return false;  // v before or inside the segment
+  const int u = at(ru, iu), last = at(ru, iu + length - 1), before = at(ru, iu - 1), after = at(ru, iu + length);
+  const int v = at(rv, iv), y = at(rv, iv + 1);
+  const int first_in = reversed ? last : u, last_in = reversed ? u : last;
+  const double distance = d(before, after) - d(before, u) - d(last, after) + d(v, first_in) + d(last_in, y) - d(v, y);
+  double delta = distance;
+  if (ru != rv) {
+    const double moved = load_to(ru, iu + length - 1) - load_to(ru, iu - 1);
+    if (!inter_delta(ru, rv, distance, routes_[static_cast<std::size_t>(ru)].load - moved,
+                     routes_[static_cast<std::size_t>(rv)].load + moved, delta)) {
+      return false;
+    }
+  }
+  if (delta > -kGain) return false;
+  return apply_relocate(ru, iu, length, reversed, rv, iv);
+}
+
+bool HgsLocalSearch::swap_one(int ru, int iu, int rv, int iv) {
+  if (iv < 0 || (ru == rv && std::abs(iu - iv) <= 1)) return false;
+  const int u = at(ru, iu), pu = at(ru, iu - 1), x = at(ru, iu + 1);
+  const int v = at(rv, iv), pv = at(rv, iv - 1), y = at(rv, iv + 1);
+  const double distance =
+      d(pu, v) + d(v, x) - d(pu, u) - d(u, x) + d(pv, u) + d(u, y) - d(pv, v) - d(v, y);
+  double delta = distance;
+  if (ru != rv && !inter_delta(ru, rv, distance, routes_[static_cast<std::size_t>(ru)].load - q(u) + q(v),
+                               routes_[static_cast<std::size_t>(rv)].load - q(v) + q(u), delta)) {
+    return false;
+  }
+  if (delta > -kGain) return false;
+  return apply_swap(ru, iu, 1, rv, iv, 1);
+}
+
+bool HgsLocalSearch::swap_pair_with_one(int ru, int iu, int rv, int iv) {
+  if (iu + 1 >= size_of(ru) || iv < 0 || (ru == rv && iv >= iu - 1 && iv <= iu + 2)) return false;
+  const int u = at(ru, iu), pu = at(ru, iu - 1), x = at(ru, iu + 1), xx = at(ru, iu + 2);
+  const int v = at(rv, iv), pv = at(rv, iv - 1), y = at(rv, iv + 1);
+  const double distance =
+      d(pu, v) + d(v, xx) - d(pu, u) - d(x, xx) + d(pv, u) + d(x, y) - d(pv, v) - d(v, y);
+  double delta = distance;
+  if (ru != rv && !inter_delta(ru, rv, distance, routes_[static_cast<std::size_t>(ru)].load - q(u) - q(x) + q(v),
+                               routes_[static_cast<std::size_t>(rv)].load + q(u) + q(x) - q(v), delta)) {
+    return false;
+  }
+  if (delta > -kGain) return false;
+  return apply_swap(ru, iu, 2, rv, iv, 1);
+}
+
+bool HgsLocalSearch::swap_pairs(int ru, int iu, int rv, int iv) {
+  if (iu + 1 >= size_of(ru) || iv < 0 || iv + 1 >= size_of(rv) || (ru == rv && std::abs(iu - iv) <= 2)) return false;
+  const int u = at(ru, iu), pu = at(ru, iu - 1), x = at(ru, iu + 1), xx = at(ru, iu + 2);
+  const int v = at(rv, iv), pv = at(rv, iv - 1), y = at(rv, iv + 1), yy = at(rv, iv + 2);
+  const double distance =
+      d(pu, v) + d(y, xx) - d(pu, u) - d(x, xx) + d(pv, u) + d(x, yy) - d(pv, v) - d(y, yy);
+  double delta = distance;
+  if (ru != rv && !inter_delta(ru, rv, distance, routes_[static_cast<std::size_t>(ru)].load - q(u) - q(x) + q(v) + q(y),
+                               routes_[static_cast<std::size_t>(rv)].load + q(u) + q(x) - q(v) - q(y), delta)) {
+    return false;
+  }
+  if (delta > -kGain) return false;
+  return apply_swap(ru, iu, 2, rv, iv, 2);
+}
+
+// Within one route, u before v: reverses the path from x to v.
+bool HgsLocalSearch::two_opt(int ru, int iu, int rv, int iv) {
+  if (ru != rv || iv < iu + 2) return false;
+  const int u = at(ru, iu), x = at(ru, iu + 1), v = at(rv, iv), y = at(rv, iv + 1);
+  if (d(u, v) + d(x, y) - d(u, x) - d(v, y) > -kGain) return false;
+  save(ru, ru);
+  auto& nodes = routes_[static_cast<std::size_t>(ru)].nodes;
+  std::reverse(nodes.begin() + iu + 1, nodes.begin() + iv + 1);
+  return commit(ru, ru);
+}
+
+// Between routes: u's route ends with v's start reversed, v's route is u's end reversed then
+// v's end.
+bool HgsLocalSearch::two_opt_star_reversing(int ru, int iu, int rv, int iv) {
+  if (ru == rv) return false;
+  const int u = at(ru, iu), x = at(ru, iu + 1), v = at(rv, iv), y = at(rv, iv + 1);
+  const double distance = d(u, v) + d(x, y) - d(u, x) - d(v, y);
+  const Route& a = routes_[static_cast<std::size_t>(ru)];
+  const Route& b = routes_[static_cast<std::size_t>(rv)];
+  double delta = 0.0;
+  if (!inter_delta(ru, rv, distance, load_to(ru, iu) + load_to(rv, iv), a.load - load_to(ru, iu) + b.load - load_to(rv, iv),
+                   delta) ||
+      delta > -kGain) {
+    return false;
+  }
+  std::vector<int> new_u(a.nodes.begin(), a.nodes.begin() + iu + 1);
+  new_u.insert(new_u.end(), b.nodes.rend() - (iv + 1), b.nodes.rend());
+  std::vector<int> new_v(a.nodes.rbegin(), a.nodes.rend() - (iu + 1));
+  new_v.insert(new_v.end(), b.nodes.begin() + iv + 1, b.nodes.end());
+  save(ru, rv);
+  routes_[static_cast<std::size_t>(ru)].nodes = std::move(new_u);
+  routes_[static_cast<std::size_t>(rv)].nodes = std::move(new_v);
+  return commit(ru, rv);
+}
+
+// Between routes: the ends after u and after v change places.
+bool HgsLocalSearch::two_opt_star(int ru, int iu, int rv, int iv) {
+  if (ru == rv) return false;
+  const int u = at(ru, iu), x = at(ru, iu + 1), v = at(rv, iv), y = at(rv, iv + 1);
+  const double distance = d(u, y) + d(v, x) - d(u, x) - d(v, y);
+  const Route& a = routes_[static_cast<std::size_t>(ru)];
+  const Route& b = routes_[static_cast<std::size_t>(rv)];
+  double delta = 0.0;
+  if (!inter_delta(ru, rv, distance, load_to(ru, iu) + b.load - load_to(rv, iv), load_to(rv, iv) + a.load - load_to(ru, iu),
+                   delta) ||
+      delta > -kGain) {
+    return false;
+  }
+  std::vector<int> new_u(a.nodes.begin(), a.nodes.begin() + iu + 1);
+  new_u.insert(new_u.end(), b.nodes.begin() + iv + 1, b.nodes.end());
+  std::vector<int> new_v(b.nodes.begin(), b.nodes.begin() + iv + 1);
+  new_v.insert(new_v.end(), a.nodes.begin() + iu + 1, a.nodes.end());
+  save(ru, rv);
+  routes_[static_cast<std::size_t>(ru)].nodes = std::move(new_u);
+  routes_[static_cast<std::size_t>(rv)].nodes = std::move(new_v);
+  return commit(ru, rv);
+}
+
+bool HgsLocalSearch::apply_relocate(int ru, int iu, int length, bool reversed, int rv, int iv) {
+  save(ru, rv);
+  auto& from = routes_[static_cast<std::size_t>(ru)].nodes;
+  std::vector<int> segment(from.begin() + iu, from.begin() + iu + length);
+  if (reversed) std::reverse(segment.begin(), segment.end());
+  from.erase(from.begin() + iu, from.begin() + iu + length);
+  auto& into = routes_[static_cast<std::size_t>(rv)].nodes;
+  const int at_index = ru == rv && iv > iu ? iv - length + 1 : iv + 1;
+  into.insert(into.begin() + at_index, segment.begin(), segment.end());
+  return commit(ru, rv);
+}
+
+bool HgsLocalSearch::apply_swap(int ru, int iu, int length_u, int rv, int iv, int length_v) {
+  save(ru, rv);
+  if (ru != rv) {
+    auto& a = routes_[static_cast<std::size_t>(ru)].nodes;
+    auto& b = routes_[static_cast<std::size_t>(rv)].nodes;
+    const std::vector<int> from_a(a.begin() + iu, a.begin() + iu + length_u);
+    const std::vector<int> from_b(b.begin() + iv, b.begin() + iv + length_v);
+    a.erase(a.begin() + iu, a.begin() + iu + length_u);
+    a.insert(a.begin() + iu, from_b.begin(), from_b.end());
+    b.erase(b.begin() + iv, b.begin() + iv + length_v);
+    b.insert(b.begin() + iv, from_a.begin(), from_a.end());
+  } else {
+    auto& nodes = routes_[static_cast<std::size_t>(ru)].nodes;
+    int first = iu, first_length = length_u, second = iv, second_length = length_v;
+    if (first > second) {
+      std::swap(first, second);
+      std::swap(first_length, second_length);
+    }
+    std::vector<int> out(nodes.begin(), nodes.begin() + first);
+    out.insert(out.end(), nodes.begin() + second, nodes.begin() + second + second_length);
+    out.insert(out.end(), nodes.begin() + first + first_length, nodes.begin() + second);
+    out.insert(out.end(), nodes.begin() + first, nodes.begin() + first + first_length);
+    out.insert(out.end(), nodes.begin() + second + second_length, nodes.end());
+    nodes = std::move(out);
+  }
+  return commit(ru, rv);
+}
+
+void HgsLocalSearch::ThreeBest::offer(double c, int p) {
+  if (position[2] != -2 && c >= cost[2]) return;
+  int k = 2;
+  while (k > 0 && (position[k - 1] == -2 || c < cost[k - 1])) {
+    position[k] = position[k - 1];
+    cost[k] = cost[k - 1];
+    --k;
+  }
+  position[k] = p;
+  cost[k] = c;
+}
+
+// For each customer of route `from`: its removal gain and its three cheapest positions in `into`.
+void HgsLocalSearch::best_insertions(int from, int into) {
+  const int size_into = size_of(into);
+  for (int i = 0; i < size_of(from); ++i) {
+    const int c = at(from, i);
+    removal_[static_cast<std::size_t>(c)] = d(at(from, i - 1), at(from, i + 1)) - d(at(from, i - 1), c) - d(c, at(from, i + 1));
+    ThreeBest& best = insertion_[static_cast<std::size_t>(c)];
+    best = ThreeBest{};
+    for (int p = -1; p < size_into; ++p) {
+      const int a = at(into, p), b = at(into, p + 1);
+      best.offer(d(a, c) + d(c, b) - d(a, b), p);
+    }
+  }
+}
+
+// SWAP* (Vidal 2022): u and v change routes, each inserted at its best position in the other route
+// (not necessarily where the other was); also the plain relocations of either, whose best
+// positions are known already. The best such move is applied if it gains.
+bool HgsLocalSearch::swap_star(int ru, int rv) {
+  best_insertions(ru, rv);
+  best_insertions(rv, ru);
+  const Route& a = routes_[static_cast<std::size_t>(ru)];
+  const Route& b = routes_[static_cast<std::size_t>(rv)];
+  // Cheapest insertion of c into `route` once `gone` (at index ig) has left it: among the three
+  // best positions, the first not next to `gone`, or in `gone`'s place.
+  auto insert_without = [&](int c, int route, int ig, int& position) {
+    const ThreeBest& best = insertion_[static_cast<std::size_t>(c)];
+    double cost = std::numeric_limits<double>::infinity();
+    position = -2;
+    for (int k = 0; k < 3 && best.position[k] != -2; ++k) {
+      if (best.position[k] != ig && best.position[k] != ig - 1) {
+        position = best.position[k];
+        cost = best.cost[k];
+        break;
+      }
+    }
+    const double in_place = d(at(route, ig - 1), c) + d(c, at(route, ig + 1)) - d(at(route, ig - 1), at(route, ig + 1));
+    if (position == -2 || in_place < cost) {
+      position = ig - 1;
+      cost = in_place;
+    }
+    return cost;
+  };
+  double best_delta = -kGain;
+  int best_u = -1, best_v = -1, position_u = -2, position_v = -2;  // u goes after position_u of route v
+  for (int iu = 0; iu < size_of(ru); ++iu) {
+    const int u = at(ru, iu);
+    for (int iv = 0; iv < size_of(rv); ++iv) {
+      const int v = at(rv, iv);
+      const double penalties = penalty_of(a.load + q(v) - q(u)) - a.penalty + penalty_of(b.load + q(u) - q(v)) - b.penalty;
+      const double removals = removal_[static_cast<std::size_t>(u)] + removal_[static_cast<std::size_t>(v)];
+      if (penalties + removals >= best_delta) continue;  // insertions cost at least 0 (triangle inequality)
+      int pu = -2, pv = -2;
+      const double delta = penalties + removals + insert_without(u, rv, iv, pu) + insert_without(v, ru, iu, pv);
+      if (delta < best_delta) {
+        best_delta = delta;
+        best_u = iu;
+        best_v = iv;
+        position_u = pu;
+        position_v = pv;
+      }
+    }
+  }
+  for (int iu = 0; iu < size_of(ru); ++iu) {
+    const int u = at(ru, iu);
+    const double delta = removal_[static_cast<std::size_t>(u)] + insertion_[static_cast<std::size_t>(u)].cost[0] +
+                         penalty_of(a.load - q(u)) - a.penalty + penalty_of(b.load + q(u)) - b.penalty;
+    if (delta < best_delta) {
+      best_delta = delta;
+      best_u = iu;
+      best_v = -1;
+      position_u = insertion_[static_cast<std::size_t>(u)].position[0];
+    }
+  }
+  for (int iv = 0; iv < size_of(rv); ++iv) {
+    const int v = at(rv, iv);
+    const double delta = removal_[static_cast<std::size_t>(v)] + insertion_[static_cast<std::size_t>(v)].cost[0] +
+                         penalty_of(b.load - q(v)) - b.penalty + penalty_of(a.load + q(v)) - a.penalty;
+    if (delta < best_delta) {
+      best_delta = delta;
+      best_u = -1;
+      best_v = iv;
+      position_v = insertion_[static_cast<std::size_t>(v)].position[0];
+    }
+  }
+  if (best_u < 0 && best_v < 0) return false;
+  // Rebuild both routes: each loses its mover and gains the other's after the chosen position
+  // (indices of the route as it was, so "in place of" is position = index - 1).
+  auto rebuilt = [&](int route, int leaving, int arriving, int after) {
+    std::vector<int> out;
+    const int size = size_of(route);
+    if (arriving > 0 && after == -1) out.push_back(arriving);
+    for (int k = 0; k < size; ++k) {
+      if (k != leaving) out.push_back(at(route, k));
+      if (arriving > 0 && k == after) out.push_back(arriving);
+    }
+    return out;
+  };
+  const int u = best_u >= 0 ? at(ru, best_u) : 0, v = best_v >= 0 ? at(rv, best_v) : 0;
+  std::vector<int> new_u = rebuilt(ru, best_u, v, position_v);
+  std::vector<int> new_v = rebuilt(rv, best_v, u, position_u);
+  save(ru, rv);
+  routes_[static_cast<std::size_t>(ru)].nodes = std::move(new_u);
+  routes_[static_cast<std::size_t>(rv)].nodes = std::move(new_v);
+  return commit(ru, rv);
+}
+
+bool HgsLocalSearch::try_pair(int ru, int iu, int rv, int iv, bool u_is_lower) {
+  return relocate(ru, iu, rv, iv, 1, false) || relocate(ru, iu, rv, iv, 2, false) || relocate(ru, iu, rv, iv, 2, true) ||
+         (u_is_lower && swap_one(ru, iu, rv, iv)) || swap_pair_with_one(ru, iu, rv, iv) ||
+         (u_is_lower && swap_pairs(ru, iu, rv, iv)) || two_opt(ru, iu, rv, iv) || two_opt_star_reversing(ru, iu, rv, iv) ||
+         two_opt_star(ru, iu, rv, iv);
+}
+
+// u right after the depot of route rv (v is that route's first customer).
+bool HgsLocalSearch::try_after_depot(int ru, int iu, int rv) {
+  return relocate(ru, iu, rv, -1, 1, false) || relocate(ru, iu, rv, -1, 2, false) || relocate(ru, iu, rv, -1, 2, true) ||
+         two_opt_star_reversing(ru, iu, rv, -1) || two_opt_star(ru, iu, rv, -1);
+}
+
+void HgsLocalSearch::run(HgsIndividual& individual, double penalty, double evaluation_penalty) {
+  penalty_ = penalty;
+  load(individual);
+  random_.shuffle(order_);
+  // Reshuffling every neighbour list each run would cost O(n x granular); a random share of them
+  // is enough to vary the order moves are found in (Vidal's choice).
+  const int granular = std::max(1, data_.parameters.granular);
+  for (std::size_t c = 1; c < neighbours_.size(); ++c) {
+    if (random_.below(granular) == 0) random_.shuffle(neighbours_[c]);
+  }
+  std::vector<int> route_order;
+  // At least three passes: moves into an empty route are tried from the second on, so the fleet
+  // does not grow before the other moves have had their chance.
+  for (int pass = 0;; ++pass) {
+    improved_ = false;
+    for (const int u : order_) {
+      const int64_t last = tested_[static_cast<std::size_t>(u)];
+      tested_[static_cast<std::size_t>(u)] = moves_;
+      for (const int v : neighbours_[static_cast<std::size_t>(u)]) {
+        const int ru = route_of_[static_cast<std::size_t>(u)], rv = route_of_[static_cast<std::size_t>(v)];
+        if (pass > 0 && std::max(routes_[static_cast<std::size_t>(ru)].modified, routes_[static_cast<std::size_t>(rv)].modified) <= last) {
+          continue;
+        }
+        const int iu = position_of_[static_cast<std::size_t>(u)], iv = position_of_[static_cast<std::size_t>(v)];
+        if (try_pair(ru, iu, rv, iv, u < v)) continue;
+        if (iv == 0) try_after_depot(ru, iu, rv);
+      }
+      if (pass > 0) {
+        const int e = empty_route();
+        const int ru = route_of_[static_cast<std::size_t>(u)], iu = position_of_[static_cast<std::size_t>(u)];
+        relocate(ru, iu, e, -1, 1, false) || relocate(ru, iu, e, -1, 2, false) || relocate(ru, iu, e, -1, 2, true) ||
+            two_opt_star(ru, iu, e, -1);
+      }
+    }
+    route_order.resize(routes_.size());
+    std::iota(route_order.begin(), route_order.end(), 0);
+    random_.shuffle(route_order);
+    for (const int ru : route_order) {
+      const int64_t last = routes_[static_cast<std::size_t>(ru)].swap_star_tested;
+      routes_[static_cast<std::size_t>(ru)].swap_star_tested = moves_;
+      for (const int rv : route_order) {
+        const Route& a = routes_[static_cast<std::size_t>(ru)];
+        const Route& b = routes_[static_cast<std::size_t>(rv)];
+        if (ru >= rv || a.nodes.empty() || b.nodes.empty()) continue;
+        if (pass > 0 && std::max(a.modified, b.modified) <= last) continue;
+        if (sectors_overlap(a, b)) swap_star(ru, rv);
+      }
+    }
+    if (pass >= 2 && !improved_) break;
+  }
+  individual.routes.clear();
+  for (const Route& route : routes_) {
+    if (!route.nodes.empty()) individual.routes.push_back(route.nodes);
+  }
+  individual.evaluate(data_, evaluation_penalty);
+  individual.giant_from_routes(data_);
+}
+
+}  // namespace nco::solver

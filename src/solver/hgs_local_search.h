@@ -1,0 +1,94 @@
+// The local search of HGS (Vidal 2022): for each customer u, in random order, and each of its
+// granular neighbours v, the first improving move among relocating u, (u, x) or (x, u) after v,
+// swapping u or (u, x) with v or (v, y), 2-opt within a route and the two 2-opt* between routes
+// (x, y: the customers after u, v), also with v the start of v's route and, after the first
+// pass, of an empty route; then SWAP* between routes whose polar sectors overlap. Moves are
+// priced with the soft capacity; the search stops when a whole pass finds nothing.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "solver/hgs_individual.h"
+#include "solver/random.h"
+
+namespace nco::solver {
+
+class HgsLocalSearch {
+ public:
+  HgsLocalSearch(const HgsData& data, Random& random);
+
+  /// Improves `individual.routes`, pricing moves at `penalty` per unit of excess load, then
+  /// evaluates it at `evaluation_penalty` (the population's) and rebuilds its giant tour.
+  void run(HgsIndividual& individual, double penalty, double evaluation_penalty);
+
+ private:
+  struct Route {
+    std::vector<int> nodes;
+    std::vector<double> cumulative;  ///< load of nodes[0..k]
+    double load = 0.0;
+    double penalty = 0.0;            ///< penalty x excess(load)
+    int64_t modified = -1;           ///< move counter when last changed
+    int64_t swap_star_tested = -1;
+    int sector_start = 0, sector_end = 0;  ///< polar sector of its customers, in 1/65536 turns
+  };
+
+  double d(int a, int b) const { return data_.leg(a, b); }
+  double penalty_of(double load) const { return penalty_ * HgsData::excess(load); }
+  int at(int r, int i) const {
+    const auto& nodes = routes_[static_cast<std::size_t>(r)].nodes;
+    return i < 0 || i >= static_cast<int>(nodes.size()) ? 0 : nodes[static_cast<std::size_t>(i)];
+  }
+  double load_to(int r, int i) const { return i < 0 ? 0.0 : routes_[static_cast<std::size_t>(r)].cumulative[static_cast<std::size_t>(i)]; }
+  int size_of(int r) const { return static_cast<int>(routes_[static_cast<std::size_t>(r)].nodes.size()); }
+  double q(int c) const { return data_.demand[static_cast<std::size_t>(c)]; }
+
+  void load(const HgsIndividual& individual);
+  void refresh(int r);
+  int empty_route();
+  /// Prices a change of two routes' loads; false if the distance change alone cannot pay.
+  bool inter_delta(int ru, int rv, double distance, double new_load_u, double new_load_v, double& delta) const;
+
+  // The moves; (ru, iu) is u, (rv, iv) is v, iv = -1 the depot at the start of route rv.
+  bool relocate(int ru, int iu, int rv, int iv, int length, bool reversed);
+  bool swap_one(int ru, int iu, int rv, int iv);
+  bool swap_pair_with_one(int ru, int iu, int rv, int iv);
+  bool swap_pairs(int ru, int iu, int rv, int iv);
+  bool two_opt(int ru, int iu, int rv, int iv);
+  bool two_opt_star_reversing(int ru, int iu, int rv, int iv);
+  bool two_opt_star(int ru, int iu, int rv, int iv);
+  bool try_pair(int ru, int iu, int rv, int iv, bool u_is_lower);
+  bool try_after_depot(int ru, int iu, int rv);
+  bool swap_star(int ru, int rv);
+  void best_insertions(int from, int into);
+  static bool sectors_overlap(const Route& a, const Route& b);
+
+  // Applying a move: save both routes, change them, commit (or undo if the judge refuses).
+  bool apply_relocate(int ru, int iu, int length, bool reversed, int rv, int iv);
+  bool apply_swap(int ru, int iu, int length_u, int rv, int iv, int length_v);
+  void save(int ru, int rv);
+  bool commit(int ru, int rv);
+
+  const HgsData& data_;
+  Random& random_;
+  double penalty_ = 0.0;
+  std::vector<Route> routes_;
+  std::vector<int> saved_u_, saved_v_;
+  std::vector<int> route_of_, position_of_;
+  std::vector<int64_t> tested_;  ///< per customer: move counter when its pairs were last tried
+  std::vector<int> order_;
+  std::vector<std::vector<int>> neighbours_;
+  /// SWAP*: per customer of one route, the three cheapest insertion positions in the other
+  /// (index after which to insert, -1 the depot) and their costs, and its removal gain.
+  struct ThreeBest {
+    int position[3] = {-2, -2, -2};
+    double cost[3] = {0, 0, 0};
+    void offer(double c, int p);
+  };
+  std::vector<ThreeBest> insertion_;
+  std::vector<double> removal_;
+  int64_t moves_ = 0;
+  bool improved_ = false;
+};
+
+}  // namespace nco::solver

@@ -1,0 +1,53 @@
+// The population of HGS (Vidal 2022): feasible and infeasible individuals in two subpopulations,
+// each kept sorted by penalised cost and, when it outgrows mu + lambda, cut back to mu by
+// removing clones first, then the worst "biased fitness" (rank by cost plus rank by diversity, so
+// a good but redundant solution can go before a worse but different one). Parents are drawn by
+// binary tournament on that fitness. The capacity penalty adapts so that about a fifth of the
+// local search's outputs stay feasible.
+#pragma once
+
+#include <deque>
+#include <memory>
+#include <optional>
+#include <vector>
+
+#include "solver/hgs_individual.h"
+#include "solver/random.h"
+
+namespace nco::solver {
+
+class HgsPopulation {
+ public:
+  HgsPopulation(const HgsData& data, Random& random);
+
+  /// Adds a copy of `individual`. `counts` says whether it is a first local-search output (those
+  /// steer the penalty). True if it is the best feasible individual since the last restart.
+  bool add(const HgsIndividual& individual, bool counts);
+  /// A parent: the fitter of two members drawn at random from both subpopulations.
+  const HgsIndividual& tournament();
+  /// Raises or lowers the penalty towards the target share of feasible outputs and re-sorts the
+  /// infeasible subpopulation at the new price.
+  void adapt_penalty();
+  /// Empties both subpopulations (the best found so far is kept).
+  void restart();
+
+  double penalty() const { return penalty_; }
+  std::size_t size() const { return feasible_.size() + infeasible_.size(); }
+  /// The best feasible individual ever added, if any.
+  const std::optional<HgsIndividual>& best() const { return best_; }
+
+ private:
+  using Subpopulation = std::vector<std::unique_ptr<HgsIndividual>>;
+  void update_fitness(Subpopulation& group) const;
+  void remove_worst(Subpopulation& group);
+
+  const HgsData& data_;
+  Random& random_;
+  double penalty_;
+  Subpopulation feasible_, infeasible_;
+  std::deque<bool> recent_feasible_;
+  std::optional<HgsIndividual> best_;
+  double best_since_restart_;
+};
+
+}  // namespace nco::solver

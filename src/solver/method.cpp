@@ -1,0 +1,37 @@
+#include "solver/method.h"
+
+#include "core/error.h"
+#include "core/strings.h"
+
+namespace nco::solver {
+
+const std::vector<MethodEntry>& method_registry() {
+  static const std::vector<MethodEntry> methods = {
+      {Method::Auto, "auto", "hgs where capacity is the only constraint (CVRP), else sisr"},
+      {Method::Sisr, "sisr", "string removals and greedy re-insertion under simulated annealing; every variant"},
+      {Method::Hgs, "hgs", "hybrid genetic search with SWAP* (Vidal 2022); CVRP only"},
+  };
+  return methods;
+}
+
+std::vector<std::string> method_names() {
+  std::vector<std::string> names;
+  for (const auto& entry : method_registry()) names.emplace_back(entry.name);
+  return names;
+}
+
+Method parse_method(const std::string& name) {
+  for (const auto& entry : method_registry()) {
+    if (name == entry.name) return entry.method;
+  }
+  throw ConfigError("unknown solver method '" + name + "' (one of: " + join(method_names(), ", ") + ")");
+}
+
+const char* method_name(Method method) {
+  for (const auto& entry : method_registry()) {
+    if (entry.method == method) return entry.name;
+  }
+  return "?";
+}
+
+}  // namespace nco::solver

@@ -1,0 +1,288 @@
+// The hybrid genetic search (src/solver/hgs*.{h,cpp}): Split against every cutting of a giant
+// tour, the local search's outputs against exhaustive neighbourhoods, the broken-pairs distance,
+// the judge's last word near the capacity, and the search's determinism, dispatch and guarantees.
+#include <catch2/catch.hpp>
+
+#include <torch/torch.h>
+
+#include <algorithm>
+#include <limits>
+#include <numeric>
+#include <random>
+
+#include "core/error.h"
+#include "solver/hgs.h"
+#include "solver/hgs_individual.h"
+#include "solver/hgs_local_search.h"
+#include "solver/hgs_split.h"
+#include "solver/search.h"
+#include "support/solver_sets.h"
+
+using namespace nco;
+using namespace nco::solver;
+using namespace nco::test;
+
+namespace {
+
+/// A solution's cost at a penalty, from scratch (a route the judge refuses within HGS's slack
+/// counts as HgsData::route_excess says).
+double penalised_cost(const HgsData& data, const std::vector<std::vector<int>>& routes, double penalty) {
+  double total = 0.0;
+  for (const auto& route : routes) {
+    if (route.empty()) continue;
+    double load = 0.0;
+    int previous = 0;
+    for (const int c : route) {
+      total += data.leg(previous, c);
+      load += data.demand[static_cast<std::size_t>(c)];
+      previous = c;
+    }
+    total += data.leg(previous, 0) + penalty * data.route_excess(route, load);
+  }
+  return total;
+}
+
+std::vector<int> shuffled_customers(int n, std::mt19937_64& rng) {
+  std::vector<int> giant(static_cast<std::size_t>(n));
+  std::iota(giant.begin(), giant.end(), 1);
+  std::shuffle(giant.begin(), giant.end(), rng);
+  return giant;
+}
+
+}  // namespace
+
+TEST_CASE("HGS's Split finds the cheapest cutting of a giant tour") {
+  std::mt19937_64 rng(3);
+  const auto g = generate_set(Protocol::Mvmoe, Variant::parse("CVRP"), 11, 6, 7, 20);
+  for (int64_t i = 0; i < g.set.num; ++i) {
+    const Problem problem = Problem::from_set(g.set, i);
+    const HgsData data(problem, HgsParameters{});
+    for (const double penalty : {0.5, 5.0, 500.0}) {
+      HgsIndividual individual;
+      individual.giant = shuffled_customers(problem.n, rng);
+      split(data, individual, penalty);
+      // Every cutting (a bit per gap between consecutive customers), with Split's bound: no route
+      // of two or more customers above 1.5 capacities.
+      double best = std::numeric_limits<double>::infinity();
+      const int gaps = problem.n - 1;
+      for (int mask = 0; mask < (1 << gaps); ++mask) {
+        std::vector<std::vector<int>> routes{{individual.giant[0]}};
+        for (int k = 1; k < problem.n; ++k) {
+          if (mask & (1 << (k - 1))) routes.emplace_back();
+          routes.back().push_back(individual.giant[static_cast<std::size_t>(k)]);
+        }
+        bool allowed = true;
+        for (const auto& route : routes) {
+          double load = 0.0;
+          for (const int c : route) load += data.demand[static_cast<std::size_t>(c)];
+          allowed = allowed && (route.size() == 1 || load <= 1.5);
+        }
+        if (allowed) best = std::min(best, penalised_cost(data, routes, penalty));
+      }
+      INFO("instance " << i << ", penalty " << penalty);
+      CHECK(individual.penalised == Approx(best).epsilon(1e-12));
+      CHECK(penalised_cost(data, individual.routes, penalty) == Approx(best).epsilon(1e-12));
+    }
+  }
+}
+
+TEST_CASE("HGS's local search leaves no improving relocation, swap, 2-opt or 2-opt* when every pair is a neighbour") {
+  std::mt19937_64 rng(5);
+  int64_t improved_runs = 0;
+  for (const Protocol protocol : {Protocol::Mvmoe, Protocol::RouteFinder}) {
+    const auto g = generate_set(protocol, Variant::parse("CVRP"), 24, 4, 9, 30);
+    for (int64_t i = 0; i < g.set.num; ++i) {
+      const Problem problem = Problem::from_set(g.set, i);
+      HgsParameters parameters;
+      parameters.granular = problem.n;  // every customer is every customer's neighbour
+      const HgsData data(problem, parameters);
+      Random random(11 + static_cast<uint64_t>(i));
+      HgsLocalSearch search(data, random);
+      for (const double penalty : {0.3, 3.0, 300.0}) {
+        INFO(protocol_name(protocol) << " instance " << i << ", penalty " << penalty);
+        HgsIndividual individual;
+        individual.giant = shuffled_customers(problem.n, rng);
+        split(data, individual, penalty);
+        const double before = penalised_cost(data, individual.routes, penalty);
+        search.run(individual, penalty, penalty);
+        const auto& routes = individual.routes;
+        const double after = penalised_cost(data, routes, penalty);
+        CHECK(after <= before + 1e-12);
+        CHECK(individual.penalised == Approx(after).epsilon(1e-12));
+        improved_runs += after < before - 1e-9;
+        // Every customer exactly once; the giant tour holds the same customers.
+        std::vector<int> seen;
+        for (const auto& route : routes) seen.insert(seen.end(), route.begin(), route.end());
+        std::sort(seen.begin(), seen.end());
+        std::vector<int> all(static_cast<std::size_t>(problem.n));
+        std::iota(all.begin(), all.end(), 1);
+        REQUIRE(seen == all);
+        std::vector<int> giant = individual.giant;
+        std::sort(giant.begin(), giant.end());
+        CHECK(giant == all);
+
+        int found = 0;
+        std::string first_found;  // the first improving neighbour, for the failure message
+        auto gains = [&](const std::vector<std::vector<int>>& changed) {
+          const bool better = penalised_cost(data, changed, penalty) < after - 1e-9;
+          if (better && first_found.empty()) {
+            first_found = "from";
+            for (const auto& r : routes) {
+              for (const int c : r) first_found += " " + std::to_string(c);
+              first_found += " |";
+            }
+            first_found += " to";
+            for (const auto& r : changed) {
+              for (const int c : r) first_found += " " + std::to_string(c);
+              first_found += " |";
+            }
+          }
+          return better;
+        };
+        const int count = static_cast<int>(routes.size());
+        for (int a = 0; a < count && found == 0; ++a) {
+          for (int ia = 0; ia < static_cast<int>(routes[static_cast<std::size_t>(a)].size()); ++ia) {
+            // Relocate one customer anywhere, including a route of its own.
+            for (int b = 0; b <= count; ++b) {
+              auto changed = routes;
+              const int u = changed[static_cast<std::size_t>(a)][static_cast<std::size_t>(ia)];
+              changed[static_cast<std::size_t>(a)].erase(changed[static_cast<std::size_t>(a)].begin() + ia);
+              if (b == count) changed.emplace_back();
+              auto& into = changed[static_cast<std::size_t>(b)];
+              for (int p = 0; p <= static_cast<int>(into.size()); ++p) {
+                auto placed = changed;
+                auto& target = placed[static_cast<std::size_t>(b)];
+                target.insert(target.begin() + p, u);
+                found += gains(placed);
+              }
+            }
+            // Swap with any other customer.
+            for (int b = 0; b < count; ++b) {
+              for (int ib = 0; ib < static_cast<int>(routes[static_cast<std::size_t>(b)].size()); ++ib) {
+                auto changed = routes;
+                std::swap(changed[static_cast<std::size_t>(a)][static_cast<std::size_t>(ia)],
+                          changed[static_cast<std::size_t>(b)][static_cast<std::size_t>(ib)]);
+                found += gains(changed);
+              }
+            }
+          }
+          const auto& ra = routes[static_cast<std::size_t>(a)];
+          const int sa = static_cast<int>(ra.size());
+          // 2-opt: reverse any stretch of a route.
+          for (int s = 0; s < sa; ++s) {
+            for (int e = s + 1; e < sa; ++e) {
+              auto changed = routes;
+              auto& r = changed[static_cast<std::size_t>(a)];
+              std::reverse(r.begin() + s, r.begin() + e + 1);
+              found += gains(changed);
+            }
+          }
+          // 2-opt*: cut two routes, the first after one of its customers (u), the second anywhere
+          // (after v or its depot), and join the pieces crosswise, either way round.
+          for (int b = 0; b < count; ++b) {
+            if (b == a) continue;
+            const auto& rb = routes[static_cast<std::size_t>(b)];
+            for (int ca = 1; ca <= sa; ++ca) {
+              for (int cb = 0; cb <= static_cast<int>(rb.size()); ++cb) {
+                auto changed = routes;
+                std::vector<int> one(ra.begin(), ra.begin() + ca), two(rb.begin(), rb.begin() + cb);
+                one.insert(one.end(), rb.begin() + cb, rb.end());
+                two.insert(two.end(), ra.begin() + ca, ra.end());
+                changed[static_cast<std::size_t>(a)] = one;
+                changed[static_cast<std::size_t>(b)] = two;
+                found += gains(changed);
+                std::vector<int> three(ra.begin(), ra.begin() + ca), four(ra.rbegin(), ra.rend() - ca);
+                three.insert(three.end(), rb.rend() - cb, rb.rend());
+                four.insert(four.end(), rb.begin() + cb, rb.end());
+                changed[static_cast<std::size_t>(a)] = three;
+                changed[static_cast<std::size_t>(b)] = four;
+                found += gains(changed);
+              }
+            }
+          }
+        }
+        INFO(first_found);
+        CHECK(found == 0);
+      }
+    }
+  }
+  CHECK(improved_runs > 10);  // the search did work, or the optimality checks say nothing
+}
+
+TEST_CASE("broken-pairs distance: 0 for the same routes either way round, the share of changed neighbours otherwise") {
+  const auto g = generate_set(Protocol::Mvmoe, Variant::parse("CVRP"), 4, 1, 13, 40);
+  const Problem problem = Problem::from_set(g.set, 0);
+  const HgsData data(problem, HgsParameters{});
+  auto individual = [&](std::vector<std::vector<int>> routes) {
+    HgsIndividual out;
+    out.routes = std::move(routes);
+    out.evaluate(data, 1.0);
+    return out;
+  };
+  const auto a = individual({{1, 2}, {3, 4}});
+  CHECK(broken_pairs_distance(a, a, 4) == 0.0);
+  CHECK(broken_pairs_distance(a, individual({{2, 1}, {4, 3}}), 4) == 0.0);
+  // 1 and 3 lose their successor (2, 4); 2 and 4 keep the depot beside them.
+  CHECK(broken_pairs_distance(a, individual({{1, 3}, {2, 4}}), 4) == Approx(0.5));
+}
+
+TEST_CASE("HGS takes no route for feasible that the judge refuses, even within its own slack") {
+  auto g = generate_set(Protocol::RouteFinder, Variant::parse("CVRP"), 6, 1, 17, 30);
+  Problem problem = Problem::from_set(g.set, 0);
+  // 0.5 + 0.5000004: within HGS's 1e-6 of slack, above RouteFinder's strict float32 capacity.
+  problem.linehaul[1] = 0.5f;
+  problem.linehaul[2] = 0.5000004f;
+  problem.demand[1] = problem.linehaul[1];
+  problem.demand[2] = problem.linehaul[2];
+  const HgsData data(problem, HgsParameters{});
+  HgsIndividual individual;
+  individual.routes = {{1, 2}, {3}, {4}, {5}, {6}};
+  individual.evaluate(data, 1.0);
+  CHECK_FALSE(RouteRules(problem).route_feasible(individual.routes[0].data(), 2));
+  CHECK_FALSE(individual.feasible);
+  CHECK(individual.excess > 0.0);
+  individual.routes = {{1}, {2}, {3}, {4}, {5}, {6}};
+  individual.evaluate(data, 1.0);
+  CHECK(individual.feasible);
+}
+
+TEST_CASE("the method registry: auto picks HGS for CVRP only, HGS refuses other variants, names are checked") {
+  const auto cvrp = generate_set(Protocol::Mvmoe, Variant::parse("CVRP"), 15, 1, 19, 30);
+  const auto ovrp = generate_set(Protocol::Mvmoe, Variant::parse("OVRP"), 15, 1, 19, 30);
+  SearchOptions options;
+  options.iterations = 20;
+  CHECK(search(Problem::from_set(cvrp.set, 0), options).method == Method::Hgs);
+  CHECK(search(Problem::from_set(ovrp.set, 0), options).method == Method::Sisr);
+  options.method = Method::Hgs;
+  CHECK_THROWS_WITH(search(Problem::from_set(ovrp.set, 0), options), Catch::Contains("use the SISR method"));
+  options.method = Method::Sisr;
+  CHECK(search(Problem::from_set(cvrp.set, 0), options).method == Method::Sisr);
+  CHECK(parse_method("hgs") == Method::Hgs);
+  CHECK_THROWS_WITH(parse_method("ga"), Catch::Contains("one of: auto, sisr, hgs"));
+  for (const auto& entry : method_registry()) CHECK(parse_method(entry.name) == entry.method);
+}
+
+TEST_CASE("HGS is deterministic for a seed and an iteration budget, and never worse than its start") {
+  const auto g = generate_set(Protocol::Mvmoe, Variant::parse("CVRP"), 40, 3, 23, 40);
+  for (int64_t i = 0; i < g.set.num; ++i) {
+    const Problem problem = Problem::from_set(g.set, i);
+    SearchOptions options;
+    options.method = Method::Hgs;
+    options.iterations = 150;
+    options.seed = 4;
+    const SearchResult one = search(problem, options);
+    const SearchResult two = search(problem, options);
+    CHECK(one.best.routes == two.best.routes);
+    CHECK(one.iterations == 150);
+    CHECK(tour_feasible(problem, one.best.tour(problem)));
+    // From a good start (SISR's), a short HGS run keeps it or finds better.
+    SearchOptions sisr;
+    sisr.method = Method::Sisr;
+    sisr.iterations = 3000;
+    const Solution start = search(problem, sisr).best;
+    options.iterations = 5;
+    const SearchResult improved = search(problem, options, &start);
+    CHECK(improved.best.cost <= start.cost);
+    CHECK(tour_feasible(problem, improved.best.tour(problem)));
+  }
+}
