@@ -219,6 +219,7 @@ add_library(nco_train STATIC
   src/train/solver_replay.cpp
   src/train/sweep/local_runner.cpp
   src/train/sweep/point_runner.cpp
+  src/train/light_eval_shards.cpp
   src/train/train_step.cpp
   src/train/trainer.cpp
   src/train/training_checkpoint.cpp

@@ -75,7 +75,9 @@ at::Tensor DecoderImpl::combine_heads(const at::Tensor& concat, at::Tensor& aux)
   // and in evaluation alike, and scales the output by that branch's probability.
   if (!gate_probs_.defined()) {
     at::Tensor batch_mean;
-    if (light_sharing_) {
+    if (light_sharing_ && light_sharing_->whole_batch) {
+      batch_mean = light_sharing_->whole_batch(concat).mean(0);
+    } else if (light_sharing_) {
       // The batch's mean, with this shard's own part left differentiable: its value is the same
       // on every shard (the added difference is exactly zero), so every shard draws alike.
       const auto local = concat.sum(0);

@@ -71,10 +71,13 @@ class DecoderImpl : public torch::nn::Module {
   /// MVMoE-L over the shards of one batch. The gate is the whole batch's: `batch_sum` turns this
   /// shard's sum over its instances of the first call's attention output (P, d) into the sum over
   /// the batch (detached; the shards meet there), divided by `batch_instances`; this shard's own
-  /// part stays differentiable. The branches are drawn from `branch_gen`, one stream every shard
-  /// holds a copy of, so all draw the same. Unset: the rollout's batch and generator decide.
+  /// part stays differentiable. Without gradients `whole_batch` may be set instead: it returns
+  /// every shard's attention outputs in batch order, whose mean is then the unsharded one bit for
+  /// bit. The branches are drawn from `branch_gen`, one stream every shard holds a copy of, so all
+  /// draw the same. Unset: the rollout's batch and generator decide.
   struct LightGateSharing {
     std::function<at::Tensor(const at::Tensor& local_sum)> batch_sum;
+    std::function<at::Tensor(const at::Tensor& local)> whole_batch;
     int64_t batch_instances = 0;
     at::Generator branch_gen;
   };

@@ -17,6 +17,7 @@
 #include "solver/solve_set.h"
 #include "train/solver_replay.h"
 #include "train/distributed.h"
+#include "train/light_eval_shards.h"
 #include "train/thread_layout.h"
 
 namespace nco::train {
@@ -163,9 +164,12 @@ DatasetResult evaluate(model::RoutingModelImpl& model, const LoadedDataset& data
   // single-threaded workers with one model replica each. An augmented instance is decoded on its
   // own, whatever else its batch holds, so the cut changes no result; tasks are made small enough
   // to give every worker one. A model that couples a batch (MVMoE-L's draws) decodes whole chunks
-  // in order from one generator instead.
+  // in order from one generator instead, each chunk's rows split over the workers when decoding
+  // greedily (light_eval_shards.h: the same result; sampling draws per row, so it stays whole).
   const bool independent = model::eval_chunks_independent(model.config());
+  const bool sampling = config.decode == EvalConfig::Decode::Sampling;
   const int workers = independent ? worker_count(config.threads) : 1;
+  const int shard_workers = independent || sampling ? 1 : worker_count(config.threads);
   // Ranks of a sharded evaluation: each takes every world-th task.
   const int world = independent && communicator ? communicator->world() : 1;
   const int rank = world > 1 ? communicator->rank() : 0;
@@ -185,9 +189,12 @@ DatasetResult evaluate(model::RoutingModelImpl& model, const LoadedDataset& data
   std::vector<int64_t> mine;  // this rank's tasks
   for (int64_t t = rank; t < tasks; t += world) mine.push_back(t);
 
-  const auto used = static_cast<std::size_t>(std::max<int64_t>(1, std::min<int64_t>(workers, static_cast<int64_t>(mine.size()))));
+  const auto used = static_cast<std::size_t>(
+      std::max<int64_t>(shard_workers, std::min<int64_t>(workers, static_cast<int64_t>(mine.size()))));
   std::vector<std::shared_ptr<model::RoutingModelImpl>> replicas(used);
   for (std::size_t w = 1; w < used; ++w) replicas[w] = model::replicate(model);
+  std::vector<model::RoutingModelImpl*> shard_models;
+  for (int w = 0; w < shard_workers; ++w) shard_models.push_back(w == 0 ? &model : replicas[static_cast<std::size_t>(w)].get());
   std::vector<model::RolloutOptions> options(used);
   for (auto& o : options) {
     o.env.pomo_size = config.pomo_size;
@@ -199,7 +206,6 @@ DatasetResult evaluate(model::RoutingModelImpl& model, const LoadedDataset& data
   // where another rank decodes: the ranks' rows are then summed, which is exact). With
   // eval.improve, best_tour[a][i] holds that tour's actions, zero-padded.
   auto best_row = torch::zeros({aug, total}, torch::kDouble);
-  const bool sampling = config.decode == EvalConfig::Decode::Sampling;
   const int64_t rounds = sampling ? config.samples : 1;
   const int64_t longest = 2 * (all.size() + 1) + 4;
   at::Tensor best_tour;
@@ -225,7 +231,8 @@ DatasetResult evaluate(model::RoutingModelImpl& model, const LoadedDataset& data
     }
     at::Tensor best_cost, best_actions;
     for (int64_t round = 0; round < rounds; ++round) {
-      const model::Rollout r = model::rollout(m, input, run_options);
+      const model::Rollout r =
+          shard_workers > 1 ? light_rollout_in_shards(shard_models, input, run_options) : model::rollout(m, input, run_options);
       steps[static_cast<std::size_t>(task)] += r.steps;
       const auto [cost, start] = r.cost.min(1);
       at::Tensor actions;
@@ -295,6 +302,7 @@ DatasetResult evaluate(model::RoutingModelImpl& model, const LoadedDataset& data
     result.scores.push_back(s);
   }
   result.rollouts = tasks;
+  result.workers = shard_workers > 1 ? shard_workers : static_cast<int>(std::min<int64_t>(workers, static_cast<int64_t>(mine.size())));
   return result;
 }
 

@@ -40,6 +40,7 @@ struct DatasetResult {
   double seconds = 0.0;               ///< decoding time (loading excluded)
   int64_t decode_steps = 0;           ///< env steps summed over the chunks' rollouts
   int64_t rollouts = 0;               ///< chunks decoded
+  int workers = 1;                    ///< cores that decoded them
 };
 
 /// Called after each chunk with (instances done, instances total).

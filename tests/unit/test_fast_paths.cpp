@@ -15,6 +15,7 @@
 
 #include "core/error.h"
 #include "envs/generator.h"
+#include "models/decoder.h"
 #include "models/batched_gemm.h"
 #include "models/blocked_decoder.h"
 #include "models/blocks.h"
@@ -422,6 +423,60 @@ TEST_CASE("evaluation gives the same scores on any number of workers") {
     CHECK(scores(2, 0) == single);
     CHECK(scores(8, 0) == single);
   }
+}
+
+TEST_CASE("MVMoE-L's greedy evaluation gives the same scores on any number of workers, chunk after chunk") {
+  // Its chunks decode in order from one generator (each draws one branch per decoder call for the
+  // whole chunk); each chunk's rows are split over the workers, which share the gate and the draws.
+  torch::manual_seed(3);
+  auto m = model::build_model(small("mvmoe_light", "carm"));
+  auto gen = at::make_generator<at::CPUGeneratorImpl>(5);
+  train::LoadedDataset data;
+  data.spec.name = "generated";
+  data.instances = generate({Protocol::Mvmoe, 20, 0}, Variant::parse("VRPTW"), 5, gen);
+  auto run = [&](int threads, int64_t batch, int64_t aug) {
+    train::EvalConfig e;
+    e.threads = threads;
+    e.batch_size = batch;
+    e.aug = aug;
+    e.seed = 11;
+    return train::evaluate(*m, data, e);
+  };
+  for (const int64_t aug : {int64_t{1}, int64_t{8}}) {
+    INFO("aug " << aug);
+    const auto one = run(1, 2, aug);  // three chunks: 2, 2 and 1 instances
+    CHECK(one.workers == 1);
+    // The last chunk's gate and branches, as the first worker's decoder holds them.
+    const auto gate = m->light_decoder().light_gate().clone();
+    const auto branches = m->light_decoder().light_branches();
+    for (const int threads : {2, 3}) {
+      INFO(threads << " workers");
+      const auto many = run(threads, 2, aug);
+      CHECK(many.workers == threads);
+      CHECK(torch::equal(m->light_decoder().light_gate(), gate));
+      // The first worker's shard may finish a few calls early: its draws are a prefix of the chunk's.
+      const auto& drawn = m->light_decoder().light_branches();
+      REQUIRE(drawn.size() <= branches.size());
+      CHECK(std::equal(drawn.begin(), drawn.end(), branches.begin()));
+      CHECK(!drawn.empty());
+      CHECK(many.decode_steps == one.decode_steps);
+      REQUIRE(many.scores.size() == one.scores.size());
+      for (std::size_t i = 0; i < one.scores.size(); ++i) {
+        CHECK(many.scores[i].obj == one.scores[i].obj);
+        CHECK(many.scores[i].obj_noaug == one.scores[i].obj_noaug);
+      }
+    }
+  }
+  // The draws matter: another seed for the branches changes some score (or the test says nothing).
+  train::EvalConfig reseeded;
+  reseeded.threads = 2;
+  reseeded.batch_size = 2;
+  reseeded.seed = 12;
+  const auto other = train::evaluate(*m, data, reseeded);
+  const auto base = run(2, 2, 8);
+  int64_t differ = 0;
+  for (std::size_t i = 0; i < base.scores.size(); ++i) differ += other.scores[i].obj != base.scores[i].obj;
+  CHECK(differ > 0);
 }
 
 TEST_CASE("a sharded training step gives the same weights on any number of workers") {

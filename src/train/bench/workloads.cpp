@@ -145,7 +145,7 @@ Measured eval_pass(const BenchWorkload& w, const Config& config, const FlopCount
   m.decode_steps = r.decode_steps;
   m.rollouts = r.rollouts;
   m.parameters = model::parameter_count(*loaded.model);
-  m.workers = model::eval_chunks_independent(loaded.config) ? std::min<int64_t>(worker_count(w.threads), m.rollouts) : 1;
+  m.workers = r.workers;
   return m;
 }
 
