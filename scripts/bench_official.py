@@ -1,5 +1,6 @@
 #!/usr/bin/env python3
-"""Time the official MVMoE code on nco-bench's training workload, for same-hour comparisons.
+"""Time the official MVMoE code on nco-bench's training workload (or, with --mode eval, the
+evaluation workload of the performance targets), for same-hour comparisons.
 
 Not part of nco: it imports an unmodified checkout of the official repository (fetch
 RoyalSkye/Routing-MVMoE, commit af29e5a) and drives its public pieces -- the CVRP env, the
@@ -14,6 +15,13 @@ Run it at the official code's best (docs/PERFORMANCE.md): one torch thread, tcma
 
 Prints one JSON line: seconds per step of every timed step, their mean and median, and the
 decoding steps of each rollout (the time per step depends on them).
+
+--mode eval times the official Tester's `_test_one_batch` loop (x8 augmentation, argmax, autograd
+on during decoding as in the official Tester, only pre_forward under no_grad) on the first
+--instances instances of --data in batches of --batch (10 at the official code's best), with the
+2-layer MTPOMO of golden/mtpomo (--weights weights.pt, a plain state dict):
+
+    LD_PRELOAD=... python3 scripts/bench_official.py --repo PATH --mode eval --weights W --data cvrp50_uniform.pkl
 """
 import argparse
 import json
@@ -32,7 +40,15 @@ def main():
     parser.add_argument("--timed", type=int, default=5)
     parser.add_argument("--threads", type=int, default=1)
     parser.add_argument("--seed", type=int, default=1234)
+    parser.add_argument("--mode", choices=["train", "eval"], default="train")
+    parser.add_argument("--weights", help="eval: state dict of a 2-layer MTPOMO (golden/mtpomo/weights.pt)")
+    parser.add_argument("--data", help="eval: MVMoE-format .pkl instance file")
+    parser.add_argument("--instances", type=int, default=40, help="eval: first instances of --data")
+    parser.add_argument("--repeats", type=int, default=3, help="eval: timed passes (all printed)")
     args = parser.parse_args()
+    if args.mode == "eval":
+        evaluate(args)
+        return
 
     sys.path.insert(0, args.repo)
     import torch
@@ -92,6 +108,52 @@ def main():
                       "mean_s_per_step": statistics.mean(seconds),
                       "median_s_per_step": statistics.median(seconds),
                       "decode_steps": decode_steps}))
+
+
+def evaluate(args):
+    sys.path.insert(0, args.repo)
+    import torch
+    from envs.CVRPEnv import CVRPEnv
+    from models.MTLModel import MTLModel
+
+    if args.weights is None or args.data is None:
+        sys.exit("bench_official.py --mode eval needs --weights and --data")
+    torch.set_num_threads(args.threads)
+    cpu = torch.device("cpu")
+    model = MTLModel(embedding_dim=128, sqrt_embedding_dim=128 ** 0.5, encoder_layer_num=2, decoder_layer_num=1,
+                     qkv_dim=16, head_num=8, logit_clipping=10, ff_hidden_dim=512, eval_type="argmax",
+                     norm="instance", norm_loc="norm_last", problem="Train_ALL", device=cpu)
+    model.load_state_dict(torch.load(args.weights, map_location=cpu))
+    model.eval()
+    model.set_eval_type("argmax")
+    env = CVRPEnv(problem_size=args.n, pomo_size=args.n, device=cpu)
+    data = env.load_dataset(args.data, offset=0, num_samples=args.instances)
+    passes, scores, decode_steps = [], [], []
+    for _ in range(args.repeats):
+        begin = time.perf_counter()
+        total, steps = 0.0, []
+        for first in range(0, args.instances, args.batch):
+            batch = tuple(t[first:first + args.batch] for t in data)
+            size = batch[0].size(0)
+            env.load_problems(size, problems=batch, aug_factor=8)
+            reset_state, _, _ = env.reset()
+            with torch.no_grad():
+                model.pre_forward(reset_state)
+            state, reward, done = env.pre_step()
+            rollout_steps = 0
+            while not done:
+                selected, _ = model(state)
+                state, reward, done = env.step(selected)
+                rollout_steps += 1
+            best = reward.reshape(8, size, env.pomo_size).max(dim=2)[0].max(dim=0)[0]
+            total += float(-best.sum())
+            steps.append(rollout_steps)
+        passes.append(time.perf_counter() - begin)
+        scores.append(total / args.instances)
+        decode_steps = steps
+    print(json.dumps({"workload": f"official eval mtpomo-2L N={args.n} instances={args.instances} aug=8 batch={args.batch}",
+                      "threads": args.threads, "seconds": passes, "best_seconds": min(passes),
+                      "mean_aug_score": scores[0], "decode_steps": decode_steps}))
 
 
 if __name__ == "__main__":
