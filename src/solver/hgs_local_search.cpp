@@ -103,6 +103,13 @@ void HgsLocalSearch::save(int ru, int rv) {
   saved_v_ = routes_[static_cast<std::size_t>(rv)].nodes;
 }
 
+bool HgsLocalSearch::replace_routes(int ru, int rv, std::vector<int> new_u, std::vector<int> new_v) {
+  save(ru, rv);
+  routes_[static_cast<std::size_t>(ru)].nodes = std::move(new_u);
+  routes_[static_cast<std::size_t>(rv)].nodes = std::move(new_v);
+  return commit(ru, rv);
+}
+
 bool HgsLocalSearch::commit(int ru, int rv) {
   // Moves are priced by their loads in double; near the capacity the float32 judge has the last
   // word (RouteFinder compares strictly, so an exact fit can be refused), and a move that would
@@ -218,10 +225,7 @@ bool HgsLocalSearch::two_opt_star_reversing(int ru, int iu, int rv, int iv) {
   new_u.insert(new_u.end(), b.nodes.rend() - (iv + 1), b.nodes.rend());
   std::vector<int> new_v(a.nodes.rbegin(), a.nodes.rend() - (iu + 1));
   new_v.insert(new_v.end(), b.nodes.begin() + iv + 1, b.nodes.end());
-  save(ru, rv);
-  routes_[static_cast<std::size_t>(ru)].nodes = std::move(new_u);
-  routes_[static_cast<std::size_t>(rv)].nodes = std::move(new_v);
-  return commit(ru, rv);
+  return replace_routes(ru, rv, std::move(new_u), std::move(new_v));
 }
 
 // Between routes: the ends after u and after v change places.
@@ -241,10 +245,7 @@ bool HgsLocalSearch::two_opt_star(int ru, int iu, int rv, int iv) {
   new_u.insert(new_u.end(), b.nodes.begin() + iv + 1, b.nodes.end());
   std::vector<int> new_v(b.nodes.begin(), b.nodes.begin() + iv + 1);
   new_v.insert(new_v.end(), a.nodes.begin() + iu + 1, a.nodes.end());
-  save(ru, rv);
-  routes_[static_cast<std::size_t>(ru)].nodes = std::move(new_u);
-  routes_[static_cast<std::size_t>(rv)].nodes = std::move(new_v);
-  return commit(ru, rv);
+  return replace_routes(ru, rv, std::move(new_u), std::move(new_v));
 }
 
 bool HgsLocalSearch::apply_relocate(int ru, int iu, int length, bool reversed, int rv, int iv) {
@@ -400,10 +401,7 @@ bool HgsLocalSearch::swap_star(int ru, int rv) {
   const int u = best_u >= 0 ? at(ru, best_u) : 0, v = best_v >= 0 ? at(rv, best_v) : 0;
   std::vector<int> new_u = rebuilt(ru, best_u, v, position_v);
   std::vector<int> new_v = rebuilt(rv, best_v, u, position_u);
-  save(ru, rv);
-  routes_[static_cast<std::size_t>(ru)].nodes = std::move(new_u);
-  routes_[static_cast<std::size_t>(rv)].nodes = std::move(new_v);
-  return commit(ru, rv);
+  return replace_routes(ru, rv, std::move(new_u), std::move(new_v));
 }
 
 bool HgsLocalSearch::try_pair(int ru, int iu, int rv, int iv, bool u_is_lower) {

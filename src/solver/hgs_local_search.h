@@ -68,6 +68,8 @@ class HgsLocalSearch {
   bool apply_swap(int ru, int iu, int length_u, int rv, int iv, int length_v);
   void save(int ru, int rv);
   bool commit(int ru, int rv);
+  /// Two routes' new customers (ru != rv), committed as one move.
+  bool replace_routes(int ru, int rv, std::vector<int> new_u, std::vector<int> new_v);
 
   const HgsData& data_;
   Random& random_;

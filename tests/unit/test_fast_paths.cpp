@@ -396,13 +396,23 @@ TEST_CASE("the recomputing pointer has the plain expression's forward and gradie
   }
 }
 
-TEST_CASE("evaluation gives the same scores on any number of workers") {
-  torch::manual_seed(2);
-  auto m = model::build_model(small("mtpomo", "carm"));
-  auto gen = at::make_generator<at::CPUGeneratorImpl>(4);
+namespace {
+
+/// Five generated VRPTW20 instances as an evaluation dataset.
+train::LoadedDataset generated_vrptw20(uint64_t seed) {
+  auto gen = at::make_generator<at::CPUGeneratorImpl>(seed);
   train::LoadedDataset data;
   data.spec.name = "generated";
   data.instances = generate({Protocol::Mvmoe, 20, 0}, Variant::parse("VRPTW"), 5, gen);
+  return data;
+}
+
+}  // namespace
+
+TEST_CASE("evaluation gives the same scores on any number of workers") {
+  torch::manual_seed(2);
+  auto m = model::build_model(small("mtpomo", "carm"));
+  train::LoadedDataset data = generated_vrptw20(4);
   auto scores = [&](int threads, int64_t batch) {
     train::EvalConfig e;
     e.threads = threads;
@@ -430,10 +440,7 @@ TEST_CASE("MVMoE-L's greedy evaluation gives the same scores on any number of wo
   // whole chunk); each chunk's rows are split over the workers, which share the gate and the draws.
   torch::manual_seed(3);
   auto m = model::build_model(small("mvmoe_light", "carm"));
-  auto gen = at::make_generator<at::CPUGeneratorImpl>(5);
-  train::LoadedDataset data;
-  data.spec.name = "generated";
-  data.instances = generate({Protocol::Mvmoe, 20, 0}, Variant::parse("VRPTW"), 5, gen);
+  const train::LoadedDataset data = generated_vrptw20(5);
   auto run = [&](int threads, int64_t batch, int64_t aug) {
     train::EvalConfig e;
     e.threads = threads;
