@@ -179,6 +179,7 @@ add_library(nco_models STATIC
   src/models/query.cpp
   src/models/query/carm.cpp
   src/models/query/concat.cpp
+  src/models/query/node_split_linear.cpp
   src/models/query/post_linear.cpp
   src/models/query/pre_linear.cpp
   src/models/routefinder_model.cpp

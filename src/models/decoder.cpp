@@ -55,10 +55,28 @@ void DecoderImpl::set_kv(const at::Tensor& encoded) {
     const auto parts = project_node_embeddings(encoded).chunk(3, -1);
     keys_ = prepare_glimpse_keys(reshape_by_heads(parts[0], options_.heads), reshape_by_heads(parts[1], options_.heads));
     pointer_keys_ = parts[2].transpose(1, 2);
-    return;
+  } else {
+    keys_ = prepare_glimpse_keys(reshape_by_heads(Wk(encoded), options_.heads), reshape_by_heads(Wv(encoded), options_.heads));
+    pointer_keys_ = encoded.transpose(1, 2);
   }
-  keys_ = prepare_glimpse_keys(reshape_by_heads(Wk(encoded), options_.heads), reshape_by_heads(Wv(encoded), options_.heads));
-  pointer_keys_ = encoded.transpose(1, 2);
+  context_->prepare_nodes(factored_ ? encoded : at::Tensor());
+  fold_combine_into_pointer_keys();
+}
+
+void DecoderImpl::set_factored(bool on) {
+  factored_ = on;
+  context_->prepare_nodes(at::Tensor());
+  folded_keys_ = folded_bias_ = at::Tensor();
+}
+
+void DecoderImpl::fold_combine_into_pointer_keys() {
+  folded_keys_ = folded_bias_ = at::Tensor();
+  const bool state_is_combine = options_.combine == "dense" && !options_.idt && !options_.feed_forward &&
+                                context_->passes_attention_through();
+  if (!factored_ || !state_is_combine) return;
+  // state K = (heads W^T + b) K = heads (W^T K) + b K.
+  folded_keys_ = torch::matmul(dense_combine_->weight.t(), pointer_keys_);
+  if (dense_combine_->bias.defined()) folded_bias_ = torch::matmul(dense_combine_->bias, pointer_keys_).unsqueeze(1);
 }
 
 void DecoderImpl::begin_rollout(c10::optional<at::Generator> gen) {
@@ -101,12 +119,22 @@ at::Tensor DecoderImpl::combine_heads(const at::Tensor& concat, at::Tensor& aux)
 
 at::Tensor DecoderImpl::next(const at::Tensor& encoded, const Env& env, const at::Tensor& context, at::Tensor& aux) {
   const auto& attend = options_.strategy.mask == AttentionMask::Unvisited ? env.unvisited() : env.feasible();
-  return forward(embeddings_at(encoded, env.current_node()), context, attend, env.feasible(), aux);
+  const auto& nodes = env.current_node();
+  if (!factored_) {
+    const auto h_last = embeddings_at(encoded, nodes);
+    return decode(context_->query(h_last, context), h_last, context, attend, env.feasible(), aux);
+  }
+  const auto h_last = options_.idt ? embeddings_at(encoded, nodes) : at::Tensor();
+  return decode(context_->query_at(encoded, nodes, context), h_last, context, attend, env.feasible(), aux);
 }
 
 at::Tensor DecoderImpl::forward(const at::Tensor& h_last, const at::Tensor& context, const at::Tensor& attend,
                                 const at::Tensor& feasible, at::Tensor& aux) {
-  const QueryParts parts = context_->query(h_last, context);
+  return decode(context_->query(h_last, context), h_last, context, attend, feasible, aux);
+}
+
+at::Tensor DecoderImpl::decode(const QueryParts& parts, const at::Tensor& h_last, const at::Tensor& context,
+                               const at::Tensor& attend, const at::Tensor& feasible, at::Tensor& aux) {
   const auto q = reshape_by_heads(parts.query, options_.heads);
   // One float form per mask and step, shared by the glimpse and the pointer (PRE attends over the
   // feasible nodes themselves). CaDA's official glimpse adds the boolean mask to the scores
@@ -116,6 +144,9 @@ at::Tensor DecoderImpl::forward(const at::Tensor& h_last, const at::Tensor& cont
                                 : attend.is_same(feasible)                          ? probability_mask
                                                                                     : NodeMask::of(attend);
   auto heads = glimpse(q, keys_, glimpse_mask);
+  if (folded_keys_.defined() && !record_state_ && !record_logits_) {
+    return pointer_probs(heads, folded_keys_, probability_mask, options_.logit_clipping, folded_bias_);
+  }
   const bool early = parts.residual.defined() && options_.residual_before_projection;
   if (early) heads = heads + parts.residual;
   auto state = context_->refine(combine_heads(heads, aux));

@@ -47,6 +47,22 @@ class DecoderImpl : public torch::nn::Module {
 
   /// Caches the glimpse keys/values and the pointer keys of H (B, N+1, d) for a batch.
   void set_kv(const at::Tensor& encoded);
+
+  /// Factored decoding, from the next set_kv on: the linear maps of node embeddings leave the
+  /// step loop. The query's map of h_last is applied to the N+1 node embeddings once per batch
+  /// and gathered at each step (NodeSplitLinear); where the state the pointer scores with is the
+  /// dense head combine's output itself (the original query: PRE and FGE on MTPOMO, POMO,
+  /// RouteFinder, CaDA), the combine W is folded into the pointer keys, K' = W^T K with the bias
+  /// term b K, so that a step makes one product of the heads with K' instead of the combine and
+  /// the pointer product. Same math, float sums in another order (about 1e-7 relative: greedy
+  /// tours and sampled draws may differ where two nodes' probabilities nearly tie); off, every
+  /// step is the official code's operations bit for bit. Training turns it on by default
+  /// (train.factored_decoding), evaluation does not (eval.factored_decoding).
+  void set_factored(bool on);
+  bool factored() const { return factored_; }
+  /// Whether the current batch's head combine is folded into the pointer keys (factored, dense
+  /// combine, and a state that is the combine's output itself).
+  bool folds_combine() const { return folded_keys_.defined(); }
   /// Starts a rollout: MVMoE-L draws its dense/MoE gate at the first decoder call of each.
   void begin_rollout(c10::optional<at::Generator> gen);
 
@@ -95,6 +111,11 @@ class DecoderImpl : public torch::nn::Module {
 
  private:
   at::Tensor combine_heads(const at::Tensor& concat, at::Tensor& aux);
+  /// The step after the query: glimpse, combine, refinements, pointer. h_last may be undefined
+  /// where nothing after the query reads it (factored decoding without ReLD's identity mapping).
+  at::Tensor decode(const QueryParts& parts, const at::Tensor& h_last, const at::Tensor& context, const at::Tensor& attend,
+                    const at::Tensor& feasible, at::Tensor& aux);
+  void fold_combine_into_pointer_keys();
 
   void register_combine(torch::nn::Module& owner);
 
@@ -109,6 +130,8 @@ class DecoderImpl : public torch::nn::Module {
 
   GlimpseKeys keys_;  ///< the glimpse's keys and values of the batch
   at::Tensor pointer_keys_;
+  bool factored_ = false;
+  at::Tensor folded_keys_, folded_bias_;  ///< W^T K (B, d, N+1) and b K (B, 1, N+1) while folded
   at::Tensor gate_probs_;
   bool record_logits_ = false, record_state_ = false;
   at::Tensor last_logits_, last_state_;

@@ -184,12 +184,17 @@ class RecomputingGlimpse : public torch::autograd::Function<RecomputingGlimpse> 
 
 // The plain pointer expression (what the decoder always computed), in two halves: the tanh of
 // the scaled scores, and the probabilities from it (clipped, masked, softmax).
-at::Tensor pointer_tanh(const at::Tensor& state, const at::Tensor& keys) { return torch::tanh(pointer_scores(state, keys)); }
+// A node bias (B, 1, M) joins the product before the scale (a folded head combine's bias term).
+at::Tensor pointer_tanh(const at::Tensor& state, const at::Tensor& keys, const at::Tensor& node_bias = {}) {
+  if (!node_bias.defined()) return torch::tanh(pointer_scores(state, keys));
+  return torch::tanh((batched_matmul_any(state, keys) + node_bias) / std::sqrt(static_cast<double>(state.size(2))));
+}
 
 at::Tensor pointer_from_tanh(const at::Tensor& t, const at::Tensor& mask, double clip) { return torch::softmax(clip * t + mask, 2); }
 
-at::Tensor plain_pointer(const at::Tensor& state, const at::Tensor& keys, const at::Tensor& mask, double clip) {
-  return pointer_from_tanh(pointer_tanh(state, keys), mask, clip);
+at::Tensor plain_pointer(const at::Tensor& state, const at::Tensor& keys, const at::Tensor& mask, double clip,
+                         const at::Tensor& node_bias = {}) {
+  return pointer_from_tanh(pointer_tanh(state, keys, node_bias), mask, clip);
 }
 
 // Whether the one-pass pointer (blocked_decoder.h) gives the plain expression's bits in this
@@ -217,42 +222,68 @@ bool use_fused_pointer() {
 // Keeps its inputs, the mask and, while the step's budget lasts, the tanh of the scores: the
 // expensive half (a product over the embedding). The cheap half, the probabilities from the tanh,
 // is recomputed in the backward either way.
+//
+// With a node bias (a folded head combine's, decoder.h) the same, as a second Function: autograd
+// takes no undefined inputs, and the bias has a gradient of its own.
+at::Tensor pointer_forward_saving(torch::autograd::AutogradContext* ctx, const at::Tensor& state, const at::Tensor& keys,
+                                  const at::Tensor& node_bias, const at::Tensor& additive, const at::Tensor& kept, double clip) {
+  const auto t = pointer_tanh(state, keys, node_bias);
+  const bool keep = SavedActivationBudget::reserve(t.numel() * static_cast<int64_t>(sizeof(float)));
+  ctx->saved_data["clip"] = clip;
+  ctx->saved_data["kept_tanh"] = keep;
+  std::vector<at::Tensor> saved{state, keys, kept};
+  if (keep) saved.push_back(t);
+  if (node_bias.defined()) saved.push_back(node_bias);
+  ctx->save_for_backward(saved);
+  return pointer_from_tanh(t, additive, clip);
+}
+
+// The gradients of the state, the keys and (where given) the node bias.
+torch::autograd::tensor_list pointer_backward(torch::autograd::AutogradContext* ctx, const at::Tensor& grad, bool biased) {
+  const auto saved = ctx->get_saved_variables();
+  const auto &state = saved[0], &keys = saved[1], &kept = saved[2];
+  const bool kept_tanh = ctx->saved_data["kept_tanh"].toBool();
+  const auto node_bias = biased ? saved.back() : at::Tensor();
+  const double clip = ctx->saved_data["clip"].toDouble();
+  const double scale = std::sqrt(static_cast<double>(state.size(2)));
+  const auto t = kept_tanh ? saved[3] : pointer_tanh(state, keys, node_bias);
+  // The forward's logits: + 0 where allowed (exact) and -inf elsewhere, so a kept boolean mask
+  // fills in place instead of building its float form again.
+  auto logits = clip * t;
+  if (kept.scalar_type() == at::kBool) {
+    logits.masked_fill_(kept.logical_not(), -INFINITY);
+  } else {
+    logits.add_(kept);
+  }
+  const auto probs = torch::softmax(logits, 2);
+  const auto grad_logits = torch::_softmax_backward_data(grad, probs, 2, probs.scalar_type());
+  const auto grad_scores = grad_logits * clip * (1 - t * t) / scale;
+  const auto grad_state = batched_matmul_any(grad_scores, keys.transpose(1, 2));
+  const auto grad_keys = batched_matmul_any(state.transpose(1, 2), grad_scores);
+  return {grad_state, grad_keys, biased ? grad_scores.sum(1, true) : at::Tensor()};
+}
+
 class RecomputingPointer : public torch::autograd::Function<RecomputingPointer> {
  public:
   static at::Tensor forward(torch::autograd::AutogradContext* ctx, const at::Tensor& state, const at::Tensor& keys,
                             const at::Tensor& additive, const at::Tensor& kept, double clip) {
-    const auto t = pointer_tanh(state, keys);
-    const bool keep = SavedActivationBudget::reserve(t.numel() * static_cast<int64_t>(sizeof(float)));
-    ctx->saved_data["clip"] = clip;
-    ctx->saved_data["kept_tanh"] = keep;
-    if (keep) {
-      ctx->save_for_backward({state, keys, kept, t});
-    } else {
-      ctx->save_for_backward({state, keys, kept});
-    }
-    return pointer_from_tanh(t, additive, clip);
+    return pointer_forward_saving(ctx, state, keys, at::Tensor(), additive, kept, clip);
   }
-
   static torch::autograd::tensor_list backward(torch::autograd::AutogradContext* ctx, torch::autograd::tensor_list grads) {
-    const auto saved = ctx->get_saved_variables();
-    const auto &state = saved[0], &keys = saved[1], &kept = saved[2];
-    const double clip = ctx->saved_data["clip"].toDouble();
-    const double scale = std::sqrt(static_cast<double>(state.size(2)));
-    const auto t = ctx->saved_data["kept_tanh"].toBool() ? saved[3] : pointer_tanh(state, keys);
-    // The forward's logits: + 0 where allowed (exact) and -inf elsewhere, so a kept boolean mask
-    // fills in place instead of building its float form again.
-    auto logits = clip * t;
-    if (kept.scalar_type() == at::kBool) {
-      logits.masked_fill_(kept.logical_not(), -INFINITY);
-    } else {
-      logits.add_(kept);
-    }
-    const auto probs = torch::softmax(logits, 2);
-    const auto grad_logits = torch::_softmax_backward_data(grads[0], probs, 2, probs.scalar_type());
-    const auto grad_scores = grad_logits * clip * (1 - t * t) / scale;
-    const auto grad_state = batched_matmul_any(grad_scores, keys.transpose(1, 2));
-    const auto grad_keys = batched_matmul_any(state.transpose(1, 2), grad_scores);
-    return {grad_state, grad_keys, at::Tensor(), at::Tensor(), at::Tensor()};
+    const auto g = pointer_backward(ctx, grads[0], false);
+    return {g[0], g[1], at::Tensor(), at::Tensor(), at::Tensor()};
+  }
+};
+
+class RecomputingBiasedPointer : public torch::autograd::Function<RecomputingBiasedPointer> {
+ public:
+  static at::Tensor forward(torch::autograd::AutogradContext* ctx, const at::Tensor& state, const at::Tensor& keys,
+                            const at::Tensor& node_bias, const at::Tensor& additive, const at::Tensor& kept, double clip) {
+    return pointer_forward_saving(ctx, state, keys, node_bias, additive, kept, clip);
+  }
+  static torch::autograd::tensor_list backward(torch::autograd::AutogradContext* ctx, torch::autograd::tensor_list grads) {
+    const auto g = pointer_backward(ctx, grads[0], true);
+    return {g[0], g[1], g[2], at::Tensor(), at::Tensor(), at::Tensor()};
   }
 };
 
@@ -263,18 +294,22 @@ NodeMask NodeMask::of(const at::Tensor& mask) {
   return {mask, at::Tensor()};
 }
 
-at::Tensor pointer_probs(const at::Tensor& state, const at::Tensor& keys, const NodeMask& mask, double clip) {
-  const bool tracked = at::GradMode::is_enabled() && (state.requires_grad() || keys.requires_grad());
-  if (!tracked && use_fused_pointer()) {
+at::Tensor pointer_probs(const at::Tensor& state, const at::Tensor& keys, const NodeMask& mask, double clip,
+                         const at::Tensor& node_bias) {
+  const bool tracked = at::GradMode::is_enabled() &&
+                       (state.requires_grad() || keys.requires_grad() || (node_bias.defined() && node_bias.requires_grad()));
+  if (!tracked && !node_bias.defined() && use_fused_pointer()) {
     auto out = fused_pointer(state, keys, mask.additive, clip);
     if (out.defined()) return out;
   }
-  if (!tracked || !recomputing) return plain_pointer(state, keys, mask.additive, clip);
+  if (!tracked || !recomputing) return plain_pointer(state, keys, mask.additive, clip, node_bias);
+  if (node_bias.defined()) return RecomputingBiasedPointer::apply(state, keys, node_bias, mask.additive, mask.kept(), clip);
   return RecomputingPointer::apply(state, keys, mask.additive, mask.kept(), clip);
 }
 
-at::Tensor pointer_probs(const at::Tensor& state, const at::Tensor& keys, const at::Tensor& mask, double clip) {
-  return pointer_probs(state, keys, NodeMask::of(mask), clip);
+at::Tensor pointer_probs(const at::Tensor& state, const at::Tensor& keys, const at::Tensor& mask, double clip,
+                         const at::Tensor& node_bias) {
+  return pointer_probs(state, keys, NodeMask::of(mask), clip, node_bias);
 }
 
 GlimpseKeys prepare_glimpse_keys(const at::Tensor& k, const at::Tensor& v) {

@@ -35,7 +35,8 @@ struct NodeMask {
 };
 
 at::Tensor glimpse(const at::Tensor& q, const GlimpseKeys& keys, const NodeMask& mask);
-at::Tensor pointer_probs(const at::Tensor& state, const at::Tensor& keys, const NodeMask& mask, double clip);
+at::Tensor pointer_probs(const at::Tensor& state, const at::Tensor& keys, const NodeMask& mask, double clip,
+                         const at::Tensor& node_bias = {});
 
 /// q (B, H, P, d); `mask` (B, P, M): bool, true where a node may be attended (0 / -inf), or a
 /// float mask added to the scores as it is (CaDA's 0 / 1 bias). Returns (B, P, H*d), bitwise
@@ -47,8 +48,11 @@ at::Tensor glimpse(const at::Tensor& q, const GlimpseKeys& keys, const at::Tenso
 /// (B, P, d), keys (B, d, M), mask (B, P, M) bool (allowed) or additive float: bitwise the
 /// plain expression. Under autograd it keeps its inputs and, while the step's budget lasts
 /// (saved_activations.h), its (B, P, M) tanh; its backward recomputes the probabilities (and,
-/// beyond the budget, the tanh) instead of the graph recording them at every step.
-at::Tensor pointer_probs(const at::Tensor& state, const at::Tensor& keys, const at::Tensor& mask, double clip);
+/// beyond the budget, the tanh) instead of the graph recording them at every step. A `node_bias`
+/// (B, 1, M) is added to state . keys before the scale: what a head combine's bias becomes when
+/// the combine is folded into the keys (factored decoding, decoder.h).
+at::Tensor pointer_probs(const at::Tensor& state, const at::Tensor& keys, const at::Tensor& mask, double clip,
+                         const at::Tensor& node_bias = {});
 /// The pointer's raw scores state . keys / sqrt(d) (B, P, M), before the clipping and the mask.
 at::Tensor pointer_scores(const at::Tensor& state, const at::Tensor& keys);
 

@@ -3,6 +3,7 @@
 #include <torch/torch.h>
 
 #include "core/error.h"
+#include "models/decoder.h"
 
 namespace nco::model {
 
@@ -51,6 +52,7 @@ EnvOptions env_options_of(const RolloutOptions& options) {
 RolloutRun::RolloutRun(RoutingModelImpl& model, const Instance& instance, const RolloutOptions& options)
     : state_(std::make_unique<State>(model, instance, options, env_options_of(options))) {
   State& s = *state_;
+  model.light_decoder().set_factored(options.factored);
   model.begin(instance, options.gen);
   const int64_t b = s.env.batch(), p = s.env.pomo();
   s.probs_of_chosen.push_back(torch::ones({b, p}));  // the initial depot

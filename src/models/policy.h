@@ -28,6 +28,9 @@ struct RolloutOptions {
   /// Greedy decoding: record, per trajectory, the smallest gap between the two most probable
   /// nodes over its steps (how close the decode came to a tie that round-off could flip).
   bool track_near_ties = false;
+  /// Factored decoding (DecoderImpl::set_factored): the decoder's per-step linear maps of node
+  /// embeddings computed once per batch. Off: the official code's operations, bit for bit.
+  bool factored = false;
   /// Called at every decoding step with the state the model saw, its probabilities (B, P, N+1)
   /// and the chosen action (B, P), before the env moves: what analyses of the decoder read.
   std::function<void(const Env& env, const at::Tensor& probs, const at::Tensor& action)> observe;

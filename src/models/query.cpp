@@ -4,6 +4,7 @@
 
 #include "core/error.h"
 #include "core/strings.h"
+#include "models/blocks.h"
 #include "models/query/context_modules.h"
 
 namespace nco::model {
@@ -21,6 +22,10 @@ const std::map<std::string, ContextModuleFactory>& registry() {
 }
 
 }  // namespace
+
+QueryParts ContextModule::query_at(const at::Tensor& encoded, const at::Tensor& nodes, const at::Tensor& context) {
+  return query(embeddings_at(encoded, nodes), context);
+}
 
 std::vector<std::string> context_module_names() {
   std::vector<std::string> out;

@@ -33,6 +33,17 @@ class ContextModule {
   virtual QueryParts query(const at::Tensor& h_last, const at::Tensor& context) = 0;
   /// Applied to the attention output (after its output projection) before residuals.
   virtual at::Tensor refine(const at::Tensor& attention_out) { return attention_out; }
+
+  /// Factored decoding (DecoderImpl::set_factored): the module may apply its first layer's map
+  /// of h_last to all N+1 node embeddings (B, N+1, d) once per rollout (NodeSplitLinear);
+  /// undefined returns it to the per-step product.
+  virtual void prepare_nodes(const at::Tensor& encoded) { (void)encoded; }
+  /// query() at the current nodes (B, P) of `encoded`, from the prepared rows where prepared.
+  virtual QueryParts query_at(const at::Tensor& encoded, const at::Tensor& nodes, const at::Tensor& context);
+  /// Whether the state the pointer scores the nodes with is the attention output after its
+  /// projection as it is (no refinement, no residual): then a dense projection can be folded
+  /// into the pointer's keys.
+  virtual bool passes_attention_through() const { return false; }
 };
 
 /// The names a codebase gives the query projection: of [h_last, C_t] (the original query), and

@@ -35,6 +35,10 @@ void add_eval_keys(ConfigSchema& s) {
          {"greedy", "sampling"}});
   s.add({"eval.samples", ValueType::Int, "16", "sampling: sampled rollouts per instance and augmentation"});
   s.add({"eval.temperature", ValueType::Float, "1.0", "sampling: softmax temperature (below 1 sharper, above 1 flatter)"});
+  s.add({"eval.factored_decoding", ValueType::Bool, "false",
+         "decode with the decoder's linear maps of node embeddings out of the step loop (as train.factored_decoding): "
+         "fewer products per step, float sums in another order, so a near-tie may choose another node; false: the "
+         "official code's operations, bit for bit"});
   s.add({"eval.improve.seconds", ValueType::Float, "0",
          "after decoding, run nco's classical solver from each instance's best tour for this many seconds (0: off); "
          "adds obj_improved and gap_improved_pct"});
@@ -68,6 +72,7 @@ EvalConfig read_eval_config(const Config& config) {
   e.decode = config.get_string("eval.decode") == "sampling" ? EvalConfig::Decode::Sampling : EvalConfig::Decode::Greedy;
   e.samples = at_least("eval.samples", 1);
   e.temperature = config.get_float("eval.temperature");
+  e.factored_decoding = config.get_bool("eval.factored_decoding");
   if (!(e.temperature > 0)) {
     throw ConfigError(config.origin("eval.temperature") + ": key 'eval.temperature': must be positive, got " +
                       config.text("eval.temperature"));

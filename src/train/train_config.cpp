@@ -29,6 +29,12 @@ void add_train_keys(ConfigSchema& s) {
          "MiB of the decoder's attention weights and pointer activations a training step (per process) keeps for its "
          "backward pass; beyond it they are recomputed there. Time and memory only: the numbers are the same for any "
          "value (0: recompute everything, the least memory)"});
+  s.add({"train.factored_decoding", ValueType::Bool, "true",
+         "the decoder's linear maps of node embeddings leave the step loop: the query's map of the current node's "
+         "embedding is applied to every node once per batch and gathered at each step, and where the pointer scores "
+         "the dense head combine's output itself (the original query: PRE, FGE) the combine is folded into the pointer "
+         "keys. Same math in another float order (about 1e-7 relative), fewer products per step; false: the official "
+         "code's operations, bit for bit"});
   s.add({"train.nproc", ValueType::Int, "1",
          "data-parallel processes on this machine (what nco-train --nproc sets; a sweep point's training then runs "
          "nco-train with as many workers)"});
@@ -82,6 +88,7 @@ TrainConfig read_train_config(const Config& config, Protocol protocol) {
   t.shards = config.get_int_at_least("train.shards", 0);
   t.threads = static_cast<int>(non_negative("train.threads"));
   t.saved_activations_mib = non_negative("train.saved_activations_mib");
+  t.factored_decoding = config.get_bool("train.factored_decoding");
   if (t.saved_activations_mib > (int64_t{1} << 20)) {
     throw ConfigError(config.origin("train.saved_activations_mib") + ": key 'train.saved_activations_mib': at most 1048576 (1 TiB)");
   }

@@ -52,11 +52,12 @@ std::unique_ptr<RewardNormalizer> make_reward_normalizer(const TrainConfig& trai
 
 namespace {
 
-model::RolloutOptions sampling(const EnvConfig& env, at::Generator gen) {
+model::RolloutOptions sampling(const EnvConfig& env, const TrainConfig& train, at::Generator gen) {
   model::RolloutOptions o;
   o.decode = model::Decode::Sample;
   o.env.pomo_size = env.pomo_size;
   o.gen = std::move(gen);
+  o.factored = train.factored_decoding;
   return o;
 }
 
@@ -172,7 +173,7 @@ StepStats reinforce_update(model::RoutingModelImpl& model, torch::optim::Optimiz
 StepStats reinforce_step(model::RoutingModelImpl& model, torch::optim::Optimizer& optimizer, RewardNormalizer* normalizer,
                          const TrainConfig& train, const EnvConfig& env, const Instance& batch, at::Generator& gen) {
   model.train();
-  return reinforce_update(model, optimizer, normalizer, train, batch, model::rollout(model, batch, sampling(env, gen)));
+  return reinforce_update(model, optimizer, normalizer, train, batch, model::rollout(model, batch, sampling(env, train, gen)));
 }
 
 int64_t training_shards(const TrainConfig& train, const model::ModelConfig& model) {
@@ -236,7 +237,7 @@ StepStats ReinforceStep::run(torch::optim::Optimizer& optimizer, RewardNormalize
   const auto shard_rollout = [&](int64_t s) {
     const auto shard_gen = at::make_generator<at::CPUGeneratorImpl>(static_cast<uint64_t>(seeds[s].item<int64_t>()));
     const auto i = static_cast<std::size_t>(s);
-    return model::RolloutRun(shard_model(s), batch.slice(begin[i], begin[i + 1]), sampling(env, shard_gen));
+    return model::RolloutRun(shard_model(s), batch.slice(begin[i], begin[i + 1]), sampling(env, train, shard_gen));
   };
   // The whole batch's raw rewards on every process: each shard's rows, summed with zeros across
   // the ranks (exact), since the normaliser and the step's figures read the whole batch.

@@ -60,6 +60,8 @@ void check_light_gate(RoutingModelImpl& model, const json& record) {
 
 }  // namespace
 
+// Factored decoding (DecoderImpl::set_factored) sums in another order: the same checks hold,
+// the near-tie allowance included (a tour may differ only where the official one nearly tied).
 TEST_CASE("greedy multi-start rollouts reproduce the official tours, scores and probabilities") {
   torch::InferenceMode inference;
   for (const GoldenModel& gm : kModels) {
@@ -67,37 +69,41 @@ TEST_CASE("greedy multi-start rollouts reproduce the official tours, scores and 
     m.model->eval();
     const json cases = load_cases(gm.dir);
     for (const auto& [variant, record] : cases["variants"].items()) {
-      DYNAMIC_SECTION(gm.dir << " " << variant) {
-        const json& g = record["greedy"];
-        const Instance inst = bundled(variant, 4);
-        follow_light_branches(*m.model, g);
-        const Rollout r = rollout(*m.model, inst);
-        check_light_gate(*m.model, g);
-        CHECK(r.steps == g["step_count"].get<int64_t>());
-        REQUIRE(r.cost.size(1) == record["pomo_size"].get<int64_t>());
-        for (int64_t i = 0; i < 4; ++i) {
-          const auto ui = static_cast<std::size_t>(i);
-          INFO("instance " << i);
-          CHECK(int_row(r.actions[i].select(1, 1)) == g["start_nodes"][ui].get<std::vector<int64_t>>());
-          // Trajectories whose greedy choice had a near-tie may legitimately diverge on round-off.
-          const auto gaps = g["min_top2_prob_gap"][ui].get<std::vector<double>>();
-          const auto scores = g["scores"][ui].get<std::vector<double>>();
-          int64_t diverged = 0;
-          for (std::size_t p = 0; p < scores.size(); ++p) {
-            const double ours = r.cost[i][static_cast<int64_t>(p)].item<double>();
-            if (std::abs(ours - scores[p]) > 1e-4) {
-              ++diverged;
-              CHECK(gaps[p] < 1e-5);
+      for (const bool factored : {false, true}) {
+        DYNAMIC_SECTION(gm.dir << " " << variant << (factored ? " factored" : "")) {
+          const json& g = record["greedy"];
+          const Instance inst = bundled(variant, 4);
+          follow_light_branches(*m.model, g);
+          RolloutOptions options;
+          options.factored = factored;
+          const Rollout r = rollout(*m.model, inst, options);
+          check_light_gate(*m.model, g);
+          CHECK(r.steps == g["step_count"].get<int64_t>());
+          REQUIRE(r.cost.size(1) == record["pomo_size"].get<int64_t>());
+          for (int64_t i = 0; i < 4; ++i) {
+            const auto ui = static_cast<std::size_t>(i);
+            INFO("instance " << i);
+            CHECK(int_row(r.actions[i].select(1, 1)) == g["start_nodes"][ui].get<std::vector<int64_t>>());
+            // Trajectories whose greedy choice had a near-tie may legitimately diverge on round-off.
+            const auto gaps = g["min_top2_prob_gap"][ui].get<std::vector<double>>();
+            const auto scores = g["scores"][ui].get<std::vector<double>>();
+            int64_t diverged = 0;
+            for (std::size_t p = 0; p < scores.size(); ++p) {
+              const double ours = r.cost[i][static_cast<int64_t>(p)].item<double>();
+              if (std::abs(ours - scores[p]) > 1e-4) {
+                ++diverged;
+                CHECK(gaps[p] < 1e-5);
+              }
             }
-          }
-          CHECK(diverged == 0);
-          CHECK(std::get<0>(r.cost[i].min(0)).item<double>() == Approx(g["best_score"][ui].get<double>()).margin(1e-4));
-          if (gaps[0] < 1e-5) continue;
-          const auto actions = g["actions_pomo0"][ui].get<std::vector<int64_t>>();
-          CHECK(int_row(r.actions[i][0]) == actions);
-          const auto probs = g["prob_selected_pomo0"][ui].get<std::vector<double>>();
-          for (std::size_t t = 0; t < probs.size(); ++t) {
-            CHECK(r.chosen_prob[i][0][static_cast<int64_t>(t)].item<double>() == Approx(probs[t]).margin(1e-5));
+            CHECK(diverged == 0);
+            CHECK(std::get<0>(r.cost[i].min(0)).item<double>() == Approx(g["best_score"][ui].get<double>()).margin(1e-4));
+            if (gaps[0] < 1e-5) continue;
+            const auto actions = g["actions_pomo0"][ui].get<std::vector<int64_t>>();
+            CHECK(int_row(r.actions[i][0]) == actions);
+            const auto probs = g["prob_selected_pomo0"][ui].get<std::vector<double>>();
+            for (std::size_t t = 0; t < probs.size(); ++t) {
+              CHECK(r.chosen_prob[i][0][static_cast<int64_t>(t)].item<double>() == Approx(probs[t]).margin(1e-5));
+            }
           }
         }
       }
@@ -112,31 +118,34 @@ TEST_CASE("x8-augmented rollouts reproduce the official best score of every augm
     m.model->eval();
     const json cases = load_cases(gm.dir);
     for (const auto& [variant, record] : cases["variants"].items()) {
-      DYNAMIC_SECTION(gm.dir << " " << variant) {
-        const json& g = record["aug8"];
-        follow_light_branches(*m.model, g);
-        RolloutOptions options;
-        options.track_near_ties = true;
-        const Rollout r = rollout(*m.model, augment8(bundled(variant, 4)), options);
-        check_light_gate(*m.model, g);
-        CHECK(r.steps == g["step_count"].get<int64_t>());
-        const auto [best, best_start] = r.cost.min(1);
-        const auto per_aug = best.view({8, 4});  // rows aug * 4 + instance
-        for (std::size_t i = 0; i < 4; ++i) {
-          const auto want = g["best_score_per_aug"][i].get<std::vector<double>>();
-          for (std::size_t k = 0; k < 8; ++k) {
-            const int64_t row = static_cast<int64_t>(k * 4 + i);
-            const double ours = per_aug[static_cast<int64_t>(k)][static_cast<int64_t>(i)].item<double>();
-            if (std::abs(ours - want[k]) <= 1e-4) continue;
-            // As in the greedy test: a decode may diverge from the official one only through a
-            // near-tie that round-off flips (e.g. another BLAS kernel on another CPU). The golden
-            // records no x8 gaps, so the tie is measured on our side: if ours is better, our best
-            // trajectory diverged, so it must have had one; if worse, the official best one
-            // diverged in ours, so some trajectory of the row must have had one.
-            const double gap = ours < want[k] ? r.min_top2_gap[row][best_start[row].item<int64_t>()].item<double>()
-                                              : r.min_top2_gap[row].min().item<double>();
-            INFO("aug " << k << " instance " << i << ": ours " << ours << ", official " << want[k] << ", near-tie gap " << gap);
-            CHECK(gap < 1e-5);
+      for (const bool factored : {false, true}) {
+        DYNAMIC_SECTION(gm.dir << " " << variant << (factored ? " factored" : "")) {
+          const json& g = record["aug8"];
+          follow_light_branches(*m.model, g);
+          RolloutOptions options;
+          options.track_near_ties = true;
+          options.factored = factored;
+          const Rollout r = rollout(*m.model, augment8(bundled(variant, 4)), options);
+          check_light_gate(*m.model, g);
+          CHECK(r.steps == g["step_count"].get<int64_t>());
+          const auto [best, best_start] = r.cost.min(1);
+          const auto per_aug = best.view({8, 4});  // rows aug * 4 + instance
+          for (std::size_t i = 0; i < 4; ++i) {
+            const auto want = g["best_score_per_aug"][i].get<std::vector<double>>();
+            for (std::size_t k = 0; k < 8; ++k) {
+              const int64_t row = static_cast<int64_t>(k * 4 + i);
+              const double ours = per_aug[static_cast<int64_t>(k)][static_cast<int64_t>(i)].item<double>();
+              if (std::abs(ours - want[k]) <= 1e-4) continue;
+              // As in the greedy test: a decode may diverge from the official one only through a
+              // near-tie that round-off flips (e.g. another BLAS kernel on another CPU). The golden
+              // records no x8 gaps, so the tie is measured on our side: if ours is better, our best
+              // trajectory diverged, so it must have had one; if worse, the official best one
+              // diverged in ours, so some trajectory of the row must have had one.
+              const double gap = ours < want[k] ? r.min_top2_gap[row][best_start[row].item<int64_t>()].item<double>()
+                                                : r.min_top2_gap[row].min().item<double>();
+              INFO("aug " << k << " instance " << i << ": ours " << ours << ", official " << want[k] << ", near-tie gap " << gap);
+              CHECK(gap < 1e-5);
+            }
           }
         }
       }
@@ -153,22 +162,25 @@ TEST_CASE("teacher forcing the official sampled tours gives the official probabi
     for (const auto& [variant, record] : cases["variants"].items()) {
       const json& g = record["sampling"];
       if (!g["light_gating"].is_null()) continue;  // MVMoE-L's gate mean depends on the whole sampled batch
-      DYNAMIC_SECTION(gm.dir << " " << variant) {
-        const auto actions = g["actions"].get<std::vector<std::vector<int64_t>>>();
-        const auto t = static_cast<int64_t>(actions[0].size());
-        std::vector<int64_t> flat;
-        for (const auto& row : actions) flat.insert(flat.end(), row.begin(), row.end());
-        RolloutOptions o;
-        o.forced_actions = torch::tensor(flat, torch::kLong).view({1, 3, t});
-        const Rollout r = rollout(*m.model, bundled(variant, 1), o);
-        for (int64_t row = 0; row < 3; ++row) {
-          const auto want = g["prob_selected"][static_cast<std::size_t>(row)].get<std::vector<double>>();
-          for (std::size_t s = 0; s < want.size() && static_cast<int64_t>(s) < r.steps; ++s) {
-            CHECK(r.chosen_prob[0][row][static_cast<int64_t>(s)].item<double>() == Approx(want[s]).margin(1e-5));
+      for (const bool factored : {false, true}) {
+        DYNAMIC_SECTION(gm.dir << " " << variant << (factored ? " factored" : "")) {
+          const auto actions = g["actions"].get<std::vector<std::vector<int64_t>>>();
+          const auto t = static_cast<int64_t>(actions[0].size());
+          std::vector<int64_t> flat;
+          for (const auto& row : actions) flat.insert(flat.end(), row.begin(), row.end());
+          RolloutOptions o;
+          o.factored = factored;
+          o.forced_actions = torch::tensor(flat, torch::kLong).view({1, 3, t});
+          const Rollout r = rollout(*m.model, bundled(variant, 1), o);
+          for (int64_t row = 0; row < 3; ++row) {
+            const auto want = g["prob_selected"][static_cast<std::size_t>(row)].get<std::vector<double>>();
+            for (std::size_t s = 0; s < want.size() && static_cast<int64_t>(s) < r.steps; ++s) {
+              CHECK(r.chosen_prob[0][row][static_cast<int64_t>(s)].item<double>() == Approx(want[s]).margin(1e-5));
+            }
+            CHECK(r.cost[0][row].item<double>() == Approx(g["scores"][static_cast<std::size_t>(row)].get<double>()).margin(1e-4));
+            CHECK(r.log_prob[0][row].item<double>() ==
+                  Approx(g["log_prob_sum"][static_cast<std::size_t>(row)].get<double>()).margin(1e-4));
           }
-          CHECK(r.cost[0][row].item<double>() == Approx(g["scores"][static_cast<std::size_t>(row)].get<double>()).margin(1e-4));
-          CHECK(r.log_prob[0][row].item<double>() ==
-                Approx(g["log_prob_sum"][static_cast<std::size_t>(row)].get<double>()).margin(1e-4));
         }
       }
     }

@@ -17,6 +17,7 @@
 #include "core/atomic_file.h"
 #include "envs/env.h"
 #include "models/checkpoint.h"
+#include "models/decoder.h"
 #include "models/policy.h"
 #include "models/cada_model.h"
 #include "models/routefinder_model.h"
@@ -61,7 +62,12 @@ double max_abs_diff(const at::Tensor& a, const at::Tensor& b) {
 // Pads the time axis (dim 2 or the last) with depot visits to `t` steps.
 at::Tensor pad_steps(const at::Tensor& x, int64_t t) { return torch::constant_pad_nd(x, {0, t - x.size(-1)}, 0); }
 
-void check_rf_te(RoutingModelImpl& model, const std::string& variant) {
+void check_rf_te(RoutingModelImpl& model, const std::string& variant, bool factored) {
+  // Factored decoding (DecoderImpl::set_factored) must pass the same checks: the direct steps
+  // below and the rollouts.
+  model.light_decoder().set_factored(factored);
+  RolloutOptions options;
+  options.factored = factored;
   const json env_file = read_json(rf_golden() + "env/" + variant + ".json");
   const json g = read_json(rf_golden() + "model/" + variant + ".json");
   const Instance batch = golden_instance(env_file);
@@ -106,7 +112,7 @@ void check_rf_te(RoutingModelImpl& model, const std::string& variant) {
 
   // POMO multi-start greedy over the 20 customers.
   const json& ms = g["multistart_greedy"];
-  const Rollout r = rollout(model, batch);
+  const Rollout r = rollout(model, batch, options);
   REQUIRE(r.actions.size(1) == ms["num_starts"].get<int64_t>());
   CHECK(torch::equal(r.actions.select(2, 1), long_tensor(ms["start_nodes"])));
   const auto ms_actions = r.actions.slice(2, 1);
@@ -120,7 +126,7 @@ void check_rf_te(RoutingModelImpl& model, const std::string& variant) {
 
   // x8: rows k*B + b of augment8 are augmentation k of instance b.
   const json& aug = g["multistart_greedy_aug8"];
-  const Rollout ra = rollout(model, augment8(batch));
+  const Rollout ra = rollout(model, augment8(batch), options);
   const auto rewards = (-ra.cost).view({8, batch.batch(), -1}).transpose(0, 1);  // [B, 8, S]
   const double aug_err = max_abs_diff(rewards, float_tensor(aug["reward"]));
   INFO(variant << ": x8 per-start rewards within " << aug_err);
@@ -140,7 +146,9 @@ TEST_CASE("RF-TE with the official weights reproduces the official RouteFinderPo
   CHECK(m.config.encoder_layers == 6);
   CHECK(m.config.ff_hidden == 512);
   for (const char* variant : kModelVariants) {
-    DYNAMIC_SECTION(variant) { check_rf_te(*m.model, variant); }
+    for (const bool factored : {false, true}) {
+      DYNAMIC_SECTION(variant << (factored ? " factored" : "")) { check_rf_te(*m.model, variant, factored); }
+    }
   }
 }
 
@@ -208,7 +216,12 @@ std::set<std::pair<int64_t, int64_t>> fragile_starts(const json& robustness) {
 
 constexpr double kFragileMargin = 1e-6;
 
-void check_cada(RoutingModelImpl& model, const std::string& variant, const json& robustness) {
+void check_cada(RoutingModelImpl& model, const std::string& variant, const json& robustness, bool factored) {
+  // Factored decoding (DecoderImpl::set_factored) must pass the same checks: the direct steps
+  // below and the rollouts.
+  model.light_decoder().set_factored(factored);
+  RolloutOptions options;
+  options.factored = factored;
   const json env_file = read_json(cada_golden() + "env/" + variant + ".json");
   const json g = read_json(cada_golden() + "model/" + variant + ".json");
   const Instance batch = golden_instance(env_file);
@@ -252,7 +265,7 @@ void check_cada(RoutingModelImpl& model, const std::string& variant, const json&
   }
 
   const json& ms = g["multistart_greedy"];
-  const Rollout r = rollout(model, batch);
+  const Rollout r = rollout(model, batch, options);
   const auto ours = r.actions.slice(2, 1);
   const auto want = long_tensor(ms["actions"]);
   const int64_t t = std::max(ours.size(2), want.size(2));
@@ -272,7 +285,7 @@ void check_cada(RoutingModelImpl& model, const std::string& variant, const json&
 
   // x8, the official Tester's score: the best over augmentations and starts.
   const json& aug = g["multistart_greedy_aug8"];
-  const Rollout ra = rollout(model, augment8(batch));
+  const Rollout ra = rollout(model, augment8(batch), options);
   const auto rewards = (-ra.cost).view({8, batch.batch(), -1}).transpose(0, 1);  // [B, 8, S]
   const auto scores = -std::get<0>(rewards.amax(2).max(1));
   const auto want_scores = float_tensor(aug["aug_score"]);
@@ -297,6 +310,10 @@ TEST_CASE("CaDA with the official weights reproduces the official VRPModel", "[m
   const json index = read_json(cada_golden() + "env/index.json");
   for (const json& entry : index["variants"]) {
     const auto variant = entry["variant"].get<std::string>();
-    DYNAMIC_SECTION(variant) { check_cada(*m.model, variant, robustness["variants"][variant]); }
+    for (const bool factored : {false, true}) {
+      DYNAMIC_SECTION(variant << (factored ? " factored" : "")) {
+        check_cada(*m.model, variant, robustness["variants"][variant], factored);
+      }
+    }
   }
 }

@@ -8,6 +8,7 @@
 //    gating noise, interleaved) consume the stream exactly as the official code does;
 //  * teacher-forced (MTPOMO and ReLD, which draw nothing but the samples): replaying the official
 //    tours gives the official probabilities, loss, gradients and post-Adam weights.
+// Each with the official operations and with factored decoding (train.factored_decoding).
 // Tolerances (measured figures beside them, NCO_TRACE=1 prints them): probabilities 1e-5 absolute
 // (3e-6 measured), loss and score 1e-6 relative (4e-7), gradients 3e-5 relative (2e-5, see
 // kGradTol), updated weights 1e-5 relative (1e-7); elementwise for the VRPTW cases, whose full
@@ -246,32 +247,39 @@ TEST_CASE("one training step equals the official Trainer._train_one_batch", "[tr
       const train::TrainConfig tc = official_train_config(g);
       const auto pomo_size = g["pomo_size"].get<int64_t>();
 
-      DYNAMIC_SECTION(sm.dir << " " << problem << ": seeded, one sampling step draws the official tours") {
-        const auto m = model::load_official(shared_golden() + sm.dir + "/weights.pt", sm.backbone);
-        auto optimizer = train::make_optimizer(tc, *m.model);
-        at::Generator gen = at::make_generator<at::CPUGeneratorImpl>(kSeed);
-        m.model->train();
-        model::RolloutOptions o;
-        o.decode = model::Decode::Sample;
-        o.env.pomo_size = pomo_size;
-        o.gen = gen;
-        const model::Rollout r = model::rollout(*m.model, batch, o);
-        check_tours(r.actions, tours);
-        const auto before = snapshot(*m.model);
-        const auto stats = train::reinforce_update(*m.model, *optimizer, nullptr, tc, batch, r);
-        check_step(*m.model, before, stats, r, g, tc, case_dir, std::string(sm.dir) + " " + problem);
-      }
-      if (sm.draws_beyond_sampling) continue;
-      DYNAMIC_SECTION(sm.dir << " " << problem << ": teacher-forcing the official tours gives the official update") {
-        const auto m = model::load_official(shared_golden() + sm.dir + "/weights.pt", sm.backbone);
-        auto optimizer = train::make_optimizer(tc, *m.model);
-        m.model->train();
-        model::RolloutOptions o;
-        o.forced_actions = tours;
-        const model::Rollout r = model::rollout(*m.model, batch, o);
-        const auto before = snapshot(*m.model);
-        const auto stats = train::reinforce_update(*m.model, *optimizer, nullptr, tc, batch, r);
-        check_step(*m.model, before, stats, r, g, tc, case_dir, std::string(sm.dir) + " " + problem);
+      // Both decoder arithmetics: the official operations and the factored one training uses by
+      // default (train.factored_decoding), within the same tolerances.
+      for (const bool factored : {false, true}) {
+        const char* label = factored ? " (factored)" : "";
+        DYNAMIC_SECTION(sm.dir << " " << problem << label << ": seeded, one sampling step draws the official tours") {
+          const auto m = model::load_official(shared_golden() + sm.dir + "/weights.pt", sm.backbone);
+          auto optimizer = train::make_optimizer(tc, *m.model);
+          at::Generator gen = at::make_generator<at::CPUGeneratorImpl>(kSeed);
+          m.model->train();
+          model::RolloutOptions o;
+          o.decode = model::Decode::Sample;
+          o.env.pomo_size = pomo_size;
+          o.gen = gen;
+          o.factored = factored;
+          const model::Rollout r = model::rollout(*m.model, batch, o);
+          check_tours(r.actions, tours);
+          const auto before = snapshot(*m.model);
+          const auto stats = train::reinforce_update(*m.model, *optimizer, nullptr, tc, batch, r);
+          check_step(*m.model, before, stats, r, g, tc, case_dir, std::string(sm.dir) + " " + problem);
+        }
+        if (sm.draws_beyond_sampling) continue;
+        DYNAMIC_SECTION(sm.dir << " " << problem << label << ": teacher-forcing the official tours gives the official update") {
+          const auto m = model::load_official(shared_golden() + sm.dir + "/weights.pt", sm.backbone);
+          auto optimizer = train::make_optimizer(tc, *m.model);
+          m.model->train();
+          model::RolloutOptions o;
+          o.forced_actions = tours;
+          o.factored = factored;
+          const model::Rollout r = model::rollout(*m.model, batch, o);
+          const auto before = snapshot(*m.model);
+          const auto stats = train::reinforce_update(*m.model, *optimizer, nullptr, tc, batch, r);
+          check_step(*m.model, before, stats, r, g, tc, case_dir, std::string(sm.dir) + " " + problem);
+        }
       }
     }
   }

@@ -7,6 +7,7 @@
 
 #include "models/blocks.h"
 #include "models/query/context_modules.h"
+#include "models/query/node_split_linear.h"
 
 namespace nco::model {
 
@@ -21,12 +22,21 @@ class Carm final : public ContextModule {
         Wq(owner.register_module(names.projected, linear_no_bias(dim, dim))) {}
 
   QueryParts query(const at::Tensor& h_last, const at::Tensor& context) override {
-    const auto modulated = carm_Wc(torch::cat({h_last, context}, 2)) * (1 + carm_Wgamma(context)) + carm_Wbeta(context);
-    return {Wq(modulated), modulated};
+    return modulate(carm_Wc(h_last, context), context);
+  }
+  void prepare_nodes(const at::Tensor& encoded) override { carm_Wc.prepare(encoded); }
+  QueryParts query_at(const at::Tensor& encoded, const at::Tensor& nodes, const at::Tensor& context) override {
+    return modulate(carm_Wc.at(encoded, nodes, context), context);
   }
 
  private:
-  torch::nn::Linear carm_Wc, carm_Wgamma, carm_Wbeta, Wq;
+  QueryParts modulate(const at::Tensor& projected, const at::Tensor& context) {
+    const auto modulated = projected * (1 + carm_Wgamma(context)) + carm_Wbeta(context);
+    return {Wq(modulated), modulated};
+  }
+
+  NodeSplitLinear carm_Wc;
+  torch::nn::Linear carm_Wgamma, carm_Wbeta, Wq;
 };
 
 }  // namespace

@@ -3,6 +3,7 @@
 
 #include "models/blocks.h"
 #include "models/query/context_modules.h"
+#include "models/query/node_split_linear.h"
 
 namespace nco::model {
 
@@ -14,11 +15,16 @@ class Concat final : public ContextModule {
       : Wq_last(owner.register_module(names.concat, linear_no_bias(dim + m, dim))) {}
 
   QueryParts query(const at::Tensor& h_last, const at::Tensor& context) override {
-    return {Wq_last(torch::cat({h_last, context}, 2)), at::Tensor()};
+    return {Wq_last(h_last, context), at::Tensor()};
   }
+  void prepare_nodes(const at::Tensor& encoded) override { Wq_last.prepare(encoded); }
+  QueryParts query_at(const at::Tensor& encoded, const at::Tensor& nodes, const at::Tensor& context) override {
+    return {Wq_last.at(encoded, nodes, context), at::Tensor()};
+  }
+  bool passes_attention_through() const override { return true; }
 
  private:
-  torch::nn::Linear Wq_last;
+  NodeSplitLinear Wq_last;
 };
 
 }  // namespace

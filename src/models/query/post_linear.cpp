@@ -5,6 +5,7 @@
 
 #include "models/blocks.h"
 #include "models/query/context_modules.h"
+#include "models/query/node_split_linear.h"
 
 namespace nco::model {
 
@@ -18,7 +19,11 @@ class PostLinear final : public ContextModule {
         post_linear2(owner.register_module("post_linear2", torch::nn::Linear(dim, dim))) {}
 
   QueryParts query(const at::Tensor& h_last, const at::Tensor& context) override {
-    return {Wq_last(torch::cat({h_last, context}, 2)), at::Tensor()};
+    return {Wq_last(h_last, context), at::Tensor()};
+  }
+  void prepare_nodes(const at::Tensor& encoded) override { Wq_last.prepare(encoded); }
+  QueryParts query_at(const at::Tensor& encoded, const at::Tensor& nodes, const at::Tensor& context) override {
+    return {Wq_last.at(encoded, nodes, context), at::Tensor()};
   }
 
   at::Tensor refine(const at::Tensor& attention_out) override {
@@ -26,7 +31,8 @@ class PostLinear final : public ContextModule {
   }
 
  private:
-  torch::nn::Linear Wq_last, post_linear1, post_linear2;
+  NodeSplitLinear Wq_last;
+  torch::nn::Linear post_linear1, post_linear2;
 };
 
 }  // namespace

@@ -5,6 +5,7 @@
 
 #include "models/blocks.h"
 #include "models/query/context_modules.h"
+#include "models/query/node_split_linear.h"
 
 namespace nco::model {
 
@@ -18,12 +19,21 @@ class PreLinear final : public ContextModule {
         Wq(owner.register_module(names.projected, linear_no_bias(dim, dim))) {}
 
   QueryParts query(const at::Tensor& h_last, const at::Tensor& context) override {
-    const auto enhanced = pre_linear2(pre_linear1(torch::cat({h_last, context}, 2)));
-    return {Wq(enhanced), enhanced};
+    return project(pre_linear1(h_last, context));
+  }
+  void prepare_nodes(const at::Tensor& encoded) override { pre_linear1.prepare(encoded); }
+  QueryParts query_at(const at::Tensor& encoded, const at::Tensor& nodes, const at::Tensor& context) override {
+    return project(pre_linear1.at(encoded, nodes, context));
   }
 
  private:
-  torch::nn::Linear pre_linear1, pre_linear2, Wq;
+  QueryParts project(const at::Tensor& first) {
+    const auto enhanced = pre_linear2(first);
+    return {Wq(enhanced), enhanced};
+  }
+
+  NodeSplitLinear pre_linear1;
+  torch::nn::Linear pre_linear2, Wq;
 };
 
 }  // namespace

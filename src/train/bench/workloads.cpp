@@ -200,7 +200,8 @@ JsonLine run_bench(const BenchWorkload& w, double mm_gflops) {
   if (w.mode == "train") line.add("shards", m.shards);
   line.add("parameters", m.parameters).add("fused_softmax", model::glimpse_uses_fused_softmax())
       .add("blocked_glimpse", model::glimpse_uses_blocked_forward())
-      .add("fused_pointer", model::pointer_uses_fused_forward());
+      .add("fused_pointer", model::pointer_uses_fused_forward())
+      .add("factored_decoding", config.get_bool(w.mode == "train" ? "train.factored_decoding" : "eval.factored_decoding"));
   line.add("instances_per_s", m.instances / m.seconds);
   if (w.mode == "train") {
     line.add("s_per_step", m.seconds / static_cast<double>(m.units)).add("steps_timed", m.units);
