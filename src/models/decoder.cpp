@@ -71,12 +71,35 @@ void DecoderImpl::set_factored(bool on) {
 
 void DecoderImpl::fold_combine_into_pointer_keys() {
   folded_keys_ = folded_bias_ = at::Tensor();
-  const bool state_is_combine = options_.combine == "dense" && !options_.idt && !options_.feed_forward &&
-                                context_->passes_attention_through();
+  const bool state_is_combine = !options_.idt && !options_.feed_forward && context_->passes_attention_through();
   if (!factored_ || !state_is_combine) return;
-  // state K = (heads W^T + b) K = heads (W^T K) + b K.
-  folded_keys_ = torch::matmul(dense_combine_->weight.t(), pointer_keys_);
-  if (dense_combine_->bias.defined()) folded_bias_ = torch::matmul(dense_combine_->bias, pointer_keys_).unsqueeze(1);
+  // Dense: state K = (heads W^T + b) K = heads (W^T K) + b K. A MoE of linear experts (MVMoE's):
+  // state = sum_e g_e (heads W_e^T + b_e), so each expert's W_e^T K and b_e K, side by side along
+  // the last axis, and the gates weight the experts' scores (mixture_pointer).
+  std::vector<torch::nn::LinearImpl*> maps;
+  if (options_.combine == "dense") maps.push_back(dense_combine_.get());
+  if (options_.combine == "moe" && moe_combine_->linear_expert(0) != nullptr) {
+    for (int64_t e = 0; e < moe_combine_->experts_count(); ++e) maps.push_back(moe_combine_->linear_expert(e));
+  }
+  if (maps.empty()) return;
+  std::vector<at::Tensor> keys, biases;
+  for (auto* map : maps) {
+    keys.push_back(torch::matmul(map->weight.t(), pointer_keys_));
+    if (map->bias.defined()) biases.push_back(torch::matmul(map->bias, pointer_keys_).unsqueeze(1));
+  }
+  folded_keys_ = keys.size() == 1 ? keys[0] : torch::cat(keys, 2);
+  if (!biases.empty()) folded_bias_ = biases.size() == 1 ? biases[0] : torch::cat(biases, 2);
+}
+
+at::Tensor DecoderImpl::mixture_pointer(const at::Tensor& heads, const NodeMask& mask, at::Tensor& aux) {
+  const int64_t b = heads.size(0), p = heads.size(1), d = heads.size(2);
+  const int64_t experts = moe_combine_->experts_count(), m = pointer_keys_.size(2);
+  // The gates the MoE combine would weight its experts' outputs with, its balance terms recorded.
+  const auto gates = moe_combine_->route(heads.reshape({b * p, d}), aux, gen_).view({b, p, experts, 1});
+  auto per_expert = torch::matmul(heads, folded_keys_);
+  if (folded_bias_.defined()) per_expert = per_expert + folded_bias_;
+  const auto scores = (per_expert.view({b, p, experts, m}) * gates).sum(2);
+  return torch::softmax(options_.logit_clipping * torch::tanh(scores / std::sqrt(static_cast<double>(d))) + mask.additive, 2);
 }
 
 void DecoderImpl::begin_rollout(c10::optional<at::Generator> gen) {
@@ -145,6 +168,7 @@ at::Tensor DecoderImpl::decode(const QueryParts& parts, const at::Tensor& h_last
                                                                                     : NodeMask::of(attend);
   auto heads = glimpse(q, keys_, glimpse_mask);
   if (folded_keys_.defined() && !record_state_ && !record_logits_) {
+    if (options_.combine == "moe") return mixture_pointer(heads, probability_mask, aux);
     return pointer_probs(heads, folded_keys_, probability_mask, options_.logit_clipping, folded_bias_);
   }
   const bool early = parts.residual.defined() && options_.residual_before_projection;

@@ -51,10 +51,12 @@ class DecoderImpl : public torch::nn::Module {
   /// Factored decoding, from the next set_kv on: the linear maps of node embeddings leave the
   /// step loop. The query's map of h_last is applied to the N+1 node embeddings once per batch
   /// and gathered at each step (NodeSplitLinear); where the state the pointer scores with is the
-  /// dense head combine's output itself (the original query: PRE and FGE on MTPOMO, POMO,
-  /// RouteFinder, CaDA), the combine W is folded into the pointer keys, K' = W^T K with the bias
+  /// head combine's output itself (the original query: PRE and FGE on MTPOMO, POMO, RouteFinder,
+  /// CaDA, and MVMoE), the combine W is folded into the pointer keys, K' = W^T K with the bias
   /// term b K, so that a step makes one product of the heads with K' instead of the combine and
-  /// the pointer product. Same math, float sums in another order (about 1e-7 relative: greedy
+  /// the pointer product; a MoE combine of linear experts folds each expert, and the gates weight
+  /// the experts' scores (the official combine's replacement of exact zeros by eps, a measure-zero
+  /// event, is then not made). Same math, float sums in another order (about 1e-7 relative: greedy
   /// tours and sampled draws may differ where two nodes' probabilities nearly tie); off, every
   /// step is the official code's operations bit for bit. Training turns it on by default
   /// (train.factored_decoding), evaluation does not (eval.factored_decoding).
@@ -116,6 +118,8 @@ class DecoderImpl : public torch::nn::Module {
   at::Tensor decode(const QueryParts& parts, const at::Tensor& h_last, const at::Tensor& context, const at::Tensor& attend,
                     const at::Tensor& feasible, at::Tensor& aux);
   void fold_combine_into_pointer_keys();
+  /// The pointer over a folded MoE combine: the experts' scores weighted by the gates.
+  at::Tensor mixture_pointer(const at::Tensor& heads, const NodeMask& mask, at::Tensor& aux);
 
   void register_combine(torch::nn::Module& owner);
 

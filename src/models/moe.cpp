@@ -68,10 +68,12 @@ at::Tensor MoEImpl::run_expert(int64_t e, const at::Tensor& x) {
   return experts[static_cast<std::size_t>(e)]->as<torch::nn::LinearImpl>()->forward(x);
 }
 
-at::Tensor MoEImpl::forward(const at::Tensor& input, at::Tensor& aux, c10::optional<at::Generator> gen) {
-  std::vector<int64_t> out_shape(input.sizes().begin(), input.sizes().end());
-  out_shape.back() = options_.output;
-  const auto x = input.reshape({-1, options_.input});
+torch::nn::LinearImpl* MoEImpl::linear_expert(int64_t e) const {
+  if (options_.mlp_experts) return nullptr;
+  return experts->ptr(static_cast<std::size_t>(e))->as<torch::nn::LinearImpl>();
+}
+
+at::Tensor MoEImpl::route(const at::Tensor& x, at::Tensor& aux, c10::optional<at::Generator> gen) {
   const int64_t k = options_.topk, e_count = options_.experts;
 
   const auto clean = torch::matmul(x, w_gate);
@@ -93,11 +95,19 @@ at::Tensor MoEImpl::forward(const at::Tensor& input, at::Tensor& aux, c10::optio
     const auto loss = balance_loss(gates.sum(0), load, options_.aux_coefficient);
     aux = aux.defined() ? aux + loss : loss;
   }
+  return gates;
+}
+
+at::Tensor MoEImpl::forward(const at::Tensor& input, at::Tensor& aux, c10::optional<at::Generator> gen) {
+  std::vector<int64_t> out_shape(input.sizes().begin(), input.sizes().end());
+  out_shape.back() = options_.output;
+  const auto x = input.reshape({-1, options_.input});
+  const auto gates = route(x, aux, std::move(gen));
 
   // Each token through its selected experts only, weighted by its gate, summed in ascending
   // expert order from zeros (as the official sparse dispatcher does).
   auto combined = torch::zeros({x.size(0), options_.output}, x.options());
-  for (int64_t e = 0; e < e_count; ++e) {
+  for (int64_t e = 0; e < options_.experts; ++e) {
     const auto column = gates.select(1, e);
     const auto rows = torch::nonzero(column > 0).view({-1});
     if (rows.numel() == 0) continue;

@@ -48,8 +48,16 @@ class MoEImpl : public torch::nn::Module {
   /// the gating is noisy (drawn from `gen`, or the default generator if undefined).
   at::Tensor forward(const at::Tensor& x, at::Tensor& aux, c10::optional<at::Generator> gen = c10::nullopt);
 
+  /// The gating half of forward(): x (R, input) -> gates (R, E), zero but for each row's top k,
+  /// with this call's balance terms recorded as forward() records them (and the same draws).
+  at::Tensor route(const at::Tensor& x, at::Tensor& aux, c10::optional<at::Generator> gen = c10::nullopt);
+
   /// With a sink, each call appends its BalanceTerm there instead of adding its loss to `aux`.
   void set_balance_sink(std::vector<BalanceTerm>* sink) { balance_sink_ = sink; }
+
+  /// Expert e as the Linear it is where the experts are single linears (the decoder's), else null.
+  torch::nn::LinearImpl* linear_expert(int64_t e) const;
+  int64_t experts_count() const { return options_.experts; }
 
  private:
   at::Tensor run_expert(int64_t e, const at::Tensor& x);

@@ -25,7 +25,7 @@ void add_train_keys(ConfigSchema& s) {
          "summed), run concurrently on train.threads workers; the numbers depend on the shards, never on the threads. "
          "MVMoE's shards sum their MoE balance terms per call, decoding in lockstep, and MVMoE-L's also share the batch's "
          "gate and branch draws, so their losses stay the batch's. 0: 2, or 1 under batch norm"});
-  s.add({"train.saved_activations_mib", ValueType::Int, "256",
+  s.add({"train.saved_activations_mib", ValueType::Int, "1024",
          "MiB of the decoder's attention weights and pointer activations a training step (per process) keeps for its "
          "backward pass; beyond it they are recomputed there. Time and memory only: the numbers are the same for any "
          "value (0: recompute everything, the least memory)"});

@@ -22,7 +22,7 @@ struct TrainConfig {
   std::optional<double> grad_clip;  ///< max global gradient norm
   int threads = 0;                  ///< cores for the shards' workers; 0: every core
   int64_t shards = 0;               ///< batch shards; 0: automatic (see training_shards)
-  int64_t saved_activations_mib = 256;  ///< decoder activations a step keeps instead of recomputing (per process)
+  int64_t saved_activations_mib = 1024;  ///< decoder activations a step keeps instead of recomputing (per process)
   bool factored_decoding = true;        ///< decoder linears of node embeddings once per batch (DecoderImpl::set_factored)
   bool per_instance_variants = false;  ///< mixed batches (RouteFinder) or one variant per batch (MVMoE)
   std::string reward_normalization = "none";  ///< none | exponential (RouteFinder)

@@ -78,7 +78,7 @@ const FactoredCase kCases[] = {
     {"mtpomo", "pre", Protocol::Mvmoe, true},           {"mtpomo", "fge", Protocol::Mvmoe, true},
     {"mtpomo", "carm", Protocol::Mvmoe, false},         {"mtpomo", "fge_prelinear", Protocol::Mvmoe, false},
     {"mtpomo", "fge_postlinear", Protocol::Mvmoe, false}, {"pomo", "pre", Protocol::Mvmoe, true},
-    {"mvmoe", "pre", Protocol::Mvmoe, false},           {"mvmoe_light", "pre", Protocol::Mvmoe, false},
+    {"mvmoe", "pre", Protocol::Mvmoe, true},           {"mvmoe_light", "pre", Protocol::Mvmoe, false},
     {"reld", "pre", Protocol::Mvmoe, false},            {"reld", "carm", Protocol::Mvmoe, false},
     {"routefinder", "pre", Protocol::RouteFinder, true}, {"routefinder", "carm", Protocol::RouteFinder, false},
     {"cada", "pre", Protocol::RouteFinder, true},

@@ -265,7 +265,7 @@ TEST_CASE("validation on published files with references reports gaps as nco-eva
 
 TEST_CASE("train.saved_activations_mib: a non-negative budget, refused beyond 1 TiB") {
   TempDir dir;
-  CHECK(train::read_train_config(tiny("mtpomo", "pre", dir.file("a"), {}), Protocol::Mvmoe).saved_activations_mib == 256);
+  CHECK(train::read_train_config(tiny("mtpomo", "pre", dir.file("a"), {}), Protocol::Mvmoe).saved_activations_mib == 1024);
   CHECK(train::read_train_config(tiny("mtpomo", "pre", dir.file("b"), {"train.saved_activations_mib=0"}), Protocol::Mvmoe)
             .saved_activations_mib == 0);
   CHECK_THROWS_WITH(train::read_train_config(tiny("mtpomo", "pre", dir.file("c"), {"train.saved_activations_mib=-1"}),
