@@ -62,8 +62,8 @@ class DecoderImpl : public torch::nn::Module {
   /// (train.factored_decoding), evaluation does not (eval.factored_decoding).
   void set_factored(bool on);
   bool factored() const { return factored_; }
-  /// Whether the current batch's head combine is folded into the pointer keys (factored, dense
-  /// combine, and a state that is the combine's output itself).
+  /// Whether the current batch's head combine is folded into the pointer keys (factored, a dense
+  /// combine or a MoE of linear experts, and a state that is the combine's output itself).
   bool folds_combine() const { return folded_keys_.defined(); }
   /// Starts a rollout: MVMoE-L draws its dense/MoE gate at the first decoder call of each.
   void begin_rollout(c10::optional<at::Generator> gen);
@@ -135,7 +135,9 @@ class DecoderImpl : public torch::nn::Module {
   GlimpseKeys keys_;  ///< the glimpse's keys and values of the batch
   at::Tensor pointer_keys_;
   bool factored_ = false;
-  at::Tensor folded_keys_, folded_bias_;  ///< W^T K (B, d, N+1) and b K (B, 1, N+1) while folded
+  /// While folded: W^T K (B, d, N+1) and b K (B, 1, N+1); for a MoE, the E experts' side by side
+  /// along the last axis, (B, d, E (N+1)) and (B, 1, E (N+1)).
+  at::Tensor folded_keys_, folded_bias_;
   at::Tensor gate_probs_;
   bool record_logits_ = false, record_state_ = false;
   at::Tensor last_logits_, last_state_;
