@@ -1,10 +1,12 @@
-// Gradient checks shared by the tests of hand-written backward passes.
+// Inputs and gradient checks shared by the tests of hand-written backward passes.
 #pragma once
 
 #include <catch2/catch.hpp>
 
 #include <torch/torch.h>
 
+#include <cmath>
+#include <cstdint>
 #include <functional>
 #include <vector>
 
@@ -29,6 +31,24 @@ inline void check_finite_differences(const std::function<at::Tensor()>& loss, co
       CHECK(analytic[i].reshape(-1)[j].item<double>() == Approx((up - down) / (2 * eps)).margin(1e-7).epsilon(1e-6));
     }
   }
+}
+
+/// Random pointer inputs: state (B, P, d) and keys (B, d, M) that require gradients, about 30 %
+/// of the nodes hidden per row at random (never node 0, so no row is all hidden), as the boolean
+/// `allowed` and its 0 / -inf `mask`.
+struct PointerInputs {
+  at::Tensor state, keys, allowed, mask;
+};
+inline PointerInputs pointer_inputs(uint64_t seed, torch::Dtype dtype, int64_t b, int64_t p, int64_t m, int64_t d) {
+  torch::manual_seed(seed);
+  const auto opts = torch::TensorOptions().dtype(dtype);
+  PointerInputs in;
+  in.state = torch::randn({b, p, d}, opts).requires_grad_(true);
+  in.keys = torch::randn({b, d, m}, opts).requires_grad_(true);
+  in.allowed = torch::rand({b, p, m}) > 0.3;
+  in.allowed.select(2, 0).fill_(true);
+  in.mask = torch::zeros({b, p, m}, opts).masked_fill_(~in.allowed, -INFINITY);
+  return in;
 }
 
 /// The largest elementwise difference relative to the largest magnitude of `b`.

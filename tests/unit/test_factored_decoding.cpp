@@ -23,14 +23,9 @@ using namespace nco::test;
 
 TEST_CASE("the pointer with a node bias has the plain expression's forward and gradients") {
   auto inputs = [](torch::Dtype dtype, int64_t b, int64_t p, int64_t m, int64_t d) {
-    torch::manual_seed(23);
-    const auto opts = torch::TensorOptions().dtype(dtype);
-    auto state = torch::randn({b, p, d}, opts).requires_grad_(true);
-    auto keys = torch::randn({b, d, m}, opts).requires_grad_(true);
-    auto bias = torch::randn({b, 1, m}, opts).requires_grad_(true);
-    auto allowed = torch::rand({b, p, m}) > 0.3;
-    allowed.select(2, 0).fill_(true);
-    return std::make_tuple(state, keys, bias, allowed);
+    const auto in = pointer_inputs(23, dtype, b, p, m, d);
+    auto bias = torch::randn({b, 1, m}, in.state.options()).requires_grad_(true);
+    return std::make_tuple(in.state, in.keys, bias, in.allowed);
   };
   auto plain = [](const at::Tensor& s, const at::Tensor& k, const at::Tensor& bias, const at::Tensor& allowed) {
     const auto mask = torch::zeros(allowed.sizes(), s.options()).masked_fill_(~allowed, -INFINITY);
@@ -160,7 +155,7 @@ TEST_CASE("factored decoding switches off to the official bits, and refolds for 
   model::RolloutOptions exact, factored;
   factored.factored = true;
   const auto before = model::rollout(*m, a, exact);
-  const auto on_b = model::rollout(*m, b, factored);
+  (void)model::rollout(*m, b, factored);
   CHECK(m->light_decoder().folds_combine());
   // Another batch folds its own keys: the factored rollout of a is a's, not b's.
   const auto on_a = model::rollout(*m, a, factored);
@@ -169,5 +164,4 @@ TEST_CASE("factored decoding switches off to the official bits, and refolds for 
   CHECK_FALSE(m->light_decoder().folds_combine());
   CHECK(torch::equal(after.chosen_prob, before.chosen_prob));
   CHECK(torch::equal(after.actions, before.actions));
-  (void)on_b;
 }

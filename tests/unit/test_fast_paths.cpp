@@ -330,14 +330,8 @@ TEST_CASE("kept and recomputed decoder activations give the same probabilities a
 
 TEST_CASE("the recomputing pointer has the plain expression's forward and gradients") {
   auto inputs = [](torch::Dtype dtype, int64_t b, int64_t p, int64_t m, int64_t d) {
-    torch::manual_seed(17);
-    const auto opts = torch::TensorOptions().dtype(dtype);
-    auto state = torch::randn({b, p, d}, opts).requires_grad_(true);
-    auto keys = torch::randn({b, d, m}, opts).requires_grad_(true);
-    auto allowed = torch::rand({b, p, m}) > 0.3;
-    allowed.select(2, 0).fill_(true);
-    const auto mask = torch::zeros({b, p, m}, opts).masked_fill_(~allowed, -INFINITY);
-    return std::make_tuple(state, keys, mask);
+    const auto in = pointer_inputs(17, dtype, b, p, m, d);
+    return std::make_tuple(in.state, in.keys, in.mask);
   };
   auto plain = [](const at::Tensor& s, const at::Tensor& k, const at::Tensor& mask) {
     return torch::softmax(10.0 * torch::tanh(torch::matmul(s, k) / std::sqrt(static_cast<double>(s.size(2)))) + mask, 2);
