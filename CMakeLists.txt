@@ -170,8 +170,10 @@ add_library(nco_models STATIC
   src/models/official_config.cpp
   src/models/decoder.cpp
   src/models/encoder.cpp
+  src/models/fast_decoder.cpp
   src/models/features.cpp
   src/models/glimpse.cpp
+  src/models/kernels/fast_attention.cpp
   src/models/kernels/masked_softmax.cpp
   src/models/model.cpp
   src/models/moe.cpp
@@ -183,6 +185,7 @@ add_library(nco_models STATIC
   src/models/query/post_linear.cpp
   src/models/query/pre_linear.cpp
   src/models/routefinder_model.cpp
+  src/models/row_argmax.cpp
   src/models/saved_activations.cpp
   src/models/transformer.cpp)
 target_link_libraries(nco_models PUBLIC nco_envs nco_run_config)
@@ -199,6 +202,18 @@ if(SLEEF_LIB AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
 else()
   message(STATUS "libsleef not found: the glimpse uses torch's separate softmax (install libsleef-dev)")
   set_source_files_properties(src/models/kernels/masked_softmax.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
+endif()
+
+# nco's own decoder arithmetic (eval.fast_attention) is AVX-512 code with no torch headers; the
+# CPU is checked at run time before it runs, and a compiler without the flags builds a stub (GCC 12's
+# own AVX-512 reduction intrinsics trip -Wmaybe-uninitialized, hence the flag).
+include(CheckCXXCompilerFlag)
+check_cxx_compiler_flag("-mavx512f -mavx512dq" NCO_HAVE_AVX512_FLAGS)
+if(NCO_HAVE_AVX512_FLAGS AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
+  set_source_files_properties(src/models/kernels/fast_attention.cpp PROPERTIES
+    SKIP_PRECOMPILE_HEADERS ON COMPILE_OPTIONS "-mavx512f;-mavx512dq;-mfma;-Wno-maybe-uninitialized")
+else()
+  set_source_files_properties(src/models/kernels/fast_attention.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
 endif()
 
 add_library(nco_train STATIC

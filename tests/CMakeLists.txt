@@ -49,7 +49,7 @@ nco_test(test_envs TORCH LABEL unit SOURCES
   LIBS nco_envs nlohmann_json::nlohmann_json)
 nco_test(test_models TORCH LABEL unit SOURCES unit/test_blocks.cpp unit/test_models.cpp LIBS nco_models nlohmann_json::nlohmann_json)
 nco_test(test_routefinder_models TORCH LABEL unit SOURCES unit/test_routefinder_models.cpp LIBS nco_train)
-nco_test(test_fast_paths TORCH LABEL unit SOURCES unit/test_fast_paths.cpp unit/test_factored_decoding.cpp LIBS nco_train)
+nco_test(test_fast_paths TORCH LABEL unit SOURCES unit/test_fast_paths.cpp unit/test_factored_decoding.cpp unit/test_fast_attention.cpp unit/test_step_bookkeeping.cpp LIBS nco_train)
 nco_test(test_solver TORCH LABEL unit SOURCES unit/test_solver.cpp unit/test_hgs.cpp LIBS nco_envs nco_solver)
 nco_test(test_analysis TORCH LABEL unit SOURCES unit/test_analysis.cpp LIBS nco_train)
 nco_test(test_distributed TORCH LABEL unit SOURCES unit/test_distributed.cpp LIBS nco_train)

@@ -9,6 +9,24 @@
 
 namespace nco {
 
+/// [..., M] bool -> [...]: whether every entry of each row is true, as t.all(-1), stopping at a
+/// row's first false (at N = 1000 the visited rows: ATen reads all 1001 entries of each).
+inline torch::Tensor rows_all_true(const torch::Tensor& t) {
+  if (t.scalar_type() != torch::kBool || !t.is_contiguous() || t.dim() == 0) return t.all(-1);
+  const int64_t width = t.size(-1), rows = width == 0 ? 0 : t.numel() / width;
+  auto out = torch::empty(t.sizes().slice(0, t.dim() - 1), t.options());
+  const bool* in = t.data_ptr<bool>();
+  bool* o = out.data_ptr<bool>();
+  for (int64_t r = 0; r < rows; ++r) {
+    const bool* row = in + r * width;
+    int64_t j = 0;
+    while (j < width && row[j]) ++j;
+    o[r] = j == width;
+  }
+  if (width == 0) out.fill_(true);
+  return out;
+}
+
 struct EnvState {
   Instance instance;
   EnvOptions options;
@@ -36,7 +54,12 @@ struct EnvState {
     return dist.view({B, N1 * N1}).gather(1, (from * N1 + to).view({B, -1})).view({B, P});
   }
   /// [B, P, N+1] distances from each trajectory's current node to every node.
-  torch::Tensor row_distances() const { return dist.gather(1, current.unsqueeze(2).expand({B, P, N1})); }
+  /// [B, P, N+1]: each trajectory's row of `dist` at its current node (whole rows copied, not a
+  /// gather of B P (N+1) elements: 1 ms per step at N = 1000 against a tenth of that).
+  torch::Tensor row_distances() const {
+    const auto rows = current + torch::arange(B, current.options()).mul_(N1).unsqueeze(1);
+    return dist.view({B * N1, N1}).index_select(0, rows.view(-1)).view({B, P, N1});
+  }
   /// [B, P] value of a per-node [B, N+1] tensor at each trajectory's node `at`.
   static torch::Tensor at_node(const torch::Tensor& per_node, const torch::Tensor& at) { return per_node.gather(1, at); }
 };

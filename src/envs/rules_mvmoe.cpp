@@ -69,7 +69,7 @@ class MvmoeRules final : public ProtocolRules {
                         EnvState::at_node(s.instance.service, action);
       s.time = torch::where(at_depot | ~has_tw_, torch::zeros_like(s.time), ends);
     }
-    s.finished |= s.visited.all(2);
+    s.finished |= rows_all_true(s.visited);
     record_action(s, action);
     update_masks(s);
   }
@@ -162,7 +162,9 @@ class MvmoeRules final : public ProtocolRules {
   }
 
   void update_masks(EnvState& s) const {
-    const auto all = terms(s, load_, s.length, s.time, s.row_distances(), s.visited, false);
+    // Only the duration and time-window rules read the distances from the current node.
+    const auto from_current = any_limit_ || any_tw_ ? s.row_distances() : Tensor();
+    const auto all = terms(s, load_, s.length, s.time, from_current, s.visited, false);
     auto blocked = all.front().blocked.clone();
     for (std::size_t i = 1; i < all.size(); ++i) blocked |= all[i].blocked;
     // A finished trajectory may (and must) pick the depot again; it keeps attending to it too.

@@ -51,7 +51,7 @@ class RouteFinderRules final : public ProtocolRules {
     s.current = action;
     s.visited.scatter_(2, action.unsqueeze(2), true);
     // Done once every node, the depot included, has been visited: tours end back at the depot.
-    s.finished = s.visited.all(2);
+    s.finished = rows_all_true(s.visited);
     record_action(s, action);
     update_masks(s);
   }

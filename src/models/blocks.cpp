@@ -31,7 +31,16 @@ at::Tensor embeddings_at(const at::Tensor& encoded, const at::Tensor& nodes) {
 }
 
 at::Tensor additive_mask(const at::Tensor& allowed) {
-  return torch::zeros(allowed.sizes(), torch::kFloat32).masked_fill_(~allowed, -INFINITY);
+  if (allowed.scalar_type() != at::kBool || !allowed.is_contiguous()) {
+    return torch::zeros(allowed.sizes(), torch::kFloat32).masked_fill_(~allowed, -INFINITY);
+  }
+  // One pass instead of zeros, a negation and a fill (three over B P (N+1) at every step).
+  auto out = at::empty(allowed.sizes(), allowed.options().dtype(at::kFloat));
+  const bool* a = allowed.data_ptr<bool>();
+  float* o = out.data_ptr<float>();
+  const int64_t n = allowed.numel();
+  for (int64_t i = 0; i < n; ++i) o[i] = a[i] ? 0.0f : -INFINITY;
+  return out;
 }
 
 NormKind parse_norm(const std::string& name) {

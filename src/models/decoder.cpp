@@ -166,10 +166,10 @@ at::Tensor DecoderImpl::decode(const QueryParts& parts, const at::Tensor& h_last
   const NodeMask glimpse_mask = options_.strategy.mask == AttentionMask::FeasibleBias ? NodeMask::of(attend.to(torch::kFloat32))
                                 : attend.is_same(feasible)                          ? probability_mask
                                                                                     : NodeMask::of(attend);
-  auto heads = glimpse(q, keys_, glimpse_mask);
+  auto heads = glimpse(q, keys_, glimpse_mask, arithmetic_);
   if (folded_keys_.defined() && !record_state_ && !record_logits_) {
     if (options_.combine == "moe") return mixture_pointer(heads, probability_mask, aux);
-    return pointer_probs(heads, folded_keys_, probability_mask, options_.logit_clipping, folded_bias_);
+    return pointer_probs(heads, folded_keys_, probability_mask, options_.logit_clipping, folded_bias_, arithmetic_);
   }
   const bool early = parts.residual.defined() && options_.residual_before_projection;
   if (early) heads = heads + parts.residual;
@@ -179,7 +179,7 @@ at::Tensor DecoderImpl::decode(const QueryParts& parts, const at::Tensor& h_last
   if (options_.feed_forward) state = feed_forward(state) + state;
   if (record_state_) last_state_ = state.detach();
   if (record_logits_) last_logits_ = pointer_scores(state, pointer_keys_).detach();
-  return pointer_probs(state, pointer_keys_, probability_mask, options_.logit_clipping);
+  return pointer_probs(state, pointer_keys_, probability_mask, options_.logit_clipping, {}, arithmetic_);
 }
 
 }  // namespace nco::model

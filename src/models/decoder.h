@@ -62,6 +62,10 @@ class DecoderImpl : public torch::nn::Module {
   /// (train.factored_decoding), evaluation does not (eval.factored_decoding).
   void set_factored(bool on);
   bool factored() const { return factored_; }
+  /// The glimpse's and the pointer's arithmetic where no gradient is recorded (glimpse.h): the
+  /// official bits by default; DecoderArithmetic::Fast for eval.fast_attention.
+  void set_arithmetic(DecoderArithmetic arithmetic) { arithmetic_ = arithmetic; }
+  DecoderArithmetic arithmetic() const { return arithmetic_; }
   /// Whether the current batch's head combine is folded into the pointer keys (factored, a dense
   /// combine or a MoE of linear experts, and a state that is the combine's output itself).
   bool folds_combine() const { return folded_keys_.defined(); }
@@ -135,6 +139,7 @@ class DecoderImpl : public torch::nn::Module {
   GlimpseKeys keys_;  ///< the glimpse's keys and values of the batch
   at::Tensor pointer_keys_;
   bool factored_ = false;
+  DecoderArithmetic arithmetic_ = DecoderArithmetic::Official;
   /// While folded: W^T K (B, d, N+1) and b K (B, 1, N+1); for a MoE, the E experts' side by side
   /// along the last axis, (B, d, E (N+1)) and (B, 1, E (N+1)).
   at::Tensor folded_keys_, folded_bias_;

@@ -8,6 +8,7 @@
 #include "models/batched_gemm.h"
 #include "models/blocked_decoder.h"
 #include "models/blocks.h"
+#include "models/fast_decoder.h"
 #include "models/kernels/masked_softmax.h"
 #include "models/saved_activations.h"
 
@@ -295,9 +296,13 @@ NodeMask NodeMask::of(const at::Tensor& mask) {
 }
 
 at::Tensor pointer_probs(const at::Tensor& state, const at::Tensor& keys, const NodeMask& mask, double clip,
-                         const at::Tensor& node_bias) {
+                         const at::Tensor& node_bias, DecoderArithmetic arithmetic) {
   const bool tracked = at::GradMode::is_enabled() &&
                        (state.requires_grad() || keys.requires_grad() || (node_bias.defined() && node_bias.requires_grad()));
+  if (!tracked && arithmetic == DecoderArithmetic::Fast) {
+    auto out = fast_pointer(state, keys, node_bias, mask.additive, clip);
+    if (out.defined()) return out;
+  }
   if (!tracked && !node_bias.defined() && use_fused_pointer()) {
     auto out = fused_pointer(state, keys, mask.additive, clip);
     if (out.defined()) return out;
@@ -316,9 +321,13 @@ GlimpseKeys prepare_glimpse_keys(const at::Tensor& k, const at::Tensor& v) {
   return {k.transpose(2, 3).contiguous(), v.contiguous()};
 }
 
-at::Tensor glimpse(const at::Tensor& q, const GlimpseKeys& keys, const NodeMask& mask) {
+at::Tensor glimpse(const at::Tensor& q, const GlimpseKeys& keys, const NodeMask& mask, DecoderArithmetic arithmetic) {
   const bool tracked =
       at::GradMode::is_enabled() && (q.requires_grad() || keys.keys_t.requires_grad() || keys.values.requires_grad());
+  if (!tracked && arithmetic == DecoderArithmetic::Fast) {
+    auto out = fast_glimpse(q, keys.keys_t, keys.values, mask.additive);
+    if (out.defined()) return out;
+  }
   if (!tracked) return glimpse_forward(q, keys, mask.additive);
   if (!recomputing) {
     // The plain attention, for comparison: every intermediate recorded.

@@ -34,9 +34,15 @@ struct NodeMask {
   const at::Tensor& kept() const { return allowed.defined() ? allowed : additive; }
 };
 
-at::Tensor glimpse(const at::Tensor& q, const GlimpseKeys& keys, const NodeMask& mask);
+/// The arithmetic of the glimpse and the pointer where no gradient is recorded: the official
+/// code's operations at its bits (the default), or nco's own fused kernels (fast_decoder.h: the
+/// same function to float round-off, other bits), where this CPU runs them.
+enum class DecoderArithmetic { Official, Fast };
+
+at::Tensor glimpse(const at::Tensor& q, const GlimpseKeys& keys, const NodeMask& mask,
+                   DecoderArithmetic arithmetic = DecoderArithmetic::Official);
 at::Tensor pointer_probs(const at::Tensor& state, const at::Tensor& keys, const NodeMask& mask, double clip,
-                         const at::Tensor& node_bias = {});
+                         const at::Tensor& node_bias = {}, DecoderArithmetic arithmetic = DecoderArithmetic::Official);
 
 /// q (B, H, P, d); `mask` (B, P, M): bool, true where a node may be attended (0 / -inf), or a
 /// float mask added to the scores as it is (CaDA's 0 / 1 bias). Returns (B, P, H*d), bitwise

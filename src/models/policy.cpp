@@ -4,6 +4,7 @@
 
 #include "core/error.h"
 #include "models/decoder.h"
+#include "models/row_argmax.h"
 
 namespace nco::model {
 
@@ -53,6 +54,7 @@ RolloutRun::RolloutRun(RoutingModelImpl& model, const Instance& instance, const 
     : state_(std::make_unique<State>(model, instance, options, env_options_of(options))) {
   State& s = *state_;
   model.light_decoder().set_factored(options.factored);
+  model.light_decoder().set_arithmetic(options.arithmetic);
   model.begin(instance, options.gen);
   const int64_t b = s.env.batch(), p = s.env.pomo();
   s.probs_of_chosen.push_back(torch::ones({b, p}));  // the initial depot
@@ -81,7 +83,7 @@ void RolloutRun::step() {
     action = t < options.forced_actions.size(2) ? options.forced_actions.select(2, t).contiguous()
                                                 : torch::zeros({b, p}, torch::kLong);
   } else if (options.decode == Decode::Greedy) {
-    action = probs.argmax(2);
+    action = row_argmax(probs);
     if (options.track_near_ties) {
       const auto top2 = std::get<0>(probs.detach().topk(2, 2));
       const auto gap = top2.select(2, 0) - top2.select(2, 1);

@@ -10,6 +10,7 @@
 #include <ATen/core/Generator.h>
 
 #include "envs/env.h"
+#include "models/glimpse.h"
 #include "models/model.h"
 
 namespace nco::model {
@@ -31,6 +32,8 @@ struct RolloutOptions {
   /// Factored decoding (DecoderImpl::set_factored): the decoder's per-step linear maps of node
   /// embeddings computed once per batch. Off: the official code's operations, bit for bit.
   bool factored = false;
+  /// The glimpse's and pointer's arithmetic without autograd (DecoderImpl::set_arithmetic).
+  DecoderArithmetic arithmetic = DecoderArithmetic::Official;
   /// Called at every decoding step with the state the model saw, its probabilities (B, P, N+1)
   /// and the chosen action (B, P), before the env moves: what analyses of the decoder read.
   std::function<void(const Env& env, const at::Tensor& probs, const at::Tensor& action)> observe;

@@ -39,6 +39,10 @@ void add_eval_keys(ConfigSchema& s) {
          "decode with the decoder's linear maps of node embeddings out of the step loop (as train.factored_decoding): "
          "fewer products per step, float sums in another order, so a near-tie may choose another node; false: the "
          "official code's operations, bit for bit"});
+  s.add({"eval.fast_attention", ValueType::Bool, "false",
+         "the decoder's glimpse and pointer in nco's own fused AVX-512 kernels (models/fast_decoder.h): the same "
+         "function to float round-off (about 1e-6), other bits, so a near-tie may choose another node; 2-4x faster "
+         "decoding steps at N = 1000. Where the CPU lacks AVX-512 the official path runs (nco-bench reports which)"});
   s.add({"eval.improve.seconds", ValueType::Float, "0",
          "after decoding, run nco's classical solver from each instance's best tour for this many seconds (0: off); "
          "adds obj_improved and gap_improved_pct"});
@@ -73,6 +77,7 @@ EvalConfig read_eval_config(const Config& config) {
   e.samples = at_least("eval.samples", 1);
   e.temperature = config.get_float("eval.temperature");
   e.factored_decoding = config.get_bool("eval.factored_decoding");
+  e.fast_attention = config.get_bool("eval.fast_attention");
   if (!(e.temperature > 0)) {
     throw ConfigError(config.origin("eval.temperature") + ": key 'eval.temperature': must be positive, got " +
                       config.text("eval.temperature"));

@@ -28,6 +28,7 @@ struct EvalConfig {
   int64_t samples = 16;                  ///< sampling: sampled rollouts (each from every POMO start)
   double temperature = 1.0;              ///< sampling: softmax temperature
   bool factored_decoding = false;        ///< DecoderImpl::set_factored; off: the official bits
+  bool fast_attention = false;           ///< DecoderArithmetic::Fast (models/fast_decoder.h); off: the official bits
   double improve_seconds = 0.0;          ///< local search from each instance's best tour (0: off)
   int64_t improve_iterations = 0;        ///< ... or for this many solver iterations (0: off)
   solver::Method improve_method = solver::Method::Auto;

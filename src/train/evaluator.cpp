@@ -201,6 +201,7 @@ DatasetResult evaluate(model::RoutingModelImpl& model, const LoadedDataset& data
     o.env.cost_rounding_scale = data.cost_rounding_scale;
     o.gen = at::make_generator<at::CPUGeneratorImpl>(static_cast<uint64_t>(config.seed));
     o.factored = config.factored_decoding;
+    o.arithmetic = config.fast_attention ? model::DecoderArithmetic::Fast : model::DecoderArithmetic::Official;
   }
 
   // best_row[a][i]: the best tour over the POMO starts of instance i under augmentation a (zero

@@ -3,7 +3,12 @@
 
 #include <torch/torch.h>
 
+#include <string>
+#include <vector>
+
 #include "envs/dataset.h"
+#include "models/fast_decoder.h"
+#include "models/glimpse.h"
 #include "models/model.h"
 #include "support/temp_dir.h"
 
@@ -35,6 +40,27 @@ inline Instance bundled(const std::string& variant, int64_t num = 4) {
   LoadOptions o;
   o.num = num;
   return Instance::from_set(load_instances(data_file("mvmoe/" + variant + "/" + low + "50_uniform.pkl"), o));
+}
+
+/// A way of decoding that the golden comparisons must hold for: the official operations, factored
+/// decoding (DecoderImpl::set_factored), nco's fast attention (DecoderArithmetic::Fast), both.
+struct DecodingMode {
+  bool factored = false;
+  model::DecoderArithmetic arithmetic = model::DecoderArithmetic::Official;
+  std::string label() const {
+    return std::string(factored ? " factored" : "") + (arithmetic == model::DecoderArithmetic::Fast ? " fast" : "");
+  }
+};
+
+/// Every mode this machine runs: the fast ones only where the CPU has the kernels' AVX-512
+/// (test_fast_attention reports SKIPPED elsewhere).
+inline std::vector<DecodingMode> decoding_modes() {
+  std::vector<DecodingMode> modes{{false, model::DecoderArithmetic::Official}, {true, model::DecoderArithmetic::Official}};
+  if (model::fast_attention_available()) {
+    modes.push_back({false, model::DecoderArithmetic::Fast});
+    modes.push_back({true, model::DecoderArithmetic::Fast});
+  }
+  return modes;
 }
 
 }  // namespace nco::test

@@ -504,6 +504,31 @@ TEST_CASE("nco-bench train and eval print one valid JSON line per workload, and 
   check_error(run(bin("nco-bench") + " compare " + dir.file("bad.jsonl") + " " + dir.file("a.jsonl")), 3, "bad.jsonl:1");
 }
 
+TEST_CASE("nco-bench eval with eval.fast_attention decodes through the fast kernels and says so") {
+  // Heads of 16 (the kernels' width): 64 dimensions over 4 heads.
+  auto json_bool = [](const JsonObject& o, const char* key) {
+    const auto it = o.find(key);
+    return it != o.end() && std::holds_alternative<bool>(it->second) && std::get<bool>(it->second);
+  };
+  TempDir dir;
+  const std::string common = " eval --instances 2 --size 20 --no-flops --set model.encoder_layers=1 --set model.embedding_dim=64"
+                             " --set model.heads=4 --profile-ops 60 --out ";
+  const auto fast = run(bin("nco-bench") + common + dir.file("fast.jsonl") + " --set eval.fast_attention=true");
+  INFO(fast.output);
+  REQUIRE(fast.code == 0);
+  const auto line = parse_json_line(split(read_file(dir.file("fast.jsonl")), '\n')[0], "fast.jsonl");
+  if (!json_bool(line, "fast_attention")) NCO_SKIP(Missing::Tool, "this CPU has no AVX-512: the fast kernels do not run");
+  CHECK(fast.output.find("nco::fast_glimpse") != std::string::npos);
+  CHECK(fast.output.find("nco::fast_pointer") != std::string::npos);
+  CHECK(fast.output.find("nco::blocked_glimpse") == std::string::npos);
+  // The default: the official path, and the line says so.
+  const auto official = run(bin("nco-bench") + common + dir.file("official.jsonl"));
+  REQUIRE(official.code == 0);
+  CHECK_FALSE(json_bool(parse_json_line(split(read_file(dir.file("official.jsonl")), '\n')[0], "official.jsonl"), "fast_attention"));
+  CHECK(official.output.find("nco::fast_glimpse") == std::string::npos);
+  CHECK(official.output.find("nco::blocked_glimpse") != std::string::npos);
+}
+
 TEST_CASE("nco-analyze: similarity heatmaps and summaries of two models, the masks table, and bad input") {
   TempDir dir;
   const std::string analyze = bin("nco-analyze");

@@ -60,8 +60,9 @@ void check_light_gate(RoutingModelImpl& model, const json& record) {
 
 }  // namespace
 
-// Factored decoding (DecoderImpl::set_factored) sums in another order: the same checks hold,
-// the near-tie allowance included (a tour may differ only where the official one nearly tied).
+// Factored decoding (DecoderImpl::set_factored) sums in another order, and fast attention
+// (DecoderArithmetic::Fast) rounds otherwise throughout: the same checks hold for both, the
+// near-tie allowance included (a tour may differ only where the official one nearly tied).
 TEST_CASE("greedy multi-start rollouts reproduce the official tours, scores and probabilities") {
   torch::InferenceMode inference;
   for (const GoldenModel& gm : kModels) {
@@ -69,13 +70,14 @@ TEST_CASE("greedy multi-start rollouts reproduce the official tours, scores and 
     m.model->eval();
     const json cases = load_cases(gm.dir);
     for (const auto& [variant, record] : cases["variants"].items()) {
-      for (const bool factored : {false, true}) {
-        DYNAMIC_SECTION(gm.dir << " " << variant << (factored ? " factored" : "")) {
+      for (const DecodingMode& mode : decoding_modes()) {
+        DYNAMIC_SECTION(gm.dir << " " << variant << mode.label()) {
           const json& g = record["greedy"];
           const Instance inst = bundled(variant, 4);
           follow_light_branches(*m.model, g);
           RolloutOptions options;
-          options.factored = factored;
+          options.factored = mode.factored;
+          options.arithmetic = mode.arithmetic;
           const Rollout r = rollout(*m.model, inst, options);
           check_light_gate(*m.model, g);
           CHECK(r.steps == g["step_count"].get<int64_t>());
@@ -118,13 +120,14 @@ TEST_CASE("x8-augmented rollouts reproduce the official best score of every augm
     m.model->eval();
     const json cases = load_cases(gm.dir);
     for (const auto& [variant, record] : cases["variants"].items()) {
-      for (const bool factored : {false, true}) {
-        DYNAMIC_SECTION(gm.dir << " " << variant << (factored ? " factored" : "")) {
+      for (const DecodingMode& mode : decoding_modes()) {
+        DYNAMIC_SECTION(gm.dir << " " << variant << mode.label()) {
           const json& g = record["aug8"];
           follow_light_branches(*m.model, g);
           RolloutOptions options;
           options.track_near_ties = true;
-          options.factored = factored;
+          options.factored = mode.factored;
+          options.arithmetic = mode.arithmetic;
           const Rollout r = rollout(*m.model, augment8(bundled(variant, 4)), options);
           check_light_gate(*m.model, g);
           CHECK(r.steps == g["step_count"].get<int64_t>());
@@ -162,14 +165,15 @@ TEST_CASE("teacher forcing the official sampled tours gives the official probabi
     for (const auto& [variant, record] : cases["variants"].items()) {
       const json& g = record["sampling"];
       if (!g["light_gating"].is_null()) continue;  // MVMoE-L's gate mean depends on the whole sampled batch
-      for (const bool factored : {false, true}) {
-        DYNAMIC_SECTION(gm.dir << " " << variant << (factored ? " factored" : "")) {
+      for (const DecodingMode& mode : decoding_modes()) {
+        DYNAMIC_SECTION(gm.dir << " " << variant << mode.label()) {
           const auto actions = g["actions"].get<std::vector<std::vector<int64_t>>>();
           const auto t = static_cast<int64_t>(actions[0].size());
           std::vector<int64_t> flat;
           for (const auto& row : actions) flat.insert(flat.end(), row.begin(), row.end());
           RolloutOptions o;
-          o.factored = factored;
+          o.factored = mode.factored;
+          o.arithmetic = mode.arithmetic;
           o.forced_actions = torch::tensor(flat, torch::kLong).view({1, 3, t});
           const Rollout r = rollout(*m.model, bundled(variant, 1), o);
           for (int64_t row = 0; row < 3; ++row) {

@@ -21,6 +21,7 @@
 #include "models/policy.h"
 #include "models/cada_model.h"
 #include "models/routefinder_model.h"
+#include "support/models.h"
 #include "support/rl4co_golden.h"
 #include "support/skip.h"
 #include "support/temp_dir.h"
@@ -62,12 +63,14 @@ double max_abs_diff(const at::Tensor& a, const at::Tensor& b) {
 // Pads the time axis (dim 2 or the last) with depot visits to `t` steps.
 at::Tensor pad_steps(const at::Tensor& x, int64_t t) { return torch::constant_pad_nd(x, {0, t - x.size(-1)}, 0); }
 
-void check_rf_te(RoutingModelImpl& model, const std::string& variant, bool factored) {
-  // Factored decoding (DecoderImpl::set_factored) must pass the same checks: the direct steps
-  // below and the rollouts.
-  model.light_decoder().set_factored(factored);
+void check_rf_te(RoutingModelImpl& model, const std::string& variant, const DecodingMode& mode) {
+  // Factored decoding (DecoderImpl::set_factored) and fast attention (DecoderArithmetic::Fast)
+  // must pass the same checks: the direct steps below and the rollouts.
+  model.light_decoder().set_factored(mode.factored);
+  model.light_decoder().set_arithmetic(mode.arithmetic);
   RolloutOptions options;
-  options.factored = factored;
+  options.factored = mode.factored;
+  options.arithmetic = mode.arithmetic;
   const json env_file = read_json(rf_golden() + "env/" + variant + ".json");
   const json g = read_json(rf_golden() + "model/" + variant + ".json");
   const Instance batch = golden_instance(env_file);
@@ -146,8 +149,8 @@ TEST_CASE("RF-TE with the official weights reproduces the official RouteFinderPo
   CHECK(m.config.encoder_layers == 6);
   CHECK(m.config.ff_hidden == 512);
   for (const char* variant : kModelVariants) {
-    for (const bool factored : {false, true}) {
-      DYNAMIC_SECTION(variant << (factored ? " factored" : "")) { check_rf_te(*m.model, variant, factored); }
+    for (const DecodingMode& mode : decoding_modes()) {
+      DYNAMIC_SECTION(variant << mode.label()) { check_rf_te(*m.model, variant, mode); }
     }
   }
 }
@@ -216,12 +219,14 @@ std::set<std::pair<int64_t, int64_t>> fragile_starts(const json& robustness) {
 
 constexpr double kFragileMargin = 1e-6;
 
-void check_cada(RoutingModelImpl& model, const std::string& variant, const json& robustness, bool factored) {
-  // Factored decoding (DecoderImpl::set_factored) must pass the same checks: the direct steps
-  // below and the rollouts.
-  model.light_decoder().set_factored(factored);
+void check_cada(RoutingModelImpl& model, const std::string& variant, const json& robustness, const DecodingMode& mode) {
+  // Factored decoding (DecoderImpl::set_factored) and fast attention (DecoderArithmetic::Fast)
+  // must pass the same checks: the direct steps below and the rollouts.
+  model.light_decoder().set_factored(mode.factored);
+  model.light_decoder().set_arithmetic(mode.arithmetic);
   RolloutOptions options;
-  options.factored = factored;
+  options.factored = mode.factored;
+  options.arithmetic = mode.arithmetic;
   const json env_file = read_json(cada_golden() + "env/" + variant + ".json");
   const json g = read_json(cada_golden() + "model/" + variant + ".json");
   const Instance batch = golden_instance(env_file);
@@ -310,9 +315,9 @@ TEST_CASE("CaDA with the official weights reproduces the official VRPModel", "[m
   const json index = read_json(cada_golden() + "env/index.json");
   for (const json& entry : index["variants"]) {
     const auto variant = entry["variant"].get<std::string>();
-    for (const bool factored : {false, true}) {
-      DYNAMIC_SECTION(variant << (factored ? " factored" : "")) {
-        check_cada(*m.model, variant, robustness["variants"][variant], factored);
+    for (const DecodingMode& mode : decoding_modes()) {
+      DYNAMIC_SECTION(variant << mode.label()) {
+        check_cada(*m.model, variant, robustness["variants"][variant], mode);
       }
     }
   }

@@ -42,14 +42,17 @@ std::unique_ptr<at::ObserverContext> on_call(const at::RecordFunction& fn) {
   const char* name = fn.name();
   // mm(a, b), bmm(a, b): operands 0 and 1; addmm / baddbmm / addbmm(self, a, b) and their
   // in-place forms (separate operators): 1 and 2. Out= overloads share their operator's name.
-  static const char* const two_operand[] = {"aten::mm", "aten::bmm", "nco::batched_matmul", "nco::fused_pointer"};
+  static const char* const two_operand[] = {"aten::mm", "aten::bmm", "nco::batched_matmul", "nco::fused_pointer",
+                                            "nco::fast_pointer"};
   static const char* const accumulating[] = {"aten::addmm",  "aten::baddbmm",  "aten::addbmm",
                                              "aten::addmm_", "aten::baddbmm_", "aten::addbmm_"};
   for (const char* op : two_operand) {
     if (std::strcmp(name, op) == 0) return add(product_flops(sizes_of(fn, 0), sizes_of(fn, 1))), nullptr;
   }
-  // The blocked glimpse (q, keys_t, values): q k^T, then weights v, as many FLOPs again.
-  if (std::strcmp(name, "nco::blocked_glimpse") == 0) return add(2 * product_flops(sizes_of(fn, 0), sizes_of(fn, 1))), nullptr;
+  // The blocked and the fast glimpse (q, keys_t, values): q k^T, then weights v, as many FLOPs again.
+  if (std::strcmp(name, "nco::blocked_glimpse") == 0 || std::strcmp(name, "nco::fast_glimpse") == 0) {
+    return add(2 * product_flops(sizes_of(fn, 0), sizes_of(fn, 1))), nullptr;
+  }
   for (const char* op : accumulating) {
     if (std::strcmp(name, op) == 0) return add(product_flops(sizes_of(fn, 1), sizes_of(fn, 2))), nullptr;
   }

@@ -11,6 +11,7 @@
 #include "core/memory.h"
 #include "envs/env_config.h"
 #include "models/checkpoint.h"
+#include "models/fast_decoder.h"
 #include "models/glimpse.h"
 #include "models/model_config.h"
 #include "train/bench/flop_counter.h"
@@ -201,7 +202,8 @@ JsonLine run_bench(const BenchWorkload& w, double mm_gflops) {
   line.add("parameters", m.parameters).add("fused_softmax", model::glimpse_uses_fused_softmax())
       .add("blocked_glimpse", model::glimpse_uses_blocked_forward())
       .add("fused_pointer", model::pointer_uses_fused_forward())
-      .add("factored_decoding", config.get_bool(w.mode == "train" ? "train.factored_decoding" : "eval.factored_decoding"));
+      .add("factored_decoding", config.get_bool(w.mode == "train" ? "train.factored_decoding" : "eval.factored_decoding"))
+      .add("fast_attention", w.mode == "eval" && config.get_bool("eval.fast_attention") && model::fast_attention_available());
   line.add("instances_per_s", m.instances / m.seconds);
   if (w.mode == "train") {
     line.add("s_per_step", m.seconds / static_cast<double>(m.units)).add("steps_timed", m.units);

@@ -1,0 +1,74 @@
+#include "models/fast_decoder.h"
+
+#include <ATen/ATen.h>
+#include <ATen/record_function.h>
+
+#include <vector>
+
+#include "models/kernels/fast_attention.h"
+
+namespace nco::model {
+
+namespace {
+
+constexpr int64_t kHeadWidth = 16;  // one AVX-512 register
+
+bool floats(std::initializer_list<const at::Tensor*> tensors) {
+  for (const auto* t : tensors) {
+    if (t->scalar_type() != at::kFloat) return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+bool fast_attention_available() {
+  static const bool supported = kernels::fast_attention_supported();
+  return supported;
+}
+
+at::Tensor fast_glimpse(const at::Tensor& q, const at::Tensor& keys_t, const at::Tensor& values, const at::Tensor& mask) {
+  if (!fast_attention_available() || q.dim() != 4 || keys_t.dim() != 4 || values.dim() != 4 || mask.dim() != 3) return {};
+  const int64_t b = q.size(0), h = q.size(1), p = q.size(2), d = q.size(3), m = keys_t.size(3);
+  const bool shapes = d == kHeadWidth && keys_t.size(0) == b && keys_t.size(1) == h && keys_t.size(2) == d &&
+                      values.size(0) == b && values.size(1) == h && values.size(2) == m && values.size(3) == d &&
+                      mask.size(0) == b && mask.size(1) == p && mask.size(2) == m && m > 0 && p > 0;
+  const bool layouts = q.stride(3) == 1 && keys_t.is_contiguous() && values.is_contiguous() && mask.is_contiguous();
+  if (!shapes || !layouts || !floats({&q, &keys_t, &values, &mask})) return {};
+  RECORD_FUNCTION("nco::fast_glimpse", std::vector<c10::IValue>({q, keys_t, values}));
+  auto out = at::empty({b, p, h * d}, q.options());
+  const float* q_data = q.data_ptr<float>();
+  for (int64_t i = 0; i < b; ++i) {
+    kernels::fast_glimpse(q_data + i * q.stride(0), q.stride(1), q.stride(2), keys_t[i].data_ptr<float>(),
+                          values[i].data_ptr<float>(), mask[i].data_ptr<float>(), h, p, m, out[i].data_ptr<float>());
+  }
+  return out;
+}
+
+at::Tensor fast_pointer(const at::Tensor& state, const at::Tensor& keys, const at::Tensor& node_bias, const at::Tensor& mask,
+                        double clip) {
+  if (!fast_attention_available() || state.dim() != 3 || keys.dim() != 3 || mask.dim() != 3) return {};
+  const int64_t b = state.size(0), p = state.size(1), d = state.size(2), m = keys.size(2);
+  const bool keys_rows = keys.stride(2) == 1;
+  const bool keys_transposed = keys.stride(1) == 1 && keys.stride(2) == d && keys.stride(0) == m * d;
+  const bool shapes = d % kHeadWidth == 0 && d > 0 && keys.size(0) == b && keys.size(1) == d && mask.size(0) == b &&
+                      mask.size(1) == p && mask.size(2) == m && m > 0 && p > 0 &&
+                      (!node_bias.defined() || (node_bias.dim() == 3 && node_bias.size(0) == b && node_bias.size(1) == 1 &&
+                                                node_bias.size(2) == m && node_bias.is_contiguous() &&
+                                                node_bias.scalar_type() == at::kFloat));
+  const bool layouts = state.is_contiguous() && (keys_rows || keys_transposed) && mask.is_contiguous();
+  if (!shapes || !layouts || !floats({&state, &keys, &mask})) return {};
+  RECORD_FUNCTION("nco::fast_pointer", std::vector<c10::IValue>({state, keys}));
+  auto out = at::empty({b, p, m}, state.options());
+  for (int64_t i = 0; i < b; ++i) {
+    // The kernel reads the keys along the nodes: one copy per call of a transposed operand (d x M
+    // floats, against the d x M x P multiply-adds that read it).
+    const auto k = keys_rows ? keys[i] : keys[i].contiguous();
+    kernels::fast_pointer(state[i].data_ptr<float>(), p, d, k.data_ptr<float>(), k.stride(0),
+                          node_bias.defined() ? node_bias[i].data_ptr<float>() : nullptr, mask[i].data_ptr<float>(), m,
+                          static_cast<float>(clip), out[i].data_ptr<float>());
+  }
+  return out;
+}
+
+}  // namespace nco::model

@@ -1,0 +1,28 @@
+// The decoder's glimpse and pointer in nco's own arithmetic (kernels/fast_attention.h), at the
+// tensor level: the shapes and layouts the decoder hands over, one instance at a time. Used only
+// where no gradient is recorded and the caller asked for it (eval.fast_attention); the official
+// path (glimpse.h) is what every other case runs.
+#pragma once
+
+#include <ATen/core/Tensor.h>
+
+namespace nco::model {
+
+/// Whether this build and this CPU run the fast kernels (AVX-512).
+bool fast_attention_available();
+
+/// softmax(q k^T / 4 + mask) v, heads of d = 16 concatenated: q (B, H, P, 16) with unit stride
+/// in d (any row and head strides), keys_t (B, H, 16, M) and values (B, H, M, 16) contiguous,
+/// mask (B, P, M) float contiguous. Returns (B, P, H*16), or an undefined tensor where the kernel
+/// does not apply (no AVX-512, another d, other types or layouts).
+at::Tensor fast_glimpse(const at::Tensor& q, const at::Tensor& keys_t, const at::Tensor& values, const at::Tensor& mask);
+
+/// softmax(clip * tanh((state . keys + node_bias) / sqrt(d)) + mask): state (B, P, d) contiguous
+/// with d a multiple of 16, keys (B, d, M) with unit stride along M or the transpose of a
+/// contiguous (B, M, d) (copied to the first layout per call), node_bias (B, 1, M) or undefined,
+/// mask (B, P, M) float contiguous. Returns (B, P, M), or an undefined tensor where the kernel
+/// does not apply.
+at::Tensor fast_pointer(const at::Tensor& state, const at::Tensor& keys, const at::Tensor& node_bias, const at::Tensor& mask,
+                        double clip);
+
+}  // namespace nco::model
