@@ -39,6 +39,9 @@ struct NodeMask {
 /// same function to float round-off, other bits), where this CPU runs them.
 enum class DecoderArithmetic { Official, Fast };
 
+// With the step's mask built once (NodeMask) and the arithmetic chosen: Official is what the
+// tensor-mask overloads below promise bit for bit; Fast is fast_decoder.h where it applies.
+
 at::Tensor glimpse(const at::Tensor& q, const GlimpseKeys& keys, const NodeMask& mask,
                    DecoderArithmetic arithmetic = DecoderArithmetic::Official);
 at::Tensor pointer_probs(const at::Tensor& state, const at::Tensor& keys, const NodeMask& mask, double clip,
