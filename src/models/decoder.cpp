@@ -59,6 +59,8 @@ void DecoderImpl::set_kv(const at::Tensor& encoded) {
     keys_ = prepare_glimpse_keys(reshape_by_heads(Wk(encoded), options_.heads), reshape_by_heads(Wv(encoded), options_.heads));
     pointer_keys_ = encoded.transpose(1, 2);
   }
+  // The fast pointer reads its keys along the nodes: laid out so once per batch, not per step.
+  if (arithmetic_ == DecoderArithmetic::Fast) pointer_keys_ = pointer_keys_.contiguous();
   context_->prepare_nodes(factored_ ? encoded : at::Tensor());
   fold_combine_into_pointer_keys();
 }
