@@ -64,6 +64,7 @@ target_compile_options(nco_core PRIVATE ${NCO_WARNINGS})
 add_library(nco_io STATIC
   src/io/binary.cpp
   src/io/canvas.cpp
+  src/io/gzip.cpp
   src/io/npy.cpp
   src/io/pickle_reader.cpp
   src/io/pickle_writer.cpp

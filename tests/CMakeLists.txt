@@ -37,7 +37,7 @@ endfunction()
 
 # Torch-free: fast to build, no libtorch start-up per test.
 nco_test(test_core LABEL unit SOURCES unit/test_strings.cpp unit/test_json_line.cpp unit/test_config.cpp unit/test_configs.cpp unit/test_files.cpp LIBS nco_run_config)
-nco_test(test_io LABEL unit SOURCES unit/test_pickle.cpp unit/test_npz.cpp unit/test_text_formats.cpp unit/test_torch_archive.cpp LIBS nco_io)
+nco_test(test_io LABEL unit SOURCES unit/test_gzip.cpp unit/test_pickle.cpp unit/test_npz.cpp unit/test_text_formats.cpp unit/test_torch_archive.cpp LIBS nco_io)
 nco_test(test_sweep LABEL unit SOURCES unit/test_sweep.cpp LIBS nco_sweep_plan)
 nco_test(test_problem LABEL unit SOURCES unit/test_variant.cpp unit/test_datasets.cpp unit/test_eval_core.cpp LIBS nco_run_config)
 
@@ -75,3 +75,9 @@ add_test(NAME sweep_slurm_single_node_cluster
                  ${NCO_TEST_DATA_DIR})
 set_tests_properties(sweep_slurm_single_node_cluster
                      PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300 LABELS cli)
+
+# Every committed results/ directory regenerates its report byte for byte from its committed
+# files alone, and its tables recompute from the per-instance files (tests/results/).
+add_test(NAME committed_results_reproduce
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/results/check_committed.sh $<TARGET_FILE_DIR:nco-sweep> ${CMAKE_SOURCE_DIR})
+set_tests_properties(committed_results_reproduce PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600 LABELS cli)

@@ -168,6 +168,45 @@ TEST_CASE("nco-sweep: a tiny sweep gives the right results.csv and table, and a 
   CHECK(mtime(dir.file("out/carm-s2/gaps.csv")) == gaps_time);  // not selected: untouched
 }
 
+TEST_CASE("nco-sweep: a sweep directory reduced to what is committed (no checkpoints, no models) reports the same bytes, and a rerun from another data.root does no work") {
+  TempDir dir, committed;
+  dir.write("sweep.yaml", tiny_sweep());
+  const Result first = sweep_in(dir, "--jobs 2");
+  INFO(first.output);
+  REQUIRE(first.code == 0);
+  // The per-instance rows are kept compressed once a point's evaluation is done.
+  CHECK_FALSE(fs::exists(dir.file("out/pre-s1/instances.csv")));
+  REQUIRE(fs::exists(dir.file("out/pre-s1/instances.csv.gz")));
+  const Result rows = run("gzip -dc " + dir.file("out/pre-s1/instances.csv.gz") + " | head -1");
+  CHECK(rows.output.rfind("dataset,index,obj,ref_obj,gap_pct", 0) == 0);
+
+  // What a commit of the results keeps: every point's small files, no checkpoint, no model.
+  committed.write("sweep.yaml", tiny_sweep());
+  for (const auto& entry : fs::recursive_directory_iterator(dir.file("out"))) {
+    const std::string rel = fs::relative(entry.path(), dir.path()).string();
+    const std::string name = entry.path().filename().string();
+    if (rel.find("/checkpoints") != std::string::npos || name == "model.pt" || name == ".lock") continue;
+    if (entry.is_directory()) fs::create_directories(committed.file(rel));
+    else fs::copy_file(entry.path(), committed.file(rel));
+  }
+  for (const char* report : {"results.csv", "table.md", "table.csv", "comparison.csv"}) fs::remove(committed.file(std::string("out/") + report));
+  const Result report = sweep_in(committed, "--report");
+  INFO(report.output);
+  REQUIRE(report.code == 0);
+  for (const char* file : {"results.csv", "table.md", "table.csv", "comparison.csv"}) {
+    INFO(file);
+    CHECK(slurp(committed.file(std::string("out/") + file)) == slurp(dir.file(std::string("out/") + file)));
+  }
+  CHECK(report.output.find("4 done") != std::string::npos);
+
+  // A finished point is finished without its model file, wherever the data now lie.
+  const Result rerun = sweep_in(committed, "data.root=/some/other/checkout/data");
+  INFO(rerun.output);
+  CHECK(rerun.code == 0);
+  CHECK(rerun.output.find("0 of 4 points to run") != std::string::npos);
+  CHECK_FALSE(fs::exists(committed.file("out/pre-s1/model.pt")));
+}
+
 TEST_CASE("nco-sweep: killed with SIGKILL mid-point, a re-run ends with the results of an uninterrupted sweep") {
   // Longer training, so the kill lands inside point 0.
   const std::string set = "  train.epochs: 4\n  train.instances_per_epoch: 96\n";

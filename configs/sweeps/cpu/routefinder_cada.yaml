@@ -1,24 +1,28 @@
-# CPU-sized version of ../paper_routefinder_cada.yaml for a 2-core machine: RF-TE and CaDA with PRE
-# and FGE + CARM on the settings of configs/cpu/routefinder_carm.yaml (N = 20, mixed batches), two
-# seeds, evaluated on 64 generated instances of each of the 24 RouteFinder variants at N = 50 (the
-# 'routefinder50-generated' suite: the published RouteFinder test sets are not on this machine, so
-# the table reports mean costs, not gaps). It shows the pipeline, not the paper's numbers.
-# Training takes about 5 minutes a point here (configs/cpu/mtpomo_carm.yaml: 4m40s on 2 threads);
-# nco-sweep --dry-run lists the points and their work. Run with --jobs 2 (one thread per point).
+# CPU-scale reproduction of the paper's RouteFinder-protocol table: RF-TE and CaDA with and without
+# CARM, trained on mixed batches of the 16 seen variants and evaluated on all 24 published
+# RouteFinder N = 50 test sets (the 8 MB variants are unseen) against their PyVRP solutions.
+# RF-TE normalises rewards as RouteFinder does (exponential); CaDA does not.
+# Every point: configs/cpu/reproduction_routefinder.yaml (N = 50, 20,480 training instances,
+# d = 64), seeds 1-3; x8 evaluation of the first 200 instances of each test set.
+#
+#   nco-sweep --config configs/sweeps/cpu/routefinder_cada.yaml --jobs 2 data.root=../shared/data
+#
+# Estimated wall time: see results/README.md (measured on the first points).
 name: cpu_routefinder_cada
-base: ../../cpu/routefinder_carm.yaml
-set: {run.name: cpu, eval.generated_num: 64}
+dir: results/cpu_routefinder_cada
+base: ../../cpu/reproduction_routefinder.yaml
 axes:
   - zip:
       model.backbone: [routefinder, cada]
       train.reward_normalization: [exponential, none]
   - model.strategy: [pre, carm]
-  - seed: [1, 2]
-point_name: "{model.backbone}-{model.strategy}-s{seed}"
+  - seed: [1, 2, 3]
+point_name: "{model.backbone}-{model.strategy}-seed{seed}"
 stages:
   train: true
-  eval: {suite: routefinder50-generated}
+  eval: {suite: routefinder50, num: 200}
 report:
   row: "{model.backbone}-{model.strategy}"
+  replicate: seed
   baseline: routefinder-pre
-resources: {cpus_per_task: 1, mem: 4G, time: "01:00:00"}
+resources: {cpus_per_task: 1, mem: 4G, time: "02:00:00"}

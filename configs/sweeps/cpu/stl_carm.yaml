@@ -1,25 +1,27 @@
-# CPU-sized version of ../paper_stl_carm.yaml for a 2-core machine: the same axes and stages on the small
-# MTPOMO-sized settings of configs/cpu/mtpomo_carm.yaml (N = 20, d = 64, 3 layers, 10 epochs of
-# 2,560 instances, Adam 1e-3), evaluated with x8 on the first 100 instances of each MVMoE N = 50
-# test set, two seeds. It shows the pipeline and the spread over seeds at a budget where the
-# models are far from converged; it does not reproduce the paper's numbers.
-# Two of the six variants (CVRP, VRPTW) and one seed: 8 single-task points, each evaluated on its
-# own variant only.
-# Training takes about 5 minutes a point here (configs/cpu/mtpomo_carm.yaml: 4m40s on 2 threads);
-# nco-sweep --dry-run lists the points and their work. Run with --jobs 2 (one thread per point).
+# CPU-scale reproduction of the paper's single-task table (POMO and ReLD-STL with and without CARM)
+# on two of its variants, CVRP and VRPTW: each point trains one model on one variant and is
+# evaluated on that variant only. ReLD-STL is the ReLD architecture trained on one task.
+# Every point: configs/cpu/reproduction_mvmoe.yaml (N = 50, 20,480 training instances, d = 64),
+# seeds 1-3; x8 evaluation of the first 200 instances of the published N = 50 test set of its
+# variant.
+#
+#   nco-sweep --config configs/sweeps/cpu/stl_carm.yaml --jobs 2 data.root=../shared/data
+#
+# Estimated wall time: see results/README.md (measured on the first points).
 name: cpu_stl_carm
-base: ../../cpu/mtpomo_carm.yaml
-set: {run.name: cpu}
+dir: results/cpu_stl_carm
+base: ../../cpu/reproduction_mvmoe.yaml
 axes:
   - model.backbone: [pomo, reld]
   - model.strategy: [pre, carm]
   - env.variants: [[CVRP], [VRPTW]]
-  - seed: [1]
-point_name: "{model.backbone}-{model.strategy}-{env.variants}-s{seed}"
+  - seed: [1, 2, 3]
+point_name: "{model.backbone}-{model.strategy}-{env.variants}-seed{seed}"
 stages:
   train: true
-  eval: {suite: mvmoe50, num: 100, seen_only: true}
+  eval: {suite: mvmoe50, num: 200, seen_only: true}
 report:
   row: "{model.backbone}-{model.strategy}"
+  replicate: seed
   baseline: pomo-pre
-resources: {cpus_per_task: 1, mem: 4G, time: "01:00:00"}
+resources: {cpus_per_task: 1, mem: 4G, time: "02:00:00"}

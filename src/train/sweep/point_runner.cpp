@@ -18,6 +18,7 @@
 #include "core/error.h"
 #include "core/strings.h"
 #include "envs/env_config.h"
+#include "io/gzip.h"
 #include "models/checkpoint.h"
 #include "models/model.h"
 #include "train/analysis/analyze_run.h"
@@ -145,7 +146,14 @@ std::vector<train::DatasetSpec> trained_on(const std::vector<train::DatasetSpec>
 }
 
 model::LoadedModel point_model(const Sweep& sweep, const SweepPoint& point) {
-  if (sweep.train) return model::load_model(point_files::model(point.dir));
+  if (sweep.train) {
+    const std::string path = point_files::model(point.dir);
+    if (!file_exists(path)) {
+      throw Error(point.name + ": " + path + " is missing (a committed results directory leaves out models over its size "
+                  "limit; the record keeps the weights digest): run the point again with --force to retrain it");
+    }
+    return model::load_model(path);
+  }
   const std::string checkpoint = point.point.get_string("point.checkpoint");
   if (point.point.get_string("point.from") == "official") {
     return model::load_official(checkpoint, point.point.get_string("point.backbone"), point.point.get_int("point.heads"));
@@ -241,6 +249,10 @@ int run_point(const Sweep& sweep, const SweepPoint& point, const PointRunOptions
       auto datasets = train::evaluation_datasets(eval, sweep.eval.data, sweep.eval.reference, sweep.eval.variant);
       if (sweep.eval.seen_only) datasets = trained_on(datasets, point.config);
       train::evaluate_datasets(m, label, datasets, eval, {point_files::gaps(point.dir), point_files::instances(point.dir)});
+      // The per-instance rows are what every interval of the report is computed from, and they
+      // are committed with the results: compressed (about 4x), written before the plain file goes.
+      write_gzip_file_atomic(point_files::instances_gz(point.dir), read_file(point_files::instances(point.dir)));
+      fs::remove(point_files::instances(point.dir));
       record.eval_seconds = seconds_since(start);
     }
     if (sweep.analyze.enabled) {

@@ -122,7 +122,10 @@ PointState inspect_point(const std::string& dir, const std::string& fingerprint_
     state.error = record->error;
     return state;
   }
-  const bool outputs = (!needs_model || file_exists(point_files::model(dir))) && (!needs_gaps || file_exists(point_files::gaps(dir)));
+  // A trained point's record carries its weights digest: the model file itself may have been
+  // left out of a committed results directory.
+  const bool trained = file_exists(point_files::model(dir)) || (record && !record->weights_sha256.empty());
+  const bool outputs = (!needs_model || trained) && (!needs_gaps || file_exists(point_files::gaps(dir)));
   if (record && record->status == "done" && record->fingerprint == sha256_hex(fingerprint_text) && outputs) {
     state.status = PointStatus::Done;
     return state;

@@ -4,7 +4,12 @@
 //
 // A point directory holds, beside the trainer's run files: point.resolved.yaml (the point's
 // fingerprint text, written when it starts), point.yaml (its record, written when it ends, done
-// or failed), gaps.csv and instances.csv (the eval stage's outputs) and point.log.
+// or failed), gaps.csv and instances.csv.gz (the eval stage's outputs; instances.csv while the
+// stage runs) and point.log.
+//
+// A finished point is recognised from its record, fingerprint and gaps alone, so a results
+// directory committed without the bulky files (checkpoints, models over a size limit) still
+// reports, and a rerun of the sweep on it trains and evaluates nothing again.
 #pragma once
 
 #include <cstdint>
@@ -62,7 +67,9 @@ namespace point_files {
 inline std::string fingerprint(const std::string& dir) { return dir + "/point.resolved.yaml"; }
 inline std::string record(const std::string& dir) { return dir + "/point.yaml"; }
 inline std::string gaps(const std::string& dir) { return dir + "/gaps.csv"; }
+/// The per-instance rows while the eval stage writes them, and compressed once it is done.
 inline std::string instances(const std::string& dir) { return dir + "/instances.csv"; }
+inline std::string instances_gz(const std::string& dir) { return dir + "/instances.csv.gz"; }
 inline std::string log(const std::string& dir) { return dir + "/point.log"; }
 inline std::string model(const std::string& dir) { return dir + "/model.pt"; }
 inline std::string checkpoint(const std::string& dir) { return dir + "/checkpoints/last.pt"; }

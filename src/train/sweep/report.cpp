@@ -14,6 +14,7 @@
 #include "core/strings.h"
 #include "envs/env_config.h"
 #include "envs/variant.h"
+#include "io/gzip.h"
 #include "train/sweep/analysis_report.h"
 #include "train/sweep/point_state.h"
 #include "train/sweep/stats.h"
@@ -106,7 +107,11 @@ std::vector<PointData> gather(const Sweep& sweep) {
     d.state = inspect_point(p.dir, p.fingerprint_text(sweep.eval, sweep.train), sweep.train, sweep.eval.enabled);
     if (d.state.status == PointStatus::Done && sweep.eval.enabled) {
       d.gaps = read_csv(point_files::gaps(p.dir));
-      if (file_exists(point_files::instances(p.dir))) d.instance_gaps = parse_instance_gaps(read_csv(point_files::instances(p.dir)));
+      for (const auto& path : {point_files::instances_gz(p.dir), point_files::instances(p.dir)}) {
+        if (!file_exists(path)) continue;
+        d.instance_gaps = parse_instance_gaps(parse_csv(read_maybe_gzip_file(path), path));
+        break;
+      }
     }
     out.push_back(std::move(d));
   }

@@ -37,7 +37,10 @@ const ConfigSchema& point_schema() {
 namespace {
 
 const std::vector<std::string> kTopLevel{"name", "dir", "base", "set", "axes", "point_name", "stages", "report", "resources"};
-const std::vector<std::string> kExecutionKeys{"train.threads", "eval.threads"};
+// Keys that say how or where a point runs, not what it computes: thread counts, and where the
+// published datasets lie (a results directory made with data.root=../shared/data reports the same
+// from any other checkout's path to the same files).
+const std::vector<std::string> kExecutionKeys{"train.threads", "eval.threads", "data.root"};
 
 std::string mark_of(const YAML::Node& node, const std::string& file) {
   const auto mark = node.Mark();

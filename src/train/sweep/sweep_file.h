@@ -109,7 +109,7 @@ struct SweepPoint {
 
   /// The text that identifies the work of this point, one "key: value" line per setting: the
   /// sweep's stages, then the point keys and the run configuration that differ from their
-  /// defaults, without the execution-only keys (thread counts). A finished point whose text
+  /// defaults, without the execution-only keys (thread counts, data.root). A finished point whose text
   /// changed is not silently reused.
   std::string fingerprint_text(const EvalStage& eval, bool train) const;
 };

@@ -1,0 +1,27 @@
+# CPU-scale learning curve, 16x: MTPOMO PRE, FGE and CARM trained on 16 times the budget of
+# cpu/mtpomo.yaml (its 1x points), everything else the same: 8 epochs of 40960 instances =
+# 327680 training instances (5120 Adam steps of batch 64, lr 1e-3, x0.1 for the last epoch),
+# seeds 1-2 (the issue allows two at 16x, the costliest points of the campaign); x8 evaluation of the first 200 instances of each of the 16 published MVMoE N = 50
+# test sets. scripts/plot_curve.py draws results/curve.png from the three results directories.
+#
+#   nco-sweep --config configs/sweeps/cpu/curve_16x.yaml --jobs 2 data.root=../shared/data
+#
+# Estimated wall time: see results/README.md (measured on the first points).
+name: cpu_mtpomo_16x
+dir: results/cpu_mtpomo_16x
+base: ../../cpu/reproduction_mvmoe.yaml
+set:
+  model.backbone: mtpomo
+  train.instances_per_epoch: 40960
+axes:
+  - model.strategy: [pre, fge, carm]
+  - seed: [1, 2]
+point_name: "{model.strategy}-seed{seed}"
+stages:
+  train: true
+  eval: {suite: mvmoe50, num: 200}
+report:
+  row: "{model.strategy}"
+  replicate: seed
+  baseline: pre
+resources: {cpus_per_task: 1, mem: 4G, time: "24:00:00"}
