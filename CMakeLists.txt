@@ -174,6 +174,7 @@ add_library(nco_models STATIC
   src/models/fast_decoder.cpp
   src/models/features.cpp
   src/models/glimpse.cpp
+  src/models/kernels/cpu_isa.cpp
   src/models/kernels/fast_attention.cpp
   src/models/kernels/masked_softmax.cpp
   src/models/model.cpp

@@ -7,6 +7,7 @@
 #include <thread>
 
 #include "core/error.h"
+#include "models/kernels/cpu_isa.h"
 #include "train/run_config.h"
 
 namespace nco::app {
@@ -19,6 +20,8 @@ int run(CLI::App& cli, int argc, char** argv, const std::function<int()>& body) 
   }
   spdlog::set_pattern("[%H:%M:%S] %v");
   try {
+    // A bad NCO_ISA is one error line at the start, not an exception in some worker thread later.
+    model::kernels::active_isa();
     return body();
   } catch (const ConfigError& e) {
     std::cerr << "error: " << e.what() << "\n";
@@ -42,10 +45,21 @@ void add_config_options(CLI::App& cli, ConfigArgs& args) {
       ->type_name("FILE")
       ->allow_extra_args(false);  // one file per --config, so key=value overrides may follow
   cli.add_flag("--dump-config", args.dump, "print the fully resolved configuration (every key) and exit");
+  add_list_keys_option(cli, run_config_schema());
   cli.add_option("overrides", args.overrides,
                  "configuration overrides key=value, dotted paths, values as YAML (e.g. env.size=100 "
                  "'env.variants=[CVRP,VRPTW]')")
       ->type_name("KEY=VALUE");
+}
+
+void add_list_keys_option(CLI::App& cli, const ConfigSchema& schema) {
+  cli.add_flag_callback(
+      "--list-keys",
+      [&schema]() {
+        std::cout << list_keys(schema);
+        throw CLI::Success();
+      },
+      "print every configuration key with its type, default, choices and help, and exit");
 }
 
 Config load_config(const ConfigArgs& args, const std::vector<std::string>& flag_overrides) {

@@ -23,8 +23,11 @@ struct ConfigArgs {
   bool dump = false;
 };
 
-/// Adds --config FILE (repeatable), --dump-config and trailing key=value overrides.
+/// Adds --config FILE (repeatable), --dump-config, --list-keys and trailing key=value overrides.
 void add_config_options(CLI::App& cli, ConfigArgs& args);
+
+/// Adds --list-keys: print every key of `schema` (type, default, choices, help) and exit 0.
+void add_list_keys_option(CLI::App& cli, const ConfigSchema& schema);
 
 /// Loads the run configuration: files, then key=value overrides, then `flag_overrides` (the
 /// app's own flags, as key=value, which therefore win).

@@ -14,6 +14,7 @@
 #include <map>
 
 #include "apps/app_common.h"
+#include "train/run_config.h"
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/json_line.h"
@@ -148,6 +149,7 @@ int main(int argc, char** argv) {
   cli.add_option("--from", from, "eval: 'official' if --checkpoint is an official checkpoint of --backbone")
       ->check(CLI::IsMember({"official"}));
   cli.add_option("--data", data, "eval: instance file to decode instead of generated instances (its first --instances)");
+  nco::app::add_list_keys_option(cli, nco::run_config_schema());
   cli.add_option("--set", sets, "train/eval: key=value on every workload's configuration (e.g. model.encoder_layers=2)");
   cli.add_flag("--no-flops", no_flops, "train/eval: skip the FLOP-counting pass (halves the time; no fraction of mm)");
   cli.add_option("--best-of", best_of,

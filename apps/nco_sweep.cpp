@@ -18,6 +18,7 @@
 #include "core/strings.h"
 #include "envs/env_config.h"
 #include "train/progress.h"
+#include "train/run_config.h"
 #include "train/suites.h"
 #include "train/sweep/analysis_report.h"
 #include "train/sweep/local_runner.h"
@@ -172,6 +173,14 @@ int main(int argc, char** argv) {
   bool dry_run = false, report_only = false, force = false;
   int jobs = 1, threads = 0;
   cli.add_option("--config", file, "the sweep file (configs/sweeps/*.yaml)")->required()->type_name("FILE");
+  cli.add_flag_callback(
+      "--list-keys",
+      [] {
+        // What a sweep file's base, set and axes may name: the run configuration and the point keys.
+        std::cout << nco::list_keys(nco::run_config_schema()) << nco::list_keys(nco::sweep::point_schema());
+        throw CLI::Success();
+      },
+      "print every key a sweep file may set (run configuration and point.*) with its type, default and help, and exit");
   cli.add_flag("--dry-run", dry_run, "list every point with its settings, state and estimated work; run nothing");
   cli.add_option("--only", only, "run only the points whose name matches this glob (repeatable)")->type_name("GLOB")
       ->allow_extra_args(false);

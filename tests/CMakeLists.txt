@@ -60,7 +60,7 @@ nco_test(test_rl4co_golden_models TORCH LABEL golden SOURCES unit/test_rl4co_gol
 nco_test(test_train_step_golden TORCH LABEL golden SOURCES unit/test_train_step_golden.cpp LIBS nco_train nlohmann_json::nlohmann_json)
 nco_test(test_reference TORCH LABEL golden SOURCES unit/test_reference_solutions.cpp LIBS nco_envs nlohmann_json::nlohmann_json)
 nco_test(test_cli LABEL cli SOURCES unit/test_cli.cpp LIBS nco_problem)
-add_dependencies(test_cli nco-gen nco-check nco-import nco-train nco-eval nco-bench nco-analyze nco-solve)
+add_dependencies(test_cli nco-gen nco-check nco-import nco-train nco-eval nco-bench nco-analyze nco-solve nco-sweep)
 nco_test(test_sweep_cli LABEL cli SOURCES unit/test_sweep_cli.cpp LIBS nco_sweep_plan)
 add_dependencies(test_sweep_cli nco-sweep)
 nco_test(test_eval TORCH LABEL slow SOURCES unit/test_eval.cpp LIBS nco_train nlohmann_json::nlohmann_json)
@@ -81,3 +81,9 @@ set_tests_properties(sweep_slurm_single_node_cluster
 add_test(NAME committed_results_reproduce
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/results/check_committed.sh $<TARGET_FILE_DIR:nco-sweep> ${CMAKE_SOURCE_DIR})
 set_tests_properties(committed_results_reproduce PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600 LABELS cli)
+
+# The instruction-set-specific kernel units instantiate nothing of shared headers (tests/lint/).
+add_test(NAME lint_kernel_units_define_no_weak_symbols
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/lint/kernel_unit_symbols.sh $<TARGET_OBJECTS:nco_models>
+         COMMAND_EXPAND_LISTS)
+set_tests_properties(lint_kernel_units_define_no_weak_symbols PROPERTIES SKIP_RETURN_CODE 77 LABELS unit)

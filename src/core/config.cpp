@@ -130,6 +130,29 @@ std::optional<std::string> normalise(const KeySpec& spec, const YAML::Node& valu
 
 }  // namespace
 
+std::string type_name(ValueType type) {
+  switch (type) {
+    case ValueType::Bool: return "bool";
+    case ValueType::Int: return "int";
+    case ValueType::Float: return "float";
+    case ValueType::String: return "string";
+    case ValueType::StringList: return "list of strings";
+    case ValueType::IntList: return "list of ints";
+    case ValueType::FloatList: return "list of floats";
+  }
+  return "value";
+}
+
+std::string list_keys(const ConfigSchema& schema) {
+  std::string out;
+  for (const auto& k : schema.keys()) {
+    out += k.path + "  (" + type_name(k.type) + (k.nullable ? ", or null" : "") + ")  default: " + k.default_yaml;
+    if (!k.choices.empty()) out += "  choices: " + join(k.choices, ", ");
+    out += "\n    " + (k.help.empty() ? std::string("(no help)") : k.help) + "\n";
+  }
+  return out;
+}
+
 std::string describe(ValueType type) {
   switch (type) {
     case ValueType::Bool: return "a boolean (true/false)";
@@ -367,7 +390,6 @@ int64_t Config::get_int_at_least(const std::string& path, int64_t min) const {
   if (v < min) throw ConfigError(origin(path) + ": key '" + path + "': must be at least " + std::to_string(min));
   return v;
 }
-NCO_CONFIG_LIST_GETTER(get_floats, double, ValueType::FloatList)
 #undef NCO_CONFIG_LIST_GETTER
 
 std::string Config::origin(const std::string& path) const {

@@ -44,6 +44,14 @@ class ConfigSchema {
 /// Human name of a type, for error messages ("an integer", "a list of strings", ...).
 std::string describe(ValueType type);
 
+/// Short name of a type for listings ("int", "list of strings", ...).
+std::string type_name(ValueType type);
+
+/// Every key of `schema`, one block per key in schema order: the path, its type, its default (and
+/// choices, and whether null is allowed), then its help indented on the next line. What an app's
+/// --list-keys prints.
+std::string list_keys(const ConfigSchema& schema);
+
 /// Parses a YAML file; a missing file or a syntax error is a ConfigError naming the file (and
 /// line). `what` names the kind of file in the message ("config file", "sweep file").
 YAML::Node load_yaml_file(const std::string& file, const std::string& what);
@@ -73,7 +81,6 @@ class Config {
   std::string get_string(const std::string& path) const;
   std::vector<std::string> get_strings(const std::string& path) const;
   std::vector<int64_t> get_ints(const std::string& path) const;
-  std::vector<double> get_floats(const std::string& path) const;
   /// get_int, and a ConfigError naming the key and its origin if the value is below `min`.
   int64_t get_int_at_least(const std::string& path, int64_t min) const;
   bool is_null(const std::string& path) const;

@@ -1,6 +1,5 @@
 // Benchmark instance files the evaluator reads besides the official .pkl/.npz test sets, turned
-// into InstanceSets the way the official testers normalise them (spec/mvmoe.md §6.3,
-// spec/reld.md §2.5):
+// into InstanceSets the way the official testers normalise them (docs/PROTOCOLS.md §2.7):
 //  * CVRPLib .vrp (+ .sol): coordinates / 1000; tour costs in file units are env costs x 1000
 //    with every segment rounded to an integer (the rounding of the best-known solutions);
 //  * Solomon .txt: everything (coordinates, windows, service) divided by

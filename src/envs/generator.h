@@ -1,5 +1,5 @@
 // Seeded instance generators with the training distributions of the two protocols
-// (spec/mvmoe.md §1.2, spec/routefinder-cada.md §1.2). All randomness comes from the given
+// (docs/PROTOCOLS.md §2.2, §3.1). All randomness comes from the given
 // torch generator, so a seed fixes the instances.
 #pragma once
 
@@ -17,7 +17,7 @@ struct GeneratorOptions {
   int64_t size = 50;      ///< customers per instance
   int64_t capacity = 0;   ///< vehicle capacity in demand units; 0: the protocol's value for `size`
   /// RouteFinder: the duration limit is drawn from U(2 D, max(cap, 2 D)), D the farthest customer.
-  /// Every official code path uses 2.8; the seed paper writes 3 (spec §1.2 [conflict]).
+  /// Every official code path uses 2.8; the seed paper writes 3 (a conflict: docs/PROTOCOLS.md §3.1).
   double duration_limit_cap = routefinder::kLimitCap;
 };
 

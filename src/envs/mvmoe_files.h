@@ -1,4 +1,4 @@
-// The MVMoE / ReLD-MTL pickle formats (spec/mvmoe.md §1.3, §6.2):
+// The MVMoE / ReLD-MTL pickle formats (docs/PROTOCOLS.md §2.3):
 //  * instance files data/<V>/<v><N>_uniform.pkl: a list of per-instance tuples whose layout
 //    depends on the variant (A: depot, nodes, demand, capacity; B adds route_limit; C adds
 //    service, tw_start, tw_end; D adds both), demands unnormalised and signed (pickups < 0);

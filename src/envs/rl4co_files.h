@@ -1,4 +1,4 @@
-// The RouteFinder / RL4CO .npz formats (spec/routefinder-cada.md §3):
+// The RouteFinder / RL4CO .npz formats (docs/PROTOCOLS.md §3.2):
 //  * instance files data/<variant>/{val,test}/<N>.npz: locs [I, N+1, 2], demand_linehaul [I, N]
 //    (already divided by the capacity), vehicle_capacity [I, 1]; and only where the variant has
 //    them demand_backhaul + backhaul_class (B/MB), open_route (O), time_windows + service_time

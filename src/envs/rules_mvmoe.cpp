@@ -1,4 +1,4 @@
-// Step rules of the MVMoE protocol (spec/mvmoe.md §1.5-1.9): one signed load counter (pickups
+// Step rules of the MVMoE protocol (docs/PROTOCOLS.md §2.4-2.5): one signed load counter (pickups
 // have negative demand), backhauls mix freely with deliveries, eps = 1e-5 in every comparison.
 // The float32 operations follow the official envs in order, so masks and states are bitwise
 // those of the reference implementation; the four flags O, B, L, TW switch the rules per instance.

@@ -1,4 +1,4 @@
-// Step rules of the RouteFinder protocol (spec/routefinder-cada.md §2): separate delivery and
+// Step rules of the RouteFinder protocol (docs/PROTOCOLS.md §3.3): separate delivery and
 // pickup counters, linehaul-before-backhaul precedence (B) or the relaxed mixed rule (MB), strict
 // time-window comparisons, no epsilon, and the depot override (from a customer the depot is
 // always allowed; at the depot only when no customer is). Flags switch the rules per instance.

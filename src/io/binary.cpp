@@ -68,13 +68,6 @@ double ByteReader::be_f64() {
   return v;
 }
 
-double ByteReader::le_f64() {
-  const uint64_t bits = le64();
-  double v;
-  std::memcpy(&v, &bits, 8);
-  return v;
-}
-
 std::string_view ByteReader::bytes(std::size_t n) {
   need(n);
   const auto out = data_.substr(pos_, n);

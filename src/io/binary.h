@@ -26,7 +26,6 @@ class ByteReader {
   uint64_t le64();
   int64_t le_signed(std::size_t nbytes);  ///< two's complement, 1..8 bytes
   double be_f64();
-  double le_f64();
   std::string_view bytes(std::size_t n);
   /// Reads up to and excluding '\n' (which is consumed).
   std::string_view line();

@@ -20,7 +20,7 @@ void AttentionModelImpl::begin(const Instance& inst, c10::optional<at::Generator
     throw ConfigError("this backbone reads MVMoE-protocol features; the routefinder protocol needs its own backbones");
   }
   // Depot (x, y); customers (x, y, signed demand[, tw_start, tw_end]) with the windows 0 for
-  // variants without them (spec/mvmoe.md §2.2).
+  // variants without them (docs/PROTOCOLS.md §4.1).
   const auto depot = inst.locs.slice(1, 0, 1);
   const auto xy = inst.locs.slice(1, 1);
   const auto demand = (inst.linehaul - inst.backhaul).slice(1, 1).unsqueeze(2);

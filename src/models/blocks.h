@@ -2,7 +2,7 @@
 // Python code computes them, operation for operation, so that the same weights give the same
 // numbers: multi-head attention, add & norm, the ReLU feed-forward.
 //
-// Module and parameter names are the official ones (spec/mvmoe.md §3.7), so official state
+// Module and parameter names are the official ones (docs/PROTOCOLS.md §5.1), so official state
 // dicts map onto these modules name for name.
 #pragma once
 

@@ -1,7 +1,7 @@
 // CaDA (Li et al. 2025) on the RouteFinder protocol: a constraint prompt from the variant flags,
 // a dual-branch encoder (a sparse top-k branch over the nodes and a global branch over the nodes
 // plus the prompt token, fused by linear layers after every layer), and the POMO-family decoder
-// over CaDA's five context variables (spec/routefinder-cada.md §5).
+// over CaDA's five context variables (docs/PROTOCOLS.md §4.2, §5.7).
 #pragma once
 
 #include <torch/nn/modules/container/modulelist.h>

@@ -5,6 +5,7 @@
 
 #include <vector>
 
+#include "models/kernels/cpu_isa.h"
 #include "models/kernels/fast_attention.h"
 
 namespace nco::model {
@@ -27,6 +28,18 @@ bool fast_attention_available() {
   return supported;
 }
 
+std::string active_isa_name() { return kernels::isa_name(kernels::active_isa()); }
+
+std::string describe_decoder_arithmetic(bool fast) {
+  const std::string isa = active_isa_name();
+  if (fast && fast_attention_available()) {
+    return "fast attention (nco's AVX-512 glimpse and pointer; a shape they do not cover, e.g. heads of 8, runs the official "
+           "operations), instruction set " + isa;
+  }
+  if (fast) return "the official operations: eval.fast_attention needs avx512, the instruction set here is " + isa;
+  return "the official operations at the official code's bits, instruction set " + isa;
+}
+
 at::Tensor fast_glimpse(const at::Tensor& q, const at::Tensor& keys_t, const at::Tensor& values, const at::Tensor& mask) {
   if (!fast_attention_available() || q.dim() != 4 || keys_t.dim() != 4 || values.dim() != 4 || mask.dim() != 3) return {};
   const int64_t b = q.size(0), h = q.size(1), p = q.size(2), d = q.size(3), m = keys_t.size(3);
@@ -38,9 +51,13 @@ at::Tensor fast_glimpse(const at::Tensor& q, const at::Tensor& keys_t, const at:
   RECORD_FUNCTION("nco::fast_glimpse", std::vector<c10::IValue>({q, keys_t, values}));
   auto out = at::empty({b, p, h * d}, q.options());
   const float* q_data = q.data_ptr<float>();
+  // The kernel's block of attention weights: allocated here, not in the AVX-512 unit.
+  thread_local std::vector<float> workspace;
+  workspace.resize(static_cast<std::size_t>(kernels::fast_glimpse_workspace(m)));
   for (int64_t i = 0; i < b; ++i) {
     kernels::fast_glimpse(q_data + i * q.stride(0), q.stride(1), q.stride(2), keys_t[i].data_ptr<float>(),
-                          values[i].data_ptr<float>(), mask[i].data_ptr<float>(), h, p, m, out[i].data_ptr<float>());
+                          values[i].data_ptr<float>(), mask[i].data_ptr<float>(), h, p, m, workspace.data(),
+                          out[i].data_ptr<float>());
   }
   return out;
 }

@@ -6,10 +6,18 @@
 
 #include <ATen/core/Tensor.h>
 
+#include <string>
+
 namespace nco::model {
 
 /// Whether this build and this CPU run the fast kernels (AVX-512).
 bool fast_attention_available();
+
+/// One line saying which arithmetic the decoder runs when `fast` (eval.fast_attention) is or is
+/// not asked for, and at which instruction set (kernels/cpu_isa.h): what nco-eval logs.
+std::string describe_decoder_arithmetic(bool fast);
+/// The active instruction set's name (NCO_ISA, capped by the CPU): "avx512", "avx2", "portable".
+std::string active_isa_name();
 
 /// softmax(q k^T / 4 + mask) v, heads of d = 16 concatenated: q (B, H, P, 16) with unit stride
 /// in d (any row and head strides), keys_t (B, H, 16, M) and values (B, H, M, 16) contiguous,

@@ -44,8 +44,8 @@ struct ModelConfig {
   int64_t experts = 4, topk = 2;
   std::string norm;               ///< "" = the backbone's default
   bool idt = true;                ///< ReLD's identity mapping (false: the "CARM w/o IDT" ablation)
-  /// CARM/PreLinear residual joins the attention output after its output projection (the spec's
-  /// inference) or before it.
+  /// CARM/PreLinear residual joins the attention output after its output projection (the most likely
+  /// reading, docs/PROTOCOLS.md §6.2) or before it.
   bool residual_before_projection = false;
   /// CARM's W_gamma, W_beta start at zero (CARM then starts as a linear re-parameterisation)
   /// instead of PyTorch's default init (the paper states none).

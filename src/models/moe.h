@@ -1,4 +1,4 @@
-// The sparse mixture-of-experts layer of MVMoE (spec/mvmoe.md §3.3): node-level noisy top-k
+// The sparse mixture-of-experts layer of MVMoE (docs/PROTOCOLS.md §5.3): node-level noisy top-k
 // gating over E experts, the selected experts' outputs weighted by the gates, and the
 // load-balancing auxiliary loss 1e-3 * (cv^2(importance) + cv^2(load)).
 #pragma once

@@ -35,7 +35,6 @@ struct Problem {
     return leg_cost.empty() ? d(from, to) : leg_cost[static_cast<std::size_t>(from) * static_cast<std::size_t>(n + 1) + to];
   }
   bool is_pickup(int node) const { return backhaul[static_cast<std::size_t>(node)] > 0; }
-  bool is_delivery(int node) const { return linehaul[static_cast<std::size_t>(node)] > 0; }
 
   /// Instance `index` of `set`. The distance of nodes i, j is sqrt(fma(dy, dy, dx * dx)) in
   /// float32 with dx = x_i - x_j: the value torch's 2-norm over the coordinate pair gives (on

@@ -6,6 +6,7 @@
 #include "core/error.h"
 #include "core/strings.h"
 #include "envs/dataset.h"
+#include "models/fast_decoder.h"
 #include "train/evaluator.h"
 #include "train/progress.h"
 
@@ -64,6 +65,7 @@ std::vector<SummaryRow> evaluate_datasets(const model::LoadedModel& m, const std
                                           const std::vector<DatasetSpec>& datasets, const EvalConfig& eval,
                                           const EvalOutputs& outputs, Communicator* communicator) {
   const std::string strategy = m.config.strategy.name();
+  spdlog::info("decoder: {}", model::describe_decoder_arithmetic(eval.fast_attention));
   std::vector<SummaryRow> rows;
   PerInstanceTable instances_table(eval.improving());
   for (const auto& spec : datasets) {

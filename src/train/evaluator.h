@@ -1,4 +1,4 @@
-// Evaluation as the official testers do it (spec/mvmoe.md §6.1, spec/routefinder-cada.md §6.3):
+// Evaluation as the official testers do it (docs/PROTOCOLS.md §8):
 // x8 dihedral augmentation, greedy decoding from every POMO start, the best tour per instance
 // (over starts, then over transforms), in chunks of instances so that N=1000 x8 fits in a few
 // GB, under InferenceMode.

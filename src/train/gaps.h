@@ -1,4 +1,4 @@
-// Optimality gaps exactly as the official testers compute them (spec/mvmoe.md §6.1): per
+// Optimality gaps exactly as the official testers compute them (docs/PROTOCOLS.md §8): per
 // instance gap = (cost - ref) / ref x 100, and the reported gap is the MEAN OF THE PER-INSTANCE
 // GAPS, not the gap of the mean costs. References that are missing or unusable (not a finite
 // positive cost) are counted and left out of the gap and reference means, never averaged in.

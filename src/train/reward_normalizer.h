@@ -1,4 +1,4 @@
-// RouteFinder's reward normalisation (spec/routefinder-cada.md §6.1, `normalize_reward:
+// RouteFinder's reward normalisation (docs/PROTOCOLS.md §7.2, `normalize_reward:
 // exponential, norm_operation: div, alpha: 0.25`): instances are grouped by variant; each group's
 // rewards are divided by the absolute value of a running mean of that group's rewards,
 // m <- m_new on the group's first batch, then m <- (1 - alpha) m + alpha m_new.

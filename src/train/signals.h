@@ -8,7 +8,5 @@ namespace nco::train {
 void install_stop_handlers();
 /// The signal that asked to stop, or 0.
 int stop_signal();
-/// For tests: forget a request.
-void clear_stop_request();
 
 }  // namespace nco::train

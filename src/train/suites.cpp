@@ -36,7 +36,7 @@ const SuiteInfo kSuites[] = {
 
 std::string lower(const std::string& s) { return to_lower(s); }
 
-// The reference solver the official Tester uses per variant (spec/mvmoe.md §0).
+// The reference solver the official Tester uses per variant (docs/PROTOCOLS.md §1.1).
 std::string mvmoe_reference(const Variant& v, int64_t size) {
   const std::string name = v.name();
   if (name == "CVRP" || name == "VRPTW") return "hgs";

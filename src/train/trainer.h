@@ -1,4 +1,4 @@
-// The multi-task POMO trainer (spec/mvmoe.md §5, spec/routefinder-cada.md §6): per batch a
+// The multi-task POMO trainer (docs/PROTOCOLS.md §5.8, §7): per batch a
 // variant (or, for mixed batches, one per instance) and fresh generated instances; a POMO
 // sampling rollout; REINFORCE with the shared (mean over POMO) baseline, plus the MoE auxiliary
 // loss; optional reward normalisation; Adam/AdamW, MultiStepLR per epoch, gradient clipping.

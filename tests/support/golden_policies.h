@@ -1,4 +1,4 @@
-// The two deterministic policies of the official-env golden checks (spec/mvmoe.md §8.1).
+// The two deterministic policies of the official-env golden checks (docs/PROTOCOLS.md §9).
 #pragma once
 
 #include <torch/torch.h>

@@ -1,11 +1,14 @@
 // The apps as a user runs them: --help, outputs, exit codes, and one-line errors on bad input.
 #include <catch2/catch.hpp>
 
+#include <sstream>
+
 #include <cmath>
 #include <cstdio>
 #include <regex>
 
 #include "core/atomic_file.h"
+#include "core/csv.h"
 #include "core/json_line.h"
 #include "core/strings.h"
 #include "envs/benchmark_files.h"
@@ -110,6 +113,74 @@ TEST_CASE("nco-gen --dump-config prints the resolved configuration") {
   CHECK(r.output.find("size: 100") != std::string::npos);
   CHECK(r.output.find("variants: [VRPL]") != std::string::npos);
   CHECK(r.output.find("protocol: mvmoe") != std::string::npos);
+}
+
+TEST_CASE("every app that reads configurations lists every key with its type, default and help (--list-keys)") {
+  for (const std::string app : {"nco-train", "nco-eval", "nco-gen", "nco-analyze similarity", "nco-analyze masks", "nco-bench"}) {
+    INFO(app);
+    const Result r = run(bin(app) + " --list-keys");
+    REQUIRE(r.code == 0);
+    // One block per key: "path  (type)  default: ...", then its help indented.
+    std::size_t keys = 0, with_help = 0;
+    std::istringstream lines(r.output);
+    std::string line, previous;
+    while (std::getline(lines, line)) {
+      if (!line.empty() && line[0] != ' ') ++keys;
+      else if (line.rfind("    ", 0) == 0 && line != "    (no help)" && !previous.empty() && previous[0] != ' ') ++with_help;
+      previous = line;
+    }
+    CHECK(keys > 60);
+    CHECK(with_help == keys);
+    CHECK(r.output.find("train.batch_size  (int)  default: ") != std::string::npos);
+    CHECK(r.output.find("model.strategy  (string)") != std::string::npos);
+  }
+  const Result sweep = run(bin("nco-sweep") + " --list-keys");
+  CHECK(sweep.code == 0);
+  CHECK(sweep.output.find("point.checkpoint") != std::string::npos);
+  CHECK(sweep.output.find("train.batch_size") != std::string::npos);
+}
+
+TEST_CASE("NCO_ISA forces each decoder path: the official bits never move, fast attention needs avx512, nco-eval says which ran") {
+  // The golden MTPOMO (heads of 16: a shape fast attention covers) on a bundled CVRP50 slice.
+  const std::string data = std::string(NCO_TEST_DATA_DIR) + "/mvmoe/CVRP/";
+  const std::string eval = bin("nco-eval") + " --from official --backbone mtpomo --checkpoint " + std::string(NCO_SOURCE_DIR) +
+                           "/tests/golden/mtpomo/checkpoint_official.pt --data " + data + "cvrp50_uniform.pkl --reference " + data +
+                           "hgs_cvrp50_uniform.pkl --num 6 --threads 1";
+  nco::test::TempDir dir;
+  auto per_instance = [&](const std::string& isa, bool fast) {
+    const std::string out = dir.file(isa + (fast ? "_fast" : "") + ".csv");
+    const Result r = run("NCO_ISA=" + isa + " " + eval + " --per-instance " + out + (fast ? " eval.fast_attention=true" : ""));
+    INFO(r.output);
+    REQUIRE(r.code == 0);
+    return std::make_pair(r.output, slurp(out));
+  };
+  const auto [auto_log, official] = per_instance("auto", false);
+  CHECK(auto_log.find("decoder: the official operations at the official code's bits, instruction set ") != std::string::npos);
+  // AVX2 (the one-pass softmax at torch's bits) and portable (torch's operations alone) decode the
+  // same bits as the default; asked for fast attention, both fall back to it and say so.
+  for (const std::string isa : {"avx2", "portable"}) {
+    INFO(isa);
+    const auto [log, csv] = per_instance(isa, false);
+    CHECK(log.find("instruction set " + isa) != std::string::npos);
+    CHECK(csv == official);
+    const auto [fast_log, fast_csv] = per_instance(isa, true);
+    CHECK(fast_log.find("eval.fast_attention needs avx512, the instruction set here is " + isa) != std::string::npos);
+    CHECK(fast_csv == official);
+  }
+  // Fast attention itself, where this CPU has AVX-512: the golden model's tours come out the same
+  // (test_golden_models asserts it for every model), hence the same objectives.
+  const auto [fast_log, fast_csv] = per_instance("auto", true);
+  if (fast_log.find("decoder: fast attention") != std::string::npos) {
+    const CsvTable a = parse_csv(official, "official"), b = parse_csv(fast_csv, "fast");
+    REQUIRE(a.rows() == b.rows());
+    for (std::size_t r = 0; r < a.rows(); ++r) {
+      const double x = *parse_double(a.row(r)[a.column("obj")]), y = *parse_double(b.row(r)[b.column("obj")]);
+      CHECK(std::abs(x - y) <= 1e-6 * x);
+    }
+  } else {
+    WARN("this CPU lacks AVX-512: fast attention itself not compared");
+  }
+  check_error(run("NCO_ISA=sse9 " + eval), 2, "NCO_ISA='sse9': expected auto, avx512, avx2 or portable");
 }
 
 TEST_CASE("bad input gives one line naming the problem and a non-zero exit") {

@@ -77,7 +77,7 @@ TEST_CASE("an MVMoE instance file reads as the official loader sees it") {
 
 TEST_CASE("backhaul files: floor(0.2 N) pickups at the same positions in every instance") {
   const InstanceSet s = load_instances(slice_path("VRPB"));
-  const std::vector<int64_t> expected{9, 10, 11, 12, 13, 19, 26, 34, 37, 47};  // spec §1.3 (1-based)
+  const std::vector<int64_t> expected{9, 10, 11, 12, 13, 19, 26, 34, 37, 47};  // the file's backhaul positions (1-based), docs/PROTOCOLS.md §2.2
   for (int64_t i = 0; i < s.num; ++i) {
     std::vector<int64_t> pickups;
     for (int64_t j = 1; j <= s.size; ++j) {

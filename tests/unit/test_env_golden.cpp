@@ -1,4 +1,4 @@
-// The environment against the official MVMoE envs (spec/mvmoe.md §8.1): two deterministic
+// The environment against the official MVMoE envs (docs/PROTOCOLS.md §9): two deterministic
 // policies on the first 3 instances of every N=50 file, as one batch, must give the official
 // step counts, costs and node sequences.
 #include <catch2/catch.hpp>
@@ -26,7 +26,7 @@ struct GoldenRow {
   double nearest_best[3];
 };
 
-// spec/mvmoe.md §8.1, computed with the official envs.
+// Computed with the official envs (docs/PROTOCOLS.md §9).
 const GoldenRow kGolden[] = {
     {"CVRP", 50, 58, 26.747530, {25.991890, 30.607309, 28.604692}, 58, 12.935078, {12.923698, 14.907608, 15.446892}},
     {"OVRP", 50, 58, 25.389992, {23.257957, 25.706627, 20.346521}, 58, 9.517426, {8.832743, 9.169419, 7.510591}},

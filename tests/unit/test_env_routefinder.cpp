@@ -1,4 +1,4 @@
-// Every RouteFinder-protocol rule on hand-made instances (spec/routefinder-cada.md §2.3):
+// Every RouteFinder-protocol rule on hand-made instances (docs/PROTOCOLS.md §3.3):
 // strict TW comparisons, capacity and length allow equality, precedence keyed on the current
 // node, the relaxed MB rule and the depot override.
 #include <catch2/catch.hpp>

@@ -1,5 +1,5 @@
-// The generators draw from the protocols' distributions (spec/mvmoe.md §1.2,
-// spec/routefinder-cada.md §1.2): checked statistic by statistic on large batches.
+// The generators draw from the protocols' distributions (docs/PROTOCOLS.md §2.2,
+// §3.1): checked statistic by statistic on large batches.
 #include <catch2/catch.hpp>
 
 #include <torch/torch.h>

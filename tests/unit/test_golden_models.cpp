@@ -244,7 +244,7 @@ TEST_CASE("MVMoE-L's random dense/MoE choices follow from the seed exactly as in
 
 namespace {
 
-// spec/mvmoe.md §8.2: parameter j (named_parameters order), element k (row-major):
+// The deterministic weights of the official golden check (docs/PROTOCOLS.md §9): parameter j (named_parameters order), element k (row-major):
 // s = sin(0.37 k + j) in float64; norm weights 1 + 0.1 s; gates and 1-D tensors 0.1 s; 2-D
 // weights s / sqrt(fan_in).
 void sine_weights(torch::nn::Module& model) {
@@ -274,7 +274,7 @@ struct SineGolden {
   double pomo0, score[2], aug[2];
 };
 
-// spec/mvmoe.md §8.2 (official MTLModel and MOEModel, 6 layers, eval, first 2 N=50 instances).
+// docs/PROTOCOLS.md §9 (official MTLModel and MOEModel, 6 layers, eval, first 2 N=50 instances).
 const SineGolden kSine[] = {
     {"mtpomo", "CVRP", 5048.650391, {2.967239, 3.821530, 4.257454, -3.671900}, {49, 25, 3, 33, 21},
      {0.059279, 0.032519, 0.026206, 0.025110, 0.025110}, 8.355150e-04, 21.334087, {20.757185, 26.128361}, {17.735569, 19.788515}},
@@ -292,7 +292,7 @@ const SineGolden kSine[] = {
 
 }  // namespace
 
-TEST_CASE("full-size MTPOMO and MVMoE with the spec's deterministic weights reproduce the official numbers") {
+TEST_CASE("full-size MTPOMO and MVMoE with the official golden check's deterministic weights reproduce the official numbers") {
   torch::InferenceMode inference;
   for (const SineGolden& g : kSine) {
     DYNAMIC_SECTION(g.backbone << " " << g.variant) {

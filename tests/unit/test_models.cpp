@@ -1,4 +1,4 @@
-// Model blocks, backbones and query strategies: parameter counts (the specs' and the paper's),
+// Model blocks, backbones and query strategies: parameter counts (the official classes' and the paper's),
 // state-dict names, the strategies' defining properties, rollouts and checkpoints.
 #include <catch2/catch.hpp>
 
@@ -33,12 +33,12 @@ int64_t count(const std::string& backbone, const std::string& strategy = "pre", 
 
 }  // namespace
 
-TEST_CASE("parameter counts at d=128, 6 layers, 8 heads, FFN 512 equal the specs") {
+TEST_CASE("parameter counts at d=128, 6 layers, 8 heads, FFN 512 equal the official classes'") {
   CHECK(count("mtpomo") == 1254656);
   CHECK(count("mvmoe") == 3682176);
   CHECK(count("mvmoe_light") == 3698944);
   CHECK(count("reld") == 1383808);
-  // Single-task POMO: CVRP / OVRP / VRPTW / OVRPLTW (spec/mvmoe.md §3.6).
+  // Single-task POMO: CVRP / OVRP / VRPTW / OVRPLTW (docs/PROTOCOLS.md §4.1).
   for (auto [task, n] : {std::pair<const char*, int64_t>{"CVRP", 1254016}, {"OVRP", 1254144}, {"VRPTW", 1254400}, {"OVRPLTW", 1254656}}) {
     ModelConfig c = full_size("pomo");
     c.task = Variant::parse(task);

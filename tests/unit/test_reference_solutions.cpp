@@ -1,5 +1,5 @@
-// The published reference solutions replayed through our env, whole files (spec/mvmoe.md §6.2):
-// costs equal the stored ones, and the verdicts are those the spec documents. Needs the
+// The published reference solutions replayed through our env, whole files (docs/PROTOCOLS.md §2.6):
+// costs equal the stored ones, and the verdicts are those the official env gave (docs/PROTOCOLS.md §2.6). Needs the
 // published data (NCO_SHARED_DIR); skips with a message without it.
 #include <catch2/catch.hpp>
 
@@ -32,11 +32,12 @@ struct ReferenceCase {
   int size;
   const char* solver;
   Expect expect;
-  int first50_infeasible;  ///< the spec's count among the first 50 instances; -1: not stated
-  double mean_reference;   ///< the spec's table
+  int first50_infeasible;  ///< the official env's count among the first 50 instances; -1: not counted
+  double mean_reference;   ///< the mean cost of the official file
 };
 
-// spec/mvmoe.md §0 (which reference per variant), §6.2 (means, and what the official env says).
+// docs/PROTOCOLS.md §1.1 (which reference per variant) and §2.6 (what the official env says of them);
+// the means are the official files' own.
 const ReferenceCase kCases[] = {
     {"CVRP", 50, "hgs", Expect::AllFeasible, 0, 10.3342},
     {"OVRP", 50, "or_tools_200s", Expect::AllFeasible, 0, 6.4982},
@@ -107,7 +108,7 @@ TEST_CASE("reference tours of every published file replay at their stored cost w
   }
 }
 
-TEST_CASE("the HGS VRPTW references that break windows are the spec's four among the first 50") {
+TEST_CASE("the HGS VRPTW references that break windows are the official env's four among the first 50") {
   if (!have_shared_data()) NCO_SKIP(Missing::Data, kNoSharedData);
   LoadOptions o;
   o.num = 50;
@@ -148,7 +149,7 @@ TEST_CASE("nearest policy on the N=100 files matches the official envs") {
     int64_t steps;
     double pomo0, best[3];
   };
-  // spec/mvmoe.md §8.1, N=100, first 3 instances.
+  // The official env's golden check (docs/PROTOCOLS.md §9), N=100, first 3 instances.
   const Row rows[] = {{"CVRP", 112, 19.901442, {17.462543, 23.754732, 21.429083}},
                       {"OVRP", 112, 13.407564, {12.007606, 13.950320, 12.196020}},
                       {"VRPB", 109, 21.608727, {18.015068, 15.536325, 18.561878}},

@@ -1,5 +1,5 @@
 // RouteFinder-protocol models: RF-TE, CaDA and RouteFinder's MTPOMO/MVMoE baselines. Parameter
-// counts from the spec, blocks on hand-checked inputs, random-weight rollouts on all 24
+// counts of the official classes, blocks on hand-checked inputs, random-weight rollouts on all 24
 // variants for every strategy, CaDA's official attention mode, reward normalisation, and a tiny
 // mixed-batch training run that must improve a fixed validation set.
 #include <catch2/catch.hpp>
@@ -40,10 +40,10 @@ Instance rf_batch(const std::vector<Variant>& variants, int64_t n, uint64_t seed
 
 }  // namespace
 
-TEST_CASE("RouteFinder-protocol parameter counts equal the spec's") {
+TEST_CASE("RouteFinder-protocol parameter counts equal the official classes'") {
   CHECK(count("routefinder") == 1677824);
   CHECK(count("cada") == 3421488);
-  CHECK(count("mtpomo") == 1289600);  // RouteFinder's own MTPOMO (spec §4.7)
+  CHECK(count("mtpomo") == 1289600);  // RouteFinder's own MTPOMO (docs/PROTOCOLS.md §4.2)
   CHECK(count("mvmoe_light") - count("mvmoe") == 16640);
   CHECK(count("routefinder", "carm") - count("routefinder") == 17536);
   CHECK(count("routefinder", "carm") == 1695360);
@@ -107,7 +107,7 @@ TEST_CASE("CaDA's prompt flags are [1 - O, O, TW, L, B]") {
   CHECK_FALSE(torch::allclose(tokens[0], tokens[1]));
 }
 
-TEST_CASE("RouteFinder features: infinities become 0, orders as the spec gives") {
+TEST_CASE("RouteFinder features: infinities become 0, orders as the official code has them") {
   const Instance inst = rf_batch({Variant::parse("CVRP"), Variant::parse("OVRPLTW")}, 5, 3);
   const auto [depot, customers] = routefinder_features(inst);
   CHECK(depot[0][0].equal(torch::tensor({0.0f, inst.locs[0][0][0].item<float>(), inst.locs[0][0][1].item<float>(), 0.0f, 0.0f})));
@@ -222,7 +222,7 @@ TEST_CASE("a tiny mixed-batch REINFORCE run improves the greedy cost of a fixed 
   CHECK(after < 0.9 * before);
 }
 
-TEST_CASE("the spec's inferred details are options: CARM's residual placement and init") {
+TEST_CASE("the details the sources leave open are options: CARM's residual placement and init") {
   torch::NoGradGuard no_grad;
   ModelConfig zero = rf("routefinder", "carm", true);
   zero.carm_zero_init = true;

@@ -17,7 +17,7 @@ std::shared_ptr<RoutingModelImpl> make_reld(const ModelConfig& c);
 std::shared_ptr<RoutingModelImpl> make_routefinder(const ModelConfig& c);
 std::shared_ptr<RoutingModelImpl> make_cada(const ModelConfig& c);
 
-/// RouteFinder's own MTPOMO / MVMoE / MVMoE-L (spec/routefinder-cada.md §4.7-4.8): RL4CO encoder
+/// RouteFinder's own MTPOMO / MVMoE / MVMoE-L (docs/PROTOCOLS.md §4.2): RL4CO encoder
 /// with post-norm instance norm and an MLP (`ffn` "mlp") or MoE FFN, RL4CO decoder with
 /// `combine` dense / moe / light, the baselines' features and 4-wide context.
 std::shared_ptr<RoutingModelImpl> make_routefinder_baseline(const ModelConfig& c, const std::string& ffn,

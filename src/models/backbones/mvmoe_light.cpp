@@ -1,5 +1,5 @@
 // MVMoE/4E-L: MVMoE's encoder and a hierarchically gated decoder that picks, per step, the dense
-// or the MoE head combine (spec/mvmoe.md §3.5). 3,698,944 parameters at d = 128, L = 6.
+// or the MoE head combine (docs/PROTOCOLS.md §5.4). 3,698,944 parameters at d = 128, L = 6.
 #include "models/backbones/backbones.h"
 
 namespace nco::model {

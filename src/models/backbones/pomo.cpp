@@ -1,5 +1,5 @@
 // Single-task POMO (MVMoE's SINGLEModel): MTPOMO's architecture with the features and context of
-// one variant (spec/mvmoe.md §2.4): customers (x, y, q) or, with TW, (x, y, q, tw_start,
+// one variant (docs/PROTOCOLS.md §4.1): customers (x, y, q) or, with TW, (x, y, q, tw_start,
 // tw_end); C_t = [load] + [time if TW] + [length if L] + [open if O].
 #include "models/backbones/backbones.h"
 

@@ -1,5 +1,5 @@
 // ReLD-MTL (Huang et al. 2025): MTPOMO without normalisation, and after the decoder's attention
-// the identity mapping h_last + W_idt C_t plus a residual feed-forward (spec/reld.md §1).
+// the identity mapping h_last + W_idt C_t plus a residual feed-forward (docs/PROTOCOLS.md §5.5).
 // 1,383,808 parameters at d = 128, L = 6. With CARM, h_M joins the sum before the feed-forward;
 // model.idt = false drops the identity mapping (the paper's "CARM w/o IDT").
 #include "models/backbones/backbones.h"

@@ -1,22 +1,27 @@
 #include "models/kernels/fast_attention.h"
 
+#include "models/kernels/cpu_isa.h"
+
 #if defined(__AVX512F__) && defined(__AVX512DQ__)
 #include <immintrin.h>
 
-#include <algorithm>
 #include <cmath>
-#include <vector>
 #endif
 
 namespace nco::model::kernels {
 
 #if defined(__AVX512F__) && defined(__AVX512DQ__)
 
-bool fast_attention_supported() { return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq"); }
+bool fast_attention_supported() { return active_isa() == Isa::Avx512; }
 
 namespace {
 
 constexpr int64_t kLanes = 16;
+
+// This file is compiled for AVX-512: it must not instantiate inline or template code of shared
+// headers (std::min, std::vector, ...), whose out-of-line copy the linker may keep for the whole
+// program, AVX-512 instructions and all (tests/lint/avx512_unit_symbols.sh checks the object).
+inline int64_t min64(int64_t a, int64_t b) { return a < b ? a : b; }
 // A tile of the scores is kRows query rows by kTiles registers of 16 nodes: 24 accumulators, the
 // tile's key registers and a broadcast in the 32 vector registers. Each key register loaded feeds
 // kRows products, each broadcast kTiles.
@@ -126,25 +131,25 @@ inline float exponentiate_row(float* row, const Columns& cols, __m512 row_max) {
 // The block's query rows: the last block repeats its last row (computed, never stored).
 void block_rows(const float* first, int64_t stride, int64_t valid, const float* (&rows)[kRows]) {
   #pragma GCC unroll 8
-  for (int r = 0; r < kRows; ++r) rows[r] = first + std::min<int64_t>(r, valid - 1) * stride;
+  for (int r = 0; r < kRows; ++r) rows[r] = first + min64(r, valid - 1) * stride;
 }
 
 }  // namespace
 
+int64_t fast_glimpse_workspace(int64_t width) { return kRows * Columns(width).registers * kLanes; }
+
 void fast_glimpse(const float* q, int64_t q_head_stride, int64_t q_row_stride, const float* keys_t, const float* values,
-                  const float* mask, int64_t heads, int64_t rows, int64_t width, float* out) {
+                  const float* mask, int64_t heads, int64_t rows, int64_t width, float* workspace, float* out) {
   const Columns cols(width);
   const int64_t padded = cols.registers * kLanes;
-  thread_local std::vector<float> weights;
-  weights.resize(static_cast<std::size_t>(kRows * padded));
-  float* w = weights.data();
+  float* w = workspace;
   const __m512 inverse_scale = _mm512_set1_ps(0.25f);  // 1 / sqrt(16), exact
   const __m512 minus_inf = _mm512_set1_ps(-INFINITY);
   for (int64_t h = 0; h < heads; ++h) {
     const float* k = keys_t + h * kLanes * width;
     const float* v = values + h * width * kLanes;
     for (int64_t p0 = 0; p0 < rows; p0 += kRows) {
-      const int64_t valid = std::min<int64_t>(kRows, rows - p0);
+      const int64_t valid = min64(kRows, rows - p0);
       const float* q_rows[kRows];
       const float* mask_rows[kRows];
       block_rows(q + h * q_head_stride + p0 * q_row_stride, q_row_stride, valid, q_rows);
@@ -196,7 +201,7 @@ void fast_pointer(const float* state, int64_t rows, int64_t d, const float* keys
   const __m512 clip_v = _mm512_set1_ps(clip);
   const __m512 minus_inf = _mm512_set1_ps(-INFINITY);
   for (int64_t p0 = 0; p0 < rows; p0 += kRows) {
-    const int64_t valid = std::min<int64_t>(kRows, rows - p0);
+    const int64_t valid = min64(kRows, rows - p0);
     const float* state_rows[kRows];
     block_rows(state + p0 * d, d, valid, state_rows);
     __m512 row_max[kRows];
@@ -226,7 +231,10 @@ void fast_pointer(const float* state, int64_t rows, int64_t d, const float* keys
 
 bool fast_attention_supported() { return false; }
 
-void fast_glimpse(const float*, int64_t, int64_t, const float*, const float*, const float*, int64_t, int64_t, int64_t, float*) {}
+int64_t fast_glimpse_workspace(int64_t) { return 0; }
+
+void fast_glimpse(const float*, int64_t, int64_t, const float*, const float*, const float*, int64_t, int64_t, int64_t, float*,
+                  float*) {}
 
 void fast_pointer(const float*, int64_t, int64_t, const float*, int64_t, const float*, const float*, int64_t, float, float*) {}
 

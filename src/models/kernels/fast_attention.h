@@ -20,7 +20,7 @@
 
 namespace nco::model::kernels {
 
-/// Whether the kernels are built and this CPU has AVX-512 (F, DQ).
+/// Whether the kernels are built and the active instruction set (cpu_isa.h) is AVX-512 (F, DQ).
 bool fast_attention_supported();
 
 /// One instance's glimpse over `width` nodes with `heads` heads of 16: for every row p and head h,
@@ -28,8 +28,12 @@ bool fast_attention_supported();
 /// q: head h, row p at q + h * q_head_stride + p * q_row_stride (16 contiguous floats);
 /// keys_t (heads, 16, width), values (heads, width, 16), mask (rows, width) additive (0 / -inf,
 /// or any finite bias), all contiguous; out (rows, heads * 16) contiguous.
+/// `workspace` holds fast_glimpse_workspace(width) floats (the caller's, so that this AVX-512 unit
+/// allocates nothing).
 void fast_glimpse(const float* q, int64_t q_head_stride, int64_t q_row_stride, const float* keys_t, const float* values,
-                  const float* mask, int64_t heads, int64_t rows, int64_t width, float* out);
+                  const float* mask, int64_t heads, int64_t rows, int64_t width, float* workspace, float* out);
+/// The floats of fast_glimpse's workspace for `width` nodes.
+int64_t fast_glimpse_workspace(int64_t width);
 
 /// One instance's pointer probabilities:
 ///   probs[p] = softmax(clip * tanh((state[p] . keys + node_bias) / sqrt(d)) + mask[p])

@@ -1,5 +1,7 @@
 #include "models/kernels/masked_softmax.h"
 
+#include "models/kernels/cpu_isa.h"
+
 #if defined(CPU_CAPABILITY_AVX2)
 #include <ATen/cpu/vec/functional.h>
 #include <ATen/cpu/vec/vec.h>
@@ -9,7 +11,7 @@ namespace nco::model::kernels {
 
 #if defined(CPU_CAPABILITY_AVX2)
 
-bool masked_softmax_supported() { return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma"); }
+bool masked_softmax_supported() { return active_isa() != Isa::Portable; }
 
 namespace {
 

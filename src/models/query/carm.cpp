@@ -1,4 +1,4 @@
-// CARM, constraint-aware residual modulation (the seed paper, spec/mvmoe.md §4.2):
+// CARM, constraint-aware residual modulation (the paper; docs/PROTOCOLS.md §6.2):
 //   h_M = W_C h_C ⊙ (1 + W_γ C_t) + W_β C_t   (W_C: d+m -> d, W_γ, W_β: m -> d, all with bias)
 //   q   = W_Q h_M                           (d -> d, no bias; replaces the (d+m) -> d W_q)
 // and h_M is added to the attention output. With d = 128, m = 4 this adds exactly 17,792
