@@ -2,9 +2,12 @@
 // feasibility (first violated rule and position), our cost and the stored cost.
 #include <torch/torch.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <iostream>
+#include <string>
+#include <vector>
 
 #include "apps/app_common.h"
 #include "core/csv.h"
@@ -22,15 +25,62 @@ std::string fixed(double v, int decimals = 6) {
   return buf;
 }
 
+// Refused tours by the rule of their first infeasible move (several rules of one move joined by
+// '+'), in order of count; and how many exceed their rule by less than 1e-6, which float32
+// rounding alone can do (integer demands that fill the vehicle exactly, say).
+class RuleCounts {
+ public:
+  void add(const std::string& rule, double excess) {
+    auto it = std::find_if(rules_.begin(), rules_.end(), [&](const Entry& e) { return e.rule == rule; });
+    if (it == rules_.end()) it = rules_.insert(rules_.end(), Entry{rule, 0, 0});
+    ++it->tours;
+    if (excess > 0 && excess < 1e-6) ++it->rounding;
+  }
+  std::string summary() const {
+    if (rules_.empty()) return "";
+    std::string out = "; refused by rule:";
+    for (const auto& e : sorted()) out += (out.back() == ':' ? " " : ", ") + e.rule + " " + std::to_string(e.tours);
+    return out;
+  }
+  std::string table() const {
+    std::string out = "rule                     refused  of which by < 1e-6\n";
+    int64_t total = 0;
+    for (const auto& e : sorted()) {
+      char line[160];
+      std::snprintf(line, sizeof line, "%-24s %7lld  %7lld\n", e.rule.c_str(), static_cast<long long>(e.tours),
+                    static_cast<long long>(e.rounding));
+      out += line;
+      total += e.tours;
+    }
+    char line[96];
+    std::snprintf(line, sizeof line, "%-24s %7lld\n", "total", static_cast<long long>(total));
+    return out + line;
+  }
+
+ private:
+  struct Entry {
+    std::string rule;
+    int64_t tours = 0, rounding = 0;
+  };
+  std::vector<Entry> sorted() const {
+    auto out = rules_;
+    std::stable_sort(out.begin(), out.end(), [](const Entry& a, const Entry& b) { return a.tours > b.tours; });
+    return out;
+  }
+  std::vector<Entry> rules_;
+};
+
 }  // namespace
 
 int main(int argc, char** argv) {
   CLI::App cli{"nco-check: replay solutions through the env's rules; report feasibility and cost per instance.\n"
-               "The last line reads: checked N: F feasible, I infeasible, mean cost C, mean reference R, max abs diff D.\n"
+               "The last line reads: checked N: F feasible, I infeasible, mean cost C, mean reference R, max abs diff D\n"
+               "(and, when some are infeasible, '; refused by rule: R1 n1, R2 n2, ...': each refused tour counted once,\n"
+               "under the rule of its first infeasible move, so the counts add up to I).\n"
                "Exit 0 when the check ran (whatever the verdicts), non-zero on bad input."};
   std::string data, solutions, protocol, variant, csv;
   int64_t offset = 0, num = -1;
-  bool quiet = false;
+  bool quiet = false, by_rule = false;
   int threads = 0;
   cli.add_option("--data", data, "instance file (.pkl MVMoE layout or .npz RL4CO layout)")->required();
   cli.add_option("--solutions", solutions, "solution file (.pkl list of (cost, tour) or .npz with actions/costs)")->required();
@@ -40,6 +90,8 @@ int main(int argc, char** argv) {
   cli.add_option("--num", num, "number of instances to check; default: all from the offset");
   cli.add_option("--csv", csv, "write the per-instance results as CSV (written atomically)");
   cli.add_flag("--quiet", quiet, "print only the summary line");
+  cli.add_flag("--by-rule", by_rule, "before the summary line, a table of the refused tours per first violated rule, with how "
+                                     "many of them exceed it by less than 1e-6 (float rounding, e.g. an exact capacity fit)");
   nco::app::add_threads_option(cli, threads);
 
   return nco::app::run(cli, argc, argv, [&] {
@@ -59,9 +111,11 @@ int main(int argc, char** argv) {
                          "reference", "abs_diff"});
     int64_t feasible = 0;
     double sum_cost = 0, sum_ref = 0, max_diff = 0;
+    RuleCounts refused;
     for (const auto& r : records) {
       const double diff = std::abs(r.cost - r.reference);
       feasible += r.feasible;
+      if (!r.feasible) refused.add(r.rule, r.excess);
       sum_cost += r.cost;
       sum_ref += r.reference;
       max_diff = std::max(max_diff, diff);
@@ -86,9 +140,10 @@ int main(int argc, char** argv) {
     const auto n = static_cast<double>(records.size());
     char diff_text[32];
     std::snprintf(diff_text, sizeof diff_text, "%.3g", max_diff);
+    if (by_rule) std::cout << refused.table();
     std::cout << "checked " << records.size() << ": " << feasible << " feasible, " << (records.size() - feasible)
               << " infeasible, mean cost " << fixed(sum_cost / n) << ", mean reference " << fixed(sum_ref / n)
-              << ", max abs diff " << diff_text << "\n";
+              << ", max abs diff " << diff_text << refused.summary() << "\n";
     return 0;
   });
 }

@@ -4,6 +4,8 @@
 #include <sstream>
 
 #include <cmath>
+#include <filesystem>
+#include <map>
 #include <cstdio>
 #include <regex>
 
@@ -96,7 +98,8 @@ TEST_CASE("nco-check reports per instance and ends with the summary line") {
   INFO(r.output);
   REQUIRE(r.code == 0);
   CHECK(std::regex_match(r.last_line(), std::regex("checked 20: 10 feasible, 10 infeasible, mean cost [0-9]+\\.[0-9]{6}, "
-                                                   "mean reference [0-9]+\\.[0-9]{6}, max abs diff [0-9.e+-]+")));
+                                                   "mean reference [0-9]+\\.[0-9]{6}, max abs diff [0-9.e+-]+; "
+                                                   "refused by rule: [a-z_+]+ [0-9]+(, [a-z_+]+ [0-9]+)*")));
   CHECK(r.output.find("instance 1: infeasible at step 2 (node 47 after 25): backhaul_capacity") != std::string::npos);
   const std::string csv = read_file(dir.file("out.csv"));
   CHECK(std::count(csv.begin(), csv.end(), '\n') == 21);
@@ -105,6 +108,71 @@ TEST_CASE("nco-check reports per instance and ends with the summary line") {
                            kSlice + "or_tools_200s_vrpb50_uniform.pkl");
   CHECK(quiet.code == 0);
   CHECK(quiet.output.rfind("checked 5: ", 0) == 0);
+
+  // --by-rule: per first violated rule, counts that add up to the infeasible total and agree with
+  // the CSV's rule column.
+  const Result by_rule = run(bin("nco-check") + " --quiet --by-rule --data " + kSlice + "vrpb50_uniform.pkl --solutions " + kSlice +
+                             "or_tools_200s_vrpb50_uniform.pkl");
+  INFO(by_rule.output);
+  REQUIRE(by_rule.code == 0);
+  std::map<std::string, int64_t> from_csv;
+  const CsvTable verdicts = parse_csv(csv, "out.csv");
+  for (std::size_t i = 0; i < verdicts.rows(); ++i) {
+    if (verdicts.row(i)[verdicts.column("feasible")] == "0") ++from_csv[verdicts.row(i)[verdicts.column("rule")]];
+  }
+  std::istringstream lines(by_rule.output);
+  std::string line;
+  std::map<std::string, int64_t> from_table;
+  int64_t total = -1;
+  while (std::getline(lines, line)) {
+    std::istringstream fields(line);
+    std::string rule;
+    int64_t n = 0;
+    if (!(fields >> rule >> n) || rule == "checked") continue;
+    if (rule == "total") total = n;
+    else from_table[rule] = n;
+  }
+  CHECK(total == 10);
+  CHECK(from_table == from_csv);
+}
+
+TEST_CASE("nco-check --by-rule on the published RouteFinder N=50 sets: the official env's 2149 refused PyVRP tours, by rule") {
+  const std::string root = shared_dir() + "/data/routefinder";
+  if (!std::filesystem::exists(root + "/cvrp/test/50_sol_pyvrp.npz")) {
+    NCO_SKIP(Missing::Data, "the published RouteFinder test sets are not under " + root);
+  }
+  // The official RouteFinder environment refuses 2149 of the 24,000 tours, most of them exact
+  // capacity fits that float32 fractions overshoot by one unit in the last place.
+  int64_t refused = 0, by_rules = 0, rounding = 0, files = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(root)) {
+    const std::string dir = entry.path().string() + "/test/";
+    if (!std::filesystem::exists(dir + "50_sol_pyvrp.npz")) continue;
+    ++files;
+    const Result r = run(bin("nco-check") + " --quiet --by-rule --data " + dir + "50.npz --solutions " + dir + "50_sol_pyvrp.npz");
+    INFO(r.output);
+    REQUIRE(r.code == 0);
+    std::istringstream lines(r.output);
+    std::string line;
+    int64_t total = 0, listed = 0;
+    while (std::getline(lines, line)) {
+      std::istringstream fields(line);
+      std::string rule;
+      int64_t n = 0, small = 0;
+      if (!(fields >> rule >> n)) continue;
+      if (rule == "total") total = n;
+      else if (fields >> small) listed += n, rounding += (rule.find("capacity") != std::string::npos ? small : 0);
+    }
+    std::smatch m;
+    REQUIRE(std::regex_search(r.output, m, std::regex("([0-9]+) infeasible")));
+    CHECK(total == std::stoll(m[1]));
+    CHECK(listed == total);
+    refused += total;
+    by_rules += listed;
+  }
+  CHECK(files == 24);
+  CHECK(refused == 2149);
+  CHECK(by_rules == 2149);
+  CHECK(rounding >= 1496);  // the exact fits: capacity refusals by less than 1e-6
 }
 
 TEST_CASE("nco-gen --dump-config prints the resolved configuration") {
