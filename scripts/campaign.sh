@@ -144,6 +144,8 @@ sync() {
       for f in "${committed[@]}"; do
         [ -f "$p/$f" ] && cp -p "$p/$f" "$repo/$dir/$name/$f"
       done
+      # A point run in-process logs the same lines to both; keep one copy.
+      if cmp -s "$p/point.log" "$p/log.txt"; then rm -f "$repo/$dir/$name/point.log"; fi
       if [ -f "$p/model.pt" ] && [ "$(stat -c %s "$p/model.pt")" -lt "$model_limit" ]; then cp -p "$p/model.pt" "$repo/$dir/$name/"; fi
       if [ -d "$p/analysis" ]; then rm -rf "$repo/$dir/$name/analysis"; cp -a "$p/analysis" "$repo/$dir/$name/analysis"; fi
       any=1

@@ -1,0 +1,6 @@
+status: done
+fingerprint: bb60235b0ece8fba14d1e6e25595476ca2c8b2c3c4c8b6324722cc0220f391d3
+parameters: 166656
+train_seconds: 1379.174409811
+eval_seconds: 363.880474429
+weights_sha256: b3965430da32e2f21c53a4888932018bb78931a68cd5b4eb0e93b25ca0e9b287
