@@ -74,8 +74,8 @@ def main():
         table = list(csv.DictReader(f))
     for t in table:
         reps = rows.get(t["row"])
-        if not reps or int(t["done"]) != int(t["points"]):
-            continue  # an unfinished row: its cells average what is there; nothing final to check
+        if not reps or int(t["done"]) == 0:
+            continue  # no finished point: nothing to recompute (an unfinished row averages what is there)
         datasets = sorted({d for per in reps.values() for d in per})
         recomputed = {d: mean([per[d] for per in reps.values()]) for d in datasets}
         recomputed["avg_all"] = mean([mean(list(per.values())) for per in reps.values()])

@@ -11,7 +11,7 @@
 # Exit 0: all reproduce; 1: a difference (shown); 77 (skipped): nothing committed to check, or
 # the source is not a git checkout.
 set -euo pipefail
-bin=$1
+bin=$(cd "$1" && pwd)
 src=$(cd "$2" && pwd)
 cd "$src"
 git rev-parse --verify -q HEAD > /dev/null || { echo "SKIPPED: $src is not a git checkout"; exit 77; }
@@ -54,7 +54,8 @@ while IFS= read -r sweep; do
     done
     echo "ok   $dir: ${reports[*]} regenerate byte for byte"
   fi
-  cp "$work/expected/table.csv" "$work/$dir/table.csv" 2> /dev/null || true
+  # The independent recomputation reads the committed tables, not the regenerated ones.
+  for name in table.csv results.csv; do cp "$work/expected/$name" "$work/$dir/$name" 2> /dev/null || true; done
   if command -v python3 > /dev/null; then
     python3 "$src/scripts/recompute_results.py" "$src/$sweep" "$work/$dir" || failed=$((failed + 1))
   else
