@@ -32,7 +32,7 @@ std::string fixed(double v, int digits) {
 CsvTable summary_table(const std::vector<SummaryRow>& rows) {
   std::vector<std::string> header{"backbone", "strategy", "checkpoint", "dataset", "variant", "size", "instances", "augment",
                                   "obj", "ref_obj", "gap_pct", "ref_name", "time_s", "instances_per_s", "obj_noaug",
-                                  "gap_noaug_pct", "ref_missing"};
+                                  "gap_noaug_pct", "ref_missing", "ref_refused", "gap_accepted_pct"};
   const bool improved = any_improved(rows);
   if (improved) header.insert(header.end(), {"obj_improved", "gap_improved_pct"});
   CsvTable t(header);
@@ -42,7 +42,9 @@ CsvTable summary_table(const std::vector<SummaryRow>& rows) {
                                  std::to_string(r.gaps.instances), std::to_string(r.augment), format_double(r.gaps.obj),
                                  opt(r.gaps.ref_obj), opt(r.gaps.gap_pct), r.ref_name, fixed(r.seconds, 3),
                                  significant(rate, 4), format_double(r.gaps.obj_noaug), opt(r.gaps.gap_noaug_pct),
-                                 std::to_string(r.gaps.reference_missing)};
+                                 std::to_string(r.gaps.reference_missing),
+                                 r.gaps.references_checked ? std::to_string(r.gaps.reference_refused) : "",
+                                 opt(r.gaps.gap_accepted_pct)};
     if (improved) row.insert(row.end(), {opt(r.gaps.obj_improved), opt(r.gaps.gap_improved_pct)});
     t.add_row(row);
   }
@@ -52,7 +54,7 @@ CsvTable summary_table(const std::vector<SummaryRow>& rows) {
 namespace {
 
 std::vector<std::string> per_instance_header(bool improved) {
-  std::vector<std::string> h{"dataset", "index", "obj", "ref_obj", "gap_pct", "obj_noaug", "gap_noaug_pct"};
+  std::vector<std::string> h{"dataset", "index", "obj", "ref_obj", "gap_pct", "obj_noaug", "gap_noaug_pct", "ref_refused"};
   if (improved) h.insert(h.end(), {"obj_improved", "gap_improved_pct"});
   return h;
 }
@@ -65,7 +67,8 @@ void PerInstanceTable::add(const std::string& dataset, const std::vector<Instanc
   for (const auto& s : scores) {
     std::vector<std::string> row{dataset, std::to_string(s.index), format_double(s.obj), opt(s.ref),
                                  s.ref ? format_double(gap_pct(s.obj, *s.ref)) : "", format_double(s.obj_noaug),
-                                 s.ref ? format_double(gap_pct(s.obj_noaug, *s.ref)) : ""};
+                                 s.ref ? format_double(gap_pct(s.obj_noaug, *s.ref)) : "",
+                                 s.ref_checked ? (s.ref_refused ? "1" : "0") : ""};
     if (improved_) {
       row.push_back(opt(s.obj_improved));
       row.push_back(s.ref && s.obj_improved ? format_double(gap_pct(*s.obj_improved, *s.ref)) : "");
@@ -76,7 +79,7 @@ void PerInstanceTable::add(const std::string& dataset, const std::vector<Instanc
 
 std::string format_summary(const std::vector<SummaryRow>& rows) {
   std::vector<std::string> header{"dataset", "instances", "aug", "obj", "ref_obj", "gap%", "no-aug gap%", "ref",
-                                  "time", "inst/s"};
+                                  "refused", "gap% accepted", "time", "inst/s"};
   const bool improved = any_improved(rows);
   if (improved) header.insert(header.end(), {"improved obj", "improved gap%"});
   std::vector<std::vector<std::string>> cells{header};
@@ -87,7 +90,9 @@ std::string format_summary(const std::vector<SummaryRow>& rows) {
     if (g.reference_missing > 0 && g.with_reference > 0) ref += " (" + std::to_string(g.reference_missing) + " missing)";
     cells.push_back({r.dataset, std::to_string(g.instances), "x" + std::to_string(r.augment), fixed(g.obj, 4),
                      g.ref_obj ? fixed(*g.ref_obj, 4) : "-", g.gap_pct ? fixed(*g.gap_pct, 3) + "%" : "-",
-                     g.gap_noaug_pct ? fixed(*g.gap_noaug_pct, 3) + "%" : "-", ref, fixed(r.seconds, 1) + "s",
+                     g.gap_noaug_pct ? fixed(*g.gap_noaug_pct, 3) + "%" : "-", ref,
+                     g.references_checked ? std::to_string(g.reference_refused) : "-",
+                     g.gap_accepted_pct ? fixed(*g.gap_accepted_pct, 3) + "%" : "-", fixed(r.seconds, 1) + "s",
                      significant(rate, 3)});
     if (improved) {
       cells.back().push_back(g.obj_improved ? fixed(*g.obj_improved, 4) : "-");

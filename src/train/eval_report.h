@@ -19,11 +19,14 @@ struct SummaryRow {
 };
 
 /// backbone,strategy,checkpoint,dataset,variant,size,instances,augment,obj,ref_obj,gap_pct,ref_name,time_s,
-/// instances_per_s, then obj_noaug,gap_noaug_pct,ref_missing, and where any row was improved by the
+/// instances_per_s, then obj_noaug,gap_noaug_pct,ref_missing,ref_refused,gap_accepted_pct (how many
+/// reference tours the env's rules refuse, and the gap over the instances whose reference they
+/// accept; empty where the references carry no tours), and where any row was improved by the
 /// classical solver obj_improved,gap_improved_pct. Means without a reference are empty fields.
 CsvTable summary_table(const std::vector<SummaryRow>& rows);
 
 /// dataset,index,obj,ref_obj,gap_pct,obj_noaug,gap_noaug_pct (empty ref/gap where the reference is missing),
+/// ref_refused (1 where the env refuses the reference tour, empty where there is none to replay),
 /// with `improved` also obj_improved,gap_improved_pct.
 class PerInstanceTable {
  public:

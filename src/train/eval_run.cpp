@@ -65,7 +65,6 @@ std::vector<SummaryRow> evaluate_datasets(const model::LoadedModel& m, const std
                                           const std::vector<DatasetSpec>& datasets, const EvalConfig& eval,
                                           const EvalOutputs& outputs, Communicator* communicator) {
   const std::string strategy = m.config.strategy.name();
-  spdlog::info("decoder: {}", model::describe_decoder_arithmetic(eval.fast_attention));
   std::vector<SummaryRow> rows;
   PerInstanceTable instances_table(eval.improving());
   for (const auto& spec : datasets) {
@@ -74,6 +73,8 @@ std::vector<SummaryRow> evaluate_datasets(const model::LoadedModel& m, const std
       continue;
     }
     const LoadedDataset ds = load_dataset(spec, m.config.protocol, eval);
+    // Said once, when there is something to decode (a bad input stays a one-line error).
+    if (rows.empty()) spdlog::info("decoder: {}", model::describe_decoder_arithmetic(eval.fast_attention));
     Progress progress(ds.instances.batch(), 0);
     const auto result = evaluate(*m.model, ds, eval, [&](int64_t done, int64_t total) {
       progress.update(done, spec.name + " " + std::to_string(done) + "/" + std::to_string(total));

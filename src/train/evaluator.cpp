@@ -11,6 +11,7 @@
 #include "core/error.h"
 #include "core/strings.h"
 #include "envs/benchmark_files.h"
+#include "envs/checker.h"
 #include "envs/dataset.h"
 #include "envs/generator.h"
 #include "models/policy.h"
@@ -150,6 +151,15 @@ LoadedDataset load_dataset(const DatasetSpec& spec, Protocol protocol, const Eva
   }
   out.variant = variant_label(out.instances.variants());
   check_servable(out.instances);
+  // Replay the reference tours: a gap to a tour the env refuses is a gap to something the model
+  // may not produce, and the report shows both gaps (every tour, and the accepted ones only).
+  if (out.references && out.references->num() == out.instances.batch() &&
+      std::none_of(out.references->tours.begin(), out.references->tours.end(), [](const auto& t) { return t.empty(); })) {
+    out.reference_refused.assign(static_cast<std::size_t>(out.instances.batch()), 0);
+    for (const auto& r : check_solutions(out.instances, *out.references)) {
+      out.reference_refused[static_cast<std::size_t>(r.index)] = !r.feasible;
+    }
+  }
   return out;
 }
 
@@ -301,6 +311,10 @@ DatasetResult evaluate(model::RoutingModelImpl& model, const LoadedDataset& data
     if (improved.defined()) s.obj_improved = std::min(s.obj, improved[i].item<double>() * data.cost_scale);
     s.obj_noaug = identity.data_ptr<double>()[i] * data.cost_scale;
     if (data.references) s.ref = usable_reference(data.references->costs[static_cast<std::size_t>(i)]);
+    if (!data.reference_refused.empty()) {
+      s.ref_checked = true;
+      s.ref_refused = data.reference_refused[static_cast<std::size_t>(i)] != 0;
+    }
     result.scores.push_back(s);
   }
   result.rollouts = tasks;

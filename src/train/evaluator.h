@@ -25,6 +25,9 @@ struct LoadedDataset {
   Instance instances;
   int64_t first_index = 0;            ///< file index of instances row 0
   std::optional<SolutionSet> references;  ///< aligned with `instances`
+  /// Per instance, whether the env's rules refuse its reference tour; empty where the references
+  /// carry no tours to replay.
+  std::vector<char> reference_refused;
   double cost_scale = 1.0;
   double cost_rounding_scale = 0.0;
   std::string variant;                ///< variant name ("mixed" if the rows differ)

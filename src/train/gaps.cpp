@@ -14,8 +14,13 @@ double gap_pct(double obj, double ref) { return (obj - ref) / ref * 100.0; }
 GapSummary summarize(const std::vector<InstanceScore>& scores) {
   GapSummary s;
   double ref_sum = 0.0, gap_sum = 0.0, gap_noaug_sum = 0.0, improved_sum = 0.0, gap_improved_sum = 0.0;
+  double gap_accepted_sum = 0.0;
+  int64_t accepted = 0;
   bool all_improved = !scores.empty();
+  s.references_checked = !scores.empty();
   for (const auto& x : scores) {
+    s.references_checked &= x.ref_checked;
+    s.reference_refused += x.ref_refused;
     all_improved &= x.obj_improved.has_value();
     if (x.obj_improved) {
       improved_sum += *x.obj_improved;
@@ -32,7 +37,13 @@ GapSummary summarize(const std::vector<InstanceScore>& scores) {
     ref_sum += *x.ref;
     gap_sum += gap_pct(x.obj, *x.ref);
     gap_noaug_sum += gap_pct(x.obj_noaug, *x.ref);
+    if (x.ref_checked && !x.ref_refused) {
+      ++accepted;
+      gap_accepted_sum += gap_pct(x.obj, *x.ref);
+    }
   }
+  if (!s.references_checked) s.reference_refused = 0;
+  if (s.references_checked && accepted > 0) s.gap_accepted_pct = gap_accepted_sum / static_cast<double>(accepted);
   if (s.instances > 0) {
     s.obj /= static_cast<double>(s.instances);
     s.obj_noaug /= static_cast<double>(s.instances);

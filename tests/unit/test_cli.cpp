@@ -818,6 +818,37 @@ TEST_CASE("nco-solve refuses bad input with one line") {
               3, "cvrp50_uniform.pkl");
 }
 
+TEST_CASE("nco-eval counts the reference tours the env refuses and gives the gap over the accepted ones beside the gap over all") {
+  // The bundled VRPB50 slice: OR-Tools references that load at the depot only what a route
+  // delivers; nco-check finds 10 of the 20 infeasible under the env's backhaul rule.
+  TempDir dir;
+  const Result r = run(bin("nco-eval") + " --from official --backbone mtpomo --checkpoint " + std::string(NCO_SOURCE_DIR) +
+                       "/tests/golden/mtpomo/checkpoint_official.pt --data " + kSlice + "vrpb50_uniform.pkl --reference " + kSlice +
+                       "or_tools_200s_vrpb50_uniform.pkl --threads 1 --out " + dir.file("s.csv") + " --per-instance " + dir.file("i.csv"));
+  INFO(r.output);
+  REQUIRE(r.code == 0);
+  const CsvTable summary = read_csv(dir.file("s.csv")), instances = read_csv(dir.file("i.csv"));
+  REQUIRE(summary.rows() == 1);
+  CHECK(summary.row(0)[summary.column("ref_refused")] == "10");
+  // Recomputed from the per-instance rows: all gaps, and those whose reference the env accepts.
+  double all = 0, accepted = 0;
+  int64_t n_accepted = 0, refused = 0;
+  for (std::size_t i = 0; i < instances.rows(); ++i) {
+    const double gap = *parse_double(instances.row(i)[instances.column("gap_pct")]);
+    all += gap;
+    if (instances.row(i)[instances.column("ref_refused")] == "1") {
+      ++refused;
+    } else {
+      accepted += gap;
+      ++n_accepted;
+    }
+  }
+  CHECK(refused == 10);
+  CHECK(*parse_double(summary.row(0)[summary.column("gap_pct")]) == Approx(all / 20).epsilon(1e-12));
+  CHECK(*parse_double(summary.row(0)[summary.column("gap_accepted_pct")]) == Approx(accepted / n_accepted).epsilon(1e-12));
+  CHECK(r.output.find("refused") != std::string::npos);
+}
+
 TEST_CASE("nco-eval --improve adds the improved columns, --decode sampling samples") {
   TempDir dir;
   const std::string cvrp = std::string(NCO_TEST_DATA_DIR) + "/mvmoe/CVRP/";
@@ -833,8 +864,8 @@ TEST_CASE("nco-eval --improve adds the improved columns, --decode sampling sampl
   REQUIRE(r.code == 0);
   CHECK(r.output.find("improved gap%") != std::string::npos);
   const std::string summary = read_file(dir.file("s.csv"));
-  CHECK(summary.find(",ref_missing,obj_improved,gap_improved_pct\n") != std::string::npos);
-  CHECK(read_file(dir.file("i.csv")).rfind("dataset,index,obj,ref_obj,gap_pct,obj_noaug,gap_noaug_pct,obj_improved,gap_improved_pct\n", 0) == 0);
+  CHECK(summary.find(",ref_missing,ref_refused,gap_accepted_pct,obj_improved,gap_improved_pct\n") != std::string::npos);
+  CHECK(read_file(dir.file("i.csv")).rfind("dataset,index,obj,ref_obj,gap_pct,obj_noaug,gap_noaug_pct,ref_refused,obj_improved,gap_improved_pct\n", 0) == 0);
   const Result s = run(eval + " --decode sampling --samples 2 --temperature 0.5 --aug 1 --out " + dir.file("t.csv"));
   INFO(s.output);
   REQUIRE(s.code == 0);

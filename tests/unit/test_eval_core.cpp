@@ -36,6 +36,28 @@ TEST_CASE("the gap is the mean of the per-instance gaps, and missing references 
   CHECK(!usable_reference(INFINITY));
 }
 
+TEST_CASE("references the env refuses are counted, and the gap over the accepted ones is given beside the gap over all") {
+  // Gaps 10 %, 50 % and 20 %; the second reference tour is refused by the env's rules.
+  std::vector<InstanceScore> s{{0, 11.0, 11.0, 10.0}, {1, 30.0, 30.0, 20.0}, {2, 12.0, 12.0, 10.0}};
+  for (auto& x : s) x.ref_checked = true;
+  s[1].ref_refused = true;
+  const GapSummary g = summarize(s);
+  CHECK(g.references_checked);
+  CHECK(g.reference_refused == 1);
+  CHECK(*g.gap_pct == Approx((10.0 + 50.0 + 20.0) / 3));
+  CHECK(*g.gap_accepted_pct == Approx((10.0 + 20.0) / 2));
+  // Not every reference replayed: no claim about refusals at all.
+  s[2].ref_checked = false;
+  const GapSummary partial = summarize(s);
+  CHECK_FALSE(partial.references_checked);
+  CHECK(partial.reference_refused == 0);
+  CHECK_FALSE(partial.gap_accepted_pct);
+  // Every reference refused: no accepted gap, the count says why.
+  for (auto& x : s) x.ref_checked = x.ref_refused = true;
+  CHECK(summarize(s).reference_refused == 3);
+  CHECK_FALSE(summarize(s).gap_accepted_pct);
+}
+
 TEST_CASE("suites name the official reference solver of every variant") {
   const auto m50 = suite_datasets("mvmoe50", "R");
   REQUIRE(m50.size() == 16);
