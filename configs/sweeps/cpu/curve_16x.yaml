@@ -6,7 +6,9 @@
 #
 #   nco-sweep --config configs/sweeps/cpu/curve_16x.yaml --jobs 2 data.root=../shared/data
 #
-# Estimated wall time: see results/README.md (measured on the first points).
+# Estimated wall time on this 2-core machine with --jobs 2 (two points at a time, one thread
+# each): about 5.8 h for the 6 points: 5,120 steps at 1.2-1.3 s = about 6,700 s of training and
+# 300 s of evaluation per point (the campaign's longest; two seeds only).
 name: cpu_mtpomo_16x
 dir: results/cpu_mtpomo_16x
 base: ../../cpu/reproduction_mvmoe.yaml

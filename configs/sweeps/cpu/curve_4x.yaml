@@ -6,7 +6,9 @@
 #
 #   nco-sweep --config configs/sweeps/cpu/curve_4x.yaml --jobs 2 data.root=../shared/data
 #
-# Estimated wall time: see results/README.md (measured on the first points).
+# Estimated wall time on this 2-core machine with --jobs 2 (two points at a time, one thread
+# each): about 2.5 h for the 9 points: 1,280 steps at 1.2-1.3 s (MTPOMO's measured rate) = about
+# 1,650 s of training and 300 s of evaluation per point.
 name: cpu_mtpomo_4x
 dir: results/cpu_mtpomo_4x
 base: ../../cpu/reproduction_mvmoe.yaml

@@ -11,8 +11,10 @@
 #   nco-sweep --config configs/sweeps/cpu/mtpomo.yaml --jobs 2 data.root=../shared/data
 #   scripts/campaign.sh run COMMIT       # the whole campaign with one commit's binaries
 #
-# Estimated wall time on the 2-core machine of results/README.md, --jobs 2: see that README
-# (measured on the first points).
+# Estimated wall time on this 2-core machine with --jobs 2 (two points at a time, one thread
+# each): about 2.0 h for the 18 points: a point trains in 420-870 s (1.2-1.3 s per step at 1
+# thread; 866-1379 s while builds shared the machine), evaluates in 250-760 s and analyses in 80 s
+# (measured on its first four points).
 name: cpu_mtpomo
 dir: results/cpu_mtpomo
 base: ../../cpu/reproduction_mvmoe.yaml

@@ -6,7 +6,10 @@
 #
 #   nco-sweep --config configs/sweeps/cpu/mvmoe.yaml --jobs 2 data.root=../shared/data
 #
-# Estimated wall time: see results/README.md (measured on the first points).
+# Estimated wall time on this 2-core machine with --jobs 2 (two points at a time, one thread
+# each): about 1.8 h for the 9 points: 2.5 s per training step at the campaign settings (nco-bench
+# train, 1 thread, 2026-12-19), so about 800 s of training, plus an evaluation about twice
+# MTPOMO's (its MoE layers) and 100 s of analysis per point.
 name: cpu_mvmoe
 dir: results/cpu_mvmoe
 base: ../../cpu/reproduction_mvmoe.yaml

@@ -6,7 +6,10 @@
 #
 #   nco-sweep --config configs/sweeps/cpu/reld.yaml --jobs 2 data.root=../shared/data
 #
-# Estimated wall time: see results/README.md (measured on the first points).
+# Estimated wall time on this 2-core machine with --jobs 2 (two points at a time, one thread
+# each): about 1.3 h for the 9 points: 1.7 s per training step (nco-bench train, 1 thread,
+# 2026-12-19), so about 550 s of training, plus about 350 s of evaluation and 80 s of analysis per
+# point.
 name: cpu_reld
 dir: results/cpu_reld
 base: ../../cpu/reproduction_mvmoe.yaml

@@ -7,7 +7,10 @@
 #
 #   nco-sweep --config configs/sweeps/cpu/routefinder_cada.yaml --jobs 2 data.root=../shared/data
 #
-# Estimated wall time: see results/README.md (measured on the first points).
+# Estimated wall time on this 2-core machine with --jobs 2 (two points at a time, one thread
+# each): about 1.6 h for the 12 points: 1.4 s per training step for RF-TE and CaDA (nco-bench
+# train, 1 thread, 2026-12-19), so about 460 s of training, plus about 480 s of evaluation (24
+# test sets) per point.
 name: cpu_routefinder_cada
 dir: results/cpu_routefinder_cada
 base: ../../cpu/reproduction_routefinder.yaml

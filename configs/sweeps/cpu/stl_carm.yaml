@@ -7,7 +7,10 @@
 #
 #   nco-sweep --config configs/sweeps/cpu/stl_carm.yaml --jobs 2 data.root=../shared/data
 #
-# Estimated wall time: see results/README.md (measured on the first points).
+# Estimated wall time on this 2-core machine with --jobs 2 (two points at a time, one thread
+# each): about 1.9 h for the 24 points: 1.7 s per training step for POMO and ReLD at the campaign
+# settings (nco-bench train, 1 thread, 2026-12-19), so about 550 s of training per point, and
+# under a minute of evaluation (one test set).
 name: cpu_stl_carm
 dir: results/cpu_stl_carm
 base: ../../cpu/reproduction_mvmoe.yaml
