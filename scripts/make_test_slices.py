@@ -1,10 +1,11 @@
 #!/usr/bin/env python3
-"""Copies small slices of the published MVMoE datasets into tests/data/mvmoe/ (a developer tool,
-not needed to build or test). Each slice keeps the official pickle layout: the first K records of
-an instance file or of a reference-solution file. Needs numpy (the solution files hold numpy
-float64 costs).
+"""Copies small slices of the published datasets into tests/data/ (a developer tool, not needed to
+build or test). Each slice keeps the official layout: the first K records of an instance file or
+of a reference-solution file. Needs numpy (the solution files hold numpy float64 costs).
 
     /usr/bin/python3 scripts/make_test_slices.py ../shared/data/mvmoe tests/data/mvmoe 20
+    /usr/bin/python3 scripts/make_test_slices.py --routefinder ../shared/data/routefinder tests/data/routefinder 20 \
+        cvrp vrptw vrpl ovrpmbltw
 """
 import os
 import pickle
@@ -32,5 +33,21 @@ def main(src_root, dst_root, k):
             copy_slice(os.path.join(src_root, v, name), os.path.join(dst_root, v, name), k)
 
 
+def routefinder_slices(src_root, dst_root, k, variants):
+    """The first K instances of `<v>/test/50.npz` and of its PyVRP solutions, every array whose first
+    dimension is the instance count cut to K (the solutions' scalar `time` kept as it is)."""
+    import numpy as np
+    for v in variants:
+        os.makedirs(os.path.join(dst_root, v, "test"), exist_ok=True)
+        for name in ("50.npz", "50_sol_pyvrp.npz"):
+            src = np.load(os.path.join(src_root, v, "test", name))
+            count = src["locs"].shape[0] if "locs" in src else src["costs"].shape[0]
+            arrays = {key: (src[key][:k] if src[key].ndim > 0 and src[key].shape[0] == count else src[key]) for key in src.files}
+            np.savez(os.path.join(dst_root, v, "test", name), **arrays)
+
+
 if __name__ == "__main__":
-    main(sys.argv[1], sys.argv[2], int(sys.argv[3]))
+    if sys.argv[1] == "--routefinder":
+        routefinder_slices(sys.argv[2], sys.argv[3], int(sys.argv[4]), sys.argv[5:])
+    else:
+        main(sys.argv[1], sys.argv[2], int(sys.argv[3]))

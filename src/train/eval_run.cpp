@@ -39,12 +39,16 @@ std::vector<DatasetSpec> explicit_datasets(const std::vector<std::string>& data,
     DatasetSpec d;
     d.data = data[i];
     const std::string file = data[i].substr(data[i].rfind('/') + 1);
-    d.name = file.substr(0, file.rfind('.'));
+    const std::string stem = file.substr(0, file.rfind('.'));
+    d.name = stem;
     if (!variant.empty()) d.variant = Variant::parse(variant);
     else d.variant = variant_from_path(data[i]);
+    // RouteFinder's layout names files by size alone (cvrp/test/50.npz): name them as the suites
+    // do (CVRP50), so that datasets of several variants stay apart in the tables.
+    if (d.variant && !stem.empty() && stem.find_first_not_of("0123456789") == std::string::npos) d.name = d.variant->name() + stem;
     if (!references.empty() && references[i] != "none") {
       d.reference = references[i];
-      d.ref_name = solver_name(references[i], d.name);
+      d.ref_name = solver_name(references[i], stem);
     }
     out.push_back(d);
   }

@@ -849,6 +849,55 @@ TEST_CASE("nco-eval counts the reference tours the env refuses and gives the gap
   CHECK(r.output.find("refused") != std::string::npos);
 }
 
+TEST_CASE("nco-eval on the bundled RouteFinder slices against PyVRP: refused references counted, both gaps as recomputed") {
+  // A tiny RF-TE trained here (any weights do: the test is about the counting), evaluated on the
+  // bundled N = 50 slices whose PyVRP tours the RouteFinder rules refuse 5, 1, 5 and 0 times (exact
+  // capacity fits that float32 overshoots; a window missed by a hair).
+  TempDir dir;
+  const Result train = run(bin("nco-train") + " --config " + std::string(NCO_SOURCE_DIR) + "/configs/cpu/routefinder_carm.yaml run.dir=" +
+                           dir.file("rf") + " env.size=10 train.epochs=1 train.instances_per_epoch=32 train.batch_size=16 train.validate_every=0");
+  INFO(train.output);
+  REQUIRE(train.code == 0);
+  const std::string rf = std::string(NCO_TEST_DATA_DIR) + "/routefinder/";
+  std::string args;
+  for (const char* v : {"cvrp", "vrptw", "vrpl", "ovrpmbltw"}) {
+    args += " --data " + rf + v + "/test/50.npz --reference " + rf + v + "/test/50_sol_pyvrp.npz";
+  }
+  const Result r = run(bin("nco-eval") + " --checkpoint " + dir.file("rf/model.pt") + args + " --threads 1 --out " + dir.file("s.csv") +
+                       " --per-instance " + dir.file("i.csv"));
+  INFO(r.output);
+  REQUIRE(r.code == 0);
+  const CsvTable summary = read_csv(dir.file("s.csv")), instances = read_csv(dir.file("i.csv"));
+  REQUIRE(summary.rows() == 4);
+  std::map<std::string, std::vector<std::pair<double, bool>>> per_dataset;  // gap, refused
+  for (std::size_t i = 0; i < instances.rows(); ++i) {
+    per_dataset[instances.row(i)[instances.column("dataset")]].push_back(
+        {*parse_double(instances.row(i)[instances.column("gap_pct")]), instances.row(i)[instances.column("ref_refused")] == "1"});
+  }
+  std::vector<int64_t> refused_counts;
+  for (std::size_t d = 0; d < summary.rows(); ++d) {
+    const auto& rows = per_dataset.at(summary.row(d)[summary.column("dataset")]);
+    REQUIRE(rows.size() == 20);
+    double all = 0, accepted = 0;
+    int64_t refused = 0;
+    for (const auto& [gap, is_refused] : rows) {
+      all += gap;
+      if (is_refused) ++refused;
+      else accepted += gap;
+    }
+    refused_counts.push_back(refused);
+    CHECK(std::stoll(summary.row(d)[summary.column("ref_refused")]) == refused);
+    CHECK(*parse_double(summary.row(d)[summary.column("gap_pct")]) == Approx(all / 20).epsilon(1e-12));
+    CHECK(*parse_double(summary.row(d)[summary.column("gap_accepted_pct")]) == Approx(accepted / (20 - refused)).epsilon(1e-12));
+  }
+  // The same counts nco-check gives for these slices (and the official env for these tours).
+  CHECK(refused_counts == std::vector<int64_t>{5, 1, 5, 0});
+  std::vector<std::string> names;
+  for (std::size_t d = 0; d < summary.rows(); ++d) names.push_back(summary.row(d)[summary.column("dataset")]);
+  CHECK(names == std::vector<std::string>{"CVRP50", "VRPTW50", "VRPL50", "OVRPMBLTW50"});
+  CHECK(summary.row(0)[summary.column("ref_name")] == "pyvrp");
+}
+
 TEST_CASE("nco-eval --improve adds the improved columns, --decode sampling samples") {
   TempDir dir;
   const std::string cvrp = std::string(NCO_TEST_DATA_DIR) + "/mvmoe/CVRP/";
