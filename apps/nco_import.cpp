@@ -68,6 +68,7 @@ int main(int argc, char** argv) {
         std::cerr << "warning: this model was built with the " << nco::model::attention_mask_name(m.config.strategy.mask)
                   << " attention mask; the official code decodes with " << nco::model::attention_mask_name(official_mask) << "\n";
       }
+      if (const std::string why = nco::model::official_shape_mismatch(m.config); !why.empty()) throw nco::ConfigError(why);
       nco::model::save_official(out, *m.model, epoch, problem);
       std::cout << "exported " << summary(m.config, parameters) << " from " << checkpoint << " to " << out
                 << " in the official layout\n";

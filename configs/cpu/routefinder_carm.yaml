@@ -2,7 +2,9 @@
 # seen RouteFinder variants, 8 epochs of 1,920 instances, validation on 32 generated instances of
 # every variant (the 8 unseen MB ones included) after every epoch. Measured here: 3m00s, 0.34 GiB;
 # validation means epoch 1 -> 8: CVRP 8.39 -> 6.33, OVRP 6.73 -> 4.34, VRPTW 10.73 -> 9.78, and the
-# unseen VRPMB 8.55 -> 6.04, OVRPMBLTW 7.38 -> 6.15.
+# unseen VRPMB 8.55 -> 6.04, OVRPMBLTW 7.38 -> 6.15 (measured with a SwiGLU width of 128; since
+# 2026-12-19 it is 256, the width RouteFinder's own block derives for d = 64, so that a PRE model
+# of this config exports to the official class with nco-import --to official).
 extends: ../base/routefinder_protocol.yaml
 seed: 1234
 run:
@@ -15,7 +17,7 @@ model:
   embedding_dim: 64
   heads: 4
   encoder_layers: 3
-  ff_hidden: 128
+  ff_hidden: 256
 train:
   epochs: 8
   instances_per_epoch: 1920

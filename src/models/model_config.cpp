@@ -68,6 +68,21 @@ bool training_shards_share_gate(const ModelConfig& c) {
 
 bool eval_chunks_independent(const ModelConfig& c) { return !backbone_info(c.backbone).couples_eval_batch; }
 
+int64_t official_swiglu_width(int64_t embedding_dim) {
+  const int64_t width = 8 * embedding_dim / 3;
+  return (width + 255) / 256 * 256;
+}
+
+std::string official_shape_mismatch(const ModelConfig& c) {
+  const OfficialFormat format = backbone_info(c.backbone).official;
+  if (format != OfficialFormat::RouteFinder && format != OfficialFormat::Cada) return "";
+  const int64_t official = official_swiglu_width(c.embedding);
+  if (c.ff_hidden == official) return "";
+  return "model.ff_hidden is " + std::to_string(c.ff_hidden) + ", but the official " + c.backbone +
+         " class derives its SwiGLU width from the embedding size: " + std::to_string(official) + " at model.embedding_dim " +
+         std::to_string(c.embedding) + "; it cannot build this model (train with model.ff_hidden=" + std::to_string(official) + ")";
+}
+
 std::vector<std::string> official_backbone_names() {
   std::vector<std::string> out;
   for (const auto& b : backbone_registry()) {
@@ -128,7 +143,10 @@ void add_model_keys(ConfigSchema& s) {
   s.add({"model.embedding_dim", ValueType::Int, "128", "embedding size d"});
   s.add({"model.heads", ValueType::Int, "8", "attention heads"});
   s.add({"model.encoder_layers", ValueType::Int, "6", "encoder layers"});
-  s.add({"model.ff_hidden", ValueType::Int, "512", "feed-forward hidden width"});
+  s.add({"model.ff_hidden", ValueType::Int, "512",
+         "feed-forward hidden width (routefinder, cada: the SwiGLU width; their official classes derive it from the embedding "
+         "size, floor(8 d / 3) rounded up to a multiple of 256: 256 at d = 64, 512 at d = 128, and only that width exports "
+         "with nco-import --to official)"});
   s.add({"model.logit_clipping", ValueType::Float, "10", "C in C tanh(.) of the pointer logits"});
   s.add({"model.experts", ValueType::Int, "4", "MoE experts (mvmoe, mvmoe_light)"});
   s.add({"model.topk", ValueType::Int, "2", "experts per token"});

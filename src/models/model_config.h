@@ -99,6 +99,16 @@ bool training_shards_share_gate(const ModelConfig& c);
 /// Whether evaluation chunks of `c` are independent of each other (and may run concurrently).
 bool eval_chunks_independent(const ModelConfig& c);
 
+/// The inner width RouteFinder's SwiGLU block (and CaDA's copy of it) derives from the embedding
+/// size, whatever its feed-forward setting says: floor(8 d / 3) rounded up to a multiple of 256
+/// (256 at d = 64, 512 at d = 128). docs/PROTOCOLS.md §5.6.
+int64_t official_swiglu_width(int64_t embedding_dim);
+
+/// Where `c` cannot be written in its backbone's official layout because the official class would
+/// build other shapes (RF-TE or CaDA with model.ff_hidden away from official_swiglu_width): the
+/// reason, naming the key; empty where the shapes agree.
+std::string official_shape_mismatch(const ModelConfig& c);
+
 /// Declares the model.* keys in `schema`.
 void add_model_keys(ConfigSchema& schema);
 

@@ -898,6 +898,25 @@ TEST_CASE("nco-eval on the bundled RouteFinder slices against PyVRP: refused ref
   CHECK(summary.row(0)[summary.column("ref_name")] == "pyvrp");
 }
 
+TEST_CASE("nco-import --to official: the CPU RF-TE config exports at the official SwiGLU width, another width is refused by key") {
+  TempDir dir;
+  const std::string train = bin("nco-train") + " --config " + std::string(NCO_SOURCE_DIR) +
+                            "/configs/cpu/routefinder_carm.yaml model.strategy=pre env.size=10 train.epochs=1 "
+                            "train.instances_per_epoch=32 train.batch_size=16 train.validate_every=0";
+  REQUIRE(run(train + " run.dir=" + dir.file("ok")).code == 0);
+  const Result ok = run(bin("nco-import") + " --to official --checkpoint " + dir.file("ok/model.pt") + " --out " + dir.file("rf.pt"));
+  INFO(ok.output);
+  CHECK(ok.code == 0);
+  // Read back through the official-layout importer: the shapes the official class builds at d = 64.
+  const Result back = run(bin("nco-import") + " --from official --backbone routefinder --describe --checkpoint " + dir.file("rf.pt"));
+  INFO(back.output);
+  CHECK(back.code == 0);
+  CHECK(back.output.find("ffn (nco::model::SwiGluImpl)  49152 parameters") != std::string::npos);  // 3 x 256 x 64
+  REQUIRE(run(train + " model.ff_hidden=128 run.dir=" + dir.file("narrow")).code == 0);
+  check_error(run(bin("nco-import") + " --to official --checkpoint " + dir.file("narrow/model.pt") + " --out " + dir.file("x.pt")), 2,
+              "model.ff_hidden is 128, but the official routefinder class derives its SwiGLU width from the embedding size: 256");
+}
+
 TEST_CASE("nco-eval --improve adds the improved columns, --decode sampling samples") {
   TempDir dir;
   const std::string cvrp = std::string(NCO_TEST_DATA_DIR) + "/mvmoe/CVRP/";

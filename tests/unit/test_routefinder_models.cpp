@@ -76,6 +76,45 @@ TEST_CASE("RF-TE state-dict names are RouteFinder's") {
   }
 }
 
+TEST_CASE("RF-TE and CaDA export only at the SwiGLU width their official classes derive from d") {
+  CHECK(official_swiglu_width(64) == 256);    // floor(170.7) = 170, up to 256
+  CHECK(official_swiglu_width(128) == 512);   // 341 -> 512
+  CHECK(official_swiglu_width(96) == 256);
+  CHECK(official_swiglu_width(256) == 768);   // 682 -> 768
+  for (const std::string backbone : {"routefinder", "cada"}) {
+    for (const int64_t d : {64, 128}) {
+      INFO(backbone << " d=" << d);
+      ModelConfig c = rf(backbone);
+      c.embedding = d;
+      c.heads = d / 16;
+      c.ff_hidden = official_swiglu_width(d);
+      CHECK(official_shape_mismatch(c).empty());
+      // The exported shapes are the official ones: l1, l2 (W, d) and l3 (d, W) in every layer.
+      const auto sd = state_dict(*build_model(c));
+      int64_t checked = 0;
+      for (const auto& [name, t] : sd) {
+        // RF-TE's block is `ffn`, CaDA's `feed_forward`.
+        const bool ffn = name.find(".ffn.") != std::string::npos || name.find(".feed_forward.") != std::string::npos;
+        if (ffn && (name.find(".l1.weight") != std::string::npos || name.find(".l2.weight") != std::string::npos)) {
+          CHECK(t.sizes().vec() == std::vector<int64_t>{official_swiglu_width(d), d});
+          ++checked;
+        } else if (ffn && name.find(".l3.weight") != std::string::npos) {
+          CHECK(t.sizes().vec() == std::vector<int64_t>{d, official_swiglu_width(d)});
+          ++checked;
+        }
+      }
+      CHECK(checked > 0);
+      c.ff_hidden = d * 2;
+      CHECK_THAT(official_shape_mismatch(c), Catch::Contains("model.ff_hidden is " + std::to_string(d * 2)) &&
+                                             Catch::Contains("train with model.ff_hidden=" + std::to_string(official_swiglu_width(d))));
+    }
+  }
+  // Backbones without a SwiGLU block export whatever their width.
+  ModelConfig mt = rf("mtpomo");
+  mt.ff_hidden = 100;
+  CHECK(official_shape_mismatch(mt).empty());
+}
+
 TEST_CASE("SwiGLU: l3(silu(l1 x) * l2 x) without biases") {
   torch::NoGradGuard no_grad;
   SwiGlu f(1, 1);
