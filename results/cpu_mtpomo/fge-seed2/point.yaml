@@ -1,0 +1,6 @@
+status: done
+fingerprint: be00eaddb532e44a527359abfa06fa2b8f320e7a532d4cf8296d7eece9904c3f
+parameters: 166656
+train_seconds: 440.274303632
+eval_seconds: 526.319400491
+weights_sha256: 3db57bddc426a9b408fd2171d26ac0f4629b493a6093cbd6e11bec01d46b7c63
