@@ -1,0 +1,6 @@
+status: done
+fingerprint: e86744ff7cee25a50ea171206dc734a4730d6d2e35ed95af898650a51256e30d
+parameters: 171456
+train_seconds: 952.630068776
+eval_seconds: 191.116243059
+weights_sha256: f542daf8925beb01afefa32f6a806b94760637a39b2153eb8e0f37ae3afbffe6

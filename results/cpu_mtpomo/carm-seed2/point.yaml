@@ -1,0 +1,6 @@
+status: done
+fingerprint: 5b0b78e2abfbcd07736e04fe3a086b0c54dc53b8c31b5351c18f295fd4303d61
+parameters: 171456
+train_seconds: 906.527070408
+eval_seconds: 181.252319295
+weights_sha256: 63536efff5b10a52f292c8a3db050c8c141cb1df8c1f14a2a7443d6de339dccd

@@ -1,0 +1,6 @@
+status: done
+fingerprint: 6c1d43b47c212bc84c1062269e4ccc07076e6e14c5fe4d9b427bb2d7366b3960
+parameters: 166656
+train_seconds: 491.423853999
+eval_seconds: 738.515370328
+weights_sha256: 92af336a0b01eaf90d0a409db4d7f69a3c1bd92cf419db530364b406e92050fb
