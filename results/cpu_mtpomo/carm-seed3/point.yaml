@@ -1,0 +1,6 @@
+status: done
+fingerprint: 8c8565aad64b412dfe4dcc17a5a88daefbfe0e8970b8a7c4ab476aa4de151e29
+parameters: 171456
+train_seconds: 388.5584958
+eval_seconds: 259.913804433
+weights_sha256: b4473aa15aefdf514ffe9e509e1c9e78e39a5617aa850ab4f00cb21bf93e729f

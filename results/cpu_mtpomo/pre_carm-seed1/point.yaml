@@ -1,0 +1,6 @@
+status: done
+fingerprint: 3f9b496f81fced7bc756fc994d8b3a188a740fcb828ddaec113dfb91b6d48ba7
+parameters: 171456
+train_seconds: 479.38956115
+eval_seconds: 170.369514855
+weights_sha256: e44cba2f98726192379d25c8f5b74ffeb3dafb2f222fc78ad7122b1e8167ec1d
