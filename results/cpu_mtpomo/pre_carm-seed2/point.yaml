@@ -1,0 +1,6 @@
+status: done
+fingerprint: dc2a6d313c656093aa62e8b7fedbc06e02f77017269eed527a4936d100e14374
+parameters: 171456
+train_seconds: 429.16689723
+eval_seconds: 176.876508347
+weights_sha256: e794a28b6580eed76caf919cdebe8eefe22644f2aec07612f39a5ff35dc3c763
