@@ -4,7 +4,7 @@
 # seeds 1-2 (the issue allows two at 16x, the costliest points of the campaign); x8 evaluation of the first 200 instances of each of the 16 published MVMoE N = 50
 # test sets. scripts/plot_curve.py draws results/curve.png from the three results directories.
 #
-#   nco-sweep --config configs/sweeps/cpu/curve_16x.yaml --jobs 2 data.root=../shared/data
+#   nco-sweep --config configs/sweeps/cpu/curve_16x.yaml --jobs 2 data.root=data   # scripts/fetch_data.sh data fetches the published sets
 #
 # Estimated wall time on this 2-core machine with --jobs 2 (two points at a time, one thread
 # each): about 5.8 h for the 6 points: 5,120 steps at 1.2-1.3 s = about 6,700 s of training and

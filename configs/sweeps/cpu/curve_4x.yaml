@@ -4,7 +4,7 @@
 # seeds 1-3; x8 evaluation of the first 200 instances of each of the 16 published MVMoE N = 50
 # test sets. scripts/plot_curve.py draws results/curve.png from the three results directories.
 #
-#   nco-sweep --config configs/sweeps/cpu/curve_4x.yaml --jobs 2 data.root=../shared/data
+#   nco-sweep --config configs/sweeps/cpu/curve_4x.yaml --jobs 2 data.root=data   # scripts/fetch_data.sh data fetches the published sets
 #
 # Estimated wall time on this 2-core machine with --jobs 2 (two points at a time, one thread
 # each): about 2.5 h for the 9 points: 1,280 steps at 1.2-1.3 s (MTPOMO's measured rate) = about

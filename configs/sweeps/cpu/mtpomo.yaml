@@ -8,7 +8,7 @@
 # seeds 1-3; x8 evaluation of the first 200 instances of each of the 16 published MVMoE N = 50
 # test sets; nco-analyze's similarity summary and hidden-customer shares on 100 instances each.
 #
-#   nco-sweep --config configs/sweeps/cpu/mtpomo.yaml --jobs 2 data.root=../shared/data
+#   nco-sweep --config configs/sweeps/cpu/mtpomo.yaml --jobs 2 data.root=data   # scripts/fetch_data.sh data fetches the published sets
 #   scripts/campaign.sh run COMMIT       # the whole campaign with one commit's binaries
 #
 # Estimated wall time on this 2-core machine with --jobs 2 (two points at a time, one thread

@@ -4,7 +4,7 @@
 # same settings as cpu/mtpomo.yaml), seeds 1-3; x8 evaluation of the first 200 instances of each of
 # the 16 published MVMoE N = 50 test sets; nco-analyze on 100 instances each.
 #
-#   nco-sweep --config configs/sweeps/cpu/mvmoe.yaml --jobs 2 data.root=../shared/data
+#   nco-sweep --config configs/sweeps/cpu/mvmoe.yaml --jobs 2 data.root=data   # scripts/fetch_data.sh data fetches the published sets
 #
 # Estimated wall time on this 2-core machine with --jobs 2 (two points at a time, one thread
 # each): about 1.8 h for the 9 points: 2.5 s per training step at the campaign settings (nco-bench

@@ -5,7 +5,7 @@
 # Every point: configs/cpu/reproduction_routefinder.yaml (N = 50, 20,480 training instances,
 # d = 64), seeds 1-3; x8 evaluation of the first 200 instances of each test set.
 #
-#   nco-sweep --config configs/sweeps/cpu/routefinder_cada.yaml --jobs 2 data.root=../shared/data
+#   nco-sweep --config configs/sweeps/cpu/routefinder_cada.yaml --jobs 2 data.root=data   # scripts/fetch_data.sh data fetches the published sets
 #
 # Estimated wall time on this 2-core machine with --jobs 2 (two points at a time, one thread
 # each): about 1.6 h for the 12 points: 1.4 s per training step for RF-TE and CaDA (nco-bench

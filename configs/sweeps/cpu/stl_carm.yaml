@@ -5,7 +5,7 @@
 # seeds 1-3; x8 evaluation of the first 200 instances of the published N = 50 test set of its
 # variant.
 #
-#   nco-sweep --config configs/sweeps/cpu/stl_carm.yaml --jobs 2 data.root=../shared/data
+#   nco-sweep --config configs/sweeps/cpu/stl_carm.yaml --jobs 2 data.root=data   # scripts/fetch_data.sh data fetches the published sets
 #
 # Estimated wall time on this 2-core machine with --jobs 2 (two points at a time, one thread
 # each): about 1.9 h for the 24 points: 1.7 s per training step for POMO and ReLD at the campaign
