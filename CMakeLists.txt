@@ -90,6 +90,7 @@ target_link_libraries(nco_problem PUBLIC nco_io nco_core)
 target_compile_options(nco_problem PRIVATE ${NCO_WARNINGS})
 
 add_library(nco_run_config STATIC
+  src/models/catalog.cpp
   src/models/model_config.cpp
   src/train/eval_config.cpp
   src/train/eval_report.cpp
@@ -166,6 +167,7 @@ add_library(nco_models STATIC
   src/models/batched_gemm.cpp
   src/models/blocked_decoder.cpp
   src/models/blocks.cpp
+  src/models/builtins/builtins.cpp
   src/models/cada_model.cpp
   src/models/checkpoint.cpp
   src/models/official_config.cpp

@@ -7,10 +7,20 @@
 #include <thread>
 
 #include "core/error.h"
+#include "models/builtins/builtins.h"
 #include "models/kernels/cpu_isa.h"
 #include "train/run_config.h"
 
 namespace nco::app {
+
+namespace {
+
+// Every app's command line lists backbones and strategies in its help and choices, and main()
+// builds it before app::run: the catalog is filled before main(), by this object's initializer
+// (linked into every app, which all call app::run).
+const bool kCatalogFilled = (model::register_builtins(), true);
+
+}  // namespace
 
 int run(CLI::App& cli, int argc, char** argv, const std::function<int()>& body) {
   try {

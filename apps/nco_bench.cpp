@@ -122,7 +122,9 @@ int main(int argc, char** argv) {
                "  compare  BEFORE.jsonl AFTER.jsonl: the before/after table of two saved runs\n"
                "Workloads are the cross product of --backbone x --strategy x --size."};
   std::string mode = "env", protocol = "mvmoe", variant = "CVRP", out_path, compare_path, checkpoint, from, data;
-  std::vector<std::string> backbones{"mtpomo"}, strategies{"pre"}, sets, files;
+  const std::string default_backbone = nco::model::default_backbone().name;
+  const std::string original_strategy = nco::model::QueryStrategy::original().name();
+  std::vector<std::string> backbones{default_backbone}, strategies{original_strategy}, sets, files;
   std::vector<int64_t> sizes{50};
   int64_t batch = -1, instances = 40, seed = 1234, aug = 8;
   int repeats = 3, threads = 0, intra_op = 1;
@@ -133,9 +135,12 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"mm", "env", "train", "eval", "compare"}))
       ->required();
   cli.add_option("files", files, "compare: BEFORE.jsonl AFTER.jsonl")->expected(0, 2);
-  cli.add_option("--backbone", backbones, "train/eval: backbones, or 'all'")->default_str("mtpomo");
-  cli.add_option("--strategy", strategies, "train/eval: query strategies (pre, fge, carm, ...), or 'all' for pre, fge, carm")
-      ->default_str("pre");
+  cli.add_option("--backbone", backbones, "train/eval: backbones (" + nco::join(nco::model::backbone_names(), ", ") + "), or 'all'")
+      ->default_str(default_backbone);
+  cli.add_option("--strategy", strategies,
+                 "train/eval: query strategies (" + nco::join(nco::model::QueryStrategy::preset_names(), ", ") +
+                     "), or 'all' for " + nco::join(nco::model::compared_strategy_names(), ", "))
+      ->default_str(original_strategy);
   cli.add_option("--size", sizes, "customers N (repeatable; env uses the first)")->default_str("50");
   cli.add_option("--batch", batch,
                  "instances per step (train, default 64; env, default 64) or per chunk (eval, default nco-eval's)");
@@ -201,7 +206,7 @@ int main(int argc, char** argv) {
     std::vector<nco::JsonObject> fresh;
     std::string lines;
     for (const auto& backbone : expand(backbones, nco::model::backbone_names())) {
-      for (const auto& strategy : expand(strategies, {"pre", "fge", "carm"})) {
+      for (const auto& strategy : expand(strategies, nco::model::compared_strategy_names())) {
         for (const auto size : sizes) {
           nco::train::BenchWorkload w;
           w.mode = mode;

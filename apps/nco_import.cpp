@@ -15,7 +15,7 @@ std::string summary(const nco::model::ModelConfig& c, int64_t parameters) {
   std::string s = c.backbone + " (" + std::to_string(parameters) + " parameters: d=" + std::to_string(c.embedding) + ", " +
                   std::to_string(c.encoder_layers) + " encoder layers, " + std::to_string(c.heads) + " heads, FFN " +
                   std::to_string(c.ff_hidden);
-  if (c.backbone == "mvmoe" || c.backbone == "mvmoe_light") s += ", " + std::to_string(c.experts) + " experts";
+  if (nco::model::backbone_info(c.backbone).mixture_of_experts) s += ", " + std::to_string(c.experts) + " experts";
   if (c.task) s += ", task " + c.task->name();
   return s + ", attention " + nco::model::attention_mask_name(c.strategy.mask) + ", context " + c.strategy.context + ")";
 }
@@ -56,7 +56,7 @@ int main(int argc, char** argv) {
     }
     if (out.empty()) throw nco::ConfigError("--out is required (unless --describe)");
     if (to == "official") {
-      if (m.config.strategy.context != "concat") {
+      if (m.config.strategy.context != nco::model::QueryStrategy::original().context) {
         throw nco::ConfigError("a model with the " + m.config.strategy.context +
                                " context module has parameters the official classes do not (they know only the "
                                "original query); it cannot be written in the official layout");

@@ -2,9 +2,12 @@ find_package(Catch2 REQUIRED)
 find_package(nlohmann_json REQUIRED)  # reads the golden JSON fixtures
 include(Catch)
 
-# One Catch2 main, compiled once.
+# One Catch2 main, compiled once; torch tests take the one that first fills the model catalog
+# with the built-in backbones and strategies (models/builtins), as every app does.
 add_library(nco_test_main OBJECT unit/main.cpp)
 target_link_libraries(nco_test_main PUBLIC Catch2::Catch2)
+add_library(nco_test_main_models OBJECT unit/main_models.cpp)
+target_link_libraries(nco_test_main_models PUBLIC Catch2::Catch2 nco_models)
 
 set(NCO_TEST_DATA_DIR ${CMAKE_CURRENT_SOURCE_DIR}/data)
 # The published data and golden outputs, when this checkout sits next to them (tests that need
@@ -16,7 +19,11 @@ set(NCO_SHARED_DIR "${CMAKE_SOURCE_DIR}/../shared" CACHE PATH "Folder with data/
 # missing exits with NCO_SKIP_EXIT, which ctest reports as Skipped (tests/support/skip.h).
 function(nco_test name)
   cmake_parse_arguments(T "TORCH" "LABEL" "SOURCES;LIBS" ${ARGN})
-  add_executable(${name} ${T_SOURCES} $<TARGET_OBJECTS:nco_test_main>)
+  if(T_TORCH)
+    add_executable(${name} ${T_SOURCES} $<TARGET_OBJECTS:nco_test_main_models>)
+  else()
+    add_executable(${name} ${T_SOURCES} $<TARGET_OBJECTS:nco_test_main>)
+  endif()
   target_link_libraries(${name} PRIVATE Catch2::Catch2 ${T_LIBS})
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(${name} PRIVATE
@@ -26,7 +33,7 @@ function(nco_test name)
     NCO_BIN_DIR="$<TARGET_FILE_DIR:nco-gen>")
   if(T_TORCH)
     nco_torch_target(${name})
-    target_link_libraries(${name} PRIVATE ${NCO_MALLOC_LIBS})
+    target_link_libraries(${name} PRIVATE nco_models ${NCO_MALLOC_LIBS})
   else()
     target_compile_options(${name} PRIVATE ${NCO_WARNINGS})
   endif()
@@ -36,12 +43,14 @@ function(nco_test name)
 endfunction()
 
 # Torch-free: fast to build, no libtorch start-up per test.
-nco_test(test_core LABEL unit SOURCES unit/test_strings.cpp unit/test_json_line.cpp unit/test_config.cpp unit/test_configs.cpp unit/test_files.cpp LIBS nco_run_config)
+nco_test(test_core LABEL unit SOURCES unit/test_strings.cpp unit/test_json_line.cpp unit/test_config.cpp unit/test_files.cpp LIBS nco_run_config)
 nco_test(test_io LABEL unit SOURCES unit/test_gzip.cpp unit/test_pickle.cpp unit/test_npz.cpp unit/test_text_formats.cpp unit/test_torch_archive.cpp LIBS nco_io)
-nco_test(test_sweep LABEL unit SOURCES unit/test_sweep.cpp LIBS nco_sweep_plan)
 nco_test(test_problem LABEL unit SOURCES unit/test_variant.cpp unit/test_datasets.cpp unit/test_eval_core.cpp LIBS nco_run_config)
 
 # Torch.
+# What the model catalog feeds: a dummy backbone and strategy registered here, every shipped config
+# and sweep file checked against the registered names.
+nco_test(test_catalog TORCH LABEL unit SOURCES unit/test_catalog.cpp unit/test_configs.cpp unit/test_sweep.cpp LIBS nco_train)
 nco_test(test_envs TORCH LABEL unit SOURCES
   unit/test_env_mvmoe.cpp unit/test_env_routefinder.cpp unit/test_env_golden.cpp unit/test_generator.cpp
   unit/test_rollouts.cpp

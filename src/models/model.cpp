@@ -1,30 +1,15 @@
 #include "models/model.h"
 
-#include <map>
 #include <sstream>
 
 #include <torch/torch.h>
 
 #include "core/error.h"
 #include "core/strings.h"
-#include "models/backbones/backbones.h"
 
 namespace nco::model {
 
 namespace {
-
-const std::map<std::string, BackboneFactory>& registry() {
-  static const std::map<std::string, BackboneFactory> backbones{
-      {"pomo", make_pomo},
-      {"mtpomo", make_mtpomo},
-      {"mvmoe", make_mvmoe},
-      {"mvmoe_light", make_mvmoe_light},
-      {"reld", make_reld},
-      {"routefinder", make_routefinder},
-      {"cada", make_cada},
-  };
-  return backbones;
-}
 
 int64_t own_parameters(const torch::nn::Module& m) {
   int64_t n = 0;
@@ -48,12 +33,10 @@ void describe_into(const torch::nn::Module& m, const std::string& name, int dept
 }  // namespace
 
 std::shared_ptr<RoutingModelImpl> build_model(const ModelConfig& config) {
-  const auto it = registry().find(config.backbone);
-  if (it == registry().end()) {
-    throw ConfigError("unknown backbone '" + config.backbone + "': expected one of " + join(backbone_names(), ", ") +
-                      did_you_mean(config.backbone, backbone_names()));
-  }
-  auto model = it->second(config);
+  const BackboneInfo& info = backbone_info(config.backbone);
+  const auto* factory = std::any_cast<BackboneFactory>(&info.build);
+  if (!factory) throw std::logic_error("backbone " + info.name + " is registered without a model::BackboneFactory");
+  auto model = (*factory)(config);
   model->config_ = config;
   if (config.carm_zero_init) {
     torch::NoGradGuard no_grad;
@@ -62,12 +45,6 @@ std::shared_ptr<RoutingModelImpl> build_model(const ModelConfig& config) {
     }
   }
   return model;
-}
-
-std::vector<std::string> backbone_names() {
-  std::vector<std::string> out;
-  for (const auto& [name, factory] : registry()) out.push_back(name);
-  return out;
 }
 
 void copy_weights(const RoutingModelImpl& from, RoutingModelImpl& to) {

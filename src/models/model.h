@@ -44,9 +44,8 @@ class RoutingModelImpl : public torch::nn::Module {
 
 using BackboneFactory = std::function<std::shared_ptr<RoutingModelImpl>(const ModelConfig&)>;
 
-/// Builds a model by backbone name. Throws ConfigError naming the known backbones.
+/// Builds a model of a registered backbone (catalog.h). Throws ConfigError naming the known ones.
 std::shared_ptr<RoutingModelImpl> build_model(const ModelConfig& config);
-std::vector<std::string> backbone_names();
 
 /// A second model with `model`'s architecture, weights (copied, not shared) and train/eval mode.
 /// A model keeps the state of its current rollout (encoder output, cached keys), so concurrent

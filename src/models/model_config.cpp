@@ -7,54 +7,6 @@
 
 namespace nco::model {
 
-namespace {
-
-struct Preset {
-  const char* name;
-  AttentionMask mask;
-  const char* context;
-};
-
-const Preset kPresets[] = {
-    {"pre", AttentionMask::Feasible, "concat"},     // the original solvers
-    {"fge", AttentionMask::Unvisited, "concat"},    // attention over every unvisited node
-    {"carm", AttentionMask::Unvisited, "carm"},     // FGE + constraint-aware modulation
-    {"pre_carm", AttentionMask::Feasible, "carm"},  // ablation: CARM under the PRE mask
-    {"fge_prelinear", AttentionMask::Unvisited, "pre_linear"},
-    {"fge_postlinear", AttentionMask::Unvisited, "post_linear"},
-};
-
-std::vector<std::string> backbone_names_of_registry() {
-  std::vector<std::string> out;
-  for (const auto& b : backbone_registry()) out.push_back(b.name);
-  return out;
-}
-const std::vector<std::string> kContexts{"carm", "concat", "post_linear", "pre_linear"};
-
-}  // namespace
-
-const std::vector<BackboneInfo>& backbone_registry() {
-  static const std::vector<BackboneInfo> registry{
-      // name          official checkpoints           home protocol          training batch coupling      eval couples
-      {"cada", OfficialFormat::Cada, Protocol::RouteFinder, BatchCoupling::None, false},
-      {"mtpomo", OfficialFormat::PomoFamily, Protocol::Mvmoe, BatchCoupling::None, false},
-      {"mvmoe", OfficialFormat::PomoFamily, Protocol::Mvmoe, BatchCoupling::BalanceSums, false},
-      {"mvmoe_light", OfficialFormat::PomoFamily, Protocol::Mvmoe, BatchCoupling::SharedGate, true},
-      {"pomo", OfficialFormat::PomoFamily, Protocol::Mvmoe, BatchCoupling::None, false},
-      {"reld", OfficialFormat::PomoFamily, Protocol::Mvmoe, BatchCoupling::None, false},
-      {"routefinder", OfficialFormat::RouteFinder, Protocol::RouteFinder, BatchCoupling::None, false},
-  };
-  return registry;
-}
-
-const BackboneInfo& backbone_info(const std::string& name) {
-  for (const auto& b : backbone_registry()) {
-    if (b.name == name) return b;
-  }
-  const auto names = backbone_names_of_registry();
-  throw ConfigError("unknown backbone '" + name + "': expected one of " + join(names, ", ") + did_you_mean(name, names));
-}
-
 bool training_batch_separable(const ModelConfig& c) { return c.norm != "batch"; }
 
 bool training_shards_sum_balance(const ModelConfig& c) {
@@ -83,83 +35,65 @@ std::string official_shape_mismatch(const ModelConfig& c) {
          std::to_string(c.embedding) + "; it cannot build this model (train with model.ff_hidden=" + std::to_string(official) + ")";
 }
 
-std::vector<std::string> official_backbone_names() {
+namespace {
+
+/// "name (summary), ..." of a registry's entries, for a key's help.
+template <class Registry>
+std::string listed(const Registry& registry) {
+  std::vector<std::string> parts;
+  for (const auto& e : registry.entries()) parts.push_back(e.summary.empty() ? e.name : e.name + " (" + e.summary + ")");
+  return join(parts, "; ");
+}
+
+/// The names of the backbones that `pick` selects, for help texts that concern only those.
+template <class Pick>
+std::string backbones_where(Pick pick) {
   std::vector<std::string> out;
-  for (const auto& b : backbone_registry()) {
-    if (b.official != OfficialFormat::None) out.push_back(b.name);
+  for (const auto& b : backbone_registry().entries()) {
+    if (pick(b)) out.push_back(b.name);
   }
-  return out;
+  return join(out, ", ");
 }
 
-std::vector<std::string> QueryStrategy::preset_names() {
-  std::vector<std::string> out;
-  for (const auto& p : kPresets) out.push_back(p.name);
-  return out;
+bool has_official_swiglu(const BackboneInfo& b) {
+  return b.official == OfficialFormat::RouteFinder || b.official == OfficialFormat::Cada;
 }
 
-QueryStrategy QueryStrategy::preset(const std::string& name) {
-  for (const auto& p : kPresets) {
-    if (to_lower(name) == p.name) return {p.mask, p.context};
-  }
-  throw ConfigError("unknown query strategy '" + name + "': expected one of " + join(preset_names(), ", ") +
-                    did_you_mean(to_lower(name), preset_names()));
-}
-
-std::string QueryStrategy::name() const {
-  for (const auto& p : kPresets) {
-    if (p.mask == mask && context == p.context) return p.name;
-  }
-  return attention_mask_name(mask) + "+" + context;
-}
-
-AttentionMask parse_attention_mask(const std::string& name) {
-  if (name == "feasible") return AttentionMask::Feasible;
-  if (name == "unvisited") return AttentionMask::Unvisited;
-  if (name == "feasible_bias") return AttentionMask::FeasibleBias;
-  throw ConfigError("unknown attention mask '" + name + "': expected feasible, unvisited or feasible_bias" +
-                    did_you_mean(name, {"feasible", "unvisited", "feasible_bias"}));
-}
-
-std::string attention_mask_name(AttentionMask mask) {
-  switch (mask) {
-    case AttentionMask::Feasible: return "feasible";
-    case AttentionMask::Unvisited: return "unvisited";
-    case AttentionMask::FeasibleBias: return "feasible_bias";
-  }
-  return "feasible";
-}
+}  // namespace
 
 void add_model_keys(ConfigSchema& s) {
-  s.add({"model.backbone", ValueType::String, "mtpomo", "solver backbone", backbone_names_of_registry()});
-  s.add({"model.strategy", ValueType::String, "pre",
-         "decoder query strategy preset: pre (original), fge, carm, or the ablations pre_carm, fge_prelinear, "
-         "fge_postlinear",
+  std::string preset_help = "decoder query strategy preset: " + listed(strategy_registry());
+  s.add({"model.backbone", ValueType::String, default_backbone().name, "solver backbone: " + listed(backbone_registry()),
+         backbone_names()});
+  s.add({"model.strategy", ValueType::String, QueryStrategy::original().name(), preset_help,
          QueryStrategy::preset_names()});
   s.add({"model.attention_mask", ValueType::String, "~",
          "override the preset's decoder attention mask: feasible (PRE), unvisited (FGE), or feasible_bias (CaDA's "
          "official +1 on feasible nodes)",
-         {"feasible", "unvisited", "feasible_bias"}, true});
-  s.add({"model.context", ValueType::String, "~", "override the preset's context module", kContexts, true});
+         attention_mask_names(), true});
+  s.add({"model.context", ValueType::String, "~", "override the preset's context module: " + listed(context_registry()),
+         context_module_names(), true});
   s.add({"model.embedding_dim", ValueType::Int, "128", "embedding size d"});
   s.add({"model.heads", ValueType::Int, "8", "attention heads"});
   s.add({"model.encoder_layers", ValueType::Int, "6", "encoder layers"});
   s.add({"model.ff_hidden", ValueType::Int, "512",
-         "feed-forward hidden width (routefinder, cada: the SwiGLU width; their official classes derive it from the embedding "
+         "feed-forward hidden width (" + backbones_where(has_official_swiglu) + ": the SwiGLU width; their official classes derive it from the embedding "
          "size, floor(8 d / 3) rounded up to a multiple of 256: 256 at d = 64, 512 at d = 128, and only that width exports "
          "with nco-import --to official)"});
   s.add({"model.logit_clipping", ValueType::Float, "10", "C in C tanh(.) of the pointer logits"});
-  s.add({"model.experts", ValueType::Int, "4", "MoE experts (mvmoe, mvmoe_light)"});
+  s.add({"model.experts", ValueType::Int, "4", "MoE experts (" + backbones_where([](const BackboneInfo& b) { return b.mixture_of_experts; }) + ")"});
   s.add({"model.topk", ValueType::Int, "2", "experts per token"});
-  s.add({"model.norm", ValueType::String, "~", "encoder norm; null = the backbone's (instance; reld: none)",
+  s.add({"model.norm", ValueType::String, "~", "encoder norm; null = the backbone's (instance; ReLD's: none)",
          {"instance", "batch", "rms", "none"}, true});
-  s.add({"model.idt", ValueType::Bool, "true", "reld: keep the identity mapping h_last + W_idt C_t (false: CARM w/o IDT)"});
+  s.add({"model.idt", ValueType::Bool, "true", "ReLD's decoder: keep the identity mapping h_last + W_idt C_t (false: CARM w/o IDT)"});
   s.add({"model.carm_residual", ValueType::String, "after_projection",
          "where CARM's (and PreLinear's) residual h_M joins the attention: after its output projection (inferred, "
          "default) or before it",
          {"after_projection", "before_projection"}});
   s.add({"model.carm_init", ValueType::String, "default",
          "init of CARM's W_gamma, W_beta: PyTorch's default or zero (not stated by the paper)", {"default", "zero"}});
-  s.add({"model.task", ValueType::String, "~", "pomo (single task): its variant; null = the single env.variants entry", {},
+  s.add({"model.task", ValueType::String, "~", "single-task backbones (" + backbones_where([](const BackboneInfo& b) { return b.single_task; }) +
+             "): the variant; null = the single env.variants entry", {},
          true});
 }
 
@@ -188,9 +122,9 @@ ModelConfig read_model_config(const Config& config, Protocol protocol, const std
   if (c.topk > c.experts) throw ConfigError(config.origin("model.topk") + ": model.topk exceeds model.experts");
   if (!config.is_null("model.task")) {
     c.task = Variant::parse(config.get_string("model.task"));
-  } else if (c.backbone == "pomo") {
+  } else if (backbone_info(c.backbone).single_task) {
     if (env_variants.size() != 1) {
-      throw ConfigError("backbone pomo is single-task: set model.task, or give env.variants exactly one variant");
+      throw ConfigError("backbone " + c.backbone + " is single-task: set model.task, or give env.variants exactly one variant");
     }
     c.task = env_variants.front();
   }

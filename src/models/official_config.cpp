@@ -56,26 +56,28 @@ ModelConfig infer_pomo_family(const NamedTensors& state, const std::string& back
                : "none";
   const int64_t query_width = t.need("decoder.Wq_last.weight").size(1);
   const int64_t node_features = t.need("encoder.embedding_node.weight").size(1);
-  const bool want_moe = backbone == "mvmoe" || backbone == "mvmoe_light";
-  if (moe != want_moe) {
+  // The optional tensors tell the backbones of this layout apart; a checkpoint of another one is
+  // named, so the user can rerun with it.
+  const BackboneInfo& info = backbone_info(backbone);
+  const bool gate = t.find("decoder.dense_or_moe.weight") != nullptr;
+  const bool ffn = t.find("decoder.feed_forward.W1.weight") != nullptr;
+  const BackboneInfo* fits = official_backbone_with(OfficialFormat::PomoFamily, moe, gate, ffn);
+  const std::string hint = fits ? "; use --backbone " + fits->name : "";
+  if (moe != info.mixture_of_experts) {
     throw DataError(source + ": " + (moe ? "a mixture-of-experts" : "a dense") + " checkpoint cannot be a " + backbone +
-                    " model (its encoder FFNs are " + (moe ? "MoE" : "dense") + ")");
+                    " model (its encoder FFNs are " + (moe ? "MoE" : "dense") + ")" + hint);
   }
-  if (backbone == "mvmoe_light" && !t.find("decoder.dense_or_moe.weight")) {
-    throw DataError(source + ": not an mvmoe_light checkpoint (no decoder.dense_or_moe.weight; try --backbone mvmoe)");
+  if (gate != info.official_decoder_gate) {
+    throw DataError(source + ": not a " + backbone + " checkpoint (" + (gate ? "a" : "no") +
+                    " decoder.dense_or_moe.weight, MVMoE-L's decoder gate)" + hint);
   }
-  if (backbone == "mvmoe" && t.find("decoder.dense_or_moe.weight")) {
-    throw DataError(source + ": an MVMoE-L checkpoint (decoder.dense_or_moe.weight); use --backbone mvmoe_light");
+  if (ffn != info.official_decoder_ffn) {
+    throw DataError(source + ": not a " + backbone + " checkpoint (" + (ffn ? "a" : "no") +
+                    " decoder.feed_forward, ReLD's decoder feed-forward)" + hint);
   }
-  if (backbone != "reld" && t.find("decoder.feed_forward.W1.weight")) {
-    throw DataError(source + ": a ReLD checkpoint (decoder.feed_forward, decoder.attr_mapping); use --backbone reld");
-  }
-  if (backbone == "reld" && !t.find("decoder.feed_forward.W1.weight")) {
-    throw DataError(source + ": not a reld checkpoint (no decoder.feed_forward; try --backbone mtpomo)");
-  }
-  if (backbone == "reld") c.idt = t.find("decoder.attr_mapping.weight") != nullptr;
+  if (info.official_decoder_ffn) c.idt = t.find("decoder.attr_mapping.weight") != nullptr;
   const int64_t context = query_width - c.embedding;
-  if (backbone == "pomo") {
+  if (info.single_task) {
     // A single-task model's widths name its task's feature and context layout.
     const bool tw = node_features == 5;
     if (node_features != 3 && !tw) throw DataError(source + ": embedding_node takes " + std::to_string(node_features) + " features");

@@ -59,6 +59,5 @@ using ContextModuleFactory = std::function<std::unique_ptr<ContextModule>(
 /// Builds the named context module on `owner`. Throws ConfigError listing the known names.
 std::unique_ptr<ContextModule> make_context_module(const std::string& name, torch::nn::Module& owner, int64_t dim,
                                                    int64_t context_width, const QueryNames& names = {});
-std::vector<std::string> context_module_names();
 
 }  // namespace nco::model

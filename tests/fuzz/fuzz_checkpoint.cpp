@@ -14,10 +14,17 @@
 
 #include "core/error.h"
 #include "io/torch_archive.h"
+#include "models/builtins/builtins.h"
 #include "train/run_config.h"
 #include "train/train_config.h"
 #include "train/train_step.h"
 #include "train/training_checkpoint.h"
+
+// The stored configuration names a backbone and a strategy: the catalog must hold them.
+extern "C" int LLVMFuzzerInitialize(int*, char***) {
+  nco::model::register_builtins();
+  return 0;
+}
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   try {

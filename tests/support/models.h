@@ -19,7 +19,7 @@ inline model::ModelConfig full_size(const std::string& backbone, const std::stri
   model::ModelConfig c;
   c.backbone = backbone;
   c.strategy = model::QueryStrategy::preset(strategy);
-  if (backbone == "pomo") c.task = Variant::parse("OVRPLTW");
+  if (model::backbone_info(backbone).single_task) c.task = Variant::parse("OVRPLTW");
   return c;
 }
 

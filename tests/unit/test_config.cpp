@@ -3,7 +3,6 @@
 #include "core/config.h"
 #include "core/error.h"
 #include "support/temp_dir.h"
-#include "train/run_config.h"
 
 using namespace nco;
 using nco::test::TempDir;
@@ -129,14 +128,6 @@ TEST_CASE("dump lists every key and loads back to the same values") {
   CHECK(back.get_float("train.clip") == 1.0);
   CHECK(back.is_null("train.clip") == false);
   CHECK(back.dump() == dumped);
-}
-
-TEST_CASE("the run schema has consistent defaults") {
-  const Config c(run_config_schema());
-  CHECK(c.get_string("env.protocol") == "mvmoe");
-  CHECK(c.get_int("env.size") == 50);
-  CHECK(c.is_null("run.dir"));
-  CHECK_THROWS_AS(Config::load(run_config_schema(), {}, {"env.protocl=mvmoe"}), ConfigError);
 }
 
 TEST_CASE("differences name the changed keys, and from_yaml reads a dump back") {

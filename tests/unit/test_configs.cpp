@@ -47,3 +47,11 @@ TEST_CASE("every shipped configuration loads and passes its checks") {
     CHECK_NOTHROW(train::read_eval_config(c));
   }
 }
+
+TEST_CASE("the run schema has consistent defaults") {
+  const Config c(run_config_schema());
+  CHECK(c.get_string("env.protocol") == "mvmoe");
+  CHECK(c.get_int("env.size") == 50);
+  CHECK(c.is_null("run.dir"));
+  CHECK_THROWS_AS(Config::load(run_config_schema(), {}, {"env.protocl=mvmoe"}), ConfigError);
+}

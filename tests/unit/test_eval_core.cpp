@@ -8,7 +8,6 @@
 #include "support/temp_dir.h"
 #include "train/eval_config.h"
 #include "train/gaps.h"
-#include "train/run_config.h"
 #include "train/suites.h"
 
 using namespace nco;
@@ -106,7 +105,9 @@ TEST_CASE("folder suites list their files in size order") {
 }
 
 TEST_CASE("eval config: defaults, checks and chunk sizes") {
-  Config c(run_config_schema());
+  ConfigSchema eval_schema;
+  train::add_eval_keys(eval_schema);
+  Config c(eval_schema);
   EvalConfig e = read_eval_config(c);
   CHECK(e.aug == 8);
   CHECK(e.chunk_instances(50) == (1 << 24) / (8 * 50 * 51));
@@ -115,7 +116,7 @@ TEST_CASE("eval config: defaults, checks and chunk sizes") {
   CHECK(e.chunk_instances(1000) == 5);
   c.apply_override("eval.aug=4");
   CHECK_THROWS_WITH(read_eval_config(c), Catch::Contains("eval.aug") && Catch::Contains("1 or 8"));
-  Config d(run_config_schema());
+  Config d(eval_schema);
   CHECK_THROWS_WITH(d.apply_override("eval.suite=mvmoe"), Catch::Contains("mvmoe50"));
   CHECK_THROWS_WITH(d.apply_override("eval.nmu=3"), Catch::Contains("eval.num"));
 }

@@ -77,16 +77,6 @@ TEST_CASE("state-dict names and order are the official ones") {
   }
 }
 
-TEST_CASE("the run schema lists exactly the built backbones and context modules") {
-  const auto& schema = run_config_schema();
-  auto sorted = [](std::vector<std::string> v) {
-    std::sort(v.begin(), v.end());
-    return v;
-  };
-  CHECK(sorted(schema.find("model.backbone")->choices) == sorted(backbone_names()));
-  CHECK(sorted(schema.find("model.context")->choices) == sorted(context_module_names()));
-}
-
 namespace {
 
 // A CVRP batch whose capacity fits everything, so every unvisited node is feasible.
@@ -150,13 +140,14 @@ TEST_CASE("CARM with zero W_gamma and W_beta is W_Q (W_C h_C) attention plus the
 
 TEST_CASE("greedy rollouts of every backbone and strategy give feasible tours, no NaN at episode ends") {
   torch::NoGradGuard no_grad;
-  for (const char* backbone : {"mtpomo", "mvmoe", "mvmoe_light", "reld", "pomo"}) {
+  for (const auto& backbone : backbone_names()) {
+    if (backbone_info(backbone).home != Protocol::Mvmoe) continue;  // RouteFinder's: test_routefinder_models
     for (const auto& strategy : QueryStrategy::preset_names()) {
       DYNAMIC_SECTION(backbone << " " << strategy) {
         auto model = seeded_model(small(backbone, strategy));
         model->eval();
         auto gen = at::make_generator<at::CPUGeneratorImpl>(7);
-        const Variant v = std::string(backbone) == "pomo" ? Variant::parse("OVRPLTW") : Variant::parse("OVRPBLTW");
+        const Variant v = Variant::parse(backbone_info(backbone).single_task ? "OVRPLTW" : "OVRPBLTW");
         const Instance inst = generate({Protocol::Mvmoe, 20, 0}, v, 3, gen);
         RolloutOptions o;
         o.gen = gen;
@@ -249,7 +240,7 @@ TEST_CASE("official checkpoints: architecture inferred, wrong backbones rejected
   CHECK(m.config.embedding == 128);
   CHECK(parameter_count(*m.model) == 1305984);
   CHECK_THROWS_WITH(load_official(golden + "mvmoe4e/weights.pt", "mtpomo"), Catch::Contains("cannot be a mtpomo model"));
-  CHECK_THROWS_WITH(load_official(golden + "mvmoe4e/weights.pt", "mvmoe_light"), Catch::Contains("try --backbone mvmoe"));
+  CHECK_THROWS_WITH(load_official(golden + "mvmoe4e/weights.pt", "mvmoe_light"), Catch::Contains("use --backbone mvmoe"));
   CHECK_THROWS_WITH(load_official(golden + "mtpomo/weights.pt", "reld"), Catch::Contains("not a reld checkpoint"));
   CHECK_THROWS_WITH(load_official(golden + "reld_mtl/weights.pt", "mtpomo"), Catch::Contains("use --backbone reld"));
   // Names that do not fit are listed one by one: an MTPOMO file into a ReLD-shaped model.

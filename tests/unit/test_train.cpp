@@ -12,6 +12,7 @@
 #include "core/strings.h"
 #include "io/zip.h"
 #include "support/temp_dir.h"
+#include "models/catalog.h"
 #include "train/run_config.h"
 #include "train/train_config.h"
 #include "train/trainer.h"
@@ -24,9 +25,10 @@ namespace {
 // A tiny run: 1 epoch of 2 batches of 4 instances at N=10, a 1-layer d=16 model.
 Config tiny(const std::string& backbone, const std::string& strategy, const std::string& dir,
             std::vector<std::string> extra = {}) {
-  const bool rf = backbone == "routefinder" || backbone == "cada";
+  const model::BackboneInfo& info = model::backbone_info(backbone);
+  const bool rf = info.home == Protocol::RouteFinder;
   std::vector<std::string> o{"run.dir=" + dir,
-                             "env.protocol=" + std::string(rf ? "routefinder" : "mvmoe"),
+                             "env.protocol=" + protocol_name(info.home),
                              "env.size=10",
                              "env.capacity=20",
                              "model.backbone=" + backbone,
@@ -41,7 +43,7 @@ Config tiny(const std::string& backbone, const std::string& strategy, const std:
                              "train.lr=1e-3",
                              "train.threads=1",
                              "train.log_every=1"};
-  o.push_back(backbone == "pomo" ? "env.variants=[VRPTW]" : rf ? "env.variants=all" : "env.variants=[CVRP, VRPB, OVRPTW]");
+  o.push_back(info.single_task ? "env.variants=[VRPTW]" : rf ? "env.variants=all" : "env.variants=[CVRP, VRPB, OVRPTW]");
   if (rf) o.push_back("train.grad_clip=1.0");
   o.insert(o.end(), extra.begin(), extra.end());
   return Config::load(run_config_schema(), {}, o);
@@ -60,8 +62,8 @@ std::vector<double> column(const std::string& csv, std::size_t index) {
 }  // namespace
 
 TEST_CASE("every backbone trains with PRE, FGE and CARM: finite losses, a digest, a model file") {
-  for (const char* backbone : {"pomo", "mtpomo", "mvmoe", "mvmoe_light", "reld", "routefinder", "cada"}) {
-    for (const char* strategy : {"pre", "fge", "carm"}) {
+  for (const auto& backbone : model::backbone_names()) {
+    for (const auto& strategy : model::compared_strategy_names()) {
       DYNAMIC_SECTION(backbone << " " << strategy) {
         TempDir dir;
         const auto run = train::RunDirectory::create(dir.file("run"));

@@ -6,7 +6,6 @@
 #include "core/error.h"
 #include "envs/env_config.h"
 #include "envs/variant.h"
-#include "train/run_config.h"
 
 using namespace nco;
 
@@ -78,16 +77,18 @@ TEST_CASE("protocol names and capacities") {
 }
 
 TEST_CASE("env config reads variants and rejects bad ones by key") {
-  const Config c = Config::load(run_config_schema(), {}, {"env.variants=[CVRP, OCVRPTW]", "env.size=20"});
+  ConfigSchema env_schema;
+  add_env_keys(env_schema);
+  const Config c = Config::load(env_schema, {}, {"env.variants=[CVRP, OCVRPTW]", "env.size=20"});
   const EnvConfig env = read_env_config(c);
   REQUIRE(env.variants.size() == 2);
   CHECK(env.variants[1] == Variant::parse("OVRPTW"));
-  const Config all = Config::load(run_config_schema(), {}, {"env.protocol=routefinder", "env.variants=all"});
+  const Config all = Config::load(env_schema, {}, {"env.protocol=routefinder", "env.variants=all"});
   CHECK(read_env_config(all).variants.size() == 24);
-  const Config bad = Config::load(run_config_schema(), {}, {"env.variants=[CVRP, VRPX]"});
+  const Config bad = Config::load(env_schema, {}, {"env.variants=[CVRP, VRPX]"});
   CHECK_THROWS_WITH(read_env_config(bad), Catch::Contains("'env.variants' entry 1"));
-  const Config mb = Config::load(run_config_schema(), {}, {"env.variants=VRPMB"});
+  const Config mb = Config::load(env_schema, {}, {"env.variants=VRPMB"});
   CHECK_THROWS_WITH(read_env_config(mb), Catch::Contains("mvmoe protocol"));
-  const Config pomo = Config::load(run_config_schema(), {}, {"env.pomo_size=80", "env.size=50"});
+  const Config pomo = Config::load(env_schema, {}, {"env.pomo_size=80", "env.size=50"});
   CHECK_THROWS_WITH(read_env_config(pomo), Catch::Contains("env.pomo_size"));
 }

@@ -1,4 +1,4 @@
-// Internal: one factory per backbone file; the registry in model.cpp lists them.
+// Internal: what the backbone files share, and their registration functions.
 #pragma once
 
 #include "models/attention_model.h"
@@ -9,13 +9,14 @@ namespace nco::model {
 /// Options shared by the POMO family: dims from the config, post-norm encoder, dense decoder.
 AttentionModelOptions pomo_family_options(const ModelConfig& c, const std::string& default_norm);
 
-std::shared_ptr<RoutingModelImpl> make_pomo(const ModelConfig& c);
-std::shared_ptr<RoutingModelImpl> make_mtpomo(const ModelConfig& c);
-std::shared_ptr<RoutingModelImpl> make_mvmoe(const ModelConfig& c);
-std::shared_ptr<RoutingModelImpl> make_mvmoe_light(const ModelConfig& c);
-std::shared_ptr<RoutingModelImpl> make_reld(const ModelConfig& c);
-std::shared_ptr<RoutingModelImpl> make_routefinder(const ModelConfig& c);
-std::shared_ptr<RoutingModelImpl> make_cada(const ModelConfig& c);
+/// Each backbone file registers its backbone (catalog.h); models/builtins/builtins.cpp calls each once.
+void register_pomo_backbone();
+void register_mtpomo_backbone();
+void register_mvmoe_backbone();
+void register_mvmoe_light_backbone();
+void register_reld_backbone();
+void register_routefinder_backbone();
+void register_cada_backbone();
 
 /// RouteFinder's own MTPOMO / MVMoE / MVMoE-L (docs/PROTOCOLS.md §4.2): RL4CO encoder
 /// with post-norm instance norm and an MLP (`ffn` "mlp") or MoE FFN, RL4CO decoder with

@@ -7,6 +7,8 @@
 
 namespace nco::model {
 
+namespace {
+
 std::shared_ptr<RoutingModelImpl> make_cada(const ModelConfig& c) {
   require_protocol(c, Protocol::RouteFinder);
   CadaOptions o;
@@ -21,6 +23,18 @@ std::shared_ptr<RoutingModelImpl> make_cada(const ModelConfig& c) {
   o.decoder.strategy = c.strategy;
   o.decoder.residual_before_projection = c.residual_before_projection;
   return std::make_shared<CadaModelImpl>(o);
+}
+
+}  // namespace
+
+void register_cada_backbone() {
+  BackboneInfo b;
+  b.name = "cada";
+  b.summary = "CaDA (Li et al. 2025): constraint prompt and a dual sparse/global encoder";
+  b.home = Protocol::RouteFinder;
+  b.official = OfficialFormat::Cada;
+  b.build = BackboneFactory(make_cada);
+  register_backbone(std::move(b));
 }
 
 }  // namespace nco::model

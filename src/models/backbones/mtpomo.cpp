@@ -26,9 +26,24 @@ AttentionModelOptions pomo_family_options(const ModelConfig& c, const std::strin
   return o;
 }
 
+namespace {
+
 std::shared_ptr<RoutingModelImpl> make_mtpomo(const ModelConfig& c) {
   if (c.protocol == Protocol::RouteFinder) return make_routefinder_baseline(c, "mlp", "dense");
   return std::make_shared<AttentionModelImpl>(pomo_family_options(c, "instance"));
+}
+
+}  // namespace
+
+void register_mtpomo_backbone() {
+  BackboneInfo b;
+  b.name = "mtpomo";
+  b.summary = "POMO-MTL (Liu et al. 2024): the multi-task POMO";
+  b.home = Protocol::Mvmoe;
+  b.default_choice = true;
+  b.official = OfficialFormat::PomoFamily;
+  b.build = BackboneFactory(make_mtpomo);
+  register_backbone(std::move(b));
 }
 
 }  // namespace nco::model

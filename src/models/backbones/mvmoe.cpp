@@ -4,12 +4,28 @@
 
 namespace nco::model {
 
+namespace {
+
 std::shared_ptr<RoutingModelImpl> make_mvmoe(const ModelConfig& c) {
   if (c.protocol == Protocol::RouteFinder) return make_routefinder_baseline(c, "moe", "moe");
   AttentionModelOptions o = pomo_family_options(c, "instance");
   o.encoder.moe_layers.assign(static_cast<std::size_t>(c.encoder_layers), true);
   o.decoder.combine = "moe";
   return std::make_shared<AttentionModelImpl>(o);
+}
+
+}  // namespace
+
+void register_mvmoe_backbone() {
+  BackboneInfo b;
+  b.name = "mvmoe";
+  b.summary = "MVMoE (Zhou et al. 2024): MoE encoder FFNs and head combine";
+  b.home = Protocol::Mvmoe;
+  b.mixture_of_experts = true;
+  b.official = OfficialFormat::PomoFamily;
+  b.training_coupling = BatchCoupling::BalanceSums;
+  b.build = BackboneFactory(make_mvmoe);
+  register_backbone(std::move(b));
 }
 
 }  // namespace nco::model

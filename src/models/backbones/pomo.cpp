@@ -7,9 +7,11 @@
 
 namespace nco::model {
 
+namespace {
+
 std::shared_ptr<RoutingModelImpl> make_pomo(const ModelConfig& c) {
   require_protocol(c, Protocol::Mvmoe);
-  if (!c.task) throw ConfigError("backbone pomo is single-task: set model.task (e.g. VRPTW) or one env variant");
+  if (!c.task) throw ConfigError("backbone " + c.backbone + " is single-task: set model.task (e.g. VRPTW) or one env variant");
   const Variant& v = *c.task;
   AttentionModelOptions o = pomo_family_options(c, "instance");
   o.tw_features = v.tw;
@@ -18,6 +20,19 @@ std::shared_ptr<RoutingModelImpl> make_pomo(const ModelConfig& c) {
   if (v.limit) o.context_columns.push_back(2);
   if (v.open) o.context_columns.push_back(3);
   return std::make_shared<AttentionModelImpl>(o);
+}
+
+}  // namespace
+
+void register_pomo_backbone() {
+  BackboneInfo b;
+  b.name = "pomo";
+  b.summary = "single-task POMO (Kwon et al. 2020) in MVMoE's layout: one variant's features and context";
+  b.home = Protocol::Mvmoe;
+  b.single_task = true;
+  b.official = OfficialFormat::PomoFamily;
+  b.build = BackboneFactory(make_pomo);
+  register_backbone(std::move(b));
 }
 
 }  // namespace nco::model

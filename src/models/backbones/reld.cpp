@@ -6,12 +6,27 @@
 
 namespace nco::model {
 
+namespace {
+
 std::shared_ptr<RoutingModelImpl> make_reld(const ModelConfig& c) {
   require_protocol(c, Protocol::Mvmoe);
   AttentionModelOptions o = pomo_family_options(c, "none");
   o.decoder.idt = c.idt;
   o.decoder.feed_forward = true;
   return std::make_shared<AttentionModelImpl>(o);
+}
+
+}  // namespace
+
+void register_reld_backbone() {
+  BackboneInfo b;
+  b.name = "reld";
+  b.summary = "ReLD (Huang et al. 2025): no norm, identity mapping and a decoder feed-forward";
+  b.home = Protocol::Mvmoe;
+  b.official = OfficialFormat::PomoFamily;
+  b.official_decoder_ffn = true;
+  b.build = BackboneFactory(make_reld);
+  register_backbone(std::move(b));
 }
 
 }  // namespace nco::model

@@ -38,6 +38,8 @@ void require_protocol(const ModelConfig& c, Protocol protocol) {
   }
 }
 
+namespace {
+
 std::shared_ptr<RoutingModelImpl> make_routefinder(const ModelConfig& c) {
   require_protocol(c, Protocol::RouteFinder);
   RouteFinderModelOptions o = rl4co_options(c);
@@ -47,6 +49,18 @@ std::shared_ptr<RoutingModelImpl> make_routefinder(const ModelConfig& c) {
   o.encoder.ffn = "swiglu";
   o.rf_features = true;
   return std::make_shared<RouteFinderModelImpl>(o);
+}
+
+}  // namespace
+
+void register_routefinder_backbone() {
+  BackboneInfo b;
+  b.name = "routefinder";
+  b.summary = "RF-TE, RouteFinder's transformer (Berto et al. 2025)";
+  b.home = Protocol::RouteFinder;
+  b.official = OfficialFormat::RouteFinder;
+  b.build = BackboneFactory(make_routefinder);
+  register_backbone(std::move(b));
 }
 
 std::shared_ptr<RoutingModelImpl> make_routefinder_baseline(const ModelConfig& c, const std::string& ffn,

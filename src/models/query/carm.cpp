@@ -41,8 +41,11 @@ class Carm final : public ContextModule {
 
 }  // namespace
 
-std::unique_ptr<ContextModule> make_carm_context(torch::nn::Module& owner, int64_t dim, int64_t m, const QueryNames& names) {
-  return std::make_unique<Carm>(owner, dim, m, names);
+void register_carm_context() {
+  register_context_module(
+      {"carm", "constraint-aware modulation of [h_last, C_t] by C_t (FiLM), with a residual", context_factory<Carm>()});
+  register_strategy({"carm", "FGE with the carm context (the paper's proposal)", AttentionMask::Unvisited, "carm"});
+  register_strategy({"pre_carm", "ablation: CARM under the PRE mask", AttentionMask::Feasible, "carm", false, true});
 }
 
 }  // namespace nco::model

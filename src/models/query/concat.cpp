@@ -29,8 +29,12 @@ class Concat final : public ContextModule {
 
 }  // namespace
 
-std::unique_ptr<ContextModule> make_concat_context(torch::nn::Module& owner, int64_t dim, int64_t m, const QueryNames& names) {
-  return std::make_unique<Concat>(owner, dim, m, names);
+void register_concat_context() {
+  register_context_module({"concat", "the original query W_q [h_last, C_t]", context_factory<Concat>()});
+  register_strategy({"pre", "the original solvers: the glimpse attends to the feasible unvisited nodes",
+                     AttentionMask::Feasible, "concat", true, false});
+  register_strategy({"fge", "the glimpse attends to every unvisited node; the final probability masks infeasible ones",
+                     AttentionMask::Unvisited, "concat"});
 }
 
 }  // namespace nco::model

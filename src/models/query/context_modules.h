@@ -1,18 +1,24 @@
-// Internal: the factories of the built-in context modules, one file each. A new module is one
-// more file and one line in the registry of query.cpp.
+// Internal: the built-in context modules, one file each. Each file registers its module and the
+// strategy presets built on it (catalog.h); models/builtins/builtins.cpp calls each once.
 #pragma once
+
+#include <memory>
 
 #include "models/query.h"
 
 namespace nco::model {
 
-std::unique_ptr<ContextModule> make_concat_context(torch::nn::Module& owner, int64_t dim, int64_t context_width,
-                                                   const QueryNames& names);
-std::unique_ptr<ContextModule> make_carm_context(torch::nn::Module& owner, int64_t dim, int64_t context_width,
-                                                   const QueryNames& names);
-std::unique_ptr<ContextModule> make_pre_linear_context(torch::nn::Module& owner, int64_t dim, int64_t context_width,
-                                                   const QueryNames& names);
-std::unique_ptr<ContextModule> make_post_linear_context(torch::nn::Module& owner, int64_t dim, int64_t context_width,
-                                                   const QueryNames& names);
+/// The factory of a context module class constructed as Module(owner, dim, context_width, names).
+template <class Module>
+ContextModuleFactory context_factory() {
+  return [](torch::nn::Module& owner, int64_t dim, int64_t context_width, const QueryNames& names) {
+    return std::unique_ptr<ContextModule>(std::make_unique<Module>(owner, dim, context_width, names));
+  };
+}
+
+void register_concat_context();
+void register_carm_context();
+void register_pre_linear_context();
+void register_post_linear_context();
 
 }  // namespace nco::model

@@ -37,8 +37,12 @@ class PostLinear final : public ContextModule {
 
 }  // namespace
 
-std::unique_ptr<ContextModule> make_post_linear_context(torch::nn::Module& owner, int64_t dim, int64_t m, const QueryNames& names) {
-  return std::make_unique<PostLinear>(owner, dim, m, names);
+void register_post_linear_context() {
+  register_context_module({"post_linear",
+                           "ablation, CARM's parameter count after the attention: h_A + L2 relu(L1 h_A), as in ReLD",
+                           context_factory<PostLinear>()});
+  register_strategy(
+      {"fge_postlinear", "ablation: FGE with the post_linear context", AttentionMask::Unvisited, "post_linear", false, true});
 }
 
 }  // namespace nco::model

@@ -38,8 +38,13 @@ class PreLinear final : public ContextModule {
 
 }  // namespace
 
-std::unique_ptr<ContextModule> make_pre_linear_context(torch::nn::Module& owner, int64_t dim, int64_t m, const QueryNames& names) {
-  return std::make_unique<PreLinear>(owner, dim, m, names);
+void register_pre_linear_context() {
+  register_context_module({"pre_linear",
+                           "ablation, CARM's parameters without its modulation: two linear layers before the query, "
+                           "added to the attention output",
+                           context_factory<PreLinear>()});
+  register_strategy(
+      {"fge_prelinear", "ablation: FGE with the pre_linear context", AttentionMask::Unvisited, "pre_linear", false, true});
 }
 
 }  // namespace nco::model

@@ -19,8 +19,8 @@ namespace nco::train {
 
 struct BenchWorkload {
   std::string mode = "train";      ///< train | eval
-  std::string backbone = "mtpomo";
-  std::string strategy = "pre";
+  std::string backbone;             ///< a registered backbone (nco-bench: the default one unless told)
+  std::string strategy;             ///< a registered strategy preset (nco-bench: the original one unless told)
   int64_t size = 50;               ///< customers N
   int64_t batch = 64;              ///< train: instances per step; eval: instances per chunk (0: nco-eval's default)
   int64_t instances = 40;          ///< eval: instances decoded
