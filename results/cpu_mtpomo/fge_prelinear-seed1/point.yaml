@@ -1,0 +1,6 @@
+status: done
+fingerprint: 1ba834572e21a1b339b2f5cc2c29567c6a18d360da53ce327b85c643189d24bf
+parameters: 174976
+train_seconds: 282.675939287
+eval_seconds: 185.272217664
+weights_sha256: b0386c8534b56ec072b8a61290c8b510b17aad4df993e57ffa4ff27177e6dcb8

@@ -1,0 +1,6 @@
+status: done
+fingerprint: 9787858e192e55cf68a815a373e27dfab0adf0d8c7f5760bdb7cf910f14cef32
+parameters: 174976
+train_seconds: 1330.472701389
+eval_seconds: 1521.239343713
+weights_sha256: d3f6b03ef83703ec073fa80b56f99e9854855814d1be11dacb25cab1517fd65a

@@ -1,0 +1,6 @@
+status: done
+fingerprint: 1642c55235ad2ee177490dc822dec97cbe1b55a27611bfac05cfcc12cd435872
+parameters: 171456
+train_seconds: 460.875538517
+eval_seconds: 328.325134677
+weights_sha256: b2a7882dc07c4958a54fda61216d8b78170f14845229023870b5afeaad6f3eac
