@@ -9,7 +9,7 @@
 #include "core/error.h"
 #include "models/builtins/builtins.h"
 #include "models/kernels/cpu_isa.h"
-#include "train/run_config.h"
+#include "config/run_config.h"
 
 namespace nco::app {
 

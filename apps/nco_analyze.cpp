@@ -11,11 +11,11 @@
 #include "apps/app_common.h"
 #include "core/error.h"
 #include "core/strings.h"
-#include "envs/dataset.h"
+#include "problem/dataset.h"
 #include "models/checkpoint.h"
-#include "train/analysis/analyze_run.h"
-#include "train/eval_run.h"
-#include "train/thread_layout.h"
+#include "analysis/analyze_run.h"
+#include "eval/eval_run.h"
+#include "runtime/thread_layout.h"
 
 namespace {
 

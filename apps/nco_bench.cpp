@@ -14,7 +14,7 @@
 #include <map>
 
 #include "apps/app_common.h"
-#include "train/run_config.h"
+#include "config/run_config.h"
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/json_line.h"
@@ -22,8 +22,8 @@
 #include "envs/env.h"
 #include "envs/generator.h"
 #include "models/model.h"
-#include "train/bench/workloads.h"
-#include "train/thread_layout.h"
+#include "bench/workloads.h"
+#include "runtime/thread_layout.h"
 
 namespace {
 

@@ -14,7 +14,8 @@
 #include "core/error.h"
 #include "core/strings.h"
 #include "envs/checker.h"
-#include "envs/dataset.h"
+#include "problem/dataset.h"
+#include "problem/instance_files.h"
 #include "envs/env.h"
 
 namespace {
@@ -82,7 +83,7 @@ int main(int argc, char** argv) {
   int64_t offset = 0, num = -1;
   bool quiet = false, by_rule = false;
   int threads = 0;
-  cli.add_option("--data", data, "instance file (.pkl MVMoE layout or .npz RL4CO layout)")->required();
+  cli.add_option("--data", data, "instance file (" + nco::instance_formats() + ")")->required();
   cli.add_option("--solutions", solutions, "solution file (.pkl list of (cost, tour) or .npz with actions/costs)")->required();
   cli.add_option("--protocol", protocol, "mvmoe or routefinder; default: .pkl -> mvmoe, .npz -> routefinder");
   cli.add_option("--variant", variant, "variant of a .pkl file; default: from its name (e.g. vrptw50_uniform.pkl)");
@@ -96,12 +97,12 @@ int main(int argc, char** argv) {
 
   return nco::app::run(cli, argc, argv, [&] {
     nco::app::configure_threads(threads);
-    nco::LoadOptions load;
+    nco::InstanceFileOptions load;
     if (!protocol.empty()) load.protocol = nco::parse_protocol(protocol);
     if (!variant.empty()) load.variant = nco::Variant::parse(variant);
     load.offset = offset;
     load.num = num;
-    const nco::InstanceSet set = nco::load_instances(data, load);
+    const nco::InstanceSet set = nco::read_instance_file(data, load).instances;
     const nco::SolutionSet sols = nco::load_solutions(solutions, offset, set.num);
     const nco::Instance instances = nco::Instance::from_set(set);
     nco::check_servable(instances);

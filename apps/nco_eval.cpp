@@ -14,15 +14,15 @@
 #include "core/error.h"
 #include "core/memory.h"
 #include "core/strings.h"
-#include "envs/dataset.h"
+#include "problem/dataset.h"
 #include "models/checkpoint.h"
 #include "solver/method.h"
-#include "train/distributed.h"
-#include "train/eval_report.h"
-#include "train/eval_run.h"
-#include "train/launcher.h"
-#include "train/run_config.h"
-#include "train/thread_layout.h"
+#include "runtime/distributed.h"
+#include "config/eval_report.h"
+#include "eval/eval_run.h"
+#include "runtime/launcher.h"
+#include "config/run_config.h"
+#include "runtime/thread_layout.h"
 
 namespace {
 

@@ -7,8 +7,8 @@
 #include "apps/app_common.h"
 #include "core/error.h"
 #include "core/strings.h"
-#include "envs/dataset.h"
-#include "envs/env_config.h"
+#include "problem/dataset.h"
+#include "problem/env_config.h"
 #include "envs/generator.h"
 
 int main(int argc, char** argv) {

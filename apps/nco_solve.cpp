@@ -16,15 +16,16 @@
 #include "core/error.h"
 #include "core/json_line.h"
 #include "core/strings.h"
-#include "envs/benchmark_files.h"
+#include "problem/benchmark_files.h"
 #include "envs/checker.h"
-#include "envs/dataset.h"
+#include "problem/dataset.h"
 #include "envs/env.h"
 #include "io/vrplib.h"
+#include "problem/instance_files.h"
 #include "solver/solve_set.h"
-#include "train/gaps.h"
-#include "train/progress.h"
-#include "train/solver_replay.h"
+#include "config/gaps.h"
+#include "runtime/progress.h"
+#include "eval/solver_replay.h"
 
 namespace {
 
@@ -52,7 +53,7 @@ int main(int argc, char** argv) {
   std::string method = "auto";
   std::string method_help = "search method:";
   for (const auto& m : nco::solver::method_registry()) method_help += std::string("\n  ") + m.name + ": " + m.summary;
-  cli.add_option("--data", data, "instance file (.pkl MVMoE layout, .npz RL4CO layout, or a CVRPLib .vrp)")->required();
+  cli.add_option("--data", data, "instance file (" + nco::instance_formats() + ")")->required();
   cli.add_option("--protocol", protocol, "mvmoe or routefinder; default: .pkl -> mvmoe, .npz -> routefinder");
   cli.add_option("--variant", variant, "variant of a .pkl file; default: from its name (e.g. vrptw50_uniform.pkl)");
   cli.add_option("--offset", offset, "first instance to solve")->default_val(0);
@@ -84,9 +85,10 @@ int main(int argc, char** argv) {
 
   return nco::app::run(cli, argc, argv, [&] {
     nco::app::configure_threads(1);  // torch only replays the tours; the search is torch-free
-    nco::LoadOptions load;
+    nco::InstanceFileOptions load;
     if (!protocol.empty()) load.protocol = nco::parse_protocol(protocol);
     if (!variant.empty()) load.variant = nco::Variant::parse(variant);
+    load.reference = reference;
     load.offset = offset;
     load.num = num;
     // CVRPLib .vrp files hold one instance whose costs round every edge; their solutions are .sol files.
@@ -95,20 +97,10 @@ int main(int argc, char** argv) {
       throw nco::ConfigError("--out " + out + ": a .vrp instance is written as a .sol solution, other data as .pkl or .npz");
     }
     if (!vrplib) nco::format_of(out);  // a bad extension fails before the work, not after
-    nco::InstanceSet set;
-    double cost_scale = 1.0, cost_rounding_scale = 0.0;
-    std::optional<nco::SolutionSet> refs;
-    if (vrplib) {
-      if (offset != 0 || num > 1) throw nco::ConfigError(data + ": a .vrp file holds one instance (no --offset/--num)");
-      nco::BenchmarkSet bench = nco::read_cvrplib(data, reference, load.protocol.value_or(nco::Protocol::Mvmoe));
-      set = std::move(bench.instances);
-      cost_scale = bench.cost_scale;
-      cost_rounding_scale = bench.cost_rounding_scale;
-      refs = std::move(bench.references);
-    } else {
-      set = nco::load_instances(data, load);
-      if (!reference.empty()) refs = nco::load_solutions(reference, offset, set.num);
-    }
+    nco::InstanceFile file = nco::read_instance_file(data, load);
+    const nco::InstanceSet set = std::move(file.instances);
+    const double cost_scale = file.cost_scale, cost_rounding_scale = file.cost_rounding_scale;
+    const std::optional<nco::SolutionSet> refs = std::move(file.references);
     const nco::Instance instances = nco::Instance::from_set(set);
     nco::check_servable(instances);
 

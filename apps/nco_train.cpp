@@ -12,12 +12,12 @@
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/strings.h"
-#include "envs/env_config.h"
+#include "problem/env_config.h"
 #include "models/model.h"
-#include "train/distributed.h"
-#include "train/launcher.h"
-#include "train/run_config.h"
-#include "train/train_config.h"
+#include "runtime/distributed.h"
+#include "runtime/launcher.h"
+#include "config/run_config.h"
+#include "config/train_config.h"
 #include "train/trainer.h"
 
 namespace {

@@ -4,9 +4,9 @@ include(Catch)
 
 # One Catch2 main, compiled once; torch tests take the one that first fills the model catalog
 # with the built-in backbones and strategies (models/builtins), as every app does.
-add_library(nco_test_main OBJECT unit/main.cpp)
+add_library(nco_test_main OBJECT support/catch_main.cpp)
 target_link_libraries(nco_test_main PUBLIC Catch2::Catch2)
-add_library(nco_test_main_models OBJECT unit/main_models.cpp)
+add_library(nco_test_main_models OBJECT support/catch_main_models.cpp)
 target_link_libraries(nco_test_main_models PUBLIC Catch2::Catch2 nco_models)
 
 set(NCO_TEST_DATA_DIR ${CMAKE_CURRENT_SOURCE_DIR}/data)
@@ -42,37 +42,41 @@ function(nco_test name)
                        PROPERTIES TIMEOUT 600 LABELS ${T_LABEL} SKIP_RETURN_CODE 77 ENVIRONMENT NCO_SKIP_EXIT=77)
 endfunction()
 
+# Test sources mirror src/: tests/<library>/ holds the tests of nco_<library> (tests/apps/ the apps
+# as processes, tests/lint/ checks over the whole tree). Binaries group them by what they link
+# and how long they take.
 # Torch-free: fast to build, no libtorch start-up per test.
-nco_test(test_core LABEL unit SOURCES unit/test_strings.cpp unit/test_json_line.cpp unit/test_config.cpp unit/test_files.cpp LIBS nco_run_config)
-nco_test(test_io LABEL unit SOURCES unit/test_gzip.cpp unit/test_pickle.cpp unit/test_npz.cpp unit/test_text_formats.cpp unit/test_torch_archive.cpp LIBS nco_io)
-nco_test(test_problem LABEL unit SOURCES unit/test_variant.cpp unit/test_datasets.cpp unit/test_eval_core.cpp LIBS nco_run_config)
+nco_test(test_core LABEL unit SOURCES core/test_strings.cpp core/test_json_line.cpp core/test_config.cpp core/test_files.cpp
+         lint/test_layering.cpp LIBS nco_core)
+nco_test(test_io LABEL unit SOURCES io/test_gzip.cpp io/test_pickle.cpp io/test_npz.cpp io/test_text_formats.cpp io/test_torch_archive.cpp LIBS nco_io)
+nco_test(test_problem LABEL unit SOURCES problem/test_variant.cpp problem/test_datasets.cpp config/test_eval_core.cpp LIBS nco_config)
 
 # Torch.
 # What the model catalog feeds: a dummy backbone and strategy registered here, every shipped config
 # and sweep file checked against the registered names.
-nco_test(test_catalog TORCH LABEL unit SOURCES unit/test_catalog.cpp unit/test_configs.cpp unit/test_sweep.cpp LIBS nco_train)
+nco_test(test_catalog TORCH LABEL unit SOURCES catalog/test_catalog.cpp config/test_configs.cpp sweep/test_sweep.cpp LIBS nco_sweep)
 nco_test(test_envs TORCH LABEL unit SOURCES
-  unit/test_env_mvmoe.cpp unit/test_env_routefinder.cpp unit/test_env_golden.cpp unit/test_generator.cpp
-  unit/test_rollouts.cpp
-  unit/test_checker.cpp
+  envs/test_env_mvmoe.cpp envs/test_env_routefinder.cpp envs/test_env_golden.cpp envs/test_generator.cpp
+  envs/test_rollouts.cpp envs/test_checker.cpp
   LIBS nco_envs nlohmann_json::nlohmann_json)
-nco_test(test_models TORCH LABEL unit SOURCES unit/test_blocks.cpp unit/test_models.cpp LIBS nco_models nlohmann_json::nlohmann_json)
-nco_test(test_routefinder_models TORCH LABEL unit SOURCES unit/test_routefinder_models.cpp LIBS nco_train)
-nco_test(test_fast_paths TORCH LABEL unit SOURCES unit/test_fast_paths.cpp unit/test_factored_decoding.cpp unit/test_fast_attention.cpp unit/test_step_bookkeeping.cpp LIBS nco_train)
-nco_test(test_solver TORCH LABEL unit SOURCES unit/test_solver.cpp unit/test_hgs.cpp LIBS nco_envs nco_solver)
-nco_test(test_analysis TORCH LABEL unit SOURCES unit/test_analysis.cpp LIBS nco_train)
-nco_test(test_distributed TORCH LABEL unit SOURCES unit/test_distributed.cpp LIBS nco_train)
-nco_test(test_train TORCH LABEL slow SOURCES unit/test_train.cpp LIBS nco_train)
-nco_test(test_golden_models TORCH LABEL golden SOURCES unit/test_golden_models.cpp LIBS nco_models nlohmann_json::nlohmann_json)
-nco_test(test_env_routefinder_golden TORCH LABEL golden SOURCES unit/test_env_routefinder_golden.cpp LIBS nco_envs nlohmann_json::nlohmann_json)
-nco_test(test_rl4co_golden_models TORCH LABEL golden SOURCES unit/test_rl4co_golden_models.cpp LIBS nco_models nlohmann_json::nlohmann_json)
-nco_test(test_train_step_golden TORCH LABEL golden SOURCES unit/test_train_step_golden.cpp LIBS nco_train nlohmann_json::nlohmann_json)
-nco_test(test_reference TORCH LABEL golden SOURCES unit/test_reference_solutions.cpp LIBS nco_envs nlohmann_json::nlohmann_json)
-nco_test(test_cli LABEL cli SOURCES unit/test_cli.cpp LIBS nco_problem)
+nco_test(test_models TORCH LABEL unit SOURCES models/test_blocks.cpp models/test_models.cpp LIBS nco_models nco_config nlohmann_json::nlohmann_json)
+nco_test(test_routefinder_models TORCH LABEL unit SOURCES models/test_routefinder_models.cpp LIBS nco_train)
+nco_test(test_fast_paths TORCH LABEL unit SOURCES models/test_fast_paths.cpp models/test_factored_decoding.cpp
+         models/test_fast_attention.cpp models/test_step_bookkeeping.cpp LIBS nco_bench)
+nco_test(test_solver TORCH LABEL unit SOURCES solver/test_solver.cpp solver/test_hgs.cpp LIBS nco_envs nco_solver)
+nco_test(test_analysis TORCH LABEL unit SOURCES analysis/test_analysis.cpp LIBS nco_analysis nco_train)
+nco_test(test_distributed TORCH LABEL unit SOURCES train/test_distributed.cpp LIBS nco_train)
+nco_test(test_train TORCH LABEL slow SOURCES train/test_train.cpp LIBS nco_train)
+nco_test(test_golden_models TORCH LABEL golden SOURCES models/test_golden_models.cpp LIBS nco_models nco_config nlohmann_json::nlohmann_json)
+nco_test(test_env_routefinder_golden TORCH LABEL golden SOURCES envs/test_env_routefinder_golden.cpp LIBS nco_envs nlohmann_json::nlohmann_json)
+nco_test(test_rl4co_golden_models TORCH LABEL golden SOURCES models/test_rl4co_golden_models.cpp LIBS nco_models nco_config nlohmann_json::nlohmann_json)
+nco_test(test_train_step_golden TORCH LABEL golden SOURCES train/test_train_step_golden.cpp LIBS nco_train nlohmann_json::nlohmann_json)
+nco_test(test_reference TORCH LABEL golden SOURCES envs/test_reference_solutions.cpp LIBS nco_envs nlohmann_json::nlohmann_json)
+nco_test(test_cli LABEL cli SOURCES apps/test_cli.cpp LIBS nco_problem)
 add_dependencies(test_cli nco-gen nco-check nco-import nco-train nco-eval nco-bench nco-analyze nco-solve nco-sweep)
-nco_test(test_sweep_cli LABEL cli SOURCES unit/test_sweep_cli.cpp LIBS nco_sweep_plan)
+nco_test(test_sweep_cli LABEL cli SOURCES sweep/test_sweep_cli.cpp LIBS nco_core)
 add_dependencies(test_sweep_cli nco-sweep)
-nco_test(test_eval TORCH LABEL slow SOURCES unit/test_eval.cpp LIBS nco_train nlohmann_json::nlohmann_json)
+nco_test(test_eval TORCH LABEL slow SOURCES eval/test_eval.cpp LIBS nco_eval nco_train nlohmann_json::nlohmann_json)
 
 # Every fuzz target replays its kept corpus (tests/fuzz/corpus), label unit.
 add_subdirectory(fuzz)

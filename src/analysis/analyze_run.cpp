@@ -1,4 +1,4 @@
-#include "train/analysis/analyze_run.h"
+#include "analysis/analyze_run.h"
 
 #include <torch/torch.h>
 
@@ -14,12 +14,12 @@
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/strings.h"
-#include "train/analysis/heatmap.h"
-#include "train/analysis/mask_stats.h"
-#include "train/analysis/similarity.h"
-#include "train/evaluator.h"
-#include "train/sweep/stats.h"
-#include "train/thread_layout.h"
+#include "analysis/heatmap.h"
+#include "analysis/mask_stats.h"
+#include "analysis/similarity.h"
+#include "eval/evaluator.h"
+#include "core/stats.h"
+#include "runtime/thread_layout.h"
 
 namespace fs = std::filesystem;
 
@@ -45,7 +45,7 @@ std::pair<double, double> spread(const std::vector<double>& values) {
     if (!std::isnan(v)) defined.push_back(v);
   }
   if (defined.empty()) return {std::nan(""), std::nan("")};
-  return {sweep::mean(defined), sweep::sample_std(defined)};
+  return {nco::mean(defined), nco::sample_std(defined)};
 }
 
 // How many instances to load so that both the heatmap instance and the summary's are there.

@@ -11,10 +11,10 @@
 #include <vector>
 
 #include "core/csv.h"
-#include "envs/variant.h"
+#include "problem/variant.h"
 #include "models/checkpoint.h"
-#include "train/eval_config.h"
-#include "train/suites.h"
+#include "config/eval_config.h"
+#include "config/suites.h"
 
 namespace nco::train {
 

@@ -1,4 +1,4 @@
-#include "train/analysis/heatmap.h"
+#include "analysis/heatmap.h"
 
 #include <algorithm>
 #include <cmath>

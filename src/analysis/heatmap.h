@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "io/png.h"
-#include "train/analysis/similarity.h"
+#include "analysis/similarity.h"
 
 namespace nco::train {
 

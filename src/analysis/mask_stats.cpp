@@ -1,4 +1,4 @@
-#include "train/analysis/mask_stats.h"
+#include "analysis/mask_stats.h"
 
 #include <torch/torch.h>
 
@@ -6,7 +6,7 @@
 
 #include "core/error.h"
 #include "models/policy.h"
-#include "train/analysis/similarity.h"
+#include "analysis/similarity.h"
 
 namespace nco::train {
 

@@ -14,7 +14,7 @@
 
 #include "envs/env.h"
 #include "envs/instance.h"
-#include "envs/solutions.h"
+#include "problem/solutions.h"
 #include "models/model.h"
 
 namespace nco::train {

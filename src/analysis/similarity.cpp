@@ -1,4 +1,4 @@
-#include "train/analysis/similarity.h"
+#include "analysis/similarity.h"
 
 #include <torch/torch.h>
 

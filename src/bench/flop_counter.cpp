@@ -1,4 +1,4 @@
-#include "train/bench/flop_counter.h"
+#include "bench/flop_counter.h"
 
 #include <ATen/record_function.h>
 #include <torch/torch.h>

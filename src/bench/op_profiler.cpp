@@ -1,4 +1,4 @@
-#include "train/bench/op_profiler.h"
+#include "bench/op_profiler.h"
 
 #include <ATen/record_function.h>
 

@@ -1,4 +1,4 @@
-#include "train/bench/workloads.h"
+#include "bench/workloads.h"
 
 #include <torch/torch.h>
 
@@ -9,18 +9,18 @@
 #include "core/config.h"
 #include "core/error.h"
 #include "core/memory.h"
-#include "envs/env_config.h"
+#include "problem/env_config.h"
 #include "models/checkpoint.h"
 #include "models/fast_decoder.h"
 #include "models/glimpse.h"
-#include "models/model_config.h"
-#include "train/bench/flop_counter.h"
-#include "train/bench/op_profiler.h"
-#include "train/eval_config.h"
-#include "train/evaluator.h"
-#include "train/run_config.h"
-#include "train/train_config.h"
-#include "train/thread_layout.h"
+#include "catalog/model_config.h"
+#include "bench/flop_counter.h"
+#include "bench/op_profiler.h"
+#include "config/eval_config.h"
+#include "eval/evaluator.h"
+#include "config/run_config.h"
+#include "config/train_config.h"
+#include "runtime/thread_layout.h"
 #include "train/train_step.h"
 
 namespace nco::train {

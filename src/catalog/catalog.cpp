@@ -1,4 +1,4 @@
-#include "models/catalog.h"
+#include "catalog/catalog.h"
 
 #include <stdexcept>
 

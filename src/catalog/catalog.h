@@ -13,7 +13,7 @@
 #include <vector>
 
 #include "core/registry.h"
-#include "envs/variant.h"
+#include "problem/variant.h"
 
 namespace nco::model {
 

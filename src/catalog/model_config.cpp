@@ -1,6 +1,6 @@
-#include "models/model_config.h"
+#include "catalog/model_config.h"
 
-#include "envs/env_config.h"
+#include "problem/env_config.h"
 
 #include "core/error.h"
 #include "core/strings.h"

@@ -8,8 +8,8 @@
 #include <vector>
 
 #include "core/config.h"
-#include "envs/variant.h"
-#include "models/catalog.h"
+#include "problem/variant.h"
+#include "catalog/catalog.h"
 
 namespace nco::model {
 

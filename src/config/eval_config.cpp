@@ -1,9 +1,9 @@
-#include "train/eval_config.h"
+#include "config/eval_config.h"
 
 #include <algorithm>
 
 #include "core/error.h"
-#include "train/suites.h"
+#include "config/suites.h"
 
 namespace nco::train {
 

@@ -1,4 +1,4 @@
-#include "train/eval_report.h"
+#include "config/eval_report.h"
 
 #include <algorithm>
 #include <cstdio>

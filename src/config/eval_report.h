@@ -6,7 +6,7 @@
 #include <vector>
 
 #include "core/csv.h"
-#include "train/gaps.h"
+#include "config/gaps.h"
 
 namespace nco::train {
 

@@ -1,4 +1,4 @@
-#include "train/gaps.h"
+#include "config/gaps.h"
 
 #include <cmath>
 

@@ -1,9 +1,9 @@
-#include "train/run_config.h"
+#include "config/run_config.h"
 
-#include "envs/env_config.h"
-#include "models/model_config.h"
-#include "train/eval_config.h"
-#include "train/train_config.h"
+#include "problem/env_config.h"
+#include "catalog/model_config.h"
+#include "config/eval_config.h"
+#include "config/train_config.h"
 
 namespace nco {
 

@@ -1,4 +1,4 @@
-#include "train/suites.h"
+#include "config/suites.h"
 
 #include <algorithm>
 #include <dirent.h>

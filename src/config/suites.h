@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "envs/variant.h"
+#include "problem/variant.h"
 
 namespace nco::train {
 

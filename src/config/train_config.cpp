@@ -1,7 +1,7 @@
-#include "train/train_config.h"
+#include "config/train_config.h"
 
 #include "core/error.h"
-#include "envs/env_config.h"
+#include "problem/env_config.h"
 
 namespace nco::train {
 

@@ -1,10 +1,10 @@
-#include "train/sweep/stats.h"
+#include "core/stats.h"
 
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
-namespace nco::sweep {
+namespace nco {
 
 double mean(const std::vector<double>& values) {
   if (values.empty()) return 0.0;
@@ -88,4 +88,4 @@ BootstrapInterval paired_bootstrap(const PairedStrata& data, int64_t resamples, 
   return out;
 }
 
-}  // namespace nco::sweep
+}  // namespace nco

@@ -1,11 +1,11 @@
-// The statistics of a sweep report: mean and spread over seeds, and the paired bootstrap that
+// Statistics for reports: mean and spread over seeds, and the paired bootstrap that
 // turns "row A beats row B" into a statement with an interval.
 #pragma once
 
 #include <cstdint>
 #include <vector>
 
-namespace nco::sweep {
+namespace nco {
 
 double mean(const std::vector<double>& values);
 /// Sample standard deviation (n - 1 in the denominator); 0 for fewer than two values.
@@ -36,4 +36,4 @@ struct BootstrapInterval {
 /// Empty strata are ignored; throws std::invalid_argument if every stratum is empty.
 BootstrapInterval paired_bootstrap(const PairedStrata& data, int64_t resamples, uint64_t seed, double level = 0.95);
 
-}  // namespace nco::sweep
+}  // namespace nco

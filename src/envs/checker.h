@@ -8,7 +8,7 @@
 #include <vector>
 
 #include "envs/instance.h"
-#include "envs/solutions.h"
+#include "problem/solutions.h"
 
 namespace nco {
 

@@ -9,7 +9,7 @@
 
 #include <ATen/core/Tensor.h>
 
-#include "envs/instance_set.h"
+#include "problem/instance_set.h"
 
 namespace nco {
 

@@ -1,14 +1,14 @@
-#include "train/eval_run.h"
+#include "eval/eval_run.h"
 
 #include <spdlog/spdlog.h>
 
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/strings.h"
-#include "envs/dataset.h"
+#include "problem/dataset.h"
 #include "models/fast_decoder.h"
-#include "train/evaluator.h"
-#include "train/progress.h"
+#include "eval/evaluator.h"
+#include "runtime/progress.h"
 
 namespace nco::train {
 

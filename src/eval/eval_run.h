@@ -7,9 +7,9 @@
 #include <vector>
 
 #include "models/checkpoint.h"
-#include "train/eval_config.h"
-#include "train/eval_report.h"
-#include "train/suites.h"
+#include "config/eval_config.h"
+#include "config/eval_report.h"
+#include "config/suites.h"
 
 namespace nco::train {
 

@@ -1,4 +1,4 @@
-#include "train/evaluator.h"
+#include "eval/evaluator.h"
 
 #include <torch/torch.h>
 
@@ -10,16 +10,15 @@
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/strings.h"
-#include "envs/benchmark_files.h"
+#include "problem/instance_files.h"
 #include "envs/checker.h"
-#include "envs/dataset.h"
 #include "envs/generator.h"
 #include "models/policy.h"
 #include "solver/solve_set.h"
-#include "train/solver_replay.h"
-#include "train/distributed.h"
-#include "train/light_eval_shards.h"
-#include "train/thread_layout.h"
+#include "eval/solver_replay.h"
+#include "runtime/distributed.h"
+#include "eval/light_eval_shards.h"
+#include "runtime/thread_layout.h"
 
 namespace nco::train {
 
@@ -38,31 +37,17 @@ RawDataset read_files(const DatasetSpec& spec, Protocol protocol) {
     if (!spec.reference_optional) throw DataError(reference + ": no such file (reference of dataset " + spec.name + ")");
     reference.clear();
   }
+  const InstanceFormat& format = instance_format_of(spec.data);
+  InstanceFileOptions o;
+  o.protocol = protocol;
+  if (!format.records_variant) o.variant = spec.variant;
+  o.reference = reference;
+  InstanceFile file = read_instance_file(spec.data, o);
   RawDataset raw;
-  BenchmarkSet bench;
-  if (ends_with(spec.data, ".pkl") || ends_with(spec.data, ".npz")) {
-    LoadOptions o;
-    o.protocol = protocol;
-    if (ends_with(spec.data, ".pkl")) o.variant = spec.variant;
-    raw.instances = load_instances(spec.data, o);
-    if (!reference.empty()) raw.references = load_solutions(reference);
-    return raw;
-  }
-  if (ends_with(spec.data, ".vrp")) {
-    bench = read_cvrplib(spec.data, reference, protocol);
-  } else if (ends_with(spec.data, ".txt")) {
-    const bool lkh = is_lkh_text(spec.data);
-    if (lkh && !reference.empty()) {
-      throw ConfigError(spec.reference + ": " + spec.data + " carries its own LKH tours; give no --reference for it");
-    }
-    bench = lkh ? read_lkh_text(spec.data, protocol) : read_solomon(spec.data, reference, protocol);
-  } else {
-    throw DataError(spec.data + ": unknown dataset format (expected .pkl, .npz, .vrp, or .txt: Solomon or ReLD's LKH sets)");
-  }
-  raw.instances = std::move(bench.instances);
-  raw.references = std::move(bench.references);
-  raw.cost_scale = bench.cost_scale;
-  raw.cost_rounding_scale = bench.cost_rounding_scale;
+  raw.instances = std::move(file.instances);
+  raw.references = std::move(file.references);
+  raw.cost_scale = file.cost_scale;
+  raw.cost_rounding_scale = file.cost_rounding_scale;
   return raw;
 }
 

@@ -10,11 +10,11 @@
 #include <vector>
 
 #include "envs/instance.h"
-#include "envs/solutions.h"
+#include "problem/solutions.h"
 #include "models/model.h"
-#include "train/eval_config.h"
-#include "train/gaps.h"
-#include "train/suites.h"
+#include "config/eval_config.h"
+#include "config/gaps.h"
+#include "config/suites.h"
 
 namespace nco::train {
 

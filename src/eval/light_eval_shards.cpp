@@ -1,4 +1,4 @@
-#include "train/light_eval_shards.h"
+#include "eval/light_eval_shards.h"
 
 #include <torch/torch.h>
 
@@ -9,7 +9,7 @@
 
 #include "core/error.h"
 #include "models/decoder.h"
-#include "train/shard_barrier.h"
+#include "runtime/shard_barrier.h"
 
 namespace nco::train {
 

@@ -1,4 +1,4 @@
-#include "train/solver_replay.h"
+#include "eval/solver_replay.h"
 
 namespace nco::train {
 

@@ -2,7 +2,6 @@
 
 #include <torch/torch.h>
 
-#include <atomic>
 #include <cmath>
 
 #include "models/batched_gemm.h"
@@ -26,9 +25,6 @@ at::Tensor as_additive_mask(const at::Tensor& mask) {
   return mask.scalar_type() == at::kBool ? additive_mask(mask) : mask;
 }
 
-std::atomic<bool> recomputing{true};
-// Whether the forward without autograd may go blocked (see glimpse_forward).
-std::atomic<bool> blocking{true};
 
 // The official code divides by the float32 tensor sqrt(d).
 at::Tensor head_scale(int64_t d) { return torch::sqrt(torch::tensor(static_cast<float>(d))); }
@@ -128,7 +124,7 @@ bool use_blocked() {
 // decoder shape from N = 50 to 1000 (1.04x to 1.27x, docs/PERFORMANCE.md), not only where the
 // scores outgrow the cache: the softmax finds each head's scores in cache either way.
 at::Tensor glimpse_forward(const at::Tensor& q, const GlimpseKeys& keys, const at::Tensor& mask) {
-  if (blocking && use_blocked()) {
+  if (use_blocked()) {
     auto out = blocked_glimpse(q, keys.keys_t, keys.values, mask);
     if (out.defined()) return out;
   }
@@ -148,7 +144,7 @@ class RecomputingGlimpse : public torch::autograd::Function<RecomputingGlimpse> 
     // the same time), so they may fill only half the budget: the pointer keeps the rest.
     const bool keep = SavedActivationBudget::reserve(weight_bytes, 0.5);
     ctx->saved_data["kept_weights"] = keep;
-    if (!keep && blocking && use_blocked()) {
+    if (!keep && use_blocked()) {
       // Weights not kept need not be written out at all: the blocked forward, the same bits.
       auto out = blocked_glimpse(q, keys_t, values, additive);
       if (out.defined()) {
@@ -299,6 +295,7 @@ at::Tensor pointer_probs(const at::Tensor& state, const at::Tensor& keys, const 
                          const at::Tensor& node_bias, DecoderArithmetic arithmetic) {
   const bool tracked = at::GradMode::is_enabled() &&
                        (state.requires_grad() || keys.requires_grad() || (node_bias.defined() && node_bias.requires_grad()));
+  if (arithmetic == DecoderArithmetic::Reference) return plain_pointer(state, keys, mask.additive, clip, node_bias);
   if (!tracked && arithmetic == DecoderArithmetic::Fast) {
     auto out = fast_pointer(state, keys, node_bias, mask.additive, clip);
     if (out.defined()) return out;
@@ -307,7 +304,7 @@ at::Tensor pointer_probs(const at::Tensor& state, const at::Tensor& keys, const 
     auto out = fused_pointer(state, keys, mask.additive, clip);
     if (out.defined()) return out;
   }
-  if (!tracked || !recomputing) return plain_pointer(state, keys, mask.additive, clip, node_bias);
+  if (!tracked) return plain_pointer(state, keys, mask.additive, clip, node_bias);
   if (node_bias.defined()) return RecomputingBiasedPointer::apply(state, keys, node_bias, mask.additive, mask.kept(), clip);
   return RecomputingPointer::apply(state, keys, mask.additive, mask.kept(), clip);
 }
@@ -328,11 +325,11 @@ at::Tensor glimpse(const at::Tensor& q, const GlimpseKeys& keys, const NodeMask&
     auto out = fast_glimpse(q, keys.keys_t, keys.values, mask.additive);
     if (out.defined()) return out;
   }
-  if (!tracked) return glimpse_forward(q, keys, mask.additive);
-  if (!recomputing) {
-    // The plain attention, for comparison: every intermediate recorded.
+  if (arithmetic == DecoderArithmetic::Reference) {
+    // The plain attention: every intermediate recorded, nothing blocked.
     return multi_head_attention(q, keys.keys_t.transpose(2, 3), keys.values, mask.additive);
   }
+  if (!tracked) return glimpse_forward(q, keys, mask.additive);
   return RecomputingGlimpse::apply(q, keys.keys_t, keys.values, mask.additive, mask.kept());
 }
 
@@ -342,12 +339,8 @@ at::Tensor glimpse(const at::Tensor& q, const GlimpseKeys& keys, const at::Tenso
 
 bool glimpse_uses_fused_softmax() { return use_fused_softmax(); }
 
-void set_recomputing_glimpse(bool on) { recomputing = on; }
-
 bool glimpse_uses_blocked_forward() { return use_blocked(); }
 
 bool pointer_uses_fused_forward() { return use_fused_pointer(); }
-
-void set_blocked_glimpse(bool on) { blocking = on; }
 
 }  // namespace nco::model

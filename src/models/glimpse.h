@@ -34,10 +34,13 @@ struct NodeMask {
   const at::Tensor& kept() const { return allowed.defined() ? allowed : additive; }
 };
 
-/// The arithmetic of the glimpse and the pointer where no gradient is recorded: the official
-/// code's operations at its bits (the default), or nco's own fused kernels (fast_decoder.h: the
-/// same function to float round-off, other bits), where this CPU runs them.
-enum class DecoderArithmetic { Official, Fast };
+/// The arithmetic of the glimpse and the pointer. Official (the default): the official code's
+/// bits, by the fastest path that proved to give them (blocked and fused forwards, recomputing
+/// backwards). Fast: nco's own fused kernels where no gradient is recorded (fast_decoder.h: the
+/// same function to float round-off, other bits), where this CPU runs them. Reference: the
+/// official operations one after another, every intermediate recorded under autograd: what the
+/// blocked, fused and recomputing paths are tested against, and what measures their saving.
+enum class DecoderArithmetic { Official, Fast, Reference };
 
 // With the step's mask built once (NodeMask) and the arithmetic chosen: Official is what the
 // tensor-mask overloads below promise bit for bit; Fast is fast_decoder.h where it applies.
@@ -76,13 +79,5 @@ bool glimpse_uses_blocked_forward();
 /// Whether pointer_probs() without autograd makes its probabilities in one pass per row
 /// (blocked_decoder.h): where its bits proved equal to the plain expression's.
 bool pointer_uses_fused_forward();
-/// Turns the blocked glimpse off (or back on) where it would be used: for the tests that compare
-/// the two paths, and to measure them.
-void set_blocked_glimpse(bool on);
-
-/// Whether glimpse() and pointer_probs() under autograd recompute (the default) or record the
-/// plain graph: for the tests that hold the two paths' gradients equal, and to measure what
-/// recomputing saves.
-void set_recomputing_glimpse(bool on);
 
 }  // namespace nco::model

@@ -10,8 +10,8 @@
 #include <torch/nn/module.h>
 
 #include "envs/env.h"
-#include "envs/variant.h"
-#include "models/model_config.h"
+#include "problem/variant.h"
+#include "catalog/model_config.h"
 
 namespace nco::model {
 

@@ -32,7 +32,7 @@ struct RolloutOptions {
   /// Factored decoding (DecoderImpl::set_factored): the decoder's per-step linear maps of node
   /// embeddings computed once per batch. Off: the official code's operations, bit for bit.
   bool factored = false;
-  /// The glimpse's and pointer's arithmetic without autograd (DecoderImpl::set_arithmetic).
+  /// The glimpse's and pointer's arithmetic (DecoderImpl::set_arithmetic).
   DecoderArithmetic arithmetic = DecoderArithmetic::Official;
   /// Called at every decoding step with the state the model saw, its probabilities (B, P, N+1)
   /// and the chosen action (B, P), before the env moves: what analyses of the decoder read.

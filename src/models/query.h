@@ -14,7 +14,7 @@
 
 #include <torch/nn/module.h>
 
-#include "models/model_config.h"
+#include "catalog/model_config.h"
 
 namespace nco::model {
 

@@ -1,4 +1,4 @@
-#include "envs/benchmark_files.h"
+#include "problem/benchmark_files.h"
 
 #include <algorithm>
 #include <cmath>

@@ -11,8 +11,8 @@
 #include <optional>
 #include <string>
 
-#include "envs/instance_set.h"
-#include "envs/solutions.h"
+#include "problem/instance_set.h"
+#include "problem/solutions.h"
 
 namespace nco {
 

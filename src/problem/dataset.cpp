@@ -1,12 +1,12 @@
-#include "envs/dataset.h"
+#include "problem/dataset.h"
 
 #include <cctype>
 
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/strings.h"
-#include "envs/mvmoe_files.h"
-#include "envs/rl4co_files.h"
+#include "problem/mvmoe_files.h"
+#include "problem/rl4co_files.h"
 
 namespace nco {
 

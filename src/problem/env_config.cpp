@@ -1,4 +1,4 @@
-#include "envs/env_config.h"
+#include "problem/env_config.h"
 
 #include "core/error.h"
 #include "core/strings.h"

@@ -5,7 +5,7 @@
 #include <vector>
 
 #include "core/config.h"
-#include "envs/variant.h"
+#include "problem/variant.h"
 
 namespace nco {
 

@@ -1,4 +1,4 @@
-#include "envs/instance_set.h"
+#include "problem/instance_set.h"
 
 #include <cmath>
 

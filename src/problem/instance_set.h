@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-#include "envs/variant.h"
+#include "problem/variant.h"
 
 namespace nco {
 

@@ -1,4 +1,4 @@
-#include "envs/mvmoe_files.h"
+#include "problem/mvmoe_files.h"
 
 #include "core/error.h"
 #include "io/pickle.h"

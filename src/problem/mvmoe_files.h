@@ -8,8 +8,8 @@
 #include <string>
 #include <string_view>
 
-#include "envs/instance_set.h"
-#include "envs/solutions.h"
+#include "problem/instance_set.h"
+#include "problem/solutions.h"
 
 namespace nco {
 

@@ -1,4 +1,4 @@
-#include "envs/protocol.h"
+#include "problem/protocol.h"
 
 #include <cmath>
 

@@ -1,4 +1,4 @@
-#include "envs/rl4co_files.h"
+#include "problem/rl4co_files.h"
 
 #include <cmath>
 

@@ -9,8 +9,8 @@
 
 #include <string>
 
-#include "envs/instance_set.h"
-#include "envs/solutions.h"
+#include "problem/instance_set.h"
+#include "problem/solutions.h"
 #include "io/npy.h"
 
 namespace nco {

@@ -1,4 +1,4 @@
-#include "envs/solutions.h"
+#include "problem/solutions.h"
 
 #include "core/error.h"
 

@@ -1,4 +1,4 @@
-#include "envs/variant.h"
+#include "problem/variant.h"
 
 #include <ostream>
 

@@ -8,7 +8,7 @@
 #include <string_view>
 #include <vector>
 
-#include "envs/protocol.h"
+#include "problem/protocol.h"
 
 namespace nco {
 

@@ -1,4 +1,4 @@
-#include "train/distributed.h"
+#include "runtime/distributed.h"
 
 #include <torch/csrc/distributed/c10d/ProcessGroupGloo.hpp>
 #include <torch/csrc/distributed/c10d/TCPStore.hpp>

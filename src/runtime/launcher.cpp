@@ -1,4 +1,4 @@
-#include "train/launcher.h"
+#include "runtime/launcher.h"
 
 #include <netinet/in.h>
 #include <sys/socket.h>

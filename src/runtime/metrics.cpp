@@ -1,4 +1,4 @@
-#include "train/metrics.h"
+#include "runtime/metrics.h"
 
 #include "core/atomic_file.h"
 #include "core/error.h"

@@ -1,4 +1,4 @@
-#include "train/progress.h"
+#include "runtime/progress.h"
 
 #include <spdlog/spdlog.h>
 #include <unistd.h>

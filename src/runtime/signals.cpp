@@ -1,4 +1,4 @@
-#include "train/signals.h"
+#include "runtime/signals.h"
 
 #include <atomic>
 #include <csignal>

@@ -1,4 +1,4 @@
-#include "train/thread_layout.h"
+#include "runtime/thread_layout.h"
 
 #include <ATen/Parallel.h>
 #include <dlfcn.h>

@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "envs/instance_set.h"
+#include "problem/instance_set.h"
 
 namespace nco::solver {
 

@@ -7,7 +7,7 @@
 #include <functional>
 #include <vector>
 
-#include "envs/instance_set.h"
+#include "problem/instance_set.h"
 #include "solver/search.h"
 
 namespace nco::solver {

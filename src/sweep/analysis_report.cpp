@@ -1,4 +1,4 @@
-#include "train/sweep/analysis_report.h"
+#include "sweep/analysis_report.h"
 
 #include <algorithm>
 #include <cmath>
@@ -8,8 +8,8 @@
 #include "core/atomic_file.h"
 #include "core/csv.h"
 #include "core/strings.h"
-#include "train/sweep/point_state.h"
-#include "train/sweep/stats.h"
+#include "sweep/point_state.h"
+#include "core/stats.h"
 
 namespace nco::sweep {
 
@@ -41,7 +41,7 @@ struct Samples {
   void add(double v) {
     if (!std::isnan(v)) values.push_back(v);
   }
-  double mean() const { return values.empty() ? std::nan("") : sweep::mean(values); }
+  double mean() const { return values.empty() ? std::nan("") : nco::mean(values); }
   double std() const { return values.size() < 2 ? std::nan("") : sample_std(values); }
 };
 

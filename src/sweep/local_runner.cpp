@@ -1,4 +1,4 @@
-#include "train/sweep/local_runner.h"
+#include "sweep/local_runner.h"
 
 #include <chrono>
 #include <csignal>
@@ -13,9 +13,9 @@
 #include <unistd.h>
 
 #include "core/error.h"
-#include "train/progress.h"
-#include "train/signals.h"
-#include "train/sweep/point_state.h"
+#include "runtime/progress.h"
+#include "runtime/signals.h"
+#include "sweep/point_state.h"
 
 namespace nco::sweep {
 

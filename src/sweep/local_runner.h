@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "train/sweep/sweep_file.h"
+#include "sweep/sweep_file.h"
 
 namespace nco::sweep {
 

@@ -1,4 +1,4 @@
-#include "train/sweep/point_runner.h"
+#include "sweep/point_runner.h"
 
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
@@ -17,18 +17,18 @@
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/strings.h"
-#include "envs/env_config.h"
+#include "problem/env_config.h"
 #include "io/gzip.h"
 #include "models/checkpoint.h"
 #include "models/model.h"
-#include "train/analysis/analyze_run.h"
-#include "train/eval_run.h"
-#include "train/launcher.h"
-#include "train/run_dir.h"
-#include "train/signals.h"
-#include "train/sweep/analysis_report.h"
-#include "train/sweep/point_state.h"
-#include "train/thread_layout.h"
+#include "analysis/analyze_run.h"
+#include "eval/eval_run.h"
+#include "runtime/launcher.h"
+#include "runtime/run_dir.h"
+#include "runtime/signals.h"
+#include "sweep/analysis_report.h"
+#include "sweep/point_state.h"
+#include "runtime/thread_layout.h"
 #include "train/trainer.h"
 
 namespace nco::sweep {

@@ -3,7 +3,7 @@
 // does, whether the sweep's own process pool or a cluster's job array started it.
 #pragma once
 
-#include "train/sweep/sweep_file.h"
+#include "sweep/sweep_file.h"
 
 namespace nco::sweep {
 

@@ -1,4 +1,4 @@
-#include "train/sweep/point_state.h"
+#include "sweep/point_state.h"
 
 #include <map>
 

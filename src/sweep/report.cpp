@@ -1,4 +1,4 @@
-#include "train/sweep/report.h"
+#include "sweep/report.h"
 
 #include <algorithm>
 #include <cmath>
@@ -12,12 +12,12 @@
 #include "core/csv.h"
 #include "core/error.h"
 #include "core/strings.h"
-#include "envs/env_config.h"
-#include "envs/variant.h"
+#include "problem/env_config.h"
+#include "problem/variant.h"
 #include "io/gzip.h"
-#include "train/sweep/analysis_report.h"
-#include "train/sweep/point_state.h"
-#include "train/sweep/stats.h"
+#include "sweep/analysis_report.h"
+#include "sweep/point_state.h"
+#include "core/stats.h"
 
 namespace nco::sweep {
 
@@ -58,7 +58,7 @@ struct Column {
 struct Cell {
   std::vector<double> values;
   bool complete = false;  ///< every replicate of the row has a value
-  double mean() const { return sweep::mean(values); }
+  double mean() const { return nco::mean(values); }
   double std() const { return sample_std(values); }
 };
 

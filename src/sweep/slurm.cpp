@@ -1,4 +1,4 @@
-#include "train/sweep/slurm.h"
+#include "sweep/slurm.h"
 
 #include <filesystem>
 #include <sys/stat.h>

@@ -1,4 +1,4 @@
-#include "train/sweep/sweep_file.h"
+#include "sweep/sweep_file.h"
 
 #include <algorithm>
 #include <cctype>
@@ -9,13 +9,13 @@
 
 #include "core/error.h"
 #include "core/strings.h"
-#include "envs/env_config.h"
-#include "envs/variant.h"
-#include "models/model_config.h"
-#include "train/eval_config.h"
-#include "train/run_config.h"
-#include "train/suites.h"
-#include "train/train_config.h"
+#include "problem/env_config.h"
+#include "problem/variant.h"
+#include "catalog/model_config.h"
+#include "config/eval_config.h"
+#include "config/run_config.h"
+#include "config/suites.h"
+#include "config/train_config.h"
 
 namespace nco::sweep {
 

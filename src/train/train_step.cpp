@@ -12,13 +12,13 @@
 #include "envs/generator.h"
 #include "core/error.h"
 #include "models/decoder.h"
-#include "models/model_config.h"
+#include "catalog/model_config.h"
 #include "models/moe.h"
 #include "models/policy.h"
 #include "models/saved_activations.h"
-#include "train/distributed.h"
-#include "train/shard_barrier.h"
-#include "train/thread_layout.h"
+#include "runtime/distributed.h"
+#include "runtime/shard_barrier.h"
+#include "runtime/thread_layout.h"
 
 namespace nco::train {
 

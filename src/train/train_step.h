@@ -14,12 +14,12 @@
 #include <ATen/core/Generator.h>
 #include <torch/optim/optimizer.h>
 
-#include "envs/env_config.h"
+#include "problem/env_config.h"
 #include "envs/instance.h"
 #include "models/model.h"
 #include "models/policy.h"
 #include "train/reward_normalizer.h"
-#include "train/train_config.h"
+#include "config/train_config.h"
 
 namespace nco::train {
 

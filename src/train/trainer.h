@@ -13,7 +13,7 @@
 #include <torch/nn/module.h>
 
 #include "core/config.h"
-#include "train/run_dir.h"
+#include "runtime/run_dir.h"
 
 namespace nco::train {
 

@@ -8,7 +8,7 @@
 #include <cmath>
 
 #include "core/atomic_file.h"
-#include "envs/solutions.h"
+#include "problem/solutions.h"
 #include "io/canvas.h"
 #include "io/png.h"
 #include "models/decoder.h"
@@ -16,9 +16,9 @@
 #include "support/models.h"
 #include "support/temp_dir.h"
 #include "support/toy.h"
-#include "train/analysis/heatmap.h"
-#include "train/analysis/mask_stats.h"
-#include "train/analysis/similarity.h"
+#include "analysis/heatmap.h"
+#include "analysis/mask_stats.h"
+#include "analysis/similarity.h"
 
 using namespace nco;
 

@@ -13,8 +13,8 @@
 #include "core/csv.h"
 #include "core/json_line.h"
 #include "core/strings.h"
-#include "envs/benchmark_files.h"
-#include "envs/dataset.h"
+#include "problem/benchmark_files.h"
+#include "problem/dataset.h"
 #include "io/pickle.h"
 #include "io/png.h"
 #include "support/cli.h"
@@ -263,7 +263,7 @@ TEST_CASE("bad input gives one line naming the problem and a non-zero exit") {
 
   const std::string check = bin("nco-check");
   const std::string sols = " --solutions " + kSlice + "or_tools_200s_vrpb50_uniform.pkl";
-  check_error(run(check + " --data " + dir.file("missing_vrpb50.pkl") + sols), 3, "missing_vrpb50.pkl: cannot open");
+  check_error(run(check + " --data " + dir.file("missing_vrpb50.pkl") + sols), 3, "missing_vrpb50.pkl: no such file");
   const std::string whole = read_file(kSlice + "vrpb50_uniform.pkl");
   const auto cut = dir.write("cut_vrpb50.pkl", whole.substr(0, whole.size() / 2));
   check_error(run(check + " --data " + cut + sols), 3, "truncated");

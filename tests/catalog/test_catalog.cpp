@@ -10,11 +10,11 @@
 #include "core/config.h"
 #include "core/error.h"
 #include "models/builtins/builtins.h"
-#include "models/catalog.h"
+#include "catalog/catalog.h"
 #include "models/model.h"
 #include "models/query.h"
 #include "support/temp_dir.h"
-#include "train/run_config.h"
+#include "config/run_config.h"
 #include "train/trainer.h"
 
 using namespace nco;

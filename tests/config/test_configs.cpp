@@ -9,11 +9,11 @@
 
 #include "core/config.h"
 #include "core/strings.h"
-#include "envs/env_config.h"
-#include "models/model_config.h"
-#include "train/eval_config.h"
-#include "train/run_config.h"
-#include "train/train_config.h"
+#include "problem/env_config.h"
+#include "catalog/model_config.h"
+#include "config/eval_config.h"
+#include "config/run_config.h"
+#include "config/train_config.h"
 
 using namespace nco;
 

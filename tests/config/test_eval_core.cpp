@@ -4,11 +4,11 @@
 #include <cmath>
 
 #include "core/error.h"
-#include "envs/benchmark_files.h"
+#include "problem/benchmark_files.h"
 #include "support/temp_dir.h"
-#include "train/eval_config.h"
-#include "train/gaps.h"
-#include "train/suites.h"
+#include "config/eval_config.h"
+#include "config/gaps.h"
+#include "config/suites.h"
 
 using namespace nco;
 using namespace nco::train;

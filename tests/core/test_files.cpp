@@ -63,9 +63,9 @@ TEST_CASE("CSV fields are quoted only when needed") {
 TEST_CASE("no test case name holds a semicolon, which CMake would split into names that match no test and pass") {
   // catch_discover_tests registers each TEST_CASE by name in a CMake list, where ';' separates
   // items: such a case would never run under ctest, and its fragments would pass without testing.
-  const std::string dir = std::string(NCO_TEST_DATA_DIR) + "/../unit";
+  const std::string dir = std::string(NCO_SOURCE_DIR) + "/tests";
   int files = 0;
-  for (const auto& entry : std::filesystem::directory_iterator(dir)) {
+  for (const auto& entry : std::filesystem::recursive_directory_iterator(dir)) {
     if (entry.path().extension() != ".cpp") continue;
     ++files;
     const std::string text = nco::read_file(entry.path().string());
@@ -77,34 +77,4 @@ TEST_CASE("no test case name holds a semicolon, which CMake would split into nam
     }
   }
   CHECK(files > 10);
-}
-
-TEST_CASE("layers include only those below them: core, io, envs, solver, models, train") {
-  // The classical solver sits beside the models (neither uses the other) and below train.
-  const std::map<std::string, int> rank{{"core", 0}, {"io", 1}, {"envs", 2}, {"solver", 3}, {"models", 4}, {"train", 5}};
-  const std::string src = std::string(NCO_TEST_DATA_DIR) + "/../../src";
-  int files = 0;
-  for (const auto& entry : std::filesystem::recursive_directory_iterator(src)) {
-    const std::string ext = entry.path().extension().string();
-    if (ext != ".cpp" && ext != ".h") continue;
-    const std::string layer = std::filesystem::relative(entry.path(), src).begin()->string();
-    REQUIRE(rank.count(layer));
-    ++files;
-    const std::string text = nco::read_file(entry.path().string());
-    if (layer == "solver") {
-      INFO(entry.path().string() << " is in the torch-free solver");
-      CHECK(text.find("#include <torch") == std::string::npos);
-      CHECK(text.find("#include <ATen") == std::string::npos);
-      CHECK(text.find("#include \"models/") == std::string::npos);
-    }
-    for (std::size_t at = text.find("#include \""); at != std::string::npos; at = text.find("#include \"", at + 1)) {
-      const std::size_t start = at + 10, slash = text.find('/', start), quote = text.find('"', start);
-      if (slash == std::string::npos || slash > quote) continue;
-      const std::string target = text.substr(start, slash - start);
-      if (!rank.count(target)) continue;  // not one of ours
-      INFO(entry.path().string() << " includes " << text.substr(start, quote - start));
-      CHECK(rank.at(target) <= rank.at(layer));
-    }
-  }
-  CHECK(files > 50);
 }

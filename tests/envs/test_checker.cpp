@@ -11,7 +11,7 @@
 #include "core/error.h"
 #include "core/strings.h"
 #include "envs/checker.h"
-#include "envs/dataset.h"
+#include "problem/dataset.h"
 #include "support/temp_dir.h"
 #include "support/toy.h"
 

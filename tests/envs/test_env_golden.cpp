@@ -5,7 +5,7 @@
 
 #include <torch/torch.h>
 
-#include "envs/dataset.h"
+#include "problem/dataset.h"
 #include "envs/instance.h"
 #include "support/golden_policies.h"
 #include "support/temp_dir.h"

@@ -11,7 +11,7 @@
 #include "core/atomic_file.h"
 #include "core/strings.h"
 #include "envs/checker.h"
-#include "envs/dataset.h"
+#include "problem/dataset.h"
 #include "support/skip.h"
 #include "support/golden_policies.h"
 #include "support/temp_dir.h"

@@ -14,13 +14,13 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
-#include "envs/benchmark_files.h"
+#include "problem/benchmark_files.h"
 #include "envs/checker.h"
-#include "envs/dataset.h"
-#include "envs/mvmoe_files.h"
+#include "problem/dataset.h"
+#include "problem/mvmoe_files.h"
 #include "models/checkpoint.h"
 #include "support/models.h"
-#include "train/evaluator.h"
+#include "eval/evaluator.h"
 
 using namespace nco;
 using namespace nco::train;
@@ -273,7 +273,7 @@ TEST_CASE("evaluation refuses bad input with errors that name the file") {
   // An .pkl set under the RouteFinder protocol, and a format nobody knows.
   CHECK_THROWS_WITH(load_dataset(bundled_spec("CVRP"), Protocol::RouteFinder, config), Catch::Contains("MVMoE-protocol"));
   spec.data = dir.write("cvrp.csv", "1,2\n");
-  CHECK_THROWS_WITH(load_dataset(spec, Protocol::Mvmoe, config), Catch::Contains("unknown dataset format"));
+  CHECK_THROWS_WITH(load_dataset(spec, Protocol::Mvmoe, config), Catch::Contains("unknown instance file format"));
 
   // An instance with NaN coordinates.
   InstanceSet bad = random_cvrp(2, 5, 12, 1);

@@ -15,8 +15,8 @@
 #include "core/error.h"
 #include "io/torch_archive.h"
 #include "models/builtins/builtins.h"
-#include "train/run_config.h"
-#include "train/train_config.h"
+#include "config/run_config.h"
+#include "config/train_config.h"
 #include "train/train_step.h"
 #include "train/training_checkpoint.h"
 

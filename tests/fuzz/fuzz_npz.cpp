@@ -4,7 +4,7 @@
 #include <string>
 
 #include "core/error.h"
-#include "envs/rl4co_files.h"
+#include "problem/rl4co_files.h"
 #include "io/npy.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {

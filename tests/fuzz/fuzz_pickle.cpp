@@ -5,7 +5,7 @@
 #include <string_view>
 
 #include "core/error.h"
-#include "envs/mvmoe_files.h"
+#include "problem/mvmoe_files.h"
 #include "io/pickle.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {

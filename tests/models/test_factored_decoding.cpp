@@ -3,7 +3,7 @@
 // and gradients (finite differences in float64), and on every backbone and context module a
 // factored rollout gives the official operations' probabilities and gradients within 1e-5, the
 // combine being folded into the pointer keys exactly where the state is the combine's output.
-// (The golden tests run the official weights both ways: tests/unit/test_golden_models.cpp.)
+// (The golden tests run the official weights both ways: tests/models/test_golden_models.cpp.)
 #include <catch2/catch.hpp>
 
 #include <torch/torch.h>

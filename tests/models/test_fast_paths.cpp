@@ -27,11 +27,11 @@
 #include "support/gradients.h"
 #include "support/models.h"
 #include "support/temp_dir.h"
-#include "train/bench/flop_counter.h"
-#include "train/evaluator.h"
-#include "train/run_config.h"
-#include "train/thread_layout.h"
-#include "train/train_config.h"
+#include "bench/flop_counter.h"
+#include "eval/evaluator.h"
+#include "config/run_config.h"
+#include "runtime/thread_layout.h"
+#include "config/train_config.h"
 #include "train/train_step.h"
 #include "train/trainer.h"
 
@@ -117,9 +117,7 @@ TEST_CASE("the blocked glimpse: blocks of rows, and the unblocked path's bits") 
     CHECK(torch::equal(blocked, plain));
     // What the decoder calls, blocked (the probe passed) and unblocked.
     CHECK(torch::equal(model::glimpse(q, keys, in.mask), plain));
-    model::set_blocked_glimpse(false);
-    CHECK(torch::equal(model::glimpse(q, keys, in.mask), plain));
-    model::set_blocked_glimpse(true);
+    CHECK(torch::equal(model::glimpse(q, keys, model::NodeMask::of(in.mask), model::DecoderArithmetic::Reference), plain));
   }
   // Inputs it does not take: keys of another batch or head count, a float64 mask.
   const auto in = glimpse_inputs(torch::kFloat32, 2, 8, 20, 21, 16);
@@ -229,12 +227,11 @@ TEST_CASE("the recomputing glimpse has the plain attention's forward and gradien
     const auto params = m->parameters();
     const auto r = model::rollout(*m, inst, o);
     const auto grads = torch::autograd::grad({r.log_prob.sum()}, params, {}, c10::nullopt, false, /*allow_unused=*/true);
-    model::set_recomputing_glimpse(false);
     model::RolloutOptions forced;
     forced.forced_actions = r.actions;
+    forced.arithmetic = model::DecoderArithmetic::Reference;
     const auto plain = model::rollout(*m, inst, forced);
     const auto plain_grads = torch::autograd::grad({plain.log_prob.sum()}, params, {}, c10::nullopt, false, /*allow_unused=*/true);
-    model::set_recomputing_glimpse(true);
     CHECK(torch::equal(plain.chosen_prob.slice(2, 2), r.chosen_prob.slice(2, 2)));
     // Relative error per parameter, ||g - g_plain|| / ||g_plain||; a parameter whose gradient is
     // zero but for round-off (biases ahead of an instance norm) is measured against 1 % of the

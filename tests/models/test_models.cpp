@@ -17,7 +17,7 @@
 #include "models/policy.h"
 #include "support/skip.h"
 #include "support/models.h"
-#include "train/run_config.h"
+#include "config/run_config.h"
 
 using namespace nco;
 using namespace nco::model;

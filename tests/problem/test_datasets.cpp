@@ -4,9 +4,10 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
-#include "envs/dataset.h"
-#include "envs/mvmoe_files.h"
-#include "envs/rl4co_files.h"
+#include "problem/dataset.h"
+#include "problem/instance_files.h"
+#include "problem/mvmoe_files.h"
+#include "problem/rl4co_files.h"
 #include "io/npy.h"
 #include "io/pickle.h"
 #include "support/temp_dir.h"
@@ -223,4 +224,36 @@ TEST_CASE("bad dataset files are one-line data errors naming the file and record
   const auto wrong = dir.write("wrong.npz", io::write_npz({{"locs", io::NpyArray::from_floats({0, 0, 1, 1}, {1, 2, 2})},
                                                            {"demand_linehaul", io::NpyArray::from_floats({0.1f, 0.2f}, {1, 2})}}));
   CHECK_THROWS_WITH(load_instances(wrong), Catch::Contains("'demand_linehaul' has shape [1, 2], expected [1, 1]"));
+}
+
+TEST_CASE("one table of instance formats: each bundled format reads through it, and any other file gets one error") {
+  // MVMoE .pkl, RouteFinder .npz, CVRPLib .vrp with its .sol, Solomon .txt, ReLD's LKH text.
+  InstanceFileOptions slice;
+  slice.offset = 1;
+  slice.num = 2;
+  const InstanceFile pkl = read_instance_file(data_file("mvmoe/VRPTW/vrptw50_uniform.pkl"), slice);
+  CHECK(pkl.instances.num == 2);
+  CHECK(pkl.instances.variants.front() == Variant::parse("VRPTW"));  // from the file name
+  CHECK_FALSE(pkl.references);
+  CHECK(read_instance_file(data_file("routefinder/cvrp/test/50.npz"), slice).instances.num == 2);
+  InstanceFileOptions with_sol;
+  with_sol.reference = data_file("cvrplib/X-n101-k25.sol");
+  const InstanceFile vrp = read_instance_file(data_file("cvrplib/X-n101-k25.vrp"), with_sol);
+  CHECK(vrp.instances.num == 1);
+  REQUIRE(vrp.references);
+  CHECK(vrp.cost_scale == 1000.0);
+  CHECK(read_instance_file(data_file("solomon/C101.txt")).instances.num == 1);
+  const InstanceFile lkh = read_instance_file(data_file("reld/vrp200_test_lkh_first2.txt"));
+  CHECK(lkh.instances.num == 2);
+  CHECK(lkh.references);  // the LKH tours ride along
+
+  // Past the end of a one-instance file; an unknown extension names every format of the table.
+  InstanceFileOptions past;
+  past.offset = 1;
+  CHECK_THROWS_WITH(read_instance_file(data_file("cvrplib/X-n101-k25.vrp"), past), Catch::Contains("holds 1 instance(s)"));
+  TempDir dir;
+  const std::string csv = dir.write("x.csv", "1,2\n");
+  CHECK_THROWS_WITH(read_instance_file(csv), Catch::Contains("x.csv: unknown instance file format") &&
+                                             Catch::Contains(".pkl") && Catch::Contains(".npz") &&
+                                             Catch::Contains(".vrp") && Catch::Contains(".txt"));
 }

@@ -4,8 +4,8 @@
 
 #include "core/config.h"
 #include "core/error.h"
-#include "envs/env_config.h"
-#include "envs/variant.h"
+#include "problem/env_config.h"
+#include "problem/variant.h"
 
 using namespace nco;
 

@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "envs/dataset.h"
+#include "problem/dataset.h"
 #include "models/fast_decoder.h"
 #include "models/glimpse.h"
 #include "models/model.h"
@@ -33,12 +33,13 @@ inline model::ModelConfig small(const std::string& backbone, const std::string& 
   return c;
 }
 
-/// The first `num` instances of a bundled N=50 MVMoE test file.
-inline Instance bundled(const std::string& variant, int64_t num = 4) {
+/// `num` instances from `offset` of a bundled N=50 MVMoE test file (its first 20 instances).
+inline Instance bundled(const std::string& variant, int64_t num = 4, int64_t offset = 0) {
   std::string low = variant;
   for (auto& ch : low) ch = static_cast<char>(std::tolower(ch));
   LoadOptions o;
   o.num = num;
+  o.offset = offset;
   return Instance::from_set(load_instances(data_file("mvmoe/" + variant + "/" + low + "50_uniform.pkl"), o));
 }
 

@@ -13,10 +13,10 @@
 #include "core/error.h"
 #include "core/strings.h"
 #include "support/temp_dir.h"
-#include "train/sweep/point_state.h"
-#include "train/sweep/report.h"
-#include "train/sweep/stats.h"
-#include "train/sweep/sweep_file.h"
+#include "sweep/point_state.h"
+#include "sweep/report.h"
+#include "core/stats.h"
+#include "sweep/sweep_file.h"
 
 using namespace nco;
 using namespace nco::sweep;

@@ -21,7 +21,7 @@
 #include "core/strings.h"
 #include "support/cli.h"
 #include "support/temp_dir.h"
-#include "train/sweep/stats.h"
+#include "core/stats.h"
 
 using namespace nco;
 using namespace nco::test;
@@ -124,10 +124,10 @@ TEST_CASE("nco-sweep: a tiny sweep gives the right results.csv and table, and a 
     }
     for (const auto& d : datasets) {
       const std::vector<double> v{gap_of(dir.file("out/" + row + "-s1/gaps.csv"), d), gap_of(dir.file("out/" + row + "-s2/gaps.csv"), d)};
-      const std::string cell = fixed2(sweep::mean(v)) + " ± " + fixed2(sweep::sample_std(v));
+      const std::string cell = fixed2(nco::mean(v)) + " ± " + fixed2(nco::sample_std(v));
       CHECK(md.find(cell) != std::string::npos);
     }
-    CHECK(md.find(fixed2(sweep::mean(per_seed_avg)) + " ± " + fixed2(sweep::sample_std(per_seed_avg))) != std::string::npos);
+    CHECK(md.find(fixed2(nco::mean(per_seed_avg)) + " ± " + fixed2(nco::sample_std(per_seed_avg))) != std::string::npos);
   }
   CHECK(md.find("## Paired comparison with `pre`") != std::string::npos);
   CHECK(fs::exists(dir.file("out/table.csv")));

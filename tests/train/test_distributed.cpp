@@ -17,10 +17,10 @@
 #include <functional>
 
 #include "core/error.h"
-#include "envs/env_config.h"
+#include "problem/env_config.h"
 #include "support/models.h"
 #include "support/temp_dir.h"
-#include "train/distributed.h"
+#include "runtime/distributed.h"
 #include "train/train_step.h"
 #include "train/trainer.h"
 

@@ -12,9 +12,9 @@
 #include "core/strings.h"
 #include "io/zip.h"
 #include "support/temp_dir.h"
-#include "models/catalog.h"
-#include "train/run_config.h"
-#include "train/train_config.h"
+#include "catalog/catalog.h"
+#include "config/run_config.h"
+#include "config/train_config.h"
 #include "train/trainer.h"
 
 using namespace nco;

@@ -1,6 +1,8 @@
-// The training step against the official one (../shared/golden/train_step: one official
-// Trainer._train_one_batch each for MTPOMO, ReLD-MTL and MVMoE-4E on CVRP, VRPTW and OVRPBLTW,
-// 4 published N=50 instances, Adam lr 1e-4 / weight decay 1e-6, seeded with 777).
+// The training step against the official one: one official Trainer._train_one_batch each for
+// MTPOMO, ReLD-MTL and MVMoE-4E on CVRP, VRPTW and OVRPBLTW, 4 published N=50 instances, Adam lr
+// 1e-4 / weight decay 1e-6; the handed cases (../shared/golden/train_step: seed 777, the files'
+// first instances) and our own, made with the same official driver (tests/golden/train_step:
+// seed 2025, instances 8-11).
 //
 // Two checks per case, both through the trainer's own code (train/train_step.h):
 //  * seeded: our generator seeded like the official torch.manual_seed(777), one sampling step
@@ -9,10 +11,9 @@
 //  * teacher-forced (MTPOMO and ReLD, which draw nothing but the samples): replaying the official
 //    tours gives the official probabilities, loss, gradients and post-Adam weights.
 // Each with the official operations and with factored decoding (train.factored_decoding).
-// Tolerances (measured figures beside them, NCO_TRACE=1 prints them): probabilities 1e-5 absolute
-// (3e-6 measured), loss and score 1e-6 relative (4e-7), gradients 3e-5 relative (2e-5, see
-// kGradTol), updated weights 1e-5 relative (1e-7); elementwise for the VRPTW cases, whose full
-// tensors are kept.
+// Tolerances: each is derived below from the float32 arithmetic of the quantity it bounds (the
+// two implementations run the same operations, their sums in other orders); NCO_TRACE=1 prints
+// the measured figures. Elementwise checks run where the full tensors are kept.
 #include <catch2/catch.hpp>
 
 #include <torch/torch.h>
@@ -44,9 +45,41 @@ struct StepModel {
 };
 const StepModel kModels[] = {{"mtpomo", "mtpomo", false}, {"reld_mtl", "reld", false}, {"mvmoe4e", "mvmoe", true}};
 const char* const kProblems[] = {"CVRP", "VRPTW", "OVRPBLTW"};
-constexpr uint64_t kSeed = 777;
 
 std::string shared_golden() { return std::string(NCO_SHARED_DIR) + "/golden/"; }
+
+/// A folder of official steps for one seed (and the instances its records name).
+struct CaseSet {
+  std::string root;
+  uint64_t seed;
+};
+std::vector<CaseSet> case_sets() {
+  return {{shared_golden() + "train_step/", 777}, {std::string(NCO_SOURCE_DIR) + "/tests/golden/train_step/", 2025}};
+}
+
+// float32's unit round-off, 2^-24.
+constexpr double kU = 5.9604644775390625e-8;
+
+// Two float32 implementations of the same sum of n terms, added in other orders. Rounding errors
+// of a long sum behave like a random walk (Higham & Mary, SIAM J. Sci. Comput. 41, 2019): each
+// implementation's error has a standard deviation of about sqrt(n) u relative to the sum of the
+// terms' magnitudes, the difference of two such errors sqrt(2 n) u; three standard deviations
+// bound it. Every tolerance below is this bound for the number of terms its quantity sums.
+double sum_tolerance(int64_t terms) { return 3 * std::sqrt(2.0 * static_cast<double>(terms)) * kU; }
+
+/// The sizes a step's sums run over.
+struct StepShape {
+  int64_t instances, trajectories, steps, nodes, embedding;
+  /// A gradient element sums every instance's every trajectory's every step and, through the
+  /// encoder, every node: B P T (N + 1) terms (4 x 50 x ~65 x 51 here: about 2e-4).
+  double gradient_tolerance() const { return sum_tolerance(instances * trajectories * steps * nodes); }
+  /// The loss (and the score) averages B P trajectories of T steps each: B P T terms (~3e-5).
+  double loss_tolerance() const { return sum_tolerance(instances * trajectories * steps); }
+  /// A probability is a softmax of logits C tanh(s), C = 10, |d tanh| <= 1, and |dp| <= |dlogit|
+  /// / 2 for the softmax; s is a d-term product of vectors that the encoder's and the glimpse's
+  /// sums over N + 1 nodes made: C / 2 x the bound for d (N + 1) terms (~1e-4 absolute).
+  double probability_tolerance() const { return 10.0 / 2 * sum_tolerance(embedding * nodes); }
+};
 
 json read_json(const std::string& path) {
   std::ifstream in(path);
@@ -120,34 +153,37 @@ void check_tours(const at::Tensor& ours, const at::Tensor& theirs) {
 // norms: below 1e-5 of the largest (every real gradient here is above 1e-3 of it).
 bool round_off_gradient(double norm, double largest) { return norm < 1e-5 * largest; }
 
-// Gradients (norms, and elements against their tensor's largest) agree to kGradTol: float32 sums
-// in another order. Measured worst over the nine cases: norms 1.1e-5 (MTPOMO CVRP, the first
-// encoder layer's Wv, whose gradient cancels most), elements 2.0e-5 (MVMoE-4E VRPTW). One case has
-// a tie: in ReLD-MTL's VRPTW step one decoder feed-forward unit (393) gets a pre-activation of
+// Gradients (norms, and elements against their tensor's largest, which stands in for the sum of
+// magnitudes) agree to StepShape::gradient_tolerance (about 2e-4 here). Measured worst
+// (NCO_TRACE=1, 2026-12-20): norms 1.2e-5 (MTPOMO CVRP, seed 777, the first encoder layer's Wv,
+// whose gradient cancels most), elements 1.8e-5 (MVMoE-4E VRPTW, seed 777) and 1.4e-5 (MTPOMO
+// VRPTW, seed 2025). One case has a tie: in ReLD-MTL's VRPTW step one decoder feed-forward unit (393) gets a pre-activation of
 // exactly 0.0 in our forward at one step, so its ReLU passes no gradient there while the official
 // value falls just above 0. That token's contribution (2.4e-5 absolute on the unit's W1 row, 7.6e-4
 // of W1's largest element) and what it feeds upstream are the whole difference there; its
 // gradient norms still agree to 5e-6.
-constexpr double kGradTol = 3e-5;
-double elementwise_grad_tolerance(const std::string& case_name) { return case_name == "reld_mtl VRPTW" ? 1e-3 : kGradTol; }
+double elementwise_grad_tolerance(const std::string& case_name, double derived) {
+  return case_name == "reld_mtl VRPTW seed 777" ? 1e-3 : derived;
+}
 
 // The probabilities, loss, score, gradients and updated weights of a step whose tours are the
 // official ones. `before`: the weights before the step.
 void check_step(model::RoutingModelImpl& m, const std::map<std::string, at::Tensor>& before, const train::StepStats& stats,
                 const model::Rollout& r, const json& g, const train::TrainConfig& tc, const std::string& case_dir,
-                const std::string& case_name) {
-  // Probabilities: the golden model tests' tolerance (float32 products in another order).
+                const std::string& case_name, int64_t nodes) {
+  const StepShape shape{r.actions.size(0), r.actions.size(1), r.actions.size(2), nodes, m.config().embedding};
+  const double grad_tol = shape.gradient_tolerance(), loss_tol = shape.loss_tolerance();
   const auto want_probs = float_tensor3(g["step_probs"]);
   const int64_t t = std::min(want_probs.size(2), r.chosen_prob.size(2));
   const double prob_err = (r.chosen_prob.detach().slice(2, 0, t).to(torch::kFloat64) - want_probs.slice(2, 0, t))
                               .abs().max().item<double>();
   INFO("largest probability difference " << prob_err);
-  CHECK(prob_err <= 1e-5);
+  CHECK(prob_err <= shape.probability_tolerance());
   INFO("loss " << stats.loss << ", official " << g["returned_loss"].get<double>());
-  CHECK(relative(stats.loss, g["returned_loss"].get<double>()) <= 1e-6);
-  CHECK(relative(-stats.best_reward, g["returned_score"].get<double>()) <= 1e-6);
+  CHECK(relative(stats.loss, g["returned_loss"].get<double>()) <= loss_tol);
+  CHECK(relative(-stats.best_reward, g["returned_score"].get<double>()) <= loss_tol);
   if (g.contains("aux_loss") && !g["aux_loss"].is_null()) {
-    CHECK(relative(stats.aux_loss, g["aux_loss"].get<double>()) <= 1e-5);
+    CHECK(relative(stats.aux_loss, g["aux_loss"].get<double>()) <= loss_tol);
   }
 
   const auto params = by_name(model::state_dict(m));
@@ -177,7 +213,13 @@ void check_step(model::RoutingModelImpl& m, const std::map<std::string, at::Tens
   }
   INFO("worst gradient norm " << worst_grad_name << ": " << worst_grad << "; worst parameter sum " << worst_sum_name
                               << ": " << worst_sum);
-  CHECK(worst_grad <= kGradTol);
+  CHECK(worst_grad <= grad_tol);
+  // A weight whose gradient is resolved moves by lr in the same direction in both (Adam's first
+  // step), so the two agree to the float32 rounding of w - lr: 2 u relative; one whose direction
+  // round-off may decide (below 1 % of its tensor's largest gradient) may differ by 2 lr. Summed:
+  // 2 u of the sum of magnitudes plus 2 lr for each such weight whose sign flips. Up to a sixth
+  // of the weights are unresolved here, and lr = 1e-4 against weights of mean magnitude ~0.05,
+  // so a sign flip of one in 200 of them reaches 1e-5 of the magnitudes (measured: 4e-7).
   CHECK(worst_sum <= 1e-5);
 
   // NCO_TRACE=1: the measured figures, for the record.
@@ -188,7 +230,7 @@ void check_step(model::RoutingModelImpl& m, const std::map<std::string, at::Tens
   if (!g["files"].contains("grads")) return;
   const auto grads = by_name(model::read_state_dict(case_dir + g["files"]["grads"].get<std::string>()));
   const auto after = by_name(model::read_state_dict(case_dir + g["files"]["after_adam"].get<std::string>()));
-  const double grad_tol = elementwise_grad_tolerance(case_name);
+  const double element_tol = elementwise_grad_tolerance(case_name, grad_tol);
   double worst_g = 0, worst_w = 0;
   int64_t unresolved = 0, elements = 0;
   std::string worst_g_name, worst_w_name;
@@ -210,10 +252,10 @@ void check_step(model::RoutingModelImpl& m, const std::map<std::string, at::Tens
     const double g_err = (ours_grad - want_grad).abs().max().item<double>() / g_max;
     if (g_err > worst_g) worst_g = g_err, worst_g_name = name;
     // Adam's first step moves a weight by lr * g / (|g| + eps): by lr, in the gradient's
-    // direction, wherever |g| is well above the gradient's error (2e-3 of the tensor's largest,
-    // above even the tie's 7.6e-4). Those weights must agree to 1e-5 of their tensor's largest;
-    // the others, whose direction round-off may decide, only within two Adam steps.
-    const auto resolved = want_grad.abs() >= 100 * kGradTol * g_max;
+    // direction, wherever |g| is well above the gradient's error (at most ~2e-4 of the tensor's
+    // largest, 1e-3 at the tie): the elements above 1 % of it. Those weights must agree to float32
+    // rounding; the others, whose direction round-off may decide, only within two Adam steps.
+    const auto resolved = want_grad.abs() >= 0.01 * g_max;
     unresolved += (~resolved).sum().item<int64_t>();
     elements += p.numel();
     const double w_err = w_diff.masked_select(resolved).max().item<double>() / want_w.abs().max().item<double>();
@@ -224,8 +266,10 @@ void check_step(model::RoutingModelImpl& m, const std::map<std::string, at::Tens
   INFO("full tensors: largest gradient difference " << worst_g << " (" << worst_g_name << "), largest weight difference "
                                                     << worst_w << " (" << worst_w_name << "); " << unresolved << " of "
                                                     << elements << " gradient elements too small to fix the direction");
-  CHECK(worst_g <= grad_tol);
-  CHECK(worst_w <= 1e-5);
+  CHECK(worst_g <= element_tol);
+  // Resolved weights: the float32 rounding of w - lr in each, 2 u of |w| each, at most 4 u of the
+  // tensor's largest weight.
+  CHECK(worst_w <= 4 * kU);
   if (std::getenv("NCO_TRACE")) {
     std::printf("%s: full gradients %.3g, updated weights %.3g, unresolved %ld of %ld\n", case_name.c_str(), worst_g,
                 worst_w, static_cast<long>(unresolved), static_cast<long>(elements));
@@ -235,50 +279,57 @@ void check_step(model::RoutingModelImpl& m, const std::map<std::string, at::Tens
 }  // namespace
 
 TEST_CASE("one training step equals the official Trainer._train_one_batch", "[train][golden]") {
-  const std::string root = shared_golden() + "train_step/";
-  if (!std::filesystem::exists(root)) NCO_SKIP(Missing::Data, "no official training-step goldens at " + root);
-  for (const StepModel& sm : kModels) {
-    for (const char* problem : kProblems) {
-      const std::string case_dir = root + sm.dir + "/";
-      const json g = read_json(case_dir + problem + std::string("_") + std::to_string(kSeed) + ".json");
-      REQUIRE(g["offset"].get<int64_t>() == 0);  // the bundled slices are a file's first instances
-      const Instance batch = bundled(problem, g["num"].get<int64_t>());
-      const auto tours = int_tensor3(g["tours"]);
-      const train::TrainConfig tc = official_train_config(g);
-      const auto pomo_size = g["pomo_size"].get<int64_t>();
+  if (!std::filesystem::exists(shared_golden() + "train_step/")) {
+    NCO_SKIP(Missing::Data, "no official training-step goldens at " + shared_golden() + "train_step/");
+  }
+  for (const CaseSet& set : case_sets()) {
+    for (const StepModel& sm : kModels) {
+      for (const char* problem : kProblems) {
+        const std::string case_dir = set.root + sm.dir + "/";
+        const std::string seed = std::to_string(set.seed);
+        const json g = read_json(case_dir + problem + std::string("_") + seed + ".json");
+        REQUIRE(g["seed"].get<uint64_t>() == set.seed);
+        // The bundled slices are a file's first 20 instances.
+        const Instance batch = bundled(problem, g["num"].get<int64_t>(), g["offset"].get<int64_t>());
+        const int64_t nodes = batch.size() + 1;
+        const std::string case_name = std::string(sm.dir) + " " + problem + " seed " + seed;
+        const auto tours = int_tensor3(g["tours"]);
+        const train::TrainConfig tc = official_train_config(g);
+        const auto pomo_size = g["pomo_size"].get<int64_t>();
 
-      // Both decoder arithmetics: the official operations and the factored one training uses by
-      // default (train.factored_decoding), within the same tolerances.
-      for (const bool factored : {false, true}) {
-        const char* label = factored ? " (factored)" : "";
-        DYNAMIC_SECTION(sm.dir << " " << problem << label << ": seeded, one sampling step draws the official tours") {
-          const auto m = model::load_official(shared_golden() + sm.dir + "/weights.pt", sm.backbone);
-          auto optimizer = train::make_optimizer(tc, *m.model);
-          at::Generator gen = at::make_generator<at::CPUGeneratorImpl>(kSeed);
-          m.model->train();
-          model::RolloutOptions o;
-          o.decode = model::Decode::Sample;
-          o.env.pomo_size = pomo_size;
-          o.gen = gen;
-          o.factored = factored;
-          const model::Rollout r = model::rollout(*m.model, batch, o);
-          check_tours(r.actions, tours);
-          const auto before = snapshot(*m.model);
-          const auto stats = train::reinforce_update(*m.model, *optimizer, nullptr, tc, batch, r);
-          check_step(*m.model, before, stats, r, g, tc, case_dir, std::string(sm.dir) + " " + problem);
-        }
-        if (sm.draws_beyond_sampling) continue;
-        DYNAMIC_SECTION(sm.dir << " " << problem << label << ": teacher-forcing the official tours gives the official update") {
-          const auto m = model::load_official(shared_golden() + sm.dir + "/weights.pt", sm.backbone);
-          auto optimizer = train::make_optimizer(tc, *m.model);
-          m.model->train();
-          model::RolloutOptions o;
-          o.forced_actions = tours;
-          o.factored = factored;
-          const model::Rollout r = model::rollout(*m.model, batch, o);
-          const auto before = snapshot(*m.model);
-          const auto stats = train::reinforce_update(*m.model, *optimizer, nullptr, tc, batch, r);
-          check_step(*m.model, before, stats, r, g, tc, case_dir, std::string(sm.dir) + " " + problem);
+        // Both decoder arithmetics: the official operations and the factored one training uses by
+        // default (train.factored_decoding), within the same tolerances.
+        for (const bool factored : {false, true}) {
+          const char* label = factored ? " (factored)" : "";
+          DYNAMIC_SECTION(case_name << label << ": seeded, one sampling step draws the official tours") {
+            const auto m = model::load_official(shared_golden() + sm.dir + "/weights.pt", sm.backbone);
+            auto optimizer = train::make_optimizer(tc, *m.model);
+            at::Generator gen = at::make_generator<at::CPUGeneratorImpl>(set.seed);
+            m.model->train();
+            model::RolloutOptions o;
+            o.decode = model::Decode::Sample;
+            o.env.pomo_size = pomo_size;
+            o.gen = gen;
+            o.factored = factored;
+            const model::Rollout r = model::rollout(*m.model, batch, o);
+            check_tours(r.actions, tours);
+            const auto before = snapshot(*m.model);
+            const auto stats = train::reinforce_update(*m.model, *optimizer, nullptr, tc, batch, r);
+            check_step(*m.model, before, stats, r, g, tc, case_dir, case_name, nodes);
+          }
+          if (sm.draws_beyond_sampling) continue;
+          DYNAMIC_SECTION(case_name << label << ": teacher-forcing the official tours gives the official update") {
+            const auto m = model::load_official(shared_golden() + sm.dir + "/weights.pt", sm.backbone);
+            auto optimizer = train::make_optimizer(tc, *m.model);
+            m.model->train();
+            model::RolloutOptions o;
+            o.forced_actions = tours;
+            o.factored = factored;
+            const model::Rollout r = model::rollout(*m.model, batch, o);
+            const auto before = snapshot(*m.model);
+            const auto stats = train::reinforce_update(*m.model, *optimizer, nullptr, tc, batch, r);
+            check_step(*m.model, before, stats, r, g, tc, case_dir, case_name, nodes);
+          }
         }
       }
     }

@@ -8,7 +8,7 @@
 // softmax and the values product of a block of rows never leave the cache, the products run at the
 // full vector width, exp and tanh are short polynomials, and the softmax's normalisation is applied
 // to the block's 16 outputs per head instead of to every weight. The results are the same function
-// to float round-off (about 1e-6 relative; tests/unit/test_fast_attention.cpp measures it), not the
+// to float round-off (about 1e-6 relative; tests/models/test_fast_attention.cpp measures it), not the
 // same bits: a near-tie between two nodes may therefore resolve the other way. Masked nodes get
 // exactly zero weight and probability, as on the official path.
 //
