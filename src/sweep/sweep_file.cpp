@@ -337,25 +337,42 @@ const SweepPoint& Sweep::find_point(const std::string& name_or_index) const {
                     join(names, ", ") + ")" + did_you_mean(name_or_index, names));
 }
 
-Sweep load_sweep(const std::string& file, const std::vector<std::string>& overrides) {
-  const YAML::Node root = load_yaml_file(file, "sweep file");
-  if (!root.IsMap()) throw ConfigError(file + ": a sweep file must be a mapping of keys (name, base, set, axes, ...)");
-  check_keys(root, kTopLevel, "", file);
+namespace {
 
-  Sweep sw;
-  sw.file = file;
-  sw.name = root["name"] ? scalar(root["name"], "'name'", file) : file_stem(file);
-  if (safe_name(sw.name) != sw.name) throw ConfigError(mark_of(root["name"], file) + ": 'name' may hold letters, digits and . _ - + = only");
-  sw.dir = root["dir"] ? scalar(root["dir"], "'dir'", file) : "runs/sweeps/" + sw.name;
-  for (const auto& b : string_list(root["base"], "'base'", file)) sw.base.push_back(resolve_relative(file, b));
-  sw.overrides = overrides;
+// stages.eval: data and reference files, the variant, seen_only, and eval.* keys (which become
+// settings of every point).
+EvalStage parse_eval_stage(const YAML::Node& eval, const std::string& file, std::vector<Setting>& settings) {
+  EvalStage stage;
+  if (!eval.IsMap()) throw ConfigError(mark_of(eval, file) + ": 'stages.eval' must be a mapping (suite, data, reference, eval.* keys)");
+  stage.enabled = true;
+  for (const auto& entry : eval) {
+    const std::string key = entry.first.Scalar();
+    if (key == "data") stage.data = string_list(entry.second, "'stages.eval.data'", file);
+    else if (key == "reference") stage.reference = string_list(entry.second, "'stages.eval.reference'", file);
+    else if (key == "variant") stage.variant = scalar(entry.second, "'stages.eval.variant'", file);
+    else if (key == "seen_only") {
+      const std::string v = to_lower(scalar(entry.second, "'stages.eval.seen_only'", file));
+      if (v != "true" && v != "false") throw ConfigError(mark_of(entry.second, file) + ": 'stages.eval.seen_only' must be true or false");
+      stage.seen_only = v == "true";
+    }
+    else if (run_config_schema().find("eval." + key)) settings.push_back({"eval." + key, yaml_text(entry.second), mark_of(entry.second, file)});
+    else {
+      std::vector<std::string> known{"data", "reference", "variant", "seen_only"};
+      for (const auto& p : run_config_schema().paths()) {
+        if (starts_with(p, "eval.")) known.push_back(p.substr(5));
+      }
+      throw ConfigError(mark_of(entry.first, file) + ": unknown key 'stages.eval." + key + "'" + did_you_mean(key, known));
+    }
+  }
+  if (!stage.reference.empty() && stage.reference.size() != stage.data.size()) {
+    throw ConfigError(mark_of(eval, file) + ": 'stages.eval' has " + std::to_string(stage.data.size()) + " data and " +
+                      std::to_string(stage.reference.size()) + " reference files (one reference per data file; 'none' for none)");
+  }
+  return stage;
+}
 
-  std::vector<Setting> settings;
-  if (root["set"] && !root["set"].IsNull()) flatten(root["set"], "", file, settings);
-  sw.axes = parse_axes(root["axes"], file);
-  sw.name_template = root["point_name"] ? scalar(root["point_name"], "'point_name'", file) : "";
-
-  // Stages.
+// stages: train (bool), eval, analyze; at least one of train and eval.
+void parse_stages(const YAML::Node& root, const std::string& file, Sweep& sw, std::vector<Setting>& settings) {
   if (const auto stages = root["stages"]) {
     if (!stages.IsMap()) throw ConfigError(mark_of(stages, file) + ": 'stages' must be a mapping {train: bool, eval: {...}}");
     check_keys(stages, {"train", "eval", "analyze"}, "stages", file);
@@ -365,93 +382,71 @@ Sweep load_sweep(const std::string& file, const std::vector<std::string>& overri
       if (t != "true" && t != "false") throw ConfigError(mark_of(stages["train"], file) + ": 'stages.train' must be true or false");
       sw.train = t == "true";
     }
-    if (const auto eval = stages["eval"]; eval && !eval.IsNull()) {
-      if (!eval.IsMap()) throw ConfigError(mark_of(eval, file) + ": 'stages.eval' must be a mapping (suite, data, reference, eval.* keys)");
-      sw.eval.enabled = true;
-      for (const auto& entry : eval) {
-        const std::string key = entry.first.Scalar();
-        if (key == "data") sw.eval.data = string_list(entry.second, "'stages.eval.data'", file);
-        else if (key == "reference") sw.eval.reference = string_list(entry.second, "'stages.eval.reference'", file);
-        else if (key == "variant") sw.eval.variant = scalar(entry.second, "'stages.eval.variant'", file);
-        else if (key == "seen_only") {
-          const std::string v = to_lower(scalar(entry.second, "'stages.eval.seen_only'", file));
-          if (v != "true" && v != "false") throw ConfigError(mark_of(entry.second, file) + ": 'stages.eval.seen_only' must be true or false");
-          sw.eval.seen_only = v == "true";
-        }
-        else if (run_config_schema().find("eval." + key)) settings.push_back({"eval." + key, yaml_text(entry.second), mark_of(entry.second, file)});
-        else {
-          std::vector<std::string> known{"data", "reference", "variant", "seen_only"};
-          for (const auto& p : run_config_schema().paths()) {
-            if (starts_with(p, "eval.")) known.push_back(p.substr(5));
-          }
-          throw ConfigError(mark_of(entry.first, file) + ": unknown key 'stages.eval." + key + "'" + did_you_mean(key, known));
-        }
-      }
-      if (!sw.eval.reference.empty() && sw.eval.reference.size() != sw.eval.data.size()) {
-        throw ConfigError(mark_of(eval, file) + ": 'stages.eval' has " + std::to_string(sw.eval.data.size()) + " data and " +
-                          std::to_string(sw.eval.reference.size()) + " reference files (one reference per data file; 'none' for none)");
-      }
-    }
+    if (const auto eval = stages["eval"]; eval && !eval.IsNull()) sw.eval = parse_eval_stage(eval, file, settings);
   } else {
     throw ConfigError(file + ": no 'stages' (train and/or eval)");
   }
   if (!sw.train && !sw.eval.enabled) throw ConfigError(mark_of(root["stages"], file) + ": 'stages' runs nothing (set train: true or an eval stage)");
+}
 
-  // Report.
-  std::set<std::string> axis_keys;
-  for (const auto& a : sw.axes) axis_keys.insert(a.keys.begin(), a.keys.end());
+// report: row and replicate templates, baseline, seen variants, metric, bootstrap settings.
+// Returns where the baseline was set (for the error if it names no row).
+std::string parse_report(const YAML::Node& report, const std::string& file, const std::set<std::string>& axis_keys,
+                         ReportSpec& spec) {
   std::string baseline_origin = file;
-  if (const auto report = root["report"]; report && !report.IsNull()) {
-    if (!report.IsMap()) throw ConfigError(mark_of(report, file) + ": 'report' must be a mapping");
-    check_keys(report, {"row", "replicate", "baseline", "seen", "metric", "bootstrap_resamples", "bootstrap_seed"}, "report", file);
-    if (report["metric"]) {
-      sw.report.metric = scalar(report["metric"], "'report.metric'", file);
-      const auto& metrics = report_metrics();
-      if (std::find(metrics.begin(), metrics.end(), sw.report.metric) == metrics.end()) {
-        throw ConfigError(mark_of(report["metric"], file) + ": 'report.metric' is '" + sw.report.metric + "'; one of " +
-                          join(metrics, ", ") + did_you_mean(sw.report.metric, metrics));
-      }
+  if (!report.IsMap()) throw ConfigError(mark_of(report, file) + ": 'report' must be a mapping");
+  check_keys(report, {"row", "replicate", "baseline", "seen", "metric", "bootstrap_resamples", "bootstrap_seed"}, "report", file);
+  if (report["metric"]) {
+    spec.metric = scalar(report["metric"], "'report.metric'", file);
+    const auto& metrics = report_metrics();
+    if (std::find(metrics.begin(), metrics.end(), spec.metric) == metrics.end()) {
+      throw ConfigError(mark_of(report["metric"], file) + ": 'report.metric' is '" + spec.metric + "'; one of " +
+                        join(metrics, ", ") + did_you_mean(spec.metric, metrics));
     }
-    if (report["row"]) sw.report.row_template = scalar(report["row"], "'report.row'", file);
-    if (report["replicate"]) {
-      sw.report.replicate_key = scalar(report["replicate"], "'report.replicate'", file);
-      if (!axis_keys.count(sw.report.replicate_key)) {
-        throw ConfigError(mark_of(report["replicate"], file) + ": 'report.replicate' is '" + sw.report.replicate_key +
-                          "', which is not an axis of this sweep" +
-                          did_you_mean(sw.report.replicate_key, std::vector<std::string>(axis_keys.begin(), axis_keys.end())));
-      }
-    }
-    if (report["baseline"]) {
-      sw.report.baseline = scalar(report["baseline"], "'report.baseline'", file);
-      baseline_origin = mark_of(report["baseline"], file);
-    }
-    sw.report.seen = string_list(report["seen"], "'report.seen'", file);
-    for (const auto& v : sw.report.seen) {
-      try {
-        (void)Variant::parse(v);
-      } catch (const std::exception& e) {
-        throw ConfigError(mark_of(report["seen"], file) + ": 'report.seen': " + e.what());
-      }
-    }
-    if (report["bootstrap_resamples"]) sw.report.bootstrap_resamples = integer(report["bootstrap_resamples"], "'report.bootstrap_resamples'", file, 1);
-    if (report["bootstrap_seed"]) sw.report.bootstrap_seed = integer(report["bootstrap_seed"], "'report.bootstrap_seed'", file, 0);
   }
-  if (sw.report.replicate_key.empty() && axis_keys.count("seed")) sw.report.replicate_key = "seed";
-
-  // Resources (for --emit slurm).
-  if (const auto res = root["resources"]; res && !res.IsNull()) {
-    if (!res.IsMap()) throw ConfigError(mark_of(res, file) + ": 'resources' must be a mapping");
-    check_keys(res, {"cpus_per_task", "mem", "time", "partition", "max_parallel", "extra"}, "resources", file);
-    if (res["cpus_per_task"]) sw.resources.cpus_per_task = integer(res["cpus_per_task"], "'resources.cpus_per_task'", file, 1);
-    if (res["mem"]) sw.resources.mem = scalar(res["mem"], "'resources.mem'", file);
-    if (res["time"]) sw.resources.time = scalar(res["time"], "'resources.time'", file);
-    if (res["partition"] && !res["partition"].IsNull()) sw.resources.partition = scalar(res["partition"], "'resources.partition'", file);
-    if (res["max_parallel"]) sw.resources.max_parallel = integer(res["max_parallel"], "'resources.max_parallel'", file, 0);
-    sw.resources.extra = string_list(res["extra"], "'resources.extra'", file);
+  if (report["row"]) spec.row_template = scalar(report["row"], "'report.row'", file);
+  if (report["replicate"]) {
+    spec.replicate_key = scalar(report["replicate"], "'report.replicate'", file);
+    if (!axis_keys.count(spec.replicate_key)) {
+      throw ConfigError(mark_of(report["replicate"], file) + ": 'report.replicate' is '" + spec.replicate_key +
+                        "', which is not an axis of this sweep" +
+                        did_you_mean(spec.replicate_key, std::vector<std::string>(axis_keys.begin(), axis_keys.end())));
+    }
   }
+  if (report["baseline"]) {
+    spec.baseline = scalar(report["baseline"], "'report.baseline'", file);
+    baseline_origin = mark_of(report["baseline"], file);
+  }
+  spec.seen = string_list(report["seen"], "'report.seen'", file);
+  for (const auto& v : spec.seen) {
+    try {
+      (void)Variant::parse(v);
+    } catch (const std::exception& e) {
+      throw ConfigError(mark_of(report["seen"], file) + ": 'report.seen': " + e.what());
+    }
+  }
+  if (report["bootstrap_resamples"]) spec.bootstrap_resamples = integer(report["bootstrap_resamples"], "'report.bootstrap_resamples'", file, 1);
+  if (report["bootstrap_seed"]) spec.bootstrap_seed = integer(report["bootstrap_seed"], "'report.bootstrap_seed'", file, 0);
+  return baseline_origin;
+}
 
-  // Templates: by default every axis value, joined; rows leave out the replicate axis (with the
-  // keys zipped to it, which move with it).
+// resources, for --emit slurm.
+Resources parse_resources(const YAML::Node& res, const std::string& file) {
+  Resources out;
+  if (!res.IsMap()) throw ConfigError(mark_of(res, file) + ": 'resources' must be a mapping");
+  check_keys(res, {"cpus_per_task", "mem", "time", "partition", "max_parallel", "extra"}, "resources", file);
+  if (res["cpus_per_task"]) out.cpus_per_task = integer(res["cpus_per_task"], "'resources.cpus_per_task'", file, 1);
+  if (res["mem"]) out.mem = scalar(res["mem"], "'resources.mem'", file);
+  if (res["time"]) out.time = scalar(res["time"], "'resources.time'", file);
+  if (res["partition"] && !res["partition"].IsNull()) out.partition = scalar(res["partition"], "'resources.partition'", file);
+  if (res["max_parallel"]) out.max_parallel = integer(res["max_parallel"], "'resources.max_parallel'", file, 0);
+  out.extra = string_list(res["extra"], "'resources.extra'", file);
+  return out;
+}
+
+// The point-name and row templates a sweep file leaves out: every axis value, joined; rows leave
+// out the replicate axis (with the keys zipped to it, which move with it).
+void default_templates(Sweep& sw) {
   std::vector<std::string> all_keys, row_keys;
   for (const auto& a : sw.axes) {
     const bool replicate = std::find(a.keys.begin(), a.keys.end(), sw.report.replicate_key) != a.keys.end();
@@ -463,8 +458,37 @@ Sweep load_sweep(const std::string& file, const std::vector<std::string>& overri
   }
   if (sw.name_template.empty()) sw.name_template = all_keys.empty() ? sw.name : join(all_keys, "-");
   if (sw.report.row_template.empty()) sw.report.row_template = row_keys.empty() ? sw.name : join(row_keys, "-");
+}
 
-  // Expand: the cross product of the axes, the first axis slowest.
+// Every section of a point's configuration, checked now, so that a bad value fails the sweep
+// before any point runs.
+void check_point(const Sweep& sw, const SweepPoint& p, const YAML::Node& stages, const std::string& file) {
+  const EnvConfig env = read_env_config(p.config);
+  (void)model::read_model_config(p.config, env.protocol, env.variants);
+  if (sw.train) (void)train::read_train_config(p.config, env.protocol);
+  const train::EvalConfig eval = train::read_eval_config(p.config);
+  if (sw.eval.enabled && !eval.suite && sw.eval.data.empty()) {
+    throw ConfigError(mark_of(stages, file) + ": the eval stage names no datasets (give stages.eval.suite or stages.eval.data)");
+  }
+  if (sw.analyze.enabled && !sw.analyze.suite.empty()) (void)train::suite_datasets(sw.analyze.suite, eval.data_root);
+  const bool has_checkpoint = !p.point.is_null("point.checkpoint");
+  if (sw.train && has_checkpoint) {
+    throw ConfigError(p.point.origin("point.checkpoint") + ": point.checkpoint is for eval-only sweeps; this sweep trains (stages.train is true)");
+  }
+  if (!sw.train && !has_checkpoint) {
+    throw ConfigError(file + ": point '" + p.name + "' has no model to evaluate: an eval-only sweep (stages.train: false) needs "
+                      "point.checkpoint, in 'set' or on an axis");
+  }
+  if (p.point.get_string("point.from") == "official" && p.point.is_null("point.backbone")) {
+    throw ConfigError(p.point.origin("point.from") + ": point.from=official needs point.backbone");
+  }
+}
+
+// The cross product of the axes, the first axis slowest: one point per combination, with its
+// name, row, replicate, directory and checked configuration.
+void expand_points(Sweep& sw, const YAML::Node& stages, const std::string& file, const std::vector<Setting>& settings,
+                   const std::set<std::string>& axis_keys) {
+  const auto& overrides = sw.overrides;
   for (const auto& o : overrides) {
     const std::string key(trim(o.substr(0, o.find('='))));
     if (axis_keys.count(key)) {
@@ -518,28 +542,40 @@ Sweep load_sweep(const std::string& file, const std::vector<std::string>& overri
     p.config.set("run.dir", p.dir, "nco-sweep (the point's directory)");
     if (p.config.get_string("run.name") == "run") p.config.set("run.name", p.name, "nco-sweep (the point's name)");
 
-    // Every section is checked now, so a bad value fails the sweep before any point runs.
-    const EnvConfig env = read_env_config(p.config);
-    (void)model::read_model_config(p.config, env.protocol, env.variants);
-    if (sw.train) (void)train::read_train_config(p.config, env.protocol);
-    const train::EvalConfig eval = train::read_eval_config(p.config);
-    if (sw.eval.enabled && !eval.suite && sw.eval.data.empty()) {
-      throw ConfigError(mark_of(root["stages"], file) + ": the eval stage names no datasets (give stages.eval.suite or stages.eval.data)");
-    }
-    if (sw.analyze.enabled && !sw.analyze.suite.empty()) (void)train::suite_datasets(sw.analyze.suite, eval.data_root);
-    const bool has_checkpoint = !p.point.is_null("point.checkpoint");
-    if (sw.train && has_checkpoint) {
-      throw ConfigError(p.point.origin("point.checkpoint") + ": point.checkpoint is for eval-only sweeps; this sweep trains (stages.train is true)");
-    }
-    if (!sw.train && !has_checkpoint) {
-      throw ConfigError(file + ": point '" + p.name + "' has no model to evaluate: an eval-only sweep (stages.train: false) needs "
-                        "point.checkpoint, in 'set' or on an axis");
-    }
-    if (p.point.get_string("point.from") == "official" && p.point.is_null("point.backbone")) {
-      throw ConfigError(p.point.origin("point.from") + ": point.from=official needs point.backbone");
-    }
+    check_point(sw, p, stages, file);
     sw.points.push_back(std::move(p));
   }
+}
+
+}  // namespace
+
+Sweep load_sweep(const std::string& file, const std::vector<std::string>& overrides) {
+  const YAML::Node root = load_yaml_file(file, "sweep file");
+  if (!root.IsMap()) throw ConfigError(file + ": a sweep file must be a mapping of keys (name, base, set, axes, ...)");
+  check_keys(root, kTopLevel, "", file);
+
+  Sweep sw;
+  sw.file = file;
+  sw.name = root["name"] ? scalar(root["name"], "'name'", file) : file_stem(file);
+  if (safe_name(sw.name) != sw.name) throw ConfigError(mark_of(root["name"], file) + ": 'name' may hold letters, digits and . _ - + = only");
+  sw.dir = root["dir"] ? scalar(root["dir"], "'dir'", file) : "runs/sweeps/" + sw.name;
+  for (const auto& b : string_list(root["base"], "'base'", file)) sw.base.push_back(resolve_relative(file, b));
+  sw.overrides = overrides;
+
+  std::vector<Setting> settings;
+  if (root["set"] && !root["set"].IsNull()) flatten(root["set"], "", file, settings);
+  sw.axes = parse_axes(root["axes"], file);
+  sw.name_template = root["point_name"] ? scalar(root["point_name"], "'point_name'", file) : "";
+  parse_stages(root, file, sw, settings);
+
+  std::set<std::string> axis_keys;
+  for (const auto& a : sw.axes) axis_keys.insert(a.keys.begin(), a.keys.end());
+  std::string baseline_origin = file;
+  if (const auto report = root["report"]; report && !report.IsNull()) baseline_origin = parse_report(report, file, axis_keys, sw.report);
+  if (sw.report.replicate_key.empty() && axis_keys.count("seed")) sw.report.replicate_key = "seed";
+  if (const auto res = root["resources"]; res && !res.IsNull()) sw.resources = parse_resources(res, file);
+  default_templates(sw);
+  expand_points(sw, root["stages"], file, settings, axis_keys);
 
   if (sw.report.baseline) {
     const auto rows = sw.rows();
