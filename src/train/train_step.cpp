@@ -191,6 +191,255 @@ int64_t training_shards(const TrainConfig& train, const model::ModelConfig& mode
   return train.shards;
 }
 
+namespace {
+
+/// What a sharded step works on: the model and its replicas, the shard layout, the step's settings.
+struct ShardSetup {
+  model::RoutingModelImpl& model;
+  const std::vector<std::shared_ptr<model::RoutingModelImpl>>& replicas;  ///< shards 1..S-1 (none across ranks)
+  int64_t shards;
+  int workers;
+  Communicator* communicator;
+  RewardNormalizer* normalizer;
+  const TrainConfig& train;
+  const EnvConfig& env;
+  const Instance& batch;
+};
+
+/// One training step of a batch cut into shards, each rolled out on its own model replica (or its
+/// own rank) and back-propagated there; the gradients are summed into the model before its
+/// optimizer step. The shards' draws are fixed by the run's generator alone.
+class ShardedStep {
+ public:
+  ShardedStep(const ShardSetup& setup, at::Generator& gen) : s_(setup), b_(setup.batch.batch()) {
+    // The shards this process rolls out: all of them, or its rank's.
+    if (s_.communicator) {
+      local_.push_back(s_.communicator->rank());
+    } else {
+      for (int64_t s = 0; s < s_.shards; ++s) local_.push_back(s);
+    }
+    // One seed per shard from the run's generator: the shards' draws are fixed by the run's state
+    // alone (so resumes stay exact), whatever order the workers take them in, and on every rank.
+    seeds_ = torch::randint(int64_t{1} << 62, {s_.shards}, gen, torch::kLong);
+    // MVMoE-L's branch draws: one stream, the same on every shard and rank.
+    share_gate_ = model::training_shards_share_gate(s_.model.config());
+    branch_seed_ = share_gate_ ? torch::randint(int64_t{1} << 62, {1}, gen, torch::kLong).item<int64_t>() : 0;
+    rollouts_.resize(static_cast<std::size_t>(s_.shards));
+    begin_.resize(static_cast<std::size_t>(s_.shards) + 1);
+    for (int64_t s = 0; s <= s_.shards; ++s) begin_[static_cast<std::size_t>(s)] = s * b_ / s_.shards;
+    shard_loss_.assign(static_cast<std::size_t>(s_.shards), 0.0);
+  }
+
+  /// Independent shards: roll out, take the batch's advantages, back-propagate.
+  void run_independent() {
+    run_tasks(static_cast<int64_t>(local_.size()), s_.workers, [&](int64_t k, int) {
+      const int64_t s = local_[static_cast<std::size_t>(k)];
+      auto run = shard_rollout(s);
+      while (!run.done()) run.step();
+      rollouts_[static_cast<std::size_t>(s)] = run.finish();
+    });
+    whole_batch_advantage();
+    run_tasks(static_cast<int64_t>(local_.size()), s_.workers, [&](int64_t k, int) {
+      const int64_t s = local_[static_cast<std::size_t>(k)];
+      const auto loss = policy_loss(s);
+      loss.backward();
+      shard_loss_[static_cast<std::size_t>(s)] = loss.item<double>();
+    });
+  }
+
+  /// Shards coupled through MoE balance sums decode in lockstep: the batch would run until its
+  /// last trajectory is done (finished rows choosing the depot), so every shard makes as many
+  /// decoder calls as the longest and call k lines up across the shards, whose terms are summed.
+  /// MVMoE-L's shards also meet at the first decoder call, where its gate takes the batch's mean.
+  /// Each shard keeps one thread for the whole step: autograd orders a backward by the sequence
+  /// numbers of its graph's nodes, which count per thread, so a graph built on one thread
+  /// back-propagates in the same order whatever the worker count.
+  void run_in_lockstep() {
+    Lockstep ls(s_, local_.size());
+    std::vector<std::thread> threads;
+    for (const int64_t s : local_) threads.emplace_back([this, &ls, s] { lockstep_shard(s, ls); });
+    for (auto& t : threads) t.join();
+    if (ls.failure) std::rethrow_exception(ls.failure);
+  }
+
+  /// The shards' gradients summed into the model (across the ranks, or from the replicas).
+  void gather_gradients() {
+    if (s_.communicator) {
+      s_.communicator->sum_gradients(s_.model);
+      shard_loss_ = s_.communicator->sum(shard_loss_);
+      return;
+    }
+    torch::NoGradGuard no_grad;
+    const auto master = s_.model.parameters();
+    for (const auto& r : s_.replicas) {
+      const auto theirs = r->parameters();
+      for (std::size_t p = 0; p < master.size(); ++p) {
+        if (!theirs[p].grad().defined()) continue;
+        if (master[p].grad().defined()) {
+          master[p].mutable_grad().add_(theirs[p].grad());
+        } else {
+          master[p].mutable_grad() = theirs[p].grad().clone();
+        }
+      }
+    }
+  }
+
+  StepStats finish(torch::optim::Optimizer& optimizer) {
+    StepStats st = clip_and_step(s_.model, optimizer, s_.train, raw_reward_);
+    for (const double l : shard_loss_) st.loss += l;
+    st.loss += aux_total_;
+    st.aux_loss = aux_total_;
+    st.decode_steps = decode_steps_;
+    return st;
+  }
+
+ private:
+  /// What the lockstep shards share: their balance terms, step counts, slots and barrier, MVMoE-L's
+  /// gate sums, and the first failure.
+  struct Lockstep {
+    Lockstep(const ShardSetup& s, std::size_t local)
+        : terms(static_cast<std::size_t>(s.shards)), steps(static_cast<std::size_t>(s.shards), 0), slots(s.workers),
+          barrier(static_cast<int>(local)), gate_sums(static_cast<std::size_t>(s.shards)) {}
+    std::vector<std::vector<model::BalanceTerm>> terms;
+    std::vector<int64_t> steps;
+    int64_t longest = 0;
+    BalanceTotals totals;
+    ShardSlots slots;
+    ShardBarrier barrier;
+    std::vector<at::Tensor> gate_sums;
+    at::Tensor gate_total;
+    std::mutex failure_mutex;
+    std::exception_ptr failure;
+    bool failure_is_own = false;
+  };
+
+  model::RoutingModelImpl& shard_model(int64_t s) {
+    return (s_.communicator || s == 0) ? s_.model : *s_.replicas[static_cast<std::size_t>(s - 1)];
+  }
+
+  model::RolloutRun shard_rollout(int64_t s) {
+    const auto shard_gen = at::make_generator<at::CPUGeneratorImpl>(static_cast<uint64_t>(seeds_[s].item<int64_t>()));
+    const auto i = static_cast<std::size_t>(s);
+    return model::RolloutRun(shard_model(s), s_.batch.slice(begin_[i], begin_[i + 1]), sampling(s_.env, s_.train, shard_gen));
+  }
+
+  /// The whole batch's raw rewards on every process: each shard's rows, summed with zeros across
+  /// the ranks (exact), since the normaliser and the step's figures read the whole batch.
+  void whole_batch_advantage() {
+    for (const int64_t s : local_) {
+      const auto& r = rollouts_[static_cast<std::size_t>(s)];
+      // An auxiliary loss would not split; the MoE balance terms are summed apart.
+      if (r.aux_loss.item<double>() != 0.0) throw Error("a sharded training step got an auxiliary loss outside the balance sums");
+      if (!raw_reward_.defined()) raw_reward_ = torch::zeros({b_, r.cost.size(1)});
+      raw_reward_.slice(0, begin_[static_cast<std::size_t>(s)], begin_[static_cast<std::size_t>(s) + 1]).copy_(-r.cost);
+      decode_steps_ = std::max(decode_steps_, r.steps);
+    }
+    if (s_.communicator) raw_reward_ = s_.communicator->sum_tensor(raw_reward_);
+    advantage_ = pomo_advantage(raw_reward_, s_.normalizer, s_.batch);
+    trajectories_ = static_cast<double>(raw_reward_.numel());
+  }
+
+  at::Tensor policy_loss(int64_t s) const {
+    const auto i = static_cast<std::size_t>(s);
+    return (-advantage_.slice(0, begin_[i], begin_[i + 1]) * rollouts_[i].log_prob).sum() / trajectories_;
+  }
+
+  /// MVMoE-L's first decoder call: the shards meet to sum their attention outputs for the gate.
+  model::DecoderImpl::LightGateSharing gate_sharing(std::size_t i, Lockstep& ls) {
+    model::DecoderImpl::LightGateSharing sharing;
+    sharing.batch_instances = b_;
+    sharing.branch_gen = at::make_generator<at::CPUGeneratorImpl>(static_cast<uint64_t>(branch_seed_));
+    sharing.batch_sum = [this, &ls, i](const at::Tensor& local_sum) {
+      ls.gate_sums[i] = local_sum;
+      ls.slots.release();
+      try {
+        ls.barrier.arrive_and_wait([&] {
+          at::Tensor total;
+          for (const int64_t t : local_) {
+            const auto& part = ls.gate_sums[static_cast<std::size_t>(t)];
+            total = total.defined() ? total + part : part;
+          }
+          ls.gate_total = s_.communicator ? s_.communicator->sum_tensor(total) : total;
+        });
+      } catch (...) {
+        ls.slots.acquire();
+        throw;
+      }
+      ls.slots.acquire();
+      return ls.gate_total;
+    };
+    return sharing;
+  }
+
+  /// One lockstep shard, on its own thread: roll out, wait for the longest, run to its length,
+  /// meet for the batch's advantages and balance totals, back-propagate.
+  void lockstep_shard(int64_t s, Lockstep& ls) {
+    const auto i = static_cast<std::size_t>(s);
+    model::RoutingModelImpl& m = shard_model(s);
+    const auto detach = [&] {
+      model::collect_balance_terms(m, nullptr);
+      if (share_gate_) m.light_decoder().share_light_gate(std::nullopt);
+    };
+    try {
+      std::unique_ptr<model::RolloutRun> run;
+      {
+        ShardSlots::Held slot(ls.slots);
+        model::collect_balance_terms(m, &ls.terms[i]);
+        if (share_gate_) m.light_decoder().share_light_gate(gate_sharing(i, ls));
+        run = std::make_unique<model::RolloutRun>(shard_rollout(s));
+        while (!run->done()) run->step();
+        ls.steps[i] = run->steps();
+      }
+      ls.barrier.arrive_and_wait([&] {
+        for (const int64_t t : local_) ls.longest = std::max(ls.longest, ls.steps[static_cast<std::size_t>(t)]);
+        if (s_.communicator) ls.longest = s_.communicator->max(ls.longest);
+      });
+      {
+        ShardSlots::Held slot(ls.slots);
+        while (run->steps() < ls.longest) run->step();
+        rollouts_[i] = run->finish();
+        run.reset();
+        detach();
+      }
+      ls.barrier.arrive_and_wait([&] {
+        whole_batch_advantage();
+        ls.totals = balance_totals(ls.terms, local_, s_.communicator);
+        aux_total_ = ls.totals.loss;
+      });
+      ShardSlots::Held slot(ls.slots);
+      const auto loss = policy_loss(s);
+      (loss + lifted_balance_loss(ls.terms[i], ls.totals)).backward();
+      shard_loss_[i] = loss.item<double>();
+    } catch (const ShardAbandoned&) {
+      detach();
+      const std::lock_guard<std::mutex> lock(ls.failure_mutex);
+      if (!ls.failure) ls.failure = std::current_exception();
+    } catch (...) {
+      detach();
+      ls.barrier.abandon();
+      const std::lock_guard<std::mutex> lock(ls.failure_mutex);
+      if (!ls.failure_is_own) ls.failure = std::current_exception();  // the first real failure, not its echo
+      ls.failure_is_own = true;
+    }
+  }
+
+  const ShardSetup s_;
+  const int64_t b_;
+  std::vector<int64_t> local_;
+  at::Tensor seeds_;
+  bool share_gate_ = false;
+  int64_t branch_seed_ = 0;
+  std::vector<model::Rollout> rollouts_;
+  std::vector<int64_t> begin_;
+  int64_t decode_steps_ = 0;
+  at::Tensor raw_reward_, advantage_;
+  double trajectories_ = 0.0;
+  std::vector<double> shard_loss_;
+  double aux_total_ = 0.0;
+};
+
+}  // namespace
+
 ReinforceStep::ReinforceStep(model::RoutingModelImpl& model, int64_t shards, int workers, Communicator* communicator)
     : model_(model), shards_(shards), workers_(workers), communicator_(communicator) {
   if (communicator_) {
@@ -210,200 +459,21 @@ StepStats ReinforceStep::run(torch::optim::Optimizer& optimizer, RewardNormalize
   if (shards_ == 1 && !communicator_) return reinforce_step(model_, optimizer, normalizer, train, env, batch, gen);
   const int64_t b = batch.batch();
   if (b < shards_) throw Error("a training batch of " + std::to_string(b) + " instances cannot make " + std::to_string(shards_) + " shards");
-  // The shards this process rolls out: all of them, or its rank's.
-  std::vector<int64_t> local;
-  if (communicator_) {
-    local.push_back(communicator_->rank());
-  } else {
-    for (int64_t s = 0; s < shards_; ++s) local.push_back(s);
-  }
-  auto shard_model = [&](int64_t s) -> model::RoutingModelImpl& {
-    return (communicator_ || s == 0) ? model_ : *replicas_[static_cast<std::size_t>(s - 1)];
-  };
   model_.train();
   for (auto& r : replicas_) {
     model::copy_weights(model_, *r);
     r->train();
   }
-  // One seed per shard from the run's generator: the shards' draws are fixed by the run's state
-  // alone (so resumes stay exact), whatever order the workers take them in, and on every rank.
-  const auto seeds = torch::randint(int64_t{1} << 62, {shards_}, gen, torch::kLong);
-  // MVMoE-L's branch draws: one stream, the same on every shard and rank.
-  const bool share_gate = model::training_shards_share_gate(model_.config());
-  const auto branch_seed = share_gate ? torch::randint(int64_t{1} << 62, {1}, gen, torch::kLong).item<int64_t>() : 0;
-  std::vector<model::Rollout> rollouts(static_cast<std::size_t>(shards_));
-  std::vector<int64_t> begin(static_cast<std::size_t>(shards_) + 1);
-  for (int64_t s = 0; s <= shards_; ++s) begin[static_cast<std::size_t>(s)] = s * b / shards_;
-  const auto shard_rollout = [&](int64_t s) {
-    const auto shard_gen = at::make_generator<at::CPUGeneratorImpl>(static_cast<uint64_t>(seeds[s].item<int64_t>()));
-    const auto i = static_cast<std::size_t>(s);
-    return model::RolloutRun(shard_model(s), batch.slice(begin[i], begin[i + 1]), sampling(env, train, shard_gen));
-  };
-  // The whole batch's raw rewards on every process: each shard's rows, summed with zeros across
-  // the ranks (exact), since the normaliser and the step's figures read the whole batch.
-  int64_t decode_steps = 0;
-  at::Tensor raw_reward, advantage;
-  double trajectories = 0.0;
-  const auto whole_batch_advantage = [&] {
-    for (const int64_t s : local) {
-      const auto& r = rollouts[static_cast<std::size_t>(s)];
-      // An auxiliary loss would not split; the MoE balance terms are summed apart.
-      if (r.aux_loss.item<double>() != 0.0) throw Error("a sharded training step got an auxiliary loss outside the balance sums");
-      if (!raw_reward.defined()) raw_reward = torch::zeros({b, r.cost.size(1)});
-      raw_reward.slice(0, begin[static_cast<std::size_t>(s)], begin[static_cast<std::size_t>(s) + 1]).copy_(-r.cost);
-      decode_steps = std::max(decode_steps, r.steps);
-    }
-    if (communicator_) raw_reward = communicator_->sum_tensor(raw_reward);
-    advantage = pomo_advantage(raw_reward, normalizer, batch);
-    trajectories = static_cast<double>(raw_reward.numel());
-  };
-  const auto policy_loss = [&](int64_t s) {
-    const auto i = static_cast<std::size_t>(s);
-    return (-advantage.slice(0, begin[i], begin[i + 1]) * rollouts[i].log_prob).sum() / trajectories;
-  };
-  std::vector<double> shard_loss(static_cast<std::size_t>(shards_), 0.0);
-  double aux_total = 0.0;
+  ShardedStep step({model_, replicas_, shards_, workers_, communicator_, normalizer, train, env, batch}, gen);
   optimizer.zero_grad();
   for (auto& r : replicas_) r->zero_grad();
-
-  if (!model::training_shards_sum_balance(model_.config())) {
-    // Independent shards: roll out, take the batch's advantages, back-propagate.
-    run_tasks(static_cast<int64_t>(local.size()), workers_, [&](int64_t k, int) {
-      const int64_t s = local[static_cast<std::size_t>(k)];
-      auto run = shard_rollout(s);
-      while (!run.done()) run.step();
-      rollouts[static_cast<std::size_t>(s)] = run.finish();
-    });
-    whole_batch_advantage();
-    run_tasks(static_cast<int64_t>(local.size()), workers_, [&](int64_t k, int) {
-      const int64_t s = local[static_cast<std::size_t>(k)];
-      const auto loss = policy_loss(s);
-      loss.backward();
-      shard_loss[static_cast<std::size_t>(s)] = loss.item<double>();
-    });
+  if (model::training_shards_sum_balance(model_.config())) {
+    step.run_in_lockstep();
   } else {
-    // Shards coupled through MoE balance sums decode in lockstep: the batch would run until its
-    // last trajectory is done (finished rows choosing the depot), so every shard makes as many
-    // decoder calls as the longest and call k lines up across the shards, whose terms are summed.
-    // MVMoE-L's shards also meet at the first decoder call, where its gate takes the batch's mean.
-    // Each shard keeps one thread for the whole step: autograd orders a backward by the
-    // sequence numbers of its graph's nodes, which count per thread, so a graph built on one
-    // thread back-propagates in the same order whatever the worker count.
-    std::vector<std::vector<model::BalanceTerm>> terms(static_cast<std::size_t>(shards_));
-    std::vector<int64_t> steps(static_cast<std::size_t>(shards_), 0);
-    int64_t longest = 0;
-    BalanceTotals totals;
-    ShardSlots slots(workers_);
-    ShardBarrier barrier(static_cast<int>(local.size()));
-    std::vector<at::Tensor> gate_sums(static_cast<std::size_t>(shards_));
-    at::Tensor gate_total;
-    // MVMoE-L's first decoder call: the shards meet to sum their attention outputs for the gate.
-    const auto gate_sharing = [&](std::size_t i) {
-      model::DecoderImpl::LightGateSharing sharing;
-      sharing.batch_instances = b;
-      sharing.branch_gen = at::make_generator<at::CPUGeneratorImpl>(static_cast<uint64_t>(branch_seed));
-      sharing.batch_sum = [&, i](const at::Tensor& local_sum) {
-        gate_sums[i] = local_sum;
-        slots.release();
-        try {
-          barrier.arrive_and_wait([&] {
-            at::Tensor total;
-            for (const int64_t t : local) {
-              const auto& part = gate_sums[static_cast<std::size_t>(t)];
-              total = total.defined() ? total + part : part;
-            }
-            gate_total = communicator_ ? communicator_->sum_tensor(total) : total;
-          });
-        } catch (...) {
-          slots.acquire();
-          throw;
-        }
-        slots.acquire();
-        return gate_total;
-      };
-      return sharing;
-    };
-    std::mutex failure_mutex;
-    std::exception_ptr failure;
-    bool failure_is_own = false;
-    const auto shard = [&](int64_t s) {
-      const auto i = static_cast<std::size_t>(s);
-      model::RoutingModelImpl& m = shard_model(s);
-      try {
-        std::unique_ptr<model::RolloutRun> run;
-        {
-          ShardSlots::Held slot(slots);
-          model::collect_balance_terms(m, &terms[i]);
-          if (share_gate) m.light_decoder().share_light_gate(gate_sharing(i));
-          run = std::make_unique<model::RolloutRun>(shard_rollout(s));
-          while (!run->done()) run->step();
-          steps[i] = run->steps();
-        }
-        barrier.arrive_and_wait([&] {
-          for (const int64_t t : local) longest = std::max(longest, steps[static_cast<std::size_t>(t)]);
-          if (communicator_) longest = communicator_->max(longest);
-        });
-        {
-          ShardSlots::Held slot(slots);
-          while (run->steps() < longest) run->step();
-          rollouts[i] = run->finish();
-          run.reset();
-          model::collect_balance_terms(m, nullptr);
-          if (share_gate) m.light_decoder().share_light_gate(std::nullopt);
-        }
-        barrier.arrive_and_wait([&] {
-          whole_batch_advantage();
-          totals = balance_totals(terms, local, communicator_);
-          aux_total = totals.loss;
-        });
-        ShardSlots::Held slot(slots);
-        const auto loss = policy_loss(s);
-        (loss + lifted_balance_loss(terms[i], totals)).backward();
-        shard_loss[i] = loss.item<double>();
-      } catch (const ShardAbandoned&) {
-        model::collect_balance_terms(m, nullptr);
-        if (share_gate) m.light_decoder().share_light_gate(std::nullopt);
-        const std::lock_guard<std::mutex> lock(failure_mutex);
-        if (!failure) failure = std::current_exception();
-      } catch (...) {
-        model::collect_balance_terms(m, nullptr);
-        if (share_gate) m.light_decoder().share_light_gate(std::nullopt);
-        barrier.abandon();
-        const std::lock_guard<std::mutex> lock(failure_mutex);
-        if (!failure_is_own) failure = std::current_exception();  // the first real failure, not its echo
-        failure_is_own = true;
-      }
-    };
-    std::vector<std::thread> threads;
-    for (const int64_t s : local) threads.emplace_back(shard, s);
-    for (auto& t : threads) t.join();
-    if (failure) std::rethrow_exception(failure);
+    step.run_independent();
   }
-
-  if (communicator_) {
-    communicator_->sum_gradients(model_);
-    shard_loss = communicator_->sum(shard_loss);
-  } else {
-    torch::NoGradGuard no_grad;
-    const auto master = model_.parameters();
-    for (const auto& r : replicas_) {
-      const auto theirs = r->parameters();
-      for (std::size_t p = 0; p < master.size(); ++p) {
-        if (!theirs[p].grad().defined()) continue;
-        if (master[p].grad().defined()) {
-          master[p].mutable_grad().add_(theirs[p].grad());
-        } else {
-          master[p].mutable_grad() = theirs[p].grad().clone();
-        }
-      }
-    }
-  }
-  StepStats st = clip_and_step(model_, optimizer, train, raw_reward);
-  for (const double l : shard_loss) st.loss += l;
-  st.loss += aux_total;
-  st.aux_loss = aux_total;
-  st.decode_steps = decode_steps;
-  return st;
+  step.gather_gradients();
+  return step.finish(optimizer);
 }
 
 }  // namespace nco::train
