@@ -5,6 +5,7 @@
 #include <spdlog/spdlog.h>
 
 #include <chrono>
+#include <functional>
 #include <mutex>
 
 #include "core/atomic_file.h"
@@ -148,146 +149,136 @@ LoadedDataset load_dataset(const DatasetSpec& spec, Protocol protocol, const Eva
   return out;
 }
 
-DatasetResult evaluate(model::RoutingModelImpl& model, const LoadedDataset& data, const EvalConfig& config,
-                       const EvalProgress& progress, Communicator* communicator) {
-  model.eval();
-  const auto start = std::chrono::steady_clock::now();
-  const Instance& all = data.instances;
-  const int64_t total = all.batch(), aug = config.aug;
+namespace {
 
-  // The work is cut into tasks of (a chunk of instances, a group of their augmentations), run on
-  // single-threaded workers with one model replica each. An augmented instance is decoded on its
-  // own, whatever else its batch holds, so the cut changes no result; tasks are made small enough
-  // to give every worker one. A model that couples a batch (MVMoE-L's draws) decodes whole chunks
-  // in order from one generator instead, each chunk's rows split over the workers when decoding
-  // greedily (light_eval_shards.h: the same result; sampling draws per row, so it stays whole).
-  const bool independent = model::eval_chunks_independent(model.config());
-  const bool sampling = config.decode == EvalConfig::Decode::Sampling;
-  const int workers = independent ? worker_count(config.threads) : 1;
-  const int shard_workers = independent || sampling ? 1 : worker_count(config.threads);
-  // Ranks of a sharded evaluation: each takes every world-th task.
-  const int world = independent && communicator ? communicator->world() : 1;
-  const int rank = world > 1 ? communicator->rank() : 0;
-  int64_t chunk = config.chunk_instances(all.size());
-  int64_t groups = 1;  // augmentation groups per chunk: 1, 2, 4 or 8
-  if (independent) {
+/// How a dataset's decoding is cut into tasks of (a chunk of instances, a group of their
+/// augmentations), and which of them this rank runs.
+///
+/// The tasks run on single-threaded workers with one model replica each. An augmented instance is
+/// decoded on its own, whatever else its batch holds, so the cut changes no result; tasks are made
+/// small enough to give every worker one. A model that couples a batch (MVMoE-L's draws) decodes
+/// whole chunks in order from one generator instead, each chunk's rows split over the workers when
+/// decoding greedily (light_eval_shards.h: the same result; sampling draws per row, so it stays whole).
+struct TaskPlan {
+  bool independent = true, sampling = false;
+  int workers = 1, shard_workers = 1;
+  int world = 1, rank = 0;  ///< ranks of a sharded evaluation: each takes every world-th task
+  int64_t total = 0, aug = 8, chunk = 1, groups = 1, per_group = 8, tasks = 0;
+  std::vector<int64_t> mine;  ///< this rank's tasks
+};
+
+TaskPlan plan_tasks(const model::RoutingModelImpl& model, const Instance& all, const EvalConfig& config,
+                    Communicator* communicator) {
+  TaskPlan p;
+  p.total = all.batch();
+  p.aug = config.aug;
+  p.independent = model::eval_chunks_independent(model.config());
+  p.sampling = config.decode == EvalConfig::Decode::Sampling;
+  p.workers = p.independent ? worker_count(config.threads) : 1;
+  p.shard_workers = p.independent || p.sampling ? 1 : worker_count(config.threads);
+  p.world = p.independent && communicator ? communicator->world() : 1;
+  p.rank = p.world > 1 ? communicator->rank() : 0;
+  p.chunk = config.chunk_instances(all.size());
+  if (p.independent) {
     // Cache-sized tasks (measured 1.5x faster than memory-sized chunks at N = 50), enough of them
     // for every worker; an instance too large for one task has its augmentations split.
     const int64_t per_instance = config.instance_elements(all.size());
-    chunk = std::min(chunk, std::max<int64_t>(1, config.task_elements / per_instance));
-    if (workers * world > 1) chunk = std::min(chunk, (total + workers * world - 1) / (workers * world));
-    while (groups < aug && per_instance / groups > config.task_elements) groups *= 2;
+    p.chunk = std::min(p.chunk, std::max<int64_t>(1, config.task_elements / per_instance));
+    const int64_t parallel = p.workers * p.world;
+    if (parallel > 1) p.chunk = std::min(p.chunk, (p.total + parallel - 1) / parallel);
+    while (p.groups < p.aug && per_instance / p.groups > config.task_elements) p.groups *= 2;
   }
-  const int64_t chunks = (total + chunk - 1) / chunk;
-  while (independent && chunks * groups < workers * world && groups < aug) groups *= 2;
-  const int64_t per_group = aug / groups, tasks = chunks * groups;
-  std::vector<int64_t> mine;  // this rank's tasks
-  for (int64_t t = rank; t < tasks; t += world) mine.push_back(t);
+  const int64_t chunks = (p.total + p.chunk - 1) / p.chunk;
+  while (p.independent && chunks * p.groups < p.workers * p.world && p.groups < p.aug) p.groups *= 2;
+  p.per_group = p.aug / p.groups;
+  p.tasks = chunks * p.groups;
+  for (int64_t t = p.rank; t < p.tasks; t += p.world) p.mine.push_back(t);
+  return p;
+}
 
+/// The models the workers decode with (the model itself and replicas) and their options.
+struct Decoders {
+  std::vector<std::shared_ptr<model::RoutingModelImpl>> replicas;  ///< [0] unused: worker 0 runs the model
+  std::vector<model::RoutingModelImpl*> shard_models;              ///< MVMoE-L's row shards
+  std::vector<model::RolloutOptions> options;                      ///< per worker
+};
+
+Decoders make_decoders(model::RoutingModelImpl& model, const TaskPlan& p, const LoadedDataset& data, const EvalConfig& config) {
+  Decoders d;
   const auto used = static_cast<std::size_t>(
-      std::max<int64_t>(shard_workers, std::min<int64_t>(workers, static_cast<int64_t>(mine.size()))));
-  std::vector<std::shared_ptr<model::RoutingModelImpl>> replicas(used);
-  for (std::size_t w = 1; w < used; ++w) replicas[w] = model::replicate(model);
-  std::vector<model::RoutingModelImpl*> shard_models;
-  for (int w = 0; w < shard_workers; ++w) shard_models.push_back(w == 0 ? &model : replicas[static_cast<std::size_t>(w)].get());
-  std::vector<model::RolloutOptions> options(used);
-  for (auto& o : options) {
+      std::max<int64_t>(p.shard_workers, std::min<int64_t>(p.workers, static_cast<int64_t>(p.mine.size()))));
+  d.replicas.resize(used);
+  for (std::size_t w = 1; w < used; ++w) d.replicas[w] = model::replicate(model);
+  for (int w = 0; w < p.shard_workers; ++w) d.shard_models.push_back(w == 0 ? &model : d.replicas[static_cast<std::size_t>(w)].get());
+  d.options.resize(used);
+  for (auto& o : d.options) {
     o.env.pomo_size = config.pomo_size;
     o.env.cost_rounding_scale = data.cost_rounding_scale;
     o.gen = at::make_generator<at::CPUGeneratorImpl>(static_cast<uint64_t>(config.seed));
     o.factored = config.factored_decoding;
     o.arithmetic = config.fast_attention ? model::DecoderArithmetic::Fast : model::DecoderArithmetic::Official;
   }
+  return d;
+}
 
-  // best_row[a][i]: the best tour over the POMO starts of instance i under augmentation a (zero
-  // where another rank decodes: the ranks' rows are then summed, which is exact). With
-  // eval.improve, best_tour[a][i] holds that tour's actions, zero-padded.
-  auto best_row = torch::zeros({aug, total}, torch::kDouble);
-  const int64_t rounds = sampling ? config.samples : 1;
-  const int64_t longest = 2 * (all.size() + 1) + 4;
-  at::Tensor best_tour;
-  if (config.improving()) best_tour = torch::zeros({aug, total, longest}, torch::kLong);
-  std::vector<int64_t> steps(static_cast<std::size_t>(tasks), 0);
-  std::mutex progress_mutex;
-  int64_t rows_done = 0;
-  run_tasks(static_cast<int64_t>(mine.size()), workers, [&](int64_t k, int worker) {
-    const int64_t task = mine[static_cast<std::size_t>(k)];
-    torch::InferenceMode inference;  // thread-local
-    model::RoutingModelImpl& m = worker == 0 ? model : *replicas[static_cast<std::size_t>(worker)];
-    const int64_t c = task / groups, g = task % groups;
-    const int64_t begin = c * chunk, end = std::min(total, begin + chunk), b = end - begin;
-    const Instance part = all.slice(begin, end);
-    // augment8 lays its rows out augmentation-major: rows [a b, (a + 1) b) are augmentation a.
-    Instance input = aug == 8 ? augment8(part) : part;
-    if (groups > 1) input = input.slice(g * per_group * b, (g + 1) * per_group * b);
-    model::RolloutOptions run_options = options[static_cast<std::size_t>(worker)];
-    if (sampling) {
-      run_options.decode = model::Decode::Sample;
-      run_options.temperature = config.temperature;
-      if (independent) run_options.gen = task_generator(config.seed, task);
-    }
-    at::Tensor best_cost, best_actions;
-    for (int64_t round = 0; round < rounds; ++round) {
-      const model::Rollout r =
-          shard_workers > 1 ? light_rollout_in_shards(shard_models, input, run_options) : model::rollout(m, input, run_options);
-      steps[static_cast<std::size_t>(task)] += r.steps;
-      const auto [cost, start] = r.cost.min(1);
-      at::Tensor actions;
-      if (best_tour.defined()) {
-        const int64_t t = r.actions.size(2);
-        if (t > longest) throw Error("a rollout of " + std::to_string(t) + " steps exceeds the evaluator's bound");
-        actions = torch::zeros({cost.size(0), longest}, torch::kLong);
-        actions.slice(1, 0, t).copy_(r.actions.gather(1, start.view({-1, 1, 1}).expand({-1, 1, t})).squeeze(1));
-      }
-      if (round == 0) {
-        best_cost = cost;
-        best_actions = actions;
-        continue;
-      }
-      const auto better = cost < best_cost;
-      best_cost = torch::where(better, cost, best_cost);
-      if (actions.defined()) best_actions = torch::where(better.unsqueeze(1), actions, best_actions);
-    }
-    const auto best = best_cost.to(torch::kDouble).view({per_group, b});
-    best_row.slice(0, g * per_group, (g + 1) * per_group).slice(1, begin, end).copy_(best);
-    if (best_tour.defined()) {
-      best_tour.slice(0, g * per_group, (g + 1) * per_group).slice(1, begin, end).copy_(best_actions.view({per_group, b, longest}));
-    }
-    if (progress) {
-      const std::lock_guard<std::mutex> lock(progress_mutex);
-      rows_done += per_group * b;
-      progress(rows_done / aug, total);
-    }
-  });
+/// The best tour over the POMO starts of every row, best over `rounds` rollouts (sampling), and,
+/// where `longest` > 0, its actions zero-padded to that length.
+struct BestOfRounds {
+  at::Tensor cost, actions;
+  int64_t steps = 0;
+};
 
-  DatasetResult result;
-  for (const auto s : steps) result.decode_steps += s;  // this rank's tasks (the others' are 0)
-  if (world > 1) {
-    best_row = communicator->sum_tensor(best_row);
-    if (best_tour.defined()) best_tour = communicator->sum_tensor(best_tour);
-    result.decode_steps = static_cast<int64_t>(communicator->sum({static_cast<double>(result.decode_steps)}).front());
-  }
-  const auto [best, best_aug] = best_row.min(0);
-  const auto identity = best_row[0].contiguous();
-  // The decoding time; the local search's is logged on its own.
-  result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  at::Tensor improved;
-  if (config.improving()) {
-    const auto improve_start = std::chrono::steady_clock::now();
-    std::vector<std::vector<int>> tours;
-    for (int64_t i = 0; i < total; ++i) {
-      const auto row = best_tour[best_aug[i].item<int64_t>()][i].contiguous();
-      tours.push_back(tour_of(row.data_ptr<int64_t>(), longest));
+BestOfRounds best_of_rounds(const std::function<model::Rollout()>& rollout, int64_t rounds, int64_t longest) {
+  BestOfRounds best;
+  for (int64_t round = 0; round < rounds; ++round) {
+    const model::Rollout r = rollout();
+    best.steps += r.steps;
+    const auto [cost, start] = r.cost.min(1);
+    at::Tensor actions;
+    if (longest > 0) {
+      const int64_t t = r.actions.size(2);
+      if (t > longest) throw Error("a rollout of " + std::to_string(t) + " steps exceeds the evaluator's bound");
+      actions = torch::zeros({cost.size(0), longest}, torch::kLong);
+      actions.slice(1, 0, t).copy_(r.actions.gather(1, start.view({-1, 1, 1}).expand({-1, 1, t})).squeeze(1));
     }
-    // Each rank improves a block of the instances; the sum gives every rank all of them.
-    const int improve_world = communicator ? communicator->world() : 1;
-    const int improve_rank = communicator ? communicator->rank() : 0;
-    improved = improve_tours(data, config, tours, improve_world, improve_rank);
-    if (improve_world > 1) improved = communicator->sum_tensor(improved);
-    spdlog::info("improved {} tours with the classical solver in {:.1f}s", total,
-                 std::chrono::duration<double>(std::chrono::steady_clock::now() - improve_start).count());
+    if (round == 0) {
+      best.cost = cost;
+      best.actions = actions;
+      continue;
+    }
+    const auto better = cost < best.cost;
+    best.cost = torch::where(better, cost, best.cost);
+    if (actions.defined()) best.actions = torch::where(better.unsqueeze(1), actions, best.actions);
   }
-  result.scores.reserve(static_cast<std::size_t>(total));
+  return best;
+}
+
+/// eval.improve: the classical solver from each instance's best tour, on every rank's block of
+/// the instances (the sum gives every rank all of them).
+at::Tensor improved_costs(const LoadedDataset& data, const EvalConfig& config, const at::Tensor& best_tour,
+                          const at::Tensor& best_aug, int64_t total, Communicator* communicator) {
+  const auto improve_start = std::chrono::steady_clock::now();
+  const int64_t longest = best_tour.size(2);
+  std::vector<std::vector<int>> tours;
+  for (int64_t i = 0; i < total; ++i) {
+    const auto row = best_tour[best_aug[i].item<int64_t>()][i].contiguous();
+    tours.push_back(tour_of(row.data_ptr<int64_t>(), longest));
+  }
+  const int improve_world = communicator ? communicator->world() : 1;
+  const int improve_rank = communicator ? communicator->rank() : 0;
+  at::Tensor improved = improve_tours(data, config, tours, improve_world, improve_rank);
+  if (improve_world > 1) improved = communicator->sum_tensor(improved);
+  spdlog::info("improved {} tours with the classical solver in {:.1f}s", total,
+               std::chrono::duration<double>(std::chrono::steady_clock::now() - improve_start).count());
+  return improved;
+}
+
+/// One score per instance: the best over the transforms, the identity's, the improved one, the
+/// reference and whether the env refused it.
+std::vector<InstanceScore> scores_of(const LoadedDataset& data, const at::Tensor& best, const at::Tensor& identity,
+                                     const at::Tensor& improved, int64_t total) {
+  std::vector<InstanceScore> scores;
+  scores.reserve(static_cast<std::size_t>(total));
   for (int64_t i = 0; i < total; ++i) {
     InstanceScore s;
     s.index = data.first_index + i;
@@ -300,10 +291,85 @@ DatasetResult evaluate(model::RoutingModelImpl& model, const LoadedDataset& data
       s.ref_checked = true;
       s.ref_refused = data.reference_refused[static_cast<std::size_t>(i)] != 0;
     }
-    result.scores.push_back(s);
+    scores.push_back(s);
   }
-  result.rollouts = tasks;
-  result.workers = shard_workers > 1 ? shard_workers : static_cast<int>(std::min<int64_t>(workers, static_cast<int64_t>(mine.size())));
+  return scores;
+}
+
+}  // namespace
+
+DatasetResult evaluate(model::RoutingModelImpl& model, const LoadedDataset& data, const EvalConfig& config,
+                       const EvalProgress& progress, Communicator* communicator) {
+  model.eval();
+  const auto start = std::chrono::steady_clock::now();
+  const Instance& all = data.instances;
+  const TaskPlan p = plan_tasks(model, all, config, communicator);
+  Decoders d = make_decoders(model, p, data, config);
+
+  // best_row[a][i]: the best tour over the POMO starts of instance i under augmentation a (zero
+  // where another rank decodes: the ranks' rows are then summed, which is exact). With
+  // eval.improve, best_tour[a][i] holds that tour's actions, zero-padded.
+  auto best_row = torch::zeros({p.aug, p.total}, torch::kDouble);
+  const int64_t rounds = p.sampling ? config.samples : 1;
+  const int64_t longest = config.improving() ? 2 * (all.size() + 1) + 4 : 0;
+  at::Tensor best_tour;
+  if (config.improving()) best_tour = torch::zeros({p.aug, p.total, longest}, torch::kLong);
+  std::vector<int64_t> steps(static_cast<std::size_t>(p.tasks), 0);
+  std::mutex progress_mutex;
+  int64_t rows_done = 0;
+  run_tasks(static_cast<int64_t>(p.mine.size()), p.workers, [&](int64_t k, int worker) {
+    const int64_t task = p.mine[static_cast<std::size_t>(k)];
+    torch::InferenceMode inference;  // thread-local
+    model::RoutingModelImpl& m = worker == 0 ? model : *d.replicas[static_cast<std::size_t>(worker)];
+    const int64_t c = task / p.groups, g = task % p.groups;
+    const int64_t begin = c * p.chunk, end = std::min(p.total, begin + p.chunk), b = end - begin;
+    const Instance part = all.slice(begin, end);
+    // augment8 lays its rows out augmentation-major: rows [a b, (a + 1) b) are augmentation a.
+    Instance input = p.aug == 8 ? augment8(part) : part;
+    if (p.groups > 1) input = input.slice(g * p.per_group * b, (g + 1) * p.per_group * b);
+    model::RolloutOptions run_options = d.options[static_cast<std::size_t>(worker)];
+    if (p.sampling) {
+      run_options.decode = model::Decode::Sample;
+      run_options.temperature = config.temperature;
+      if (p.independent) run_options.gen = task_generator(config.seed, task);
+    }
+    const BestOfRounds best = best_of_rounds(
+        [&] {
+          return p.shard_workers > 1 ? light_rollout_in_shards(d.shard_models, input, run_options)
+                                     : model::rollout(m, input, run_options);
+        },
+        rounds, longest);
+    steps[static_cast<std::size_t>(task)] += best.steps;
+    const auto rows = best_row.slice(0, g * p.per_group, (g + 1) * p.per_group).slice(1, begin, end);
+    rows.copy_(best.cost.to(torch::kDouble).view({p.per_group, b}));
+    if (best_tour.defined()) {
+      best_tour.slice(0, g * p.per_group, (g + 1) * p.per_group).slice(1, begin, end)
+          .copy_(best.actions.view({p.per_group, b, longest}));
+    }
+    if (progress) {
+      const std::lock_guard<std::mutex> lock(progress_mutex);
+      rows_done += p.per_group * b;
+      progress(rows_done / p.aug, p.total);
+    }
+  });
+
+  DatasetResult result;
+  for (const auto s : steps) result.decode_steps += s;  // this rank's tasks (the others' are 0)
+  if (p.world > 1) {
+    best_row = communicator->sum_tensor(best_row);
+    if (best_tour.defined()) best_tour = communicator->sum_tensor(best_tour);
+    result.decode_steps = static_cast<int64_t>(communicator->sum({static_cast<double>(result.decode_steps)}).front());
+  }
+  const auto [best, best_aug] = best_row.min(0);
+  const auto identity = best_row[0].contiguous();
+  // The decoding time; the local search's is logged on its own.
+  result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  at::Tensor improved;
+  if (config.improving()) improved = improved_costs(data, config, best_tour, best_aug, p.total, communicator);
+  result.scores = scores_of(data, best, identity, improved, p.total);
+  result.rollouts = p.tasks;
+  result.workers = p.shard_workers > 1 ? p.shard_workers
+                                       : static_cast<int>(std::min<int64_t>(p.workers, static_cast<int64_t>(p.mine.size())));
   return result;
 }
 
