@@ -1,0 +1,6 @@
+status: done
+fingerprint: e63c6d335a2f9c3e5ced0dce7c6deebff12e23f1f9807e9a17bbc0fa6c04846f
+parameters: 174976
+train_seconds: 1658.894885472
+eval_seconds: 878.740172378
+weights_sha256: 1f425f4af290a92af5ddee20fad769d51132e54f98dea154af7c490562670e76

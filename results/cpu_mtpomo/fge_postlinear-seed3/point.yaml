@@ -1,0 +1,6 @@
+status: done
+fingerprint: c5bf51b938d572e331c297f8b171cf7933b993930ef8cef9f76a465cbbe34d28
+parameters: 174976
+train_seconds: 961.726613186
+eval_seconds: 489.54706307
+weights_sha256: 978ca6fba4cb1e3ba5ee6eac65da9f4fc839d08aa201f631e8047b863275212c
