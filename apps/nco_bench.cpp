@@ -111,6 +111,102 @@ std::vector<std::string> expand(const std::vector<std::string>& values, const st
   return values;
 }
 
+struct Args {
+  std::string mode = "env", protocol = "mvmoe", out_path, compare_path;
+  std::vector<std::string> backbones, strategies, files;
+  std::vector<int64_t> sizes{50};
+  int64_t batch = -1;
+  int intra_op = 1;
+  bool no_flops = false;
+  /// Every workload's settings but its backbone, strategy, size and batch.
+  nco::train::BenchWorkload workload;
+};
+
+void add_options(CLI::App& cli, Args& a) {
+  const std::string default_backbone = nco::model::default_backbone().name;
+  const std::string original_strategy = nco::model::QueryStrategy::original().name();
+  a.backbones = {default_backbone};
+  a.strategies = {original_strategy};
+  nco::train::BenchWorkload& w = a.workload;
+  cli.add_option("mode", a.mode, "mm, env, train, eval or compare")
+      ->check(CLI::IsMember({"mm", "env", "train", "eval", "compare"}))
+      ->required();
+  cli.add_option("files", a.files, "compare: BEFORE.jsonl AFTER.jsonl")->expected(0, 2);
+  cli.add_option("--backbone", a.backbones, "train/eval: backbones (" + nco::join(nco::model::backbone_names(), ", ") + "), or 'all'")
+      ->default_str(default_backbone);
+  cli.add_option("--strategy", a.strategies,
+                 "train/eval: query strategies (" + nco::join(nco::model::QueryStrategy::preset_names(), ", ") +
+                     "), or 'all' for " + nco::join(nco::model::compared_strategy_names(), ", "))
+      ->default_str(original_strategy);
+  cli.add_option("--size", a.sizes, "customers N (repeatable; env uses the first)")->default_str("50");
+  cli.add_option("--batch", a.batch,
+                 "instances per step (train, default 64; env, default 64) or per chunk (eval, default nco-eval's)");
+  cli.add_option("--instances", w.instances, "eval: instances decoded")->default_val(40);
+  cli.add_option("--aug", w.aug, "eval: 1 or 8 augmentations")->default_val(8)->check(CLI::IsMember({1, 8}));
+  cli.add_option("--repeats", w.repeats, "mm: best of; env: batches; train: timed steps after 1 warm-up")->default_val(3);
+  cli.add_option("--seed", w.seed, "random seed (weights, instances, sampling)")->default_val(1234);
+  cli.add_option("--variant", w.variant, "the variant of generated instances")->default_val("CVRP");
+  cli.add_option("--protocol", a.protocol, "env: mvmoe or routefinder")->default_val("mvmoe");
+  cli.add_option("--checkpoint", w.checkpoint, "eval: weights to load instead of a random init (nco model file)");
+  cli.add_option("--from", w.from, "eval: 'official' if --checkpoint is an official checkpoint of --backbone")
+      ->check(CLI::IsMember({"official"}));
+  cli.add_option("--data", w.data, "eval: instance file to decode instead of generated instances (its first --instances)");
+  nco::app::add_list_keys_option(cli, nco::run_config_schema());
+  cli.add_option("--set", w.overrides, "train/eval: key=value on every workload's configuration (e.g. model.encoder_layers=2)");
+  cli.add_flag("--no-flops", a.no_flops, "train/eval: skip the FLOP-counting pass (halves the time; no fraction of mm)");
+  cli.add_option("--best-of", w.best_of,
+                 "train/eval: time the workload this many times and report the fastest pass (on a shared machine "
+                 "noise only adds time)")
+      ->default_val(1)
+      ->check(CLI::PositiveNumber);
+  cli.add_option("--profile-ops", w.profile_ops,
+                 "train/eval: one more pass timing every tensor operator; print the top K by self time to stderr");
+  cli.add_option("--out", a.out_path, "train/eval: also write the JSON lines to FILE (atomically)");
+  cli.add_option("--compare", a.compare_path, "train/eval: print the before/after table against this saved JSON Lines file");
+  cli.add_option("--threads", w.threads,
+                 "mm/env: intra-op threads; train/eval: cores, i.e. workers running shards or chunks (sets train.threads / "
+                 "eval.threads); 0 = every core")
+      ->default_val(0);
+  cli.add_option("--intra-op", a.intra_op,
+                 "train/eval: intra-op threads of every kernel (nco uses 1: measured faster on the decoding loop's small "
+                 "operations; more only to measure that)")
+      ->default_val(1);
+}
+
+/// train / eval: one JSON line per workload of --backbone x --strategy x --size, against the
+/// machine's matrix-product rate with every core.
+void run_workloads(const Args& a) {
+  const auto before = a.compare_path.empty() ? std::vector<nco::JsonObject>{} : read_lines(a.compare_path);
+  at::set_num_threads(nco::train::worker_count(0));
+  nco::train::set_blas_threads(nco::train::worker_count(0));
+  const double mm = nco::train::measure_mm_gflops(5);
+  nco::train::use_single_threaded_kernels();
+  at::set_num_threads(a.intra_op);
+  std::vector<nco::JsonObject> fresh;
+  std::string lines;
+  for (const auto& backbone : expand(a.backbones, nco::model::backbone_names())) {
+    for (const auto& strategy : expand(a.strategies, nco::model::compared_strategy_names())) {
+      for (const auto size : a.sizes) {
+        nco::train::BenchWorkload w = a.workload;
+        w.mode = a.mode;
+        w.backbone = backbone;
+        w.strategy = strategy;
+        w.size = size;
+        w.batch = a.batch >= 0 ? a.batch : (a.mode == "train" ? 64 : 0);
+        w.count_flops = !a.no_flops;
+        std::fprintf(stderr, "%s ...\n", w.key().c_str());
+        const std::string line = nco::train::run_bench(w, mm).str();
+        std::printf("%s\n", line.c_str());
+        std::fflush(stdout);
+        lines += line + "\n";
+        fresh.push_back(nco::parse_json_line(line, "nco-bench"));
+        if (!a.out_path.empty()) nco::write_file_atomic(a.out_path, lines);
+      }
+    }
+  }
+  if (!before.empty()) print_comparison(before, fresh);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -121,123 +217,32 @@ int main(int argc, char** argv) {
                "  eval     x8 greedy evaluation of --instances instances, one JSON line per workload\n"
                "  compare  BEFORE.jsonl AFTER.jsonl: the before/after table of two saved runs\n"
                "Workloads are the cross product of --backbone x --strategy x --size."};
-  std::string mode = "env", protocol = "mvmoe", variant = "CVRP", out_path, compare_path, checkpoint, from, data;
-  const std::string default_backbone = nco::model::default_backbone().name;
-  const std::string original_strategy = nco::model::QueryStrategy::original().name();
-  std::vector<std::string> backbones{default_backbone}, strategies{original_strategy}, sets, files;
-  std::vector<int64_t> sizes{50};
-  int64_t batch = -1, instances = 40, seed = 1234, aug = 8;
-  int repeats = 3, threads = 0, intra_op = 1;
-  bool no_flops = false;
-  int profile_ops = 0;
-  int64_t best_of = 1;
-  cli.add_option("mode", mode, "mm, env, train, eval or compare")
-      ->check(CLI::IsMember({"mm", "env", "train", "eval", "compare"}))
-      ->required();
-  cli.add_option("files", files, "compare: BEFORE.jsonl AFTER.jsonl")->expected(0, 2);
-  cli.add_option("--backbone", backbones, "train/eval: backbones (" + nco::join(nco::model::backbone_names(), ", ") + "), or 'all'")
-      ->default_str(default_backbone);
-  cli.add_option("--strategy", strategies,
-                 "train/eval: query strategies (" + nco::join(nco::model::QueryStrategy::preset_names(), ", ") +
-                     "), or 'all' for " + nco::join(nco::model::compared_strategy_names(), ", "))
-      ->default_str(original_strategy);
-  cli.add_option("--size", sizes, "customers N (repeatable; env uses the first)")->default_str("50");
-  cli.add_option("--batch", batch,
-                 "instances per step (train, default 64; env, default 64) or per chunk (eval, default nco-eval's)");
-  cli.add_option("--instances", instances, "eval: instances decoded")->default_val(40);
-  cli.add_option("--aug", aug, "eval: 1 or 8 augmentations")->default_val(8)->check(CLI::IsMember({1, 8}));
-  cli.add_option("--repeats", repeats, "mm: best of; env: batches; train: timed steps after 1 warm-up")->default_val(3);
-  cli.add_option("--seed", seed, "random seed (weights, instances, sampling)")->default_val(1234);
-  cli.add_option("--variant", variant, "the variant of generated instances")->default_val("CVRP");
-  cli.add_option("--protocol", protocol, "env: mvmoe or routefinder")->default_val("mvmoe");
-  cli.add_option("--checkpoint", checkpoint, "eval: weights to load instead of a random init (nco model file)");
-  cli.add_option("--from", from, "eval: 'official' if --checkpoint is an official checkpoint of --backbone")
-      ->check(CLI::IsMember({"official"}));
-  cli.add_option("--data", data, "eval: instance file to decode instead of generated instances (its first --instances)");
-  nco::app::add_list_keys_option(cli, nco::run_config_schema());
-  cli.add_option("--set", sets, "train/eval: key=value on every workload's configuration (e.g. model.encoder_layers=2)");
-  cli.add_flag("--no-flops", no_flops, "train/eval: skip the FLOP-counting pass (halves the time; no fraction of mm)");
-  cli.add_option("--best-of", best_of,
-                 "train/eval: time the workload this many times and report the fastest pass (on a shared machine "
-                 "noise only adds time)")
-      ->default_val(1)
-      ->check(CLI::PositiveNumber);
-  cli.add_option("--profile-ops", profile_ops,
-                 "train/eval: one more pass timing every tensor operator; print the top K by self time to stderr");
-  cli.add_option("--out", out_path, "train/eval: also write the JSON lines to FILE (atomically)");
-  cli.add_option("--compare", compare_path, "train/eval: print the before/after table against this saved JSON Lines file");
-  cli.add_option("--threads", threads,
-                 "mm/env: intra-op threads; train/eval: cores, i.e. workers running shards or chunks (sets train.threads / "
-                 "eval.threads); 0 = every core")
-      ->default_val(0);
-  cli.add_option("--intra-op", intra_op,
-                 "train/eval: intra-op threads of every kernel (nco uses 1: measured faster on the decoding loop's small "
-                 "operations; more only to measure that)")
-      ->default_val(1);
+  Args a;
+  add_options(cli, a);
   return nco::app::run(cli, argc, argv, [&] {
-    if (mode == "compare") {
-      if (files.size() != 2) throw nco::ConfigError("nco-bench compare needs two files: BEFORE.jsonl AFTER.jsonl");
-      print_comparison(read_lines(files[0]), read_lines(files[1]));
+    if (a.mode == "compare") {
+      if (a.files.size() != 2) throw nco::ConfigError("nco-bench compare needs two files: BEFORE.jsonl AFTER.jsonl");
+      print_comparison(read_lines(a.files[0]), read_lines(a.files[1]));
       return 0;
     }
-    if (mode == "mm" || mode == "env") {
-      nco::app::configure_threads(threads);
+    if (a.mode == "mm" || a.mode == "env") {
+      nco::app::configure_threads(a.workload.threads);
     } else {
       nco::train::use_single_threaded_kernels();
-      at::set_num_threads(intra_op);
+      at::set_num_threads(a.intra_op);
     }
-    if (mode == "mm") {
-      std::printf("mm 2048x2048x2048: %.1f GFLOP/s (best of %d, %d threads)\n", nco::train::measure_mm_gflops(repeats), repeats,
+    if (a.mode == "mm") {
+      std::printf("mm 2048x2048x2048: %.1f GFLOP/s (best of %d, %d threads)\n",
+                  nco::train::measure_mm_gflops(static_cast<int>(a.workload.repeats)), static_cast<int>(a.workload.repeats),
                   at::get_num_threads());
       return 0;
     }
-    if (mode == "env") {
-      bench_env(nco::parse_protocol(protocol), nco::Variant::parse(variant), sizes.front(), batch > 0 ? batch : 64, repeats,
-                static_cast<uint64_t>(seed));
+    if (a.mode == "env") {
+      bench_env(nco::parse_protocol(a.protocol), nco::Variant::parse(a.workload.variant), a.sizes.front(),
+                a.batch > 0 ? a.batch : 64, static_cast<int>(a.workload.repeats), a.workload.seed);
       return 0;
     }
-    const auto before = compare_path.empty() ? std::vector<nco::JsonObject>{} : read_lines(compare_path);
-    // The machine's limit: the product rate with every core, whatever layout the workloads use.
-    at::set_num_threads(nco::train::worker_count(0));
-    nco::train::set_blas_threads(nco::train::worker_count(0));
-    const double mm = nco::train::measure_mm_gflops(5);
-    nco::train::use_single_threaded_kernels();
-    at::set_num_threads(intra_op);
-    std::vector<nco::JsonObject> fresh;
-    std::string lines;
-    for (const auto& backbone : expand(backbones, nco::model::backbone_names())) {
-      for (const auto& strategy : expand(strategies, nco::model::compared_strategy_names())) {
-        for (const auto size : sizes) {
-          nco::train::BenchWorkload w;
-          w.mode = mode;
-          w.backbone = backbone;
-          w.strategy = strategy;
-          w.size = size;
-          w.batch = batch >= 0 ? batch : (mode == "train" ? 64 : 0);
-          w.instances = instances;
-          w.repeats = repeats;
-          w.aug = aug;
-          w.seed = static_cast<uint64_t>(seed);
-          w.variant = variant;
-          w.checkpoint = checkpoint;
-          w.from = from;
-          w.data = data;
-          w.overrides = sets;
-          w.count_flops = !no_flops;
-          w.threads = threads;
-          w.profile_ops = profile_ops;
-          w.best_of = best_of;
-          std::fprintf(stderr, "%s ...\n", w.key().c_str());
-          const std::string line = nco::train::run_bench(w, mm).str();
-          std::printf("%s\n", line.c_str());
-          std::fflush(stdout);
-          lines += line + "\n";
-          fresh.push_back(nco::parse_json_line(line, "nco-bench"));
-          if (!out_path.empty()) nco::write_file_atomic(out_path, lines);
-        }
-      }
-    }
-    if (!before.empty()) print_comparison(before, fresh);
+    run_workloads(a);
     return 0;
   });
 }
