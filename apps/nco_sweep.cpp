@@ -156,23 +156,15 @@ int report(const nco::sweep::Sweep& sweep) {
   return outcome.failed > 0 ? kExitPointsFailed : 0;
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
-  CLI::App cli{"nco-sweep: ablation sweeps from a sweep file: every combination of its axes is a point (an ordinary run "
-               "directory: nco-train --resume and nco-eval work on it), trained and/or evaluated, then gathered into the "
-               "paper's table (results.csv, table.md, table.csv, comparison.csv, gaps.png in the sweep directory).\n"
-               "  nco-sweep --config configs/sweeps/cpu/mtpomo_pre_fge_carm.yaml --dry-run\n"
-               "  nco-sweep --config configs/sweeps/cpu/mtpomo_pre_fge_carm.yaml --jobs 2 data.root=data\n"
-               "  nco-sweep --config configs/sweeps/paper_mtl_carm.yaml --emit slurm slurm/   # then slurm/submit.sh\n"
-               "Re-running skips finished points, resumes half-done ones and re-runs failed ones; a point whose "
-               "configuration changed since it ran is refused unless --force. Exit codes: 0 all done, 1 some point "
-               "failed, 2 usage or sweep-file error, 3 data error, 130/143 interrupted."};
-  std::string file, point, emit_dir;
+struct Args {
+  std::string file, point;
   std::vector<std::string> only, overrides, emit;
   bool dry_run = false, report_only = false, force = false;
   int jobs = 1, threads = 0;
-  cli.add_option("--config", file, "the sweep file (configs/sweeps/*.yaml)")->required()->type_name("FILE");
+};
+
+void add_options(CLI::App& cli, Args& a) {
+  cli.add_option("--config", a.file, "the sweep file (configs/sweeps/*.yaml)")->required()->type_name("FILE");
   cli.add_flag_callback(
       "--list-keys",
       [] {
@@ -181,81 +173,110 @@ int main(int argc, char** argv) {
         throw CLI::Success();
       },
       "print every key a sweep file may set (run configuration and point.*) with its type, default and help, and exit");
-  cli.add_flag("--dry-run", dry_run, "list every point with its settings, state and estimated work; run nothing");
-  cli.add_option("--only", only, "run only the points whose name matches this glob (repeatable)")->type_name("GLOB")
+  cli.add_flag("--dry-run", a.dry_run, "list every point with its settings, state and estimated work; run nothing");
+  cli.add_option("--only", a.only, "run only the points whose name matches this glob (repeatable)")->type_name("GLOB")
       ->allow_extra_args(false);
-  cli.add_option("--jobs", jobs, "points run at once, as separate processes; the cores are split between them")
+  cli.add_option("--jobs", a.jobs, "points run at once, as separate processes; the cores are split between them")
       ->default_val(1)->check(CLI::Range(1, 256));
-  cli.add_option("--threads", threads, "cores of each point: its shards or evaluation tasks run on this many single-threaded workers (default: the cores divided by --jobs)")
+  cli.add_option("--threads", a.threads, "cores of each point: its shards or evaluation tasks run on this many single-threaded workers (default: the cores divided by --jobs)")
       ->check(CLI::Range(0, 1024));
-  cli.add_flag("--report", report_only, "only gather the points' results into the report (e.g. after a cluster ran them)");
-  cli.add_flag("--force", force, "discard the results of points whose configuration changed since they ran, and rerun them");
-  cli.add_option("--point", point, "run one point in this process, as a job-array task does: its index (0..n-1) "
-                                   "if K is a number, else its name")
+  cli.add_flag("--report", a.report_only, "only gather the points' results into the report (e.g. after a cluster ran them)");
+  cli.add_flag("--force", a.force, "discard the results of points whose configuration changed since they ran, and rerun them");
+  cli.add_option("--point", a.point, "run one point in this process, as a job-array task does: its index (0..n-1) "
+                                     "if K is a number, else its name")
       ->type_name("K");
-  cli.add_option("--emit", emit, "'--emit slurm DIR': write a Slurm job-array script (one task per point), a report job "
-                                 "and DIR/submit.sh; run nothing")->expected(2)->type_name("slurm DIR");
-  cli.add_option("overrides", overrides, "key=value for every point (dotted config keys, values as YAML), e.g. data.root=data")
+  cli.add_option("--emit", a.emit, "'--emit slurm DIR': write a Slurm job-array script (one task per point), a report job "
+                                   "and DIR/submit.sh; run nothing")->expected(2)->type_name("slurm DIR");
+  cli.add_option("overrides", a.overrides, "key=value for every point (dotted config keys, values as YAML), e.g. data.root=data")
       ->type_name("KEY=VALUE");
+}
 
+int emit_slurm(const Args& a, const nco::sweep::Sweep& sweep) {
+  if (a.emit[0] != "slurm") throw ConfigError("--emit: unknown scheduler '" + a.emit[0] + "' (known: slurm)");
+  const std::string cwd = fs::current_path().string();
+  std::vector<std::string> args{"--config", fs::absolute(a.file).lexically_normal().string()};
+  args.insert(args.end(), a.overrides.begin(), a.overrides.end());
+  if (a.force) args.push_back("--force");
+  const auto scripts = nco::sweep::write_slurm_scripts(sweep, a.emit[1], self_executable(), args, cwd);
+  std::printf("wrote %s (array of %zu tasks), %s and %s\nsubmit with: %s\n", scripts.array.c_str(), sweep.points.size(),
+              scripts.report.c_str(), scripts.submit.c_str(), scripts.submit.c_str());
+  return 0;
+}
+
+/// The points --only selects; an --only that matches none is an error.
+std::vector<const nco::sweep::SweepPoint*> selected_points(const Args& a, const nco::sweep::Sweep& sweep) {
+  std::vector<const nco::sweep::SweepPoint*> selected;
+  for (const auto& p : sweep.points) {
+    bool match = a.only.empty();
+    for (const auto& g : a.only) match = match || ::fnmatch(g.c_str(), p.name.c_str(), 0) == 0;
+    if (match) selected.push_back(&p);
+  }
+  if (selected.empty()) throw ConfigError("--only " + nco::join(a.only, " ") + ": matches no point of " + a.file);
+  return selected;
+}
+
+/// Runs the selected points that are not done (or whose analysis is), --jobs at a time as
+/// processes of this executable, then writes the report.
+int run_locally(const Args& a, const nco::sweep::Sweep& sweep, const std::vector<const nco::sweep::SweepPoint*>& selected,
+                const std::vector<nco::sweep::PointState>& states) {
+  std::vector<std::string> changed;
+  std::vector<const nco::sweep::SweepPoint*> pending;
+  for (const auto* p : selected) {
+    const auto& state = states[static_cast<std::size_t>(p->index)];
+    if (state.status == PointStatus::Changed) changed.push_back(p->name + " (" + nco::join(state.changes, "; ") + ")");
+    if (state.status != PointStatus::Done || nco::sweep::analysis_pending(sweep, *p)) pending.push_back(p);
+  }
+  if (!changed.empty() && !a.force) {
+    throw ConfigError(a.file + ": " + std::to_string(changed.size()) + " point(s) ran with another configuration: " +
+                      nco::join(changed, ", ") + "; run with --force to discard their results, or restore the sweep file");
+  }
+  const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  nco::sweep::LocalRunOptions options;
+  options.executable = self_executable();
+  options.point_args = {"--config", a.file};
+  options.point_args.insert(options.point_args.end(), a.overrides.begin(), a.overrides.end());
+  if (a.force) options.point_args.push_back("--force");
+  options.jobs = a.jobs;
+  options.threads_per_job = a.threads > 0 ? a.threads : std::max(1, cores / a.jobs);
+  spdlog::info("sweep {}: {} of {} points to run, {} at a time with {} thread(s) each; logs in each point's point.log",
+               sweep.name, pending.size(), selected.size(), a.jobs, options.threads_per_job);
+  const auto outcome = nco::sweep::run_points_locally(pending, options);
+  const int report_code = report(sweep);
+  if (outcome.stop_signal) return 128 + outcome.stop_signal;
+  return outcome.failed > 0 ? kExitPointsFailed : report_code;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App cli{"nco-sweep: ablation sweeps from a sweep file: every combination of its axes is a point (an ordinary run "
+               "directory: nco-train --resume and nco-eval work on it), trained and/or evaluated, then gathered into the "
+               "paper's table (results.csv, table.md, table.csv, comparison.csv, gaps.png in the sweep directory).\n"
+               "  nco-sweep --config configs/sweeps/cpu/mtpomo.yaml --dry-run\n"
+               "  nco-sweep --config configs/sweeps/cpu/mtpomo.yaml --jobs 2 data.root=data\n"
+               "  nco-sweep --config configs/sweeps/paper_mtl_carm.yaml --emit slurm slurm/   # then slurm/submit.sh\n"
+               "Re-running skips finished points, resumes half-done ones and re-runs failed ones; a point whose "
+               "configuration changed since it ran is refused unless --force. Exit codes: 0 all done, 1 some point "
+               "failed, 2 usage or sweep-file error, 3 data error, 130/143 interrupted."};
+  Args a;
+  add_options(cli, a);
   return nco::app::run(cli, argc, argv, [&]() -> int {
-    const nco::sweep::Sweep sweep = nco::sweep::load_sweep(file, overrides);
-    if (!point.empty()) {
+    const nco::sweep::Sweep sweep = nco::sweep::load_sweep(a.file, a.overrides);
+    if (!a.point.empty()) {
       nco::train::use_single_threaded_kernels();
-      return nco::sweep::run_point(sweep, sweep.find_point(point), {threads, force});
+      return nco::sweep::run_point(sweep, sweep.find_point(a.point), {a.threads, a.force});
     }
-    if (!emit.empty()) {
-      if (emit[0] != "slurm") throw ConfigError("--emit: unknown scheduler '" + emit[0] + "' (known: slurm)");
-      const std::string cwd = fs::current_path().string();
-      std::vector<std::string> args{"--config", fs::absolute(file).lexically_normal().string()};
-      args.insert(args.end(), overrides.begin(), overrides.end());
-      if (force) args.push_back("--force");
-      const auto scripts = nco::sweep::write_slurm_scripts(sweep, emit[1], self_executable(), args, cwd);
-      std::printf("wrote %s (array of %zu tasks), %s and %s\nsubmit with: %s\n", scripts.array.c_str(), sweep.points.size(),
-                  scripts.report.c_str(), scripts.submit.c_str(), scripts.submit.c_str());
-      return 0;
-    }
-    if (report_only) return report(sweep);
-
-    std::vector<const nco::sweep::SweepPoint*> selected;
-    for (const auto& p : sweep.points) {
-      bool match = only.empty();
-      for (const auto& g : only) match = match || ::fnmatch(g.c_str(), p.name.c_str(), 0) == 0;
-      if (match) selected.push_back(&p);
-    }
-    if (selected.empty()) throw ConfigError("--only " + nco::join(only, " ") + ": matches no point of " + file);
+    if (!a.emit.empty()) return emit_slurm(a, sweep);
+    if (a.report_only) return report(sweep);
+    const auto selected = selected_points(a, sweep);
     std::vector<nco::sweep::PointState> states;
     for (const auto& p : sweep.points) {
       states.push_back(nco::sweep::inspect_point(p.dir, p.fingerprint_text(sweep.eval, sweep.train), sweep.train, sweep.eval.enabled));
     }
-    if (dry_run) {
+    if (a.dry_run) {
       print_plan(sweep, selected, states);
       return 0;
     }
-    std::vector<std::string> changed;
-    std::vector<const nco::sweep::SweepPoint*> pending;
-    for (const auto* p : selected) {
-      const auto& state = states[static_cast<std::size_t>(p->index)];
-      if (state.status == PointStatus::Changed) changed.push_back(p->name + " (" + nco::join(state.changes, "; ") + ")");
-      if (state.status != PointStatus::Done || nco::sweep::analysis_pending(sweep, *p)) pending.push_back(p);
-    }
-    if (!changed.empty() && !force) {
-      throw ConfigError(file + ": " + std::to_string(changed.size()) + " point(s) ran with another configuration: " +
-                        nco::join(changed, ", ") + "; run with --force to discard their results, or restore the sweep file");
-    }
-    const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-    nco::sweep::LocalRunOptions options;
-    options.executable = self_executable();
-    options.point_args = {"--config", file};
-    options.point_args.insert(options.point_args.end(), overrides.begin(), overrides.end());
-    if (force) options.point_args.push_back("--force");
-    options.jobs = jobs;
-    options.threads_per_job = threads > 0 ? threads : std::max(1, cores / jobs);
-    spdlog::info("sweep {}: {} of {} points to run, {} at a time with {} thread(s) each; logs in each point's point.log",
-                 sweep.name, pending.size(), selected.size(), jobs, options.threads_per_job);
-    const auto outcome = nco::sweep::run_points_locally(pending, options);
-    const int report_code = report(sweep);
-    if (outcome.stop_signal) return 128 + outcome.stop_signal;
-    return outcome.failed > 0 ? kExitPointsFailed : report_code;
+    return run_locally(a, sweep, selected, states);
   });
 }
