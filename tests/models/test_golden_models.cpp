@@ -113,9 +113,14 @@ TEST_CASE("greedy multi-start rollouts reproduce the official tours, scores and 
   }
 }
 
-TEST_CASE("x8-augmented rollouts reproduce the official best score of every augmentation") {
+namespace {
+
+// One golden model's x8 checks: one test case per model, so that each stays well inside the
+// per-test timeout (Catch2 re-enters a test case once per section: 16 variants x every decoding
+// mode).
+void check_x8_rollouts(const GoldenModel& gm) {
   torch::InferenceMode inference;
-  for (const GoldenModel& gm : kModels) {
+  {
     const LoadedModel m = load_official(golden_dir(gm.dir) + "weights.pt", gm.backbone);
     m.model->eval();
     const json cases = load_cases(gm.dir);
@@ -155,6 +160,13 @@ TEST_CASE("x8-augmented rollouts reproduce the official best score of every augm
     }
   }
 }
+
+}  // namespace
+
+TEST_CASE("x8-augmented rollouts reproduce the official best score of every augmentation: MTPOMO") { check_x8_rollouts(kModels[0]); }
+TEST_CASE("x8-augmented rollouts reproduce the official best score of every augmentation: MVMoE-4E") { check_x8_rollouts(kModels[1]); }
+TEST_CASE("x8-augmented rollouts reproduce the official best score of every augmentation: ReLD-MTL") { check_x8_rollouts(kModels[2]); }
+TEST_CASE("x8-augmented rollouts reproduce the official best score of every augmentation: MVMoE-4E-L") { check_x8_rollouts(kModels[3]); }
 
 TEST_CASE("teacher forcing the official sampled tours gives the official probabilities") {
   torch::InferenceMode inference;
