@@ -38,7 +38,7 @@ namespace {
 
 const std::vector<std::string> kTopLevel{"name", "dir", "base", "set", "axes", "point_name", "stages", "report", "resources"};
 // Keys that say how or where a point runs, not what it computes: thread counts, and where the
-// published datasets lie (a results directory made with data.root=../shared/data reports the same
+// published datasets lie (a results directory made with data.root=/some/path/data reports the same
 // from any other checkout's path to the same files).
 const std::vector<std::string> kExecutionKeys{"train.threads", "eval.threads", "data.root"};
 
