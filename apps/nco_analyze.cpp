@@ -57,8 +57,8 @@ void add_inputs(CLI::App& app, Inputs& in, bool references) {
                                                            "core (sets eval.threads)");
 }
 
-nco::train::EvalConfig eval_config(const Inputs& in) {
-  std::vector<std::string> flags;
+// The eval config of the inputs: files and overrides, then `flags`, then the inputs' own flags.
+nco::train::EvalConfig eval_config(const Inputs& in, std::vector<std::string> flags = {}) {
   if (*in.suite_opt) flags.push_back("eval.suite=" + in.suite);
   if (*in.offset_opt) flags.push_back("eval.offset=" + std::to_string(in.offset));
   if (*in.threads_opt) flags.push_back("eval.threads=" + std::to_string(in.threads));
@@ -86,6 +86,99 @@ void start_logging() {
   spdlog::set_pattern("[%H:%M:%S] %v");
 }
 
+// similarity: the Gaussian similarity between the decoder's state and the node embeddings.
+struct SimilarityCommand {
+  Inputs in;
+  double gamma = 2e-3;
+  int64_t index = 0, start = -1, num = 0, batch = 32;
+  bool no_heatmap = false;
+  std::string out;
+  CLI::App* app = nullptr;
+
+  void add_to(CLI::App& cli) {
+    app = cli.add_subcommand(
+        "similarity",
+        "The paper's Gaussian similarity S(h_C^t, h_i) = exp(-gamma ||h_C^t - h_i||^2) between the decoder's state embedding h_C^t and "
+        "each node embedding h_i, along each model's greedy tour (no augmentation; the best POMO start, or --start). h_C^t is the "
+        "vector the pointer scores the nodes with: the combined glimpse heads after the strategy's context module, CARM's "
+        "residual, and ReLD's identity mapping and feed-forward; h_i is the encoder's output for node i. Writes, per dataset, "
+        "DIR/<dataset>/heatmap.png (one panel per model, both axes the customers in that model's tour order, visited entries "
+        "white, depot returns dropped; row 0 is empty: the POMO start is forced), similarity_<model>.csv (the matrix) and "
+        "tours.csv; with --num, DIR/similarity_summary.csv/.md: per model and dataset, the mean over instances (± std) of the "
+        "per-step mean S to the unvisited customers, to the chosen one, its rank among the unvisited, and S to the feasible "
+        "and to the hidden (unvisited infeasible) customers.");
+    add_inputs(*app, in, true);
+    app->add_option("--gamma", gamma, "gamma of the Gaussian similarity")->default_val(2e-3)->check(CLI::PositiveNumber);
+    app->add_option("--index", index, "the heatmap's instance (counted from --offset)")->default_val(0)->check(CLI::NonNegativeNumber);
+    app->add_option("--start", start, "follow this POMO start (0-based) instead of the best tour")->default_val(-1);
+    app->add_option("--num", num, "instances of the summary per dataset (0: heatmaps only)")->default_val(0)->check(CLI::NonNegativeNumber);
+    app->add_option("--batch", batch, "instances decoded together for the summary")->default_val(32)->check(CLI::PositiveNumber);
+    app->add_flag("--no-heatmap", no_heatmap, "the summary only");
+    app->add_option("--out", out, "output folder")->required();
+  }
+
+  int run() const {
+    nco::train::SimilarityJob job;
+    job.eval = eval_config(in);
+    job.models = load_models(in);
+    if (job.models.empty()) throw ConfigError("similarity: give at least one --checkpoint");
+    job.datasets = nco::train::evaluation_datasets(job.eval, in.data, in.references, in.variant);
+    job.gamma = gamma;
+    job.index = index;
+    job.start = start;
+    job.summary_num = num;
+    job.batch = batch;
+    job.heatmaps = !no_heatmap;
+    job.out_dir = out;
+    if (no_heatmap && num == 0) throw ConfigError("--no-heatmap without --num leaves nothing to do");
+    start_logging();
+    const auto rows = nco::train::run_similarity(job);
+    if (!rows.empty()) std::cout << nco::train::similarity_summary_markdown(rows);
+    return 0;
+  }
+};
+
+// masks: how many unvisited customers the feasibility mask hides along tours.
+struct MasksCommand {
+  Inputs in;
+  std::string out, protocol;
+  int64_t num = -1;
+  bool no_reference = false;
+  CLI::App* app = nullptr;
+
+  void add_to(CLI::App& cli) {
+    app = cli.add_subcommand(
+        "masks",
+        "How much PRE hides: along tours, at every state with an unvisited customer, the share of the unvisited customers that "
+        "the feasibility mask rules out (the nodes FGE's attention sees and PRE's does not), mean over the states of a tour, then "
+        "over instances, overall and per env rule. The tours are the reference solutions (--reference, or a suite's) and the "
+        "greedy best-start tours of each --checkpoint. Writes DIR/masks.csv and masks.md; prints the table.");
+    add_inputs(*app, in, true);
+    app->add_option("--num", num, "instances per file (sets eval.num; -1: all)")->default_val(-1);
+    app->add_option("--protocol", protocol, "mvmoe or routefinder, without a model; default: .pkl -> mvmoe, .npz -> routefinder");
+    app->add_flag("--no-reference", no_reference, "study the models' tours only");
+    app->add_option("--out", out, "output folder (default: print only)");
+  }
+
+  int run() const {
+    nco::train::MaskJob job;
+    // --num is always given to the config (its default -1, every instance, differs from eval.num's).
+    job.eval = eval_config(in, {"eval.num=" + std::to_string(num)});
+    job.models = load_models(in);
+    job.datasets = nco::train::evaluation_datasets(job.eval, in.data, in.references, in.variant);
+    job.reference_tours = !no_reference;
+    if (!protocol.empty()) {
+      job.protocol = nco::parse_protocol(protocol);
+    } else if (!in.data.empty() && nco::ends_with(in.data.front(), ".npz")) {
+      job.protocol = nco::Protocol::RouteFinder;
+    }
+    job.out_dir = out;
+    start_logging();
+    std::cout << nco::train::mask_summary_markdown(nco::train::run_masks(job));
+    return 0;
+  }
+};
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -93,85 +186,9 @@ int main(int argc, char** argv) {
                "  nco-analyze similarity --checkpoint pre.pt --checkpoint fge.pt --data cvrp50_uniform.pkl --num 100 --out a/\n"
                "  nco-analyze masks --data vrptw50_uniform.pkl --reference hgs_vrptw50_uniform.pkl --out a/"};
   cli.require_subcommand(1);
-
-  Inputs sim;
-  double gamma = 2e-3;
-  int64_t index = 0, start = -1, num = 0, batch = 32;
-  std::string out;
-  auto* similarity = cli.add_subcommand(
-      "similarity",
-      "The paper's Gaussian similarity S(h_C^t, h_i) = exp(-gamma ||h_C^t - h_i||^2) between the decoder's state embedding h_C^t and "
-      "each node embedding h_i, along each model's greedy tour (no augmentation; the best POMO start, or --start). h_C^t is the "
-      "vector the pointer scores the nodes with: the combined glimpse heads after the strategy's context module, CARM's "
-      "residual, and ReLD's identity mapping and feed-forward; h_i is the encoder's output for node i. Writes, per dataset, "
-      "DIR/<dataset>/heatmap.png (one panel per model, both axes the customers in that model's tour order, visited entries "
-      "white, depot returns dropped; row 0 is empty: the POMO start is forced), similarity_<model>.csv (the matrix) and "
-      "tours.csv; with --num, DIR/similarity_summary.csv/.md: per model and dataset, the mean over instances (± std) of the "
-      "per-step mean S to the unvisited customers, to the chosen one, its rank among the unvisited, and S to the feasible "
-      "and to the hidden (unvisited infeasible) customers.");
-  add_inputs(*similarity, sim, true);
-  similarity->add_option("--gamma", gamma, "gamma of the Gaussian similarity")->default_val(2e-3)->check(CLI::PositiveNumber);
-  similarity->add_option("--index", index, "the heatmap's instance (counted from --offset)")->default_val(0)->check(CLI::NonNegativeNumber);
-  similarity->add_option("--start", start, "follow this POMO start (0-based) instead of the best tour")->default_val(-1);
-  similarity->add_option("--num", num, "instances of the summary per dataset (0: heatmaps only)")->default_val(0)->check(CLI::NonNegativeNumber);
-  similarity->add_option("--batch", batch, "instances decoded together for the summary")->default_val(32)->check(CLI::PositiveNumber);
-  bool no_heatmap = false;
-  similarity->add_flag("--no-heatmap", no_heatmap, "the summary only");
-  similarity->add_option("--out", out, "output folder")->required();
-
-  Inputs masks_in;
-  std::string masks_out, protocol;
-  int64_t masks_num = -1;
-  bool no_reference = false;
-  auto* masks = cli.add_subcommand(
-      "masks",
-      "How much PRE hides: along tours, at every state with an unvisited customer, the share of the unvisited customers that "
-      "the feasibility mask rules out (the nodes FGE's attention sees and PRE's does not), mean over the states of a tour, then "
-      "over instances, overall and per env rule. The tours are the reference solutions (--reference, or a suite's) and the "
-      "greedy best-start tours of each --checkpoint. Writes DIR/masks.csv and masks.md; prints the table.");
-  add_inputs(*masks, masks_in, true);
-  masks->add_option("--num", masks_num, "instances per file (sets eval.num; -1: all)")->default_val(-1);
-  masks->add_option("--protocol", protocol, "mvmoe or routefinder, without a model; default: .pkl -> mvmoe, .npz -> routefinder");
-  masks->add_flag("--no-reference", no_reference, "study the models' tours only");
-  masks->add_option("--out", masks_out, "output folder (default: print only)");
-
-  return nco::app::run(cli, argc, argv, [&] {
-    if (similarity->parsed()) {
-      nco::train::SimilarityJob job;
-      job.eval = eval_config(sim);
-      job.models = load_models(sim);
-      if (job.models.empty()) throw ConfigError("similarity: give at least one --checkpoint");
-      job.datasets = nco::train::evaluation_datasets(job.eval, sim.data, sim.references, sim.variant);
-      job.gamma = gamma;
-      job.index = index;
-      job.start = start;
-      job.summary_num = num;
-      job.batch = batch;
-      job.heatmaps = !no_heatmap;
-      job.out_dir = out;
-      if (no_heatmap && num == 0) throw ConfigError("--no-heatmap without --num leaves nothing to do");
-      start_logging();
-      const auto rows = nco::train::run_similarity(job);
-      if (!rows.empty()) std::cout << nco::train::similarity_summary_markdown(rows);
-      return 0;
-    }
-    nco::train::MaskJob job;
-    std::vector<std::string> flags{"eval.num=" + std::to_string(masks_num)};
-    if (*masks_in.suite_opt) flags.push_back("eval.suite=" + masks_in.suite);
-    if (*masks_in.offset_opt) flags.push_back("eval.offset=" + std::to_string(masks_in.offset));
-    if (*masks_in.threads_opt) flags.push_back("eval.threads=" + std::to_string(masks_in.threads));
-    job.eval = nco::train::read_eval_config(nco::app::load_config(masks_in.config, flags));
-    job.models = load_models(masks_in);
-    job.datasets = nco::train::evaluation_datasets(job.eval, masks_in.data, masks_in.references, masks_in.variant);
-    job.reference_tours = !no_reference;
-    if (!protocol.empty()) {
-      job.protocol = nco::parse_protocol(protocol);
-    } else if (!masks_in.data.empty() && nco::ends_with(masks_in.data.front(), ".npz")) {
-      job.protocol = nco::Protocol::RouteFinder;
-    }
-    job.out_dir = masks_out;
-    start_logging();
-    std::cout << nco::train::mask_summary_markdown(nco::train::run_masks(job));
-    return 0;
-  });
+  SimilarityCommand similarity;
+  MasksCommand masks;
+  similarity.add_to(cli);
+  masks.add_to(cli);
+  return nco::app::run(cli, argc, argv, [&] { return similarity.app->parsed() ? similarity.run() : masks.run(); });
 }

@@ -29,6 +29,53 @@ std::string default_run_dir(const nco::Config& config) {
   return "runs/" + config.get_string("run.name") + "-" + stamp;
 }
 
+// The run's configuration: a resumed run's stored one (any given files/overrides must agree with
+// it), else the given files and overrides.
+nco::Config resolve_config(const std::string& resume, const nco::app::ConfigArgs& config_args) {
+  if (resume.empty()) return nco::app::load_config(config_args);
+  const nco::ConfigSchema& schema = nco::run_config_schema();
+  const auto dir = nco::train::RunDirectory::existing(resume);
+  nco::Config config = nco::Config::from_yaml(schema, nco::read_file(dir.config()), dir.config());
+  if (!config_args.files.empty() || !config_args.overrides.empty()) {
+    const nco::Config given = nco::app::load_config(config_args);
+    const auto diff = config.differences(given);
+    if (!diff.empty()) {
+      throw nco::ConfigError("--resume " + resume + ": the given configuration differs from the run's (" + nco::join(diff, "; ") +
+                             ")");
+    }
+  }
+  return config;
+}
+
+// This process's rank in a launched run (torchrun's variables), with the config's timeout.
+nco::train::DistributedOptions distributed_options(const nco::Config& config) {
+  auto o = nco::train::distributed_from_environment();
+  o.timeout = std::chrono::seconds(config.get_int_at_least("train.dist_timeout", 1));
+  return o;
+}
+
+// Trains in this process (alone, or as one rank of `dist`); returns the exit code.
+int train_here(nco::Config& config, const std::string& resume, const nco::train::DistributedOptions& dist) {
+  std::unique_ptr<nco::train::Communicator> communicator;
+  if (dist.world > 1) {
+    if (config.get_int("train.shards") == 0) config.set("train.shards", std::to_string(dist.world), "nco-train (one shard per rank)");
+    communicator = std::make_unique<nco::train::Communicator>(dist);
+  }
+  const bool writer = dist.rank == 0;
+  nco::train::TrainResult result;
+  if (!resume.empty()) {
+    result = nco::train::train(config, nco::train::RunDirectory::existing(resume), true, communicator.get());
+  } else {
+    const std::string dir = config.get_string("run.dir");
+    // Rank 0 creates the run directory; the others only read what it writes.
+    result = nco::train::train(config, writer ? nco::train::RunDirectory::create(dir) : nco::train::RunDirectory::at(dir), false,
+                               communicator.get());
+  }
+  if (!result.finished) return 128 + result.stop_signal;
+  if (writer) std::cout << "weights sha256: " << result.digest << "\n";
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -52,22 +99,7 @@ int main(int argc, char** argv) {
       ->check(CLI::PositiveNumber);
 
   return nco::app::run(cli, argc, argv, [&] {
-    const nco::ConfigSchema& schema = nco::run_config_schema();
-    nco::Config config(schema);
-    if (!resume.empty()) {
-      const auto dir = nco::train::RunDirectory::existing(resume);
-      config = nco::Config::from_yaml(schema, nco::read_file(dir.config()), dir.config());
-      if (!config_args.files.empty() || !config_args.overrides.empty()) {
-        const nco::Config given = nco::app::load_config(config_args);
-        const auto diff = config.differences(given);
-        if (!diff.empty()) {
-          throw nco::ConfigError("--resume " + resume + ": the given configuration differs from the run's (" +
-                                 nco::join(diff, "; ") + ")");
-        }
-      }
-    } else {
-      config = nco::app::load_config(config_args);
-    }
+    nco::Config config = resolve_config(resume, config_args);
     if (config_args.dump) {
       std::cout << config.dump();
       return 0;
@@ -81,11 +113,7 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (resume.empty() && config.is_null("run.dir")) config.set("run.dir", default_run_dir(config), "nco-train (default run directory)");
-    const nco::train::DistributedOptions dist = [&] {
-      auto o = nco::train::distributed_from_environment();
-      o.timeout = std::chrono::seconds(config.get_int_at_least("train.dist_timeout", 1));
-      return o;
-    }();
+    const nco::train::DistributedOptions dist = distributed_options(config);
     if (*nproc_opt && dist.world > 1) {
       throw nco::ConfigError("--nproc: this process is already rank " + std::to_string(dist.rank) + " of a launched run");
     }
@@ -96,23 +124,6 @@ int main(int argc, char** argv) {
       if (resume.empty()) args.push_back("run.dir=" + config.get_string("run.dir"));
       return nco::train::launch_local_workers(nproc, args);
     }
-    std::unique_ptr<nco::train::Communicator> communicator;
-    if (dist.world > 1) {
-      if (config.get_int("train.shards") == 0) config.set("train.shards", std::to_string(dist.world), "nco-train (one shard per rank)");
-      communicator = std::make_unique<nco::train::Communicator>(dist);
-    }
-    const bool writer = dist.rank == 0;
-    nco::train::TrainResult result;
-    if (!resume.empty()) {
-      result = nco::train::train(config, nco::train::RunDirectory::existing(resume), true, communicator.get());
-    } else {
-      const std::string dir = config.get_string("run.dir");
-      // Rank 0 creates the run directory; the others only read what it writes.
-      result = nco::train::train(config, writer ? nco::train::RunDirectory::create(dir) : nco::train::RunDirectory::at(dir), false,
-                                 communicator.get());
-    }
-    if (!result.finished) return 128 + result.stop_signal;
-    if (writer) std::cout << "weights sha256: " << result.digest << "\n";
-    return 0;
+    return train_here(config, resume, dist);
   });
 }
