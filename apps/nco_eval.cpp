@@ -24,6 +24,7 @@
 #include "eval/eval_run.h"
 #include "runtime/launcher.h"
 #include "config/run_config.h"
+#include "config/search_method.h"
 #include "runtime/thread_layout.h"
 
 namespace {
@@ -53,9 +54,9 @@ void check_model_agrees(const nco::Config& config, const nco::model::ModelConfig
 /// only given flags override the configuration.
 struct Args {
   nco::app::ConfigArgs config;
-  std::string checkpoint, from, backbone, suite, variant, out, per_instance, list_suite, decode, improve_method;
+  std::string checkpoint, from, backbone, suite, variant, out, per_instance, list_suite, decode, improve_method, search;
   std::vector<std::string> data, references;
-  int64_t heads = 8, num = -1, offset = 0, aug = 8, samples = 16, improve_iterations = 0;
+  int64_t heads = 8, num = -1, offset = 0, aug = 8, samples = 16, improve_iterations = 0, beam = 4, expansion = 4;
   double temperature = 1.0, improve_seconds = 0.0;
   int threads = 0, nproc = 1;
   bool describe = false;
@@ -108,6 +109,16 @@ void add_options(CLI::App& cli, Args& a) {
                           "CVRP, SISR for every other variant)")
                ->check(CLI::IsMember(nco::solver::method_names())),
            [&a] { return "eval.improve.method=" + a.improve_method; });
+  key_flag(cli.add_option("--search", a.search,
+                          "test-time search from the model: " + nco::join(nco::train::search_method_names(), ", ") +
+                              " (sets eval.search.method; --list-keys explains each); the CSVs then keep the greedy "
+                              "decoding's obj_greedy and gap_greedy_pct beside the searched obj and gap_pct")
+               ->check(CLI::IsMember(nco::train::search_method_names())),
+           [&a] { return "eval.search.method=" + a.search; });
+  key_flag(cli.add_option("--beam", a.beam, "sgbs: beam width beta (sets eval.search.beam; default 4)"),
+           [&a] { return "eval.search.beam=" + std::to_string(a.beam); });
+  key_flag(cli.add_option("--expansion", a.expansion, "sgbs: children per beam node gamma (sets eval.search.expansion; default 4)"),
+           [&a] { return "eval.search.expansion=" + std::to_string(a.expansion); });
   cli.add_option("--out", a.out, "summary CSV, one row per dataset (written atomically)");
   cli.add_option("--per-instance", a.per_instance, "per-instance CSV: dataset,index,obj,ref_obj,gap_pct,...");
   cli.add_flag("--describe", a.describe, "print the model's modules and, last, 'parameters: N'; then exit");

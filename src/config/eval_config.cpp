@@ -48,6 +48,16 @@ void add_eval_keys(ConfigSchema& s) {
          "adds obj_improved and gap_improved_pct"});
   s.add({"eval.improve.iterations", ValueType::Int, "0",
          "the same with an iteration budget per instance (deterministic; with both, whichever ends first)"});
+  std::string searches = "test-time search from the trained model (docs/SEARCH.md):";
+  for (const auto& m : search_method_registry()) searches += std::string(" ") + m.name + " (" + m.summary + ");";
+  searches.back() = '.';
+  s.add({"eval.search.method", ValueType::String, "none", searches, search_method_names()});
+  s.add({"eval.search.beam", ValueType::Int, "4",
+         "sgbs: beam width beta, the beam nodes kept per instance and augmentation (at most the POMO size; the "
+         "search starts at the beta POMO starts whose greedy tours are best). Published default: 4 at N = 100"});
+  s.add({"eval.search.expansion", ValueType::Int, "4",
+         "sgbs: expansion gamma, the most probable children each beam node considers, its greedy child included "
+         "(gamma - 1 are simulated per step). Published default: 4 at N = 100; beam = expansion = 1 is greedy decoding"});
   std::string methods = "the classical solver's method:";
   for (const auto& m : solver::method_registry()) methods += std::string(" ") + m.name + " (" + m.summary + ");";
   methods.back() = '.';
@@ -88,7 +98,22 @@ EvalConfig read_eval_config(const Config& config) {
   }
   e.improve_iterations = at_least("eval.improve.iterations", 0);
   e.improve_method = solver::parse_method(config.get_string("eval.improve.method"));
+  e.search = parse_search_method(config.get_string("eval.search.method"));
+  e.search_beam = at_least("eval.search.beam", 1);
+  e.search_expansion = at_least("eval.search.expansion", 1);
+  if (e.searching() && e.decode != EvalConfig::Decode::Greedy) {
+    throw ConfigError(config.origin("eval.search.method") + ": key 'eval.search.method': " + search_method_name(e.search) +
+                      " makes its own rollouts; it needs eval.decode greedy, got " + config.text("eval.decode"));
+  }
   return e;
+}
+
+std::string EvalConfig::search_budget() const {
+  switch (search) {
+    case SearchMethod::None: return "";
+    case SearchMethod::Sgbs: return "beam " + std::to_string(search_beam) + ", expansion " + std::to_string(search_expansion);
+  }
+  return "";
 }
 
 int64_t EvalConfig::instance_elements(int64_t size) const {

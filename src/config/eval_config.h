@@ -7,6 +7,7 @@
 #include <string>
 
 #include "core/config.h"
+#include "config/search_method.h"
 #include "solver/method.h"
 
 namespace nco::train {
@@ -33,7 +34,14 @@ struct EvalConfig {
   int64_t improve_iterations = 0;        ///< ... or for this many solver iterations (0: off)
   solver::Method improve_method = solver::Method::Auto;
 
+  SearchMethod search = SearchMethod::None;  ///< test-time search after (instead of) plain decoding
+  int64_t search_beam = 4;                   ///< SGBS: beam width beta
+  int64_t search_expansion = 4;              ///< SGBS: children per beam node gamma
+
   bool improving() const { return improve_seconds > 0 || improve_iterations > 0; }
+  bool searching() const { return search != SearchMethod::None; }
+  /// The search's budget in words ("beam 4, expansion 4"); empty without a search.
+  std::string search_budget() const;
 
   /// Instances per chunk for instances of `size` customers.
   int64_t chunk_instances(int64_t size) const;

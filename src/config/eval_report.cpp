@@ -15,6 +15,10 @@ bool any_improved(const std::vector<SummaryRow>& rows) {
   return std::any_of(rows.begin(), rows.end(), [](const SummaryRow& r) { return r.gaps.obj_improved.has_value(); });
 }
 
+bool any_searched(const std::vector<SummaryRow>& rows) {
+  return std::any_of(rows.begin(), rows.end(), [](const SummaryRow& r) { return !r.search.empty(); });
+}
+
 std::string significant(double v, int digits) {
   char buf[64];
   std::snprintf(buf, sizeof buf, "%.*g", digits, v);
@@ -35,6 +39,8 @@ CsvTable summary_table(const std::vector<SummaryRow>& rows) {
                                   "gap_noaug_pct", "ref_missing", "ref_refused", "gap_accepted_pct"};
   const bool improved = any_improved(rows);
   if (improved) header.insert(header.end(), {"obj_improved", "gap_improved_pct"});
+  const bool searched = any_searched(rows);
+  if (searched) header.insert(header.end(), {"search", "search_budget", "s_per_instance", "obj_greedy", "gap_greedy_pct"});
   CsvTable t(header);
   for (const auto& r : rows) {
     const double rate = r.seconds > 0 ? static_cast<double>(r.gaps.instances) / r.seconds : 0.0;
@@ -46,6 +52,11 @@ CsvTable summary_table(const std::vector<SummaryRow>& rows) {
                                  r.gaps.references_checked ? std::to_string(r.gaps.reference_refused) : "",
                                  opt(r.gaps.gap_accepted_pct)};
     if (improved) row.insert(row.end(), {opt(r.gaps.obj_improved), opt(r.gaps.gap_improved_pct)});
+    if (searched) {
+      const double per_instance = r.gaps.instances > 0 ? r.seconds / static_cast<double>(r.gaps.instances) : 0.0;
+      row.insert(row.end(), {r.search.empty() ? "none" : r.search, r.search_budget, significant(per_instance, 4),
+                             opt(r.gaps.obj_greedy), opt(r.gaps.gap_greedy_pct)});
+    }
     t.add_row(row);
   }
   return t;
@@ -53,15 +64,17 @@ CsvTable summary_table(const std::vector<SummaryRow>& rows) {
 
 namespace {
 
-std::vector<std::string> per_instance_header(bool improved) {
+std::vector<std::string> per_instance_header(bool improved, bool searched) {
   std::vector<std::string> h{"dataset", "index", "obj", "ref_obj", "gap_pct", "obj_noaug", "gap_noaug_pct", "ref_refused"};
   if (improved) h.insert(h.end(), {"obj_improved", "gap_improved_pct"});
+  if (searched) h.insert(h.end(), {"obj_greedy", "gap_greedy_pct"});
   return h;
 }
 
 }  // namespace
 
-PerInstanceTable::PerInstanceTable(bool improved) : improved_(improved), table_(per_instance_header(improved)) {}
+PerInstanceTable::PerInstanceTable(bool improved, bool searched)
+    : improved_(improved), searched_(searched), table_(per_instance_header(improved, searched)) {}
 
 void PerInstanceTable::add(const std::string& dataset, const std::vector<InstanceScore>& scores) {
   for (const auto& s : scores) {
@@ -73,6 +86,10 @@ void PerInstanceTable::add(const std::string& dataset, const std::vector<Instanc
       row.push_back(opt(s.obj_improved));
       row.push_back(s.ref && s.obj_improved ? format_double(gap_pct(*s.obj_improved, *s.ref)) : "");
     }
+    if (searched_) {
+      row.push_back(opt(s.obj_greedy));
+      row.push_back(s.ref && s.obj_greedy ? format_double(gap_pct(*s.obj_greedy, *s.ref)) : "");
+    }
     table_.add_row(row);
   }
 }
@@ -82,6 +99,8 @@ std::string format_summary(const std::vector<SummaryRow>& rows) {
                                   "refused", "gap% accepted", "time", "inst/s"};
   const bool improved = any_improved(rows);
   if (improved) header.insert(header.end(), {"improved obj", "improved gap%"});
+  const bool searched = any_searched(rows);
+  if (searched) header.insert(header.end(), {"search", "greedy gap%", "s/inst"});
   std::vector<std::vector<std::string>> cells{header};
   for (const auto& r : rows) {
     const auto& g = r.gaps;
@@ -97,6 +116,11 @@ std::string format_summary(const std::vector<SummaryRow>& rows) {
     if (improved) {
       cells.back().push_back(g.obj_improved ? fixed(*g.obj_improved, 4) : "-");
       cells.back().push_back(g.gap_improved_pct ? fixed(*g.gap_improved_pct, 3) + "%" : "-");
+    }
+    if (searched) {
+      cells.back().push_back(r.search.empty() ? "none" : r.search);
+      cells.back().push_back(g.gap_greedy_pct ? fixed(*g.gap_greedy_pct, 3) + "%" : "-");
+      cells.back().push_back(significant(g.instances > 0 ? r.seconds / static_cast<double>(g.instances) : 0.0, 3));
     }
   }
   std::vector<std::size_t> width(header.size(), 0);

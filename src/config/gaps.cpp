@@ -14,9 +14,9 @@ double gap_pct(double obj, double ref) { return (obj - ref) / ref * 100.0; }
 GapSummary summarize(const std::vector<InstanceScore>& scores) {
   GapSummary s;
   double ref_sum = 0.0, gap_sum = 0.0, gap_noaug_sum = 0.0, improved_sum = 0.0, gap_improved_sum = 0.0;
-  double gap_accepted_sum = 0.0;
+  double gap_accepted_sum = 0.0, greedy_sum = 0.0, gap_greedy_sum = 0.0;
   int64_t accepted = 0;
-  bool all_improved = !scores.empty();
+  bool all_improved = !scores.empty(), all_searched = !scores.empty();
   s.references_checked = !scores.empty();
   for (const auto& x : scores) {
     s.references_checked &= x.ref_checked;
@@ -25,6 +25,11 @@ GapSummary summarize(const std::vector<InstanceScore>& scores) {
     if (x.obj_improved) {
       improved_sum += *x.obj_improved;
       if (x.ref) gap_improved_sum += gap_pct(*x.obj_improved, *x.ref);
+    }
+    all_searched &= x.obj_greedy.has_value();
+    if (x.obj_greedy) {
+      greedy_sum += *x.obj_greedy;
+      if (x.ref) gap_greedy_sum += gap_pct(*x.obj_greedy, *x.ref);
     }
     ++s.instances;
     s.obj += x.obj;
@@ -54,8 +59,10 @@ GapSummary summarize(const std::vector<InstanceScore>& scores) {
     s.gap_pct = gap_sum / n;
     s.gap_noaug_pct = gap_noaug_sum / n;
     if (all_improved) s.gap_improved_pct = gap_improved_sum / n;
+    if (all_searched) s.gap_greedy_pct = gap_greedy_sum / n;
   }
   if (all_improved) s.obj_improved = improved_sum / static_cast<double>(s.instances);
+  if (all_searched) s.obj_greedy = greedy_sum / static_cast<double>(s.instances);
   return s;
 }
 

@@ -16,6 +16,9 @@ struct InstanceScore {
   double obj_noaug = 0.0;       ///< best over starts of the identity transform
   std::optional<double> ref;    ///< usable reference cost
   std::optional<double> obj_improved;  ///< after the classical solver's local search (eval.improve)
+  /// With a test-time search (eval.search), `obj` is the searched tour's cost and this the plain
+  /// greedy decoding's (best over starts and augmentations), for the same instance.
+  std::optional<double> obj_greedy;
   /// Whether the reference's tour was replayed through the env's rules, and whether they refused
   /// it (a reference the model could never match under those rules: an exact capacity fit that
   /// float32 overshoots, a time window missed by 1e-4, a relaxed backhaul rule).
@@ -35,6 +38,7 @@ struct GapSummary {
   std::optional<double> ref_obj, gap_pct, gap_noaug_pct;  ///< means over instances with a reference
   std::optional<double> obj_improved;     ///< mean over every instance, when every instance was improved
   std::optional<double> gap_improved_pct; ///< mean over instances with a reference, likewise
+  std::optional<double> obj_greedy, gap_greedy_pct;  ///< likewise, when every instance was searched
   /// Where every instance's reference tour was replayed (ref_checked): how many the env refused,
   /// and the mean gap over the instances whose reference it accepts.
   bool references_checked = false;

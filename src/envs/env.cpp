@@ -45,6 +45,40 @@ Env::Env(Instance instance, EnvOptions options) : state_(std::make_unique<EnvSta
   reset();
 }
 
+Env::Env(std::unique_ptr<EnvState> state, std::unique_ptr<ProtocolRules> rules)
+    : state_(std::move(state)), rules_(std::move(rules)) {}
+
+Env Env::gather_trajectories(const at::Tensor& index) const {
+  const EnvState& s = *state_;
+  if (index.dim() != 2 || index.size(0) != s.B || index.size(1) < 1 || index.scalar_type() != torch::kLong) {
+    throw Error("env: gather_trajectories() needs a [" + std::to_string(s.B) + ", P'] int64 index");
+  }
+  if (index.numel() > 0 && (index.min().item<int64_t>() < 0 || index.max().item<int64_t>() >= s.P)) {
+    throw Error("env: gather_trajectories(): an index is outside the " + std::to_string(s.P) + " trajectories");
+  }
+  auto g = std::make_unique<EnvState>();
+  g->instance = s.instance;
+  g->options = s.options;
+  g->B = s.B;
+  g->P = index.size(1);
+  g->N1 = s.N1;
+  g->dist = s.dist;
+  g->depot_dist = s.depot_dist;
+  g->closed = s.closed;
+  auto rows = [&](const torch::Tensor& t) { return t.defined() ? EnvState::trajectories(t, index) : t; };
+  g->start_nodes = rows(s.start_nodes);
+  g->current = rows(s.current);
+  g->length = rows(s.length);
+  g->time = rows(s.time);
+  g->visited = rows(s.visited);
+  g->finished = rows(s.finished);
+  g->feasible = rows(s.feasible);
+  g->unvisited = rows(s.unvisited);
+  g->action_buffer = rows(s.action_buffer);
+  g->steps = s.steps;
+  return Env(std::move(g), rules_->gathered(index));
+}
+
 Env::~Env() = default;
 Env::Env(Env&&) noexcept = default;
 Env& Env::operator=(Env&&) noexcept = default;

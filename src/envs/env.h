@@ -72,6 +72,11 @@ class Env {
   /// that is the policy's job (and the checker's); an infeasible move is applied as given.
   void step(const at::Tensor& action);
 
+  /// A new environment on the same instances whose trajectory j of instance b is a copy of this
+  /// one's trajectory index[b][j] ([B, P'] int64, any P' >= 1, repeats allowed): what a beam
+  /// search branches and prunes with. Both continue independently.
+  Env gather_trajectories(const at::Tensor& index) const;
+
   /// True once every trajectory has served all customers and returned to the depot.
   bool done() const;
 
@@ -107,6 +112,7 @@ class Env {
 
  private:
   friend void check_servable(const Instance& instance);
+  Env(std::unique_ptr<EnvState> state, std::unique_ptr<ProtocolRules> rules);
   std::unique_ptr<EnvState> state_;
   std::unique_ptr<ProtocolRules> rules_;
 };

@@ -60,6 +60,15 @@ struct EnvState {
     const auto rows = current + torch::arange(B, current.options()).mul_(N1).unsqueeze(1);
     return dist.view({B * N1, N1}).index_select(0, rows.view(-1)).view({B, P, N1});
   }
+  /// [B, P'] rows `index` of a per-trajectory tensor [B, P, ...] (along P).
+  static torch::Tensor trajectories(const torch::Tensor& t, const torch::Tensor& index) {
+    if (t.dim() == 2) return t.gather(1, index);
+    auto shape = t.sizes().vec();
+    shape[1] = index.size(1);
+    auto expanded = index;
+    for (int64_t d = 2; d < t.dim(); ++d) expanded = expanded.unsqueeze(d);
+    return t.gather(1, expanded.expand(shape));
+  }
   /// [B, P] value of a per-node [B, N+1] tensor at each trajectory's node `at`.
   static torch::Tensor at_node(const torch::Tensor& per_node, const torch::Tensor& at) { return per_node.gather(1, at); }
 };
@@ -79,6 +88,9 @@ class ProtocolRules {
   virtual torch::Tensor context(const EnvState& s, ContextLayout layout) const = 0;
   /// Appends the protocol's own load counters (see Env::state_variables).
   virtual void append_counters(std::vector<std::pair<std::string, torch::Tensor>>& out) const = 0;
+  /// A copy whose per-trajectory counters are the rows `index` [B, P'] of these (along P): the
+  /// rules of Env::gather_trajectories's new state.
+  virtual std::unique_ptr<ProtocolRules> gathered(const torch::Tensor& index) const = 0;
   /// Why each customer could not be served even by a route of its own: terms [B, 1, N+1], each
   /// column evaluated in the state where that customer is easiest to serve (see check_servable).
   virtual std::vector<MaskTerm> unservable(const EnvState& s) const = 0;

@@ -74,6 +74,12 @@ class MvmoeRules final : public ProtocolRules {
     update_masks(s);
   }
 
+  std::unique_ptr<ProtocolRules> gathered(const Tensor& index) const override {
+    auto copy = std::make_unique<MvmoeRules>(*this);  // the per-batch tensors are shared: never written in place
+    copy->load_ = EnvState::trajectories(load_, index);
+    return copy;
+  }
+
   std::vector<MaskTerm> explain(const EnvState& s) const override {
     return terms(s, load_, s.length, s.time, s.row_distances(), s.visited, true);
   }

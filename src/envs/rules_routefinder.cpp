@@ -56,6 +56,13 @@ class RouteFinderRules final : public ProtocolRules {
     update_masks(s);
   }
 
+  std::unique_ptr<ProtocolRules> gathered(const Tensor& index) const override {
+    auto copy = std::make_unique<RouteFinderRules>(*this);  // the per-batch tensors are shared: never written in place
+    copy->used_linehaul_ = EnvState::trajectories(used_linehaul_, index);
+    copy->used_backhaul_ = EnvState::trajectories(used_backhaul_, index);
+    return copy;
+  }
+
   std::vector<MaskTerm> explain(const EnvState& s) const override {
     std::vector<MaskTerm> out;
     mask(s, s.current, used_linehaul_, used_backhaul_, s.length, s.time, s.row_distances(), s.visited, &out);

@@ -2,6 +2,9 @@
 
 #include <spdlog/spdlog.h>
 
+#include <cmath>
+#include <cstdio>
+
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/strings.h"
@@ -70,7 +73,7 @@ std::vector<SummaryRow> evaluate_datasets(const model::LoadedModel& m, const std
                                           const EvalOutputs& outputs, Communicator* communicator) {
   const std::string strategy = m.config.strategy.name();
   std::vector<SummaryRow> rows;
-  PerInstanceTable instances_table(eval.improving());
+  PerInstanceTable instances_table(eval.improving(), eval.searching());
   for (const auto& spec : datasets) {
     if (spec.skip_if_missing && !spec.data.empty() && !file_exists(spec.data)) {
       spdlog::warn("skipped {}: {} does not exist (absent from the published copies)", spec.name, spec.data);
@@ -80,8 +83,14 @@ std::vector<SummaryRow> evaluate_datasets(const model::LoadedModel& m, const std
     // Said once, when there is something to decode (a bad input stays a one-line error).
     if (rows.empty()) spdlog::info("decoder: {}", model::describe_decoder_arithmetic(eval.fast_attention));
     Progress progress(ds.instances.batch(), 0);
-    const auto result = evaluate(*m.model, ds, eval, [&](int64_t done, int64_t total) {
-      progress.update(done, spec.name + " " + std::to_string(done) + "/" + std::to_string(total));
+    const auto result = evaluate(*m.model, ds, eval, [&](int64_t done, int64_t total, double mean_gap) {
+      std::string line = spec.name + " " + std::to_string(done) + "/" + std::to_string(total);
+      if (!std::isnan(mean_gap)) {
+        char gap[32];
+        std::snprintf(gap, sizeof gap, " gap %.3f%%", mean_gap);
+        line += gap;
+      }
+      progress.update(done, line);
     }, communicator);
     progress.finish();
     SummaryRow row;
@@ -93,6 +102,10 @@ std::vector<SummaryRow> evaluate_datasets(const model::LoadedModel& m, const std
     row.size = ds.instances.size();
     row.augment = eval.aug;
     row.ref_name = ds.references ? spec.ref_name : "";
+    if (eval.searching()) {
+      row.search = search_method_name(eval.search);
+      row.search_budget = eval.search_budget();
+    }
     row.gaps = summarize(result.scores);
     row.seconds = result.seconds;
     rows.push_back(row);

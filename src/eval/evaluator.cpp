@@ -5,6 +5,7 @@
 #include <spdlog/spdlog.h>
 
 #include <chrono>
+#include <cmath>
 #include <functional>
 #include <mutex>
 
@@ -15,6 +16,7 @@
 #include "envs/checker.h"
 #include "envs/generator.h"
 #include "models/policy.h"
+#include "search/sgbs.h"
 #include "solver/solve_set.h"
 #include "eval/solver_replay.h"
 #include "runtime/distributed.h"
@@ -253,6 +255,16 @@ BestOfRounds best_of_rounds(const std::function<model::Rollout()>& rollout, int6
   return best;
 }
 
+/// eval.search: the method's search of one task's rows, from the rollout options of its worker.
+search::SearchOutcome run_search(model::RoutingModelImpl& model, const Instance& input, const EvalConfig& config,
+                                 const model::RolloutOptions& options) {
+  switch (config.search) {
+    case SearchMethod::Sgbs: return search::sgbs(model, input, {config.search_beam, config.search_expansion}, options);
+    case SearchMethod::None: break;
+  }
+  throw Error("run_search: no search method set");
+}
+
 /// eval.improve: the classical solver from each instance's best tour, on every rank's block of
 /// the instances (the sum gives every rank all of them).
 at::Tensor improved_costs(const LoadedDataset& data, const EvalConfig& config, const at::Tensor& best_tour,
@@ -276,7 +288,7 @@ at::Tensor improved_costs(const LoadedDataset& data, const EvalConfig& config, c
 /// One score per instance: the best over the transforms, the identity's, the improved one, the
 /// reference and whether the env refused it.
 std::vector<InstanceScore> scores_of(const LoadedDataset& data, const at::Tensor& best, const at::Tensor& identity,
-                                     const at::Tensor& improved, int64_t total) {
+                                     const at::Tensor& improved, const at::Tensor& greedy, int64_t total) {
   std::vector<InstanceScore> scores;
   scores.reserve(static_cast<std::size_t>(total));
   for (int64_t i = 0; i < total; ++i) {
@@ -286,6 +298,7 @@ std::vector<InstanceScore> scores_of(const LoadedDataset& data, const at::Tensor
     // Never worse than the decoded tour (whose cost was taken under its best transform).
     if (improved.defined()) s.obj_improved = std::min(s.obj, improved[i].item<double>() * data.cost_scale);
     s.obj_noaug = identity.data_ptr<double>()[i] * data.cost_scale;
+    if (greedy.defined()) s.obj_greedy = greedy[i].item<double>() * data.cost_scale;
     if (data.references) s.ref = usable_reference(data.references->costs[static_cast<std::size_t>(i)]);
     if (!data.reference_refused.empty()) {
       s.ref_checked = true;
@@ -295,6 +308,37 @@ std::vector<InstanceScore> scores_of(const LoadedDataset& data, const at::Tensor
   }
   return scores;
 }
+
+/// The progress line's mean gap: an instance counts once every augmentation group of it is done.
+class RunningGap {
+ public:
+  RunningGap(const LoadedDataset& data, int64_t groups)
+      : data_(data), groups_(groups), best_(static_cast<std::size_t>(data.instances.batch()), INFINITY),
+        done_(static_cast<std::size_t>(data.instances.batch()), 0) {}
+
+  /// `rows` [augmentations of the group, instances from `begin`]: a finished task's best costs.
+  void task_done(const at::Tensor& rows, int64_t begin) {
+    const auto best = std::get<0>(rows.min(0)).contiguous();
+    for (int64_t k = 0; k < best.size(0); ++k) {
+      const auto i = static_cast<std::size_t>(begin + k);
+      best_[i] = std::min(best_[i], best.data_ptr<double>()[k]);
+      if (++done_[i] < groups_ || !data_.references) continue;
+      if (const auto ref = usable_reference(data_.references->costs[i])) {
+        gap_sum_ += gap_pct(best_[i] * data_.cost_scale, *ref);
+        ++gaps_;
+      }
+    }
+  }
+  double mean_gap() const { return gaps_ > 0 ? gap_sum_ / static_cast<double>(gaps_) : NAN; }
+
+ private:
+  const LoadedDataset& data_;
+  int64_t groups_;
+  std::vector<double> best_;
+  std::vector<int64_t> done_;
+  double gap_sum_ = 0.0;
+  int64_t gaps_ = 0;
+};
 
 }  // namespace
 
@@ -310,6 +354,9 @@ DatasetResult evaluate(model::RoutingModelImpl& model, const LoadedDataset& data
   // where another rank decodes: the ranks' rows are then summed, which is exact). With
   // eval.improve, best_tour[a][i] holds that tour's actions, zero-padded.
   auto best_row = torch::zeros({p.aug, p.total}, torch::kDouble);
+  // With a search: the plain greedy decoding's best_row, kept beside the searched one.
+  at::Tensor greedy_row;
+  if (config.searching()) greedy_row = torch::zeros({p.aug, p.total}, torch::kDouble);
   const int64_t rounds = p.sampling ? config.samples : 1;
   const int64_t longest = config.improving() ? 2 * (all.size() + 1) + 4 : 0;
   at::Tensor best_tour;
@@ -317,6 +364,7 @@ DatasetResult evaluate(model::RoutingModelImpl& model, const LoadedDataset& data
   std::vector<int64_t> steps(static_cast<std::size_t>(p.tasks), 0);
   std::mutex progress_mutex;
   int64_t rows_done = 0;
+  RunningGap running(data, p.groups);
   run_tasks(static_cast<int64_t>(p.mine.size()), p.workers, [&](int64_t k, int worker) {
     const int64_t task = p.mine[static_cast<std::size_t>(k)];
     torch::InferenceMode inference;  // thread-local
@@ -333,23 +381,32 @@ DatasetResult evaluate(model::RoutingModelImpl& model, const LoadedDataset& data
       run_options.temperature = config.temperature;
       if (p.independent) run_options.gen = task_generator(config.seed, task);
     }
-    const BestOfRounds best = best_of_rounds(
-        [&] {
-          return p.shard_workers > 1 ? light_rollout_in_shards(d.shard_models, input, run_options)
-                                     : model::rollout(m, input, run_options);
-        },
-        rounds, longest);
-    steps[static_cast<std::size_t>(task)] += best.steps;
     const auto rows = best_row.slice(0, g * p.per_group, (g + 1) * p.per_group).slice(1, begin, end);
-    rows.copy_(best.cost.to(torch::kDouble).view({p.per_group, b}));
-    if (best_tour.defined()) {
-      best_tour.slice(0, g * p.per_group, (g + 1) * p.per_group).slice(1, begin, end)
-          .copy_(best.actions.view({p.per_group, b, longest}));
+    const auto tours = best_tour.defined() ? best_tour.slice(0, g * p.per_group, (g + 1) * p.per_group).slice(1, begin, end)
+                                           : at::Tensor();
+    if (config.searching()) {
+      const search::SearchOutcome found = run_search(m, input, config, run_options);
+      steps[static_cast<std::size_t>(task)] += found.decoder_calls;
+      rows.copy_(found.cost.to(torch::kDouble).view({p.per_group, b}));
+      greedy_row.slice(0, g * p.per_group, (g + 1) * p.per_group).slice(1, begin, end)
+          .copy_(found.greedy_cost.to(torch::kDouble).view({p.per_group, b}));
+      if (tours.defined()) tours.copy_(found.actions.view({p.per_group, b, longest}));
+    } else {
+      const BestOfRounds best = best_of_rounds(
+          [&] {
+            return p.shard_workers > 1 ? light_rollout_in_shards(d.shard_models, input, run_options)
+                                       : model::rollout(m, input, run_options);
+          },
+          rounds, longest);
+      steps[static_cast<std::size_t>(task)] += best.steps;
+      rows.copy_(best.cost.to(torch::kDouble).view({p.per_group, b}));
+      if (tours.defined()) tours.copy_(best.actions.view({p.per_group, b, longest}));
     }
     if (progress) {
       const std::lock_guard<std::mutex> lock(progress_mutex);
       rows_done += p.per_group * b;
-      progress(rows_done / p.aug, p.total);
+      running.task_done(rows, begin);
+      progress(rows_done / p.aug, p.total, running.mean_gap());
     }
   });
 
@@ -357,6 +414,7 @@ DatasetResult evaluate(model::RoutingModelImpl& model, const LoadedDataset& data
   for (const auto s : steps) result.decode_steps += s;  // this rank's tasks (the others' are 0)
   if (p.world > 1) {
     best_row = communicator->sum_tensor(best_row);
+    if (greedy_row.defined()) greedy_row = communicator->sum_tensor(greedy_row);
     if (best_tour.defined()) best_tour = communicator->sum_tensor(best_tour);
     result.decode_steps = static_cast<int64_t>(communicator->sum({static_cast<double>(result.decode_steps)}).front());
   }
@@ -366,7 +424,9 @@ DatasetResult evaluate(model::RoutingModelImpl& model, const LoadedDataset& data
   result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   at::Tensor improved;
   if (config.improving()) improved = improved_costs(data, config, best_tour, best_aug, p.total, communicator);
-  result.scores = scores_of(data, best, identity, improved, p.total);
+  at::Tensor greedy;
+  if (greedy_row.defined()) greedy = std::get<0>(greedy_row.min(0));
+  result.scores = scores_of(data, best, identity, improved, greedy, p.total);
   result.rollouts = p.tasks;
   result.workers = p.shard_workers > 1 ? p.shard_workers
                                        : static_cast<int>(std::min<int64_t>(p.workers, static_cast<int64_t>(p.mine.size())));

@@ -41,13 +41,14 @@ LoadedDataset load_dataset(const DatasetSpec& spec, Protocol protocol, const Eva
 struct DatasetResult {
   std::vector<InstanceScore> scores;  ///< one per instance, in file order
   double seconds = 0.0;               ///< decoding time (loading excluded)
-  int64_t decode_steps = 0;           ///< env steps summed over the chunks' rollouts
+  int64_t decode_steps = 0;           ///< env steps summed over the chunks' rollouts (with eval.search: the model's decoding calls)
   int64_t rollouts = 0;               ///< chunks decoded
   int workers = 1;                    ///< cores that decoded them
 };
 
-/// Called after each chunk with (instances done, instances total).
-using EvalProgress = std::function<void(int64_t, int64_t)>;
+/// Called after each task with (instances done, instances total, the mean gap so far over the
+/// finished instances that have a reference; NaN before there is one).
+using EvalProgress = std::function<void(int64_t, int64_t, double)>;
 
 class Communicator;
 

@@ -169,3 +169,32 @@ TEST_CASE("ReLD's LKH text sets give the instances and their LKH tours") {
                                   Protocol::Mvmoe),
                     Catch::Contains("not a permutation"));
 }
+
+TEST_CASE("eval.search: the methods of the registry, and one error naming the key for each bad setting") {
+  ConfigSchema eval_schema;
+  train::add_eval_keys(eval_schema);
+  const EvalConfig plain = read_eval_config(Config(eval_schema));
+  CHECK(!plain.searching());
+  CHECK(plain.search_budget().empty());
+  Config c(eval_schema);
+  c.apply_override("eval.search.method=sgbs");
+  c.apply_override("eval.search.beam=2");
+  const EvalConfig e = read_eval_config(c);
+  CHECK(e.search == train::SearchMethod::Sgbs);
+  CHECK(e.search_beam == 2);
+  CHECK(e.search_expansion == 4);
+  CHECK(e.search_budget() == "beam 2, expansion 4");
+  CHECK_THROWS_WITH(Config(eval_schema).apply_override("eval.search.method=beam"),
+                    Catch::Contains("eval.search.method") && Catch::Contains("sgbs"));
+  for (const char* bad : {"eval.search.beam=0", "eval.search.expansion=-1"}) {
+    Config b = c;
+    b.apply_override(bad);
+    const std::string key = std::string(bad).substr(0, std::string(bad).find('='));
+    CHECK_THROWS_WITH(read_eval_config(b), Catch::Contains("key '" + key + "'") && Catch::Contains("at least 1"));
+  }
+  Config sampling = c;
+  sampling.apply_override("eval.decode=sampling");
+  CHECK_THROWS_WITH(read_eval_config(sampling), Catch::Contains("eval.search.method") && Catch::Contains("eval.decode greedy"));
+  for (const auto& name : train::search_method_names()) CHECK(train::search_method_name(train::parse_search_method(name)) == name);
+  CHECK(train::search_method_names().front() == "none");
+}

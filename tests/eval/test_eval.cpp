@@ -21,6 +21,7 @@
 #include "models/checkpoint.h"
 #include "support/models.h"
 #include "eval/evaluator.h"
+#include "train/trainer.h"
 
 using namespace nco;
 using namespace nco::train;
@@ -363,4 +364,36 @@ TEST_CASE("a generated set written to a file reads back as the very instances th
       CHECK(torch::equal(a, b));
     }
   }
+}
+
+TEST_CASE("eval.search sgbs: never worse than greedy x8, the same for 1 and 2 cores, and the weights unchanged") {
+  const model::LoadedModel m = model::load_official(golden_dir("mtpomo") + "weights.pt", "mtpomo");
+  const std::string before = weights_digest(*m.model);
+  EvalConfig greedy;
+  greedy.num = 4;
+  greedy.threads = 1;
+  const LoadedDataset ds = load_dataset(bundled_spec("OVRPBTW"), Protocol::Mvmoe, greedy);
+  const DatasetResult g = evaluate(*m.model, ds, greedy);
+  EvalConfig search = greedy;
+  search.search = SearchMethod::Sgbs;
+  search.search_beam = 2;
+  search.search_expansion = 3;
+  const DatasetResult one = evaluate(*m.model, ds, search);
+  search.threads = 2;
+  const DatasetResult two = evaluate(*m.model, ds, search);
+  int64_t better = 0;
+  for (std::size_t i = 0; i < g.scores.size(); ++i) {
+    REQUIRE(one.scores[i].obj_greedy);
+    CHECK(*one.scores[i].obj_greedy == g.scores[i].obj);  // the search's own greedy rollout is greedy x8's
+    CHECK(one.scores[i].obj <= g.scores[i].obj);
+    CHECK(one.scores[i].obj_noaug <= g.scores[i].obj_noaug);
+    better += one.scores[i].obj < g.scores[i].obj;
+    CHECK(two.scores[i].obj == one.scores[i].obj);
+    CHECK(two.scores[i].obj_greedy == one.scores[i].obj_greedy);
+  }
+  CHECK(better > 0);
+  const GapSummary s = summarize(one.scores);
+  REQUIRE(s.gap_greedy_pct);
+  CHECK(*s.gap_pct < *s.gap_greedy_pct);
+  CHECK(weights_digest(*m.model) == before);
 }
