@@ -10,7 +10,7 @@ project(nco VERSION 0.1.0 LANGUAGES CXX)
 # Apps in apps/ are thin CLIs over these.
 
 option(NCO_BUILD_TESTS "Build the Catch2 test suite" ON)
-option(NCO_USE_PCH "Precompile <torch/torch.h> once and reuse it in every torch target" ON)
+option(NCO_USE_PCH "Precompile the LibTorch headers nco uses once and reuse them in every torch target" ON)
 option(NCO_FUZZ "Build only the torch-free libraries and the libFuzzer targets (needs clang)" OFF)
 option(NCO_FUZZ_TORCH "With NCO_FUZZ: build the torch libraries too, for the checkpoint fuzz target only" OFF)
 option(NCO_WITH_TCMALLOC "Link tcmalloc into executables (glibc malloc page-faults on large tensors)" ON)
@@ -28,6 +28,14 @@ set(CMAKE_CXX_FLAGS_RELEASE "-O2 -g1 -DNDEBUG")
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM)
   set(CMAKE_CXX_COMPILER_LAUNCHER "${CCACHE_PROGRAM}")
+endif()
+
+# LLVM's linker links a torch executable in under half GNU ld's time (2.3 s against 5.0 s for a
+# test binary here); the build falls back to the default linker where lld is not installed.
+find_program(NCO_LLD ld.lld)
+option(NCO_USE_LLD "Link with lld when it is installed" ON)
+if(NCO_USE_LLD AND NCO_LLD)
+  add_link_options(-fuse-ld=lld)
 endif()
 
 set(NCO_WARNINGS -Wall -Wextra -Wno-unused-parameter -Wno-missing-field-initializers)
@@ -72,13 +80,18 @@ find_package(Torch REQUIRED)
 find_package(spdlog REQUIRED)
 find_package(CLI11 QUIET)
 
-# Every torch target reuses the one precompiled <torch/torch.h> of nco_envs (one .gch, not one per
-# target).
+# Every torch target reuses the one precompiled header of nco_envs (one .gch, not one per target):
+# the LibTorch headers nco's sources include, never the <torch/torch.h> umbrella. GCC replays a
+# header's template instantiations in every translation unit even from a precompiled header;
+# for <torch/torch.h> (all of nn, data loaders, optimizers, JIT) that is 9 CPU-s per unit that
+# uses nothing of it, for this set 3 (measured with an empty unit). Sources include what they use.
+set(NCO_TORCH_PCH <torch/types.h> <torch/utils.h> <torch/autograd.h> <torch/nn/module.h> <torch/nn/modules/linear.h>
+    <torch/nn/modules/container/modulelist.h> <torch/optim/adam.h> <torch/serialize.h>)
 function(nco_torch_target target)
   target_compile_options(${target} PRIVATE ${NCO_WARNINGS})
   if(NCO_USE_PCH)
     if(target STREQUAL "nco_envs")
-      target_precompile_headers(${target} PRIVATE <torch/torch.h>)
+      target_precompile_headers(${target} PRIVATE ${NCO_TORCH_PCH})
     else()
       target_precompile_headers(${target} REUSE_FROM nco_envs)
     endif()

@@ -5,7 +5,8 @@
 //   eval     x8 greedy evaluation workloads, one JSON line each
 //   compare  BEFORE.jsonl AFTER.jsonl: the before/after table of two saved runs
 // train/eval with --compare BEFORE.jsonl also print the table against the fresh lines.
-#include <torch/torch.h>
+#include <torch/types.h>
+#include <torch/utils.h>
 
 #include <chrono>
 #include <cstdio>

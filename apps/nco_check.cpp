@@ -1,6 +1,6 @@
 // nco-check: replays reference tours through the environment's rules and reports, per instance,
 // feasibility (first violated rule and position), our cost and the stored cost.
-#include <torch/torch.h>
+#include <torch/types.h>
 
 #include <algorithm>
 #include <cmath>

@@ -1,7 +1,7 @@
 // nco-eval: optimality-gap tables of a checkpoint (ours or official) on the published datasets,
 // computed as the official testers do: x8 augmentation, greedy from every POMO start, best per
 // instance, gap = mean of the per-instance gaps.
-#include <torch/torch.h>
+#include <torch/types.h>
 
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>

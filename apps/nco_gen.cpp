@@ -1,6 +1,6 @@
 // nco-gen: writes a dataset drawn from a protocol's training distribution, in the official
 // layout of its format (.pkl: MVMoE; .npz: RouteFinder/RL4CO).
-#include <torch/torch.h>
+#include <torch/types.h>
 
 #include <iostream>
 

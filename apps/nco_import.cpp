@@ -1,6 +1,6 @@
 // nco-import: converts between official checkpoints (MTPOMO, MVMoE, MVMoE-L, ReLD, RF-TE, CaDA)
 // and nco model files, and describes either.
-#include <torch/torch.h>
+#include <torch/types.h>
 
 #include <iostream>
 

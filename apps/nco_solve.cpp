@@ -2,7 +2,7 @@
 // (src/solver: HGS where capacity is the only constraint, SISR elsewhere) and writes the solutions as a reference file of that dataset family, so
 // nco-eval --reference and nco-check read it unchanged. Every tour is replayed through the
 // environment before anything is written; its cost there is the cost written.
-#include <torch/torch.h>
+#include <torch/types.h>
 
 #include <algorithm>
 #include <chrono>

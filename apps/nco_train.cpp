@@ -3,7 +3,7 @@
 // --resume continues bitwise where the run would have been. --nproc N runs N data-parallel
 // workers on this machine; torchrun's variables (RANK, WORLD_SIZE, MASTER_ADDR, MASTER_PORT) make
 // a process one rank of a run across machines.
-#include <torch/torch.h>
+#include <torch/types.h>
 
 #include <ctime>
 #include <iostream>

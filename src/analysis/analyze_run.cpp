@@ -1,6 +1,6 @@
 #include "analysis/analyze_run.h"
 
-#include <torch/torch.h>
+#include <torch/types.h>
 
 #include <spdlog/spdlog.h>
 

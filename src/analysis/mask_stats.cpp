@@ -1,6 +1,7 @@
 #include "analysis/mask_stats.h"
 
-#include <torch/torch.h>
+#include <torch/types.h>
+#include <torch/utils.h>
 
 #include <cmath>
 
@@ -16,7 +17,7 @@ namespace {
 // concerns the depot's own entry.
 bool customer_rule(const std::string& rule) { return rule != "visited" && rule != "depot"; }
 
-double ratio(double sum, double count) { return count > 0 ? sum / count : std::nan(""); }
+double share_or_nan(double sum, double count) { return count > 0 ? sum / count : std::nan(""); }
 
 }  // namespace
 
@@ -95,10 +96,10 @@ MaskReport mask_statistics(const Instance& instances, const at::Tensor& tours, E
     if (!states.defined()) continue;
     const double count = states[i].item<double>();
     s.states = static_cast<int64_t>(count);
-    s.hidden_fraction = ratio(hidden_fraction[i].item<double>(), count);
-    s.unvisited = ratio(unvisited_sum[i].item<double>(), count);
-    s.hidden = ratio(hidden_sum[i].item<double>(), count);
-    for (const auto& r : rule_sums) s.rule_fraction.push_back(ratio(r[i].item<double>(), count));
+    s.hidden_fraction = share_or_nan(hidden_fraction[i].item<double>(), count);
+    s.unvisited = share_or_nan(unvisited_sum[i].item<double>(), count);
+    s.hidden = share_or_nan(hidden_sum[i].item<double>(), count);
+    for (const auto& r : rule_sums) s.rule_fraction.push_back(share_or_nan(r[i].item<double>(), count));
   }
   return report;
 }

@@ -1,6 +1,7 @@
 #include "analysis/similarity.h"
 
-#include <torch/torch.h>
+#include <torch/types.h>
+#include <torch/utils.h>
 
 #include <cmath>
 #include <string>
@@ -38,7 +39,7 @@ void require(bool ok, const char* what) {
   if (!ok) throw Error(what);
 }
 
-double ratio(double sum, double count) { return count > 0 ? sum / count : std::nan(""); }
+double mean_or_nan(double sum, double count) { return count > 0 ? sum / count : std::nan(""); }
 
 }  // namespace
 
@@ -161,12 +162,12 @@ std::vector<SimilarityStats> similarity_statistics(model::RoutingModelImpl& mode
     const auto v = [&](Sum k) { return sums.empty() ? 0.0 : sums[k][static_cast<int64_t>(b)][p].item<double>(); };
     SimilarityStats& st = out[b];
     st.steps = static_cast<int64_t>(v(kSteps));
-    st.unvisited = ratio(v(kUnvisited), v(kSteps));
-    st.chosen = ratio(v(kChosen), v(kSteps));
-    st.chosen_rank = ratio(v(kRank), v(kSteps));
-    st.chosen_rank_fraction = ratio(v(kRankFraction), v(kRankSteps));
-    st.feasible = ratio(v(kFeasible), v(kFeasibleSteps));
-    st.hidden = ratio(v(kHidden), v(kHiddenSteps));
+    st.unvisited = mean_or_nan(v(kUnvisited), v(kSteps));
+    st.chosen = mean_or_nan(v(kChosen), v(kSteps));
+    st.chosen_rank = mean_or_nan(v(kRank), v(kSteps));
+    st.chosen_rank_fraction = mean_or_nan(v(kRankFraction), v(kRankSteps));
+    st.feasible = mean_or_nan(v(kFeasible), v(kFeasibleSteps));
+    st.hidden = mean_or_nan(v(kHidden), v(kHiddenSteps));
     st.cost = r.cost[static_cast<int64_t>(b)][p].item<double>();
   }
   return out;

@@ -1,7 +1,7 @@
 #include "bench/flop_counter.h"
 
 #include <ATen/record_function.h>
-#include <torch/torch.h>
+#include <torch/types.h>
 
 #include <atomic>
 #include <cstring>
@@ -14,7 +14,7 @@ namespace {
 
 std::atomic<double> counted_flops{0.0};
 std::atomic<int64_t> counted_calls{0};
-std::atomic<bool> live{false};
+std::atomic<bool> counter_live{false};
 
 // The sizes of input `i` of the call, or empty if it is not a tensor.
 c10::IntArrayRef sizes_of(const at::RecordFunction& fn, std::size_t i) {
@@ -62,7 +62,7 @@ std::unique_ptr<at::ObserverContext> on_call(const at::RecordFunction& fn) {
 }  // namespace
 
 FlopCounter::FlopCounter() {
-  if (live.exchange(true)) throw Error("FlopCounter: another counter is already live");
+  if (counter_live.exchange(true)) throw Error("FlopCounter: another counter is already live");
   counted_flops = 0.0;
   counted_calls = 0;
   handle_ = at::addGlobalCallback(at::RecordFunctionCallback(on_call).needsInputs(true).scopes({at::RecordScope::FUNCTION}));
@@ -70,7 +70,7 @@ FlopCounter::FlopCounter() {
 
 FlopCounter::~FlopCounter() {
   at::removeCallback(handle_);
-  live = false;
+  counter_live = false;
 }
 
 double FlopCounter::flops() const { return counted_flops.load(); }

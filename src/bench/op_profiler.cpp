@@ -23,7 +23,7 @@ struct Frame {
 
 std::mutex table_mutex;
 std::map<std::string, OpTime> totals;
-std::atomic<bool> live{false};
+std::atomic<bool> profiler_live{false};
 thread_local std::vector<Frame> stack;
 
 std::unique_ptr<at::ObserverContext> on_enter(const at::RecordFunction&) {
@@ -46,7 +46,7 @@ void on_exit(const at::RecordFunction& fn, at::ObserverContext*) {
 }  // namespace
 
 OpProfiler::OpProfiler() {
-  if (live.exchange(true)) throw Error("OpProfiler: another profiler is already live");
+  if (profiler_live.exchange(true)) throw Error("OpProfiler: another profiler is already live");
   const std::lock_guard<std::mutex> lock(table_mutex);
   totals.clear();
   handle_ = at::addGlobalCallback(at::RecordFunctionCallback(on_enter, on_exit).scopes({at::RecordScope::FUNCTION}));
@@ -54,7 +54,7 @@ OpProfiler::OpProfiler() {
 
 OpProfiler::~OpProfiler() {
   at::removeCallback(handle_);
-  live = false;
+  profiler_live = false;
 }
 
 std::vector<OpTime> OpProfiler::table() const {

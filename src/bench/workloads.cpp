@@ -1,6 +1,8 @@
 #include "bench/workloads.h"
 
-#include <torch/torch.h>
+#include <torch/types.h>
+#include <torch/utils.h>
+#include <torch/optim/adamw.h>
 
 #include <algorithm>
 #include <chrono>

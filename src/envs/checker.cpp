@@ -1,6 +1,6 @@
 #include "envs/checker.h"
 
-#include <torch/torch.h>
+#include <torch/types.h>
 
 #include "core/error.h"
 #include "envs/env.h"

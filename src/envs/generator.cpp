@@ -1,6 +1,6 @@
 #include "envs/generator.h"
 
-#include <torch/torch.h>
+#include <torch/types.h>
 
 #include "core/error.h"
 

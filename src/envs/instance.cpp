@@ -1,6 +1,6 @@
 #include "envs/instance.h"
 
-#include <torch/torch.h>
+#include <torch/types.h>
 
 #include <cmath>
 

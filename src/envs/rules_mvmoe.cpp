@@ -2,7 +2,7 @@
 // have negative demand), backhauls mix freely with deliveries, eps = 1e-5 in every comparison.
 // The float32 operations follow the official envs in order, so masks and states are bitwise
 // those of the reference implementation; the four flags O, B, L, TW switch the rules per instance.
-#include <torch/torch.h>
+#include <torch/types.h>
 
 #include "core/error.h"
 #include "envs/env_state.h"

@@ -2,7 +2,7 @@
 // pickup counters, linehaul-before-backhaul precedence (B) or the relaxed mixed rule (MB), strict
 // time-window comparisons, no epsilon, and the depot override (from a customer the depot is
 // always allowed; at the depot only when no customer is). Flags switch the rules per instance.
-#include <torch/torch.h>
+#include <torch/types.h>
 
 #include "core/error.h"
 #include "envs/env_state.h"

@@ -1,6 +1,7 @@
 #include "eval/evaluator.h"
 
-#include <torch/torch.h>
+#include <torch/types.h>
+#include <torch/utils.h>
 
 #include <spdlog/spdlog.h>
 

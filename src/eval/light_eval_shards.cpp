@@ -1,6 +1,7 @@
 #include "eval/light_eval_shards.h"
 
-#include <torch/torch.h>
+#include <torch/types.h>
+#include <torch/utils.h>
 
 #include <algorithm>
 #include <exception>

@@ -1,6 +1,7 @@
 #include "models/attention_model.h"
 
-#include <torch/torch.h>
+#include <torch/types.h>
+#include <torch/nn/module.h>
 
 #include "core/error.h"
 #include "models/blocks.h"

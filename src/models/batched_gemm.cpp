@@ -2,7 +2,8 @@
 
 #include <ATen/record_function.h>
 #include <dlfcn.h>
-#include <torch/torch.h>
+#include <torch/types.h>
+#include <torch/utils.h>
 
 #include <limits>
 

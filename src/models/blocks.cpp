@@ -1,6 +1,12 @@
 #include "models/blocks.h"
 
-#include <torch/torch.h>
+#include <torch/types.h>
+#include <torch/nn/module.h>
+#include <torch/nn/modules/linear.h>
+#include <torch/nn/functional/instancenorm.h>  // instancenorm.h uses it without including it
+#include <torch/nn/modules/instancenorm.h>
+#include <torch/nn/functional/batchnorm.h>  // batchnorm.h uses it without including it
+#include <torch/nn/modules/batchnorm.h>
 
 #include <cmath>
 

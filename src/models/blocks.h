@@ -9,7 +9,9 @@
 #include <string>
 
 #include <torch/nn/module.h>
+#include <torch/nn/functional/batchnorm.h>  // batchnorm.h uses it without including it
 #include <torch/nn/modules/batchnorm.h>
+#include <torch/nn/functional/instancenorm.h>  // instancenorm.h uses it without including it
 #include <torch/nn/modules/instancenorm.h>
 #include <torch/nn/modules/linear.h>
 

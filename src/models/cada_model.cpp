@@ -1,6 +1,14 @@
 #include "models/cada_model.h"
 
-#include <torch/torch.h>
+#include <torch/types.h>
+#include <torch/utils.h>
+#include <torch/nn/module.h>
+#include <torch/nn/modules/linear.h>
+#include <torch/nn/modules/container/modulelist.h>
+#include <torch/nn/functional/normalization.h>  // normalization.h uses it without including it
+#include <torch/nn/modules/normalization.h>
+#include <torch/nn/modules/container/sequential.h>
+#include <torch/nn/modules/activation.h>
 
 #include "core/error.h"
 #include "models/blocks.h"

@@ -1,6 +1,8 @@
 #include "models/decoder.h"
 
-#include <torch/torch.h>
+#include <torch/types.h>
+#include <torch/nn/module.h>
+#include <torch/nn/modules/linear.h>
 
 #include <cmath>
 

@@ -1,6 +1,6 @@
 #include "models/features.h"
 
-#include <torch/torch.h>
+#include <torch/types.h>
 
 namespace nco::model {
 

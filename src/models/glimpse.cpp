@@ -1,6 +1,8 @@
 #include "models/glimpse.h"
 
-#include <torch/torch.h>
+#include <torch/types.h>
+#include <torch/utils.h>
+#include <torch/autograd.h>
 
 #include <cmath>
 

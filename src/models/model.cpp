@@ -2,7 +2,9 @@
 
 #include <sstream>
 
-#include <torch/torch.h>
+#include <torch/types.h>
+#include <torch/utils.h>
+#include <torch/nn/module.h>
 
 #include "core/error.h"
 #include "core/strings.h"

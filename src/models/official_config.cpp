@@ -1,7 +1,7 @@
 // The architecture an official checkpoint implies, read from its tensors' names and shapes, per
 // official layout (model_config.h: OfficialFormat). What the tensors cannot tell (the head count;
 // RF-TE's pre-norm, which has no parameters of its own) is the official configuration's.
-#include <torch/torch.h>
+#include <torch/types.h>
 
 #include "core/error.h"
 #include "models/checkpoint.h"

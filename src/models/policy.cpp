@@ -1,6 +1,6 @@
 #include "models/policy.h"
 
-#include <torch/torch.h>
+#include <torch/types.h>
 
 #include "core/error.h"
 #include "models/decoder.h"

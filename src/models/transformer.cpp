@@ -1,6 +1,9 @@
 #include "models/transformer.h"
 
-#include <torch/torch.h>
+#include <torch/types.h>
+#include <torch/nn/module.h>
+#include <torch/nn/modules/linear.h>
+#include <torch/nn/modules/container/modulelist.h>
 
 #include "core/error.h"
 

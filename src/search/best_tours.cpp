@@ -1,6 +1,6 @@
 #include "search/best_tours.h"
 
-#include <torch/torch.h>
+#include <torch/types.h>
 
 #include <limits>
 #include <string>

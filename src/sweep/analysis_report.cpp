@@ -20,7 +20,7 @@ const std::vector<std::pair<std::string, std::string>> kQuantities{
     {"unvisited_mean", "S unvisited"}, {"chosen_mean", "S chosen"}, {"chosen_rank_fraction_mean", "rank fraction"},
     {"feasible_mean", "S feasible"},   {"hidden_mean", "S hidden"}};
 
-std::string fixed(double v, int digits) {
+std::string decimals(double v, int digits) {
   if (std::isnan(v)) return "-";
   char buf[48];
   std::snprintf(buf, sizeof buf, "%.*f", digits, v);
@@ -47,7 +47,7 @@ struct Samples {
 
 std::string mean_pm(const Samples& s, int digits) {
   if (s.values.empty()) return "-";
-  return s.values.size() < 2 ? fixed(s.mean(), digits) : fixed(s.mean(), digits) + " ± " + fixed(s.std(), digits);
+  return s.values.size() < 2 ? decimals(s.mean(), digits) : decimals(s.mean(), digits) + " ± " + decimals(s.std(), digits);
 }
 
 // "| a | b |\n|---|---|\n"
@@ -157,7 +157,7 @@ std::vector<std::string> write_analysis_report(const Sweep& sweep) {
       const auto ref = reference_hidden.find(dataset);
       const double r = ref == reference_hidden.end() ? std::nan("") : ref->second;
       std::vector<std::string> fields{dataset, number(r)};
-      md += "| " + dataset + " | " + (std::isnan(r) ? std::string("-") : fixed(100 * r, 1) + "%");
+      md += "| " + dataset + " | " + (std::isnan(r) ? std::string("-") : decimals(100 * r, 1) + "%");
       for (const auto& row : rows) {
         const auto it = hidden.find({row, dataset});
         Samples pct;

@@ -1,6 +1,6 @@
 #include "train/reward_normalizer.h"
 
-#include <torch/torch.h>
+#include <torch/types.h>
 
 #include <cmath>
 

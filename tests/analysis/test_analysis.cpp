@@ -3,7 +3,8 @@
 // heatmap figure, and the share of hidden customers against hand-worked instances.
 #include <catch2/catch.hpp>
 
-#include <torch/torch.h>
+#include <torch/types.h>
+#include <torch/utils.h>
 
 #include <cmath>
 

@@ -3,7 +3,7 @@
 // step counts, costs and node sequences.
 #include <catch2/catch.hpp>
 
-#include <torch/torch.h>
+#include <torch/types.h>
 
 #include "problem/dataset.h"
 #include "envs/instance.h"

@@ -2,7 +2,7 @@
 // in the comments.
 #include <catch2/catch.hpp>
 
-#include <torch/torch.h>
+#include <torch/types.h>
 
 #include "core/error.h"
 #include "envs/env.h"

@@ -3,7 +3,7 @@
 // node, the relaxed MB rule and the depot override.
 #include <catch2/catch.hpp>
 
-#include <torch/torch.h>
+#include <torch/types.h>
 
 #include "core/error.h"
 #include "envs/env.h"

@@ -23,7 +23,7 @@
 // (of 320) where it passes a tour that breaks precedence only are infeasible for us, as for its mask.
 #include <catch2/catch.hpp>
 
-#include <torch/torch.h>
+#include <torch/types.h>
 
 #include <filesystem>
 #include <fstream>

@@ -2,7 +2,7 @@
 // §3.1): checked statistic by statistic on large batches.
 #include <catch2/catch.hpp>
 
-#include <torch/torch.h>
+#include <torch/types.h>
 
 #include "core/error.h"
 #include "envs/env.h"

@@ -2,7 +2,7 @@
 // fully masked, nothing is NaN, and the tours pass the checker with the same cost.
 #include <catch2/catch.hpp>
 
-#include <torch/torch.h>
+#include <torch/types.h>
 
 #include "envs/checker.h"
 #include "envs/env.h"

@@ -3,7 +3,8 @@
 // by brute force; benchmark sets are scaled as their references are; bad input is refused.
 #include <catch2/catch.hpp>
 
-#include <torch/torch.h>
+#include <torch/types.h>
+#include <torch/utils.h>
 
 #include <algorithm>
 #include <cmath>

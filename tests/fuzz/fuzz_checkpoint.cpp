@@ -3,7 +3,8 @@
 // Any input must load or raise nco::Error (or, from torch's own optimizer reader, c10::Error,
 // which resume reports as a DataError); nothing may crash or allocate without bound.
 // NCO_FUZZ_VERBOSE=1 prints why each input was rejected.
-#include <torch/torch.h>
+#include <torch/types.h>
+#include <torch/serialize.h>
 
 #include <cstddef>
 #include <cstdio>

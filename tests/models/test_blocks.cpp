@@ -1,7 +1,9 @@
 // Model blocks on inputs small enough to compute by hand.
 #include <catch2/catch.hpp>
 
-#include <torch/torch.h>
+#include <torch/types.h>
+#include <torch/utils.h>
+#include <torch/nn/module.h>
 
 #include <cmath>
 

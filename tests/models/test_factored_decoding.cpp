@@ -6,7 +6,10 @@
 // (The golden tests run the official weights both ways: tests/models/test_golden_models.cpp.)
 #include <catch2/catch.hpp>
 
-#include <torch/torch.h>
+#include <torch/types.h>
+#include <torch/utils.h>
+#include <torch/nn/module.h>
+#include <torch/autograd.h>
 
 #include <cmath>
 

@@ -5,7 +5,8 @@
 // SKIPPED where this CPU has no AVX-512 (the kernels do not run there).
 #include <catch2/catch.hpp>
 
-#include <torch/torch.h>
+#include <torch/types.h>
+#include <torch/utils.h>
 
 #include <cmath>
 

@@ -6,7 +6,10 @@
 // counts products from their shapes.
 #include <catch2/catch.hpp>
 
-#include <torch/torch.h>
+#include <torch/types.h>
+#include <torch/utils.h>
+#include <torch/nn/module.h>
+#include <torch/autograd.h>
 
 #include <atomic>
 #include <functional>

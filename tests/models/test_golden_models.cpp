@@ -5,7 +5,9 @@
 // seeded like the official runs, they draw the very same samples and MVMoE-L branches.
 #include <catch2/catch.hpp>
 
-#include <torch/torch.h>
+#include <torch/types.h>
+#include <torch/utils.h>
+#include <torch/nn/module.h>
 
 #include <fstream>
 

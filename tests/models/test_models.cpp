@@ -2,7 +2,10 @@
 // state-dict names, the strategies' defining properties, rollouts and checkpoints.
 #include <catch2/catch.hpp>
 
-#include <torch/torch.h>
+#include <torch/types.h>
+#include <torch/utils.h>
+#include <torch/nn/module.h>
+#include <torch/nn/modules/linear.h>
 
 #include <fstream>
 

@@ -9,7 +9,8 @@
 //  * x8 dihedral augmentation: every start's reward (1e-5), the best per augmentation and overall.
 #include <catch2/catch.hpp>
 
-#include <torch/torch.h>
+#include <torch/types.h>
+#include <torch/utils.h>
 
 #include <filesystem>
 #include <set>

@@ -4,7 +4,10 @@
 // mixed-batch training run that must improve a fixed validation set.
 #include <catch2/catch.hpp>
 
-#include <torch/torch.h>
+#include <torch/types.h>
+#include <torch/utils.h>
+#include <torch/nn/module.h>
+#include <torch/optim/adam.h>
 
 #include "core/error.h"
 #include "envs/checker.h"

@@ -2,7 +2,8 @@
 // tour worse than greedy or one the env refuses, and it is a function of its inputs.
 #include <catch2/catch.hpp>
 
-#include <torch/torch.h>
+#include <torch/types.h>
+#include <torch/utils.h>
 
 #include "core/error.h"
 #include "envs/checker.h"

@@ -3,7 +3,7 @@
 // beams, tour for tour, and the same costs, bit for bit (tests/golden/sgbs/README.md).
 #include <catch2/catch.hpp>
 
-#include <torch/torch.h>
+#include <torch/types.h>
 
 #include <fstream>
 

@@ -3,7 +3,7 @@
 // the judge's last word near the capacity, and the search's determinism, dispatch and guarantees.
 #include <catch2/catch.hpp>
 
-#include <torch/torch.h>
+#include <torch/types.h>
 
 #include <algorithm>
 #include <limits>

@@ -3,7 +3,7 @@
 // it returns, determinism, and its errors.
 #include <catch2/catch.hpp>
 
-#include <torch/torch.h>
+#include <torch/types.h>
 
 #include <algorithm>
 #include <cmath>

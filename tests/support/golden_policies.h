@@ -1,7 +1,7 @@
 // The two deterministic policies of the official-env golden checks (docs/PROTOCOLS.md §9).
 #pragma once
 
-#include <torch/torch.h>
+#include <torch/types.h>
 
 #include "envs/env.h"
 

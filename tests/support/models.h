@@ -1,7 +1,7 @@
 // Helpers for the model tests.
 #pragma once
 
-#include <torch/torch.h>
+#include <torch/types.h>
 
 #include <string>
 #include <vector>

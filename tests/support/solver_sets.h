@@ -2,7 +2,7 @@
 // as the env's batch (to replay tours through the env) and as the solver's host arrays.
 #pragma once
 
-#include <torch/torch.h>
+#include <torch/types.h>
 
 #include <string>
 #include <utility>

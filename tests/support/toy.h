@@ -2,7 +2,7 @@
 // out by hand.
 #pragma once
 
-#include <torch/torch.h>
+#include <torch/types.h>
 
 #include <array>
 #include <vector>

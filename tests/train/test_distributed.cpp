@@ -4,7 +4,10 @@
 // error within the timeout instead of hanging.
 #include <catch2/catch.hpp>
 
-#include <torch/torch.h>
+#include <torch/types.h>
+#include <torch/utils.h>
+#include <torch/nn/module.h>
+#include <torch/nn/modules/linear.h>
 
 #include <netinet/in.h>
 #include <sys/socket.h>

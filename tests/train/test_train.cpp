@@ -2,7 +2,7 @@
 // runs are deterministic, and a stopped run resumes to the same weights.
 #include <catch2/catch.hpp>
 
-#include <torch/torch.h>
+#include <torch/types.h>
 
 #include <cstdio>
 #include <functional>

@@ -16,7 +16,8 @@
 // the measured figures. Elementwise checks run where the full tensors are kept.
 #include <catch2/catch.hpp>
 
-#include <torch/torch.h>
+#include <torch/types.h>
+#include <torch/utils.h>
 
 #include <cstdio>
 #include <cstdlib>

@@ -3,7 +3,9 @@
 //   q   = W_Q h_M                           (d -> d, no bias; replaces the (d+m) -> d W_q)
 // and h_M is added to the attention output. With d = 128, m = 4 this adds exactly 17,792
 // parameters (the paper's 17.79K).
-#include <torch/torch.h>
+#include <torch/types.h>
+#include <torch/nn/module.h>
+#include <torch/nn/modules/linear.h>
 
 #include "models/blocks.h"
 #include "models/query/context_modules.h"

@@ -1,5 +1,6 @@
 // The original query of MTPOMO / MVMoE / ReLD: q = W_q [h_last, C_t], W_q without bias.
-#include <torch/torch.h>
+#include <torch/types.h>
+#include <torch/nn/module.h>
 
 #include "models/blocks.h"
 #include "models/query/context_modules.h"

@@ -1,6 +1,6 @@
 #include "models/query/node_split_linear.h"
 
-#include <torch/torch.h>
+#include <torch/types.h>
 
 #include "models/blocks.h"
 

@@ -1,7 +1,9 @@
 // PostLinear, the paper's other parameter-matched ablation (+33,024 at d = 128): the original
 // query, and the attention output enhanced "akin to ReLD" as h_A + L2 relu(L1 h_A) (two linear
 // layers with bias; ReLU as in ReLD's feed-forward, since the paper names none).
-#include <torch/torch.h>
+#include <torch/types.h>
+#include <torch/nn/module.h>
+#include <torch/nn/modules/linear.h>
 
 #include "models/blocks.h"
 #include "models/query/context_modules.h"

@@ -1,7 +1,9 @@
 // PreLinear, the paper's parameter-matched ablation of CARM (+33,024 at d = 128, m = 4):
 // h_P = L2 L1 h_C (two linear layers with bias, no activation: "two-layer linear projections"),
 // q = W_Q h_P (d -> d, no bias), and h_P added to the attention output like CARM's h_M.
-#include <torch/torch.h>
+#include <torch/types.h>
+#include <torch/nn/module.h>
+#include <torch/nn/modules/linear.h>
 
 #include "models/blocks.h"
 #include "models/query/context_modules.h"
