@@ -13,12 +13,20 @@ option(NCO_BUILD_TESTS "Build the Catch2 test suite" ON)
 option(NCO_USE_PCH "Precompile the LibTorch headers nco uses once and reuse them in every torch target" ON)
 option(NCO_FUZZ "Build only the torch-free libraries and the libFuzzer targets (needs clang)" OFF)
 option(NCO_FUZZ_TORCH "With NCO_FUZZ: build the torch libraries too, for the checkpoint fuzz target only" OFF)
+option(NCO_UNITY_BUILD "Compile each target's sources in batches of 8 (a unity build): the header work shared by a batch is done once" ON)
 option(NCO_WITH_TCMALLOC "Link tcmalloc into executables (glibc malloc page-faults on large tensors)" ON)
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+# A cold build of apps and tests on this project's 2-core machine: 9.5 min as one unit per source,
+# 5.8 min in batches of 8 (docs/ARCHITECTURE.md, "Build"). Sources keep their helpers in distinct
+# names so that a batch compiles.
+if(NCO_UNITY_BUILD)
+  set(CMAKE_UNITY_BUILD ON)
+  set(CMAKE_UNITY_BUILD_BATCH_SIZE 8)
+endif()
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
@@ -27,7 +35,10 @@ set(CMAKE_CXX_FLAGS_RELEASE "-O2 -g1 -DNDEBUG")
 
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM)
-  set(CMAKE_CXX_COMPILER_LAUNCHER "${CCACHE_PROGRAM}")
+  # ccache can reuse results across a precompiled header only with these sloppiness settings; set
+  # here, a build from any shell hits the cache (not only scripts/setup.sh's).
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${CMAKE_COMMAND} -E env
+      "CCACHE_SLOPPINESS=pch_defines,time_macros,include_file_mtime,include_file_ctime" ${CCACHE_PROGRAM})
 endif()
 
 # LLVM's linker links a torch executable in under half GNU ld's time (2.3 s against 5.0 s for a
@@ -108,13 +119,13 @@ nco_torch_target(nco_models)
 find_library(SLEEF_LIB sleef)
 if(SLEEF_LIB AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
   set_source_files_properties(src/models/kernels/masked_softmax.cpp PROPERTIES
-    SKIP_PRECOMPILE_HEADERS ON
+    SKIP_PRECOMPILE_HEADERS ON SKIP_UNITY_BUILD_INCLUSION ON
     COMPILE_OPTIONS "-mavx2;-mfma;-ffp-contract=off"
     COMPILE_DEFINITIONS "CPU_CAPABILITY=AVX2;CPU_CAPABILITY_AVX2")
   target_link_libraries(nco_models PRIVATE ${SLEEF_LIB})
 else()
   message(STATUS "libsleef not found: the glimpse uses torch's separate softmax (install libsleef-dev)")
-  set_source_files_properties(src/models/kernels/masked_softmax.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
+  set_source_files_properties(src/models/kernels/masked_softmax.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON SKIP_UNITY_BUILD_INCLUSION ON)
 endif()
 
 # nco's own decoder arithmetic (eval.fast_attention) is AVX-512 code with no torch headers; the
@@ -124,9 +135,9 @@ include(CheckCXXCompilerFlag)
 check_cxx_compiler_flag("-mavx512f -mavx512dq" NCO_HAVE_AVX512_FLAGS)
 if(NCO_HAVE_AVX512_FLAGS AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
   set_source_files_properties(src/models/kernels/fast_attention.cpp PROPERTIES
-    SKIP_PRECOMPILE_HEADERS ON COMPILE_OPTIONS "-mavx512f;-mavx512dq;-mfma;-Wno-maybe-uninitialized")
+    SKIP_PRECOMPILE_HEADERS ON SKIP_UNITY_BUILD_INCLUSION ON COMPILE_OPTIONS "-mavx512f;-mavx512dq;-mfma;-Wno-maybe-uninitialized")
 else()
-  set_source_files_properties(src/models/kernels/fast_attention.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
+  set_source_files_properties(src/models/kernels/fast_attention.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON SKIP_UNITY_BUILD_INCLUSION ON)
 endif()
 
 nco_library(search LINKS nco_models)

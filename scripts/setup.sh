@@ -21,6 +21,7 @@ done
 
 packages=(
   build-essential cmake ninja-build ccache
+  lld                     # LLVM's linker: links a torch executable in under half GNU ld's time
   libtorch-dev            # LibTorch 1.13 (CPU)
   libopenblas0-pthread    # without it Debian's libtorch falls back to the reference BLAS (~30x slower products)
   libgoogle-perftools-dev # tcmalloc: glibc malloc page-faults on every large tensor of the decoding loop
