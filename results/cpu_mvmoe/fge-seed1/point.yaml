@@ -1,0 +1,6 @@
+status: done
+fingerprint: 55b114c7d3228b7861ffaa10d9cdb35d5d94eb2e258aa47a2c60d4da7bd65bc1
+parameters: 478976
+train_seconds: 2802.539118532
+eval_seconds: 846.651908579
+weights_sha256: 11db5ae908f4bc5d52827890ff6aa8da4dac4ecb899711456a2a6be0f923c42a

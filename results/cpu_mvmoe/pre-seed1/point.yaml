@@ -1,0 +1,6 @@
+status: done
+fingerprint: 4804efa7897c81c257aaf64ec80ec63c0b5680e9ee7d1cc792d8f213e824af86
+parameters: 478976
+train_seconds: 0.000287468
+eval_seconds: 503.779465867
+weights_sha256: 349aeac7636aa0942509795adf780b28dee93789c80eb2518b6526c0a9e149b8
