@@ -140,6 +140,43 @@ const std::vector<std::string>& similarity_quantities() {
   return names;
 }
 
+namespace {
+
+// The similarity heatmap of instance job.index of `data` (one panel per model), its matrices and tours.
+void write_heatmap(const SimilarityJob& job, const DatasetSpec& spec, const LoadedDataset& data, const SimilarityOptions& options,
+                   const std::string& dir) {
+  if (job.index >= data.instances.batch()) {
+    throw ConfigError("index " + std::to_string(job.index) + ": " + spec.name + " has " + std::to_string(data.instances.batch()) +
+                      " instances from offset " + std::to_string(job.eval.offset));
+  }
+  fs::create_directories(dir);
+  const Instance one = data.instances.slice(job.index, job.index + 1);
+  std::vector<SimilarityMatrix> matrices;
+  CsvTable tours({"model", "checkpoint", "instance", "start", "cost", "tour"});
+  for (const auto& m : job.models) {
+    matrices.push_back(similarity_matrix(*m.model.model, one, options));
+    const SimilarityMatrix& s = matrices.back();
+    write_matrix_csv(dir + "/similarity_" + m.label + ".csv", s);
+    std::vector<std::string> nodes;
+    for (int64_t v : s.tour) nodes.push_back(std::to_string(v));
+    tours.add_row({m.label, m.checkpoint, std::to_string(data.first_index + job.index), std::to_string(s.start),
+                   format_double(s.cost), join(nodes, " ")});
+  }
+  std::vector<HeatmapPanel> panels;
+  for (std::size_t i = 0; i < matrices.size(); ++i) {
+    panels.push_back({job.models[i].label + " " + spec.name + " COST " + fixed(matrices[i].cost, 3), &matrices[i]});
+  }
+  char caption[256];
+  std::snprintf(caption, sizeof caption,
+                "INSTANCE %lld; S = EXP(-%g |H_C - H_I|^2); ROW T: THE STEP CHOOSING THE T-TH CUSTOMER; COLUMNS: CUSTOMERS; TOUR ORDER; WHITE: VISITED",
+                static_cast<long long>(data.first_index + job.index), job.gamma);
+  write_png(dir + "/heatmap.png", similarity_heatmap(panels, caption));
+  tours.write(dir + "/tours.csv");
+  spdlog::info("{}: heatmap of instance {} in {}/heatmap.png", spec.name, data.first_index + job.index, dir);
+}
+
+}  // namespace
+
 std::vector<SimilaritySummaryRow> run_similarity(const SimilarityJob& job) {
   if (job.models.empty()) throw ConfigError("no model to analyse");
   if (job.index < 0) throw ConfigError("index " + std::to_string(job.index) + " must be >= 0");
@@ -159,36 +196,7 @@ std::vector<SimilaritySummaryRow> run_similarity(const SimilarityJob& job) {
     options.env = env_options(job.eval, data);
     options.seed = static_cast<uint64_t>(job.eval.seed);
     const std::string dir = job.out_dir + "/" + file_safe_name(spec.name);
-    if (job.heatmaps) {
-      if (job.index >= data.instances.batch()) {
-        throw ConfigError("index " + std::to_string(job.index) + ": " + spec.name + " has " + std::to_string(data.instances.batch()) +
-                          " instances from offset " + std::to_string(job.eval.offset));
-      }
-      fs::create_directories(dir);
-      const Instance one = data.instances.slice(job.index, job.index + 1);
-      std::vector<SimilarityMatrix> matrices;
-      CsvTable tours({"model", "checkpoint", "instance", "start", "cost", "tour"});
-      for (const auto& m : job.models) {
-        matrices.push_back(similarity_matrix(*m.model.model, one, options));
-        const SimilarityMatrix& s = matrices.back();
-        write_matrix_csv(dir + "/similarity_" + m.label + ".csv", s);
-        std::vector<std::string> nodes;
-        for (int64_t v : s.tour) nodes.push_back(std::to_string(v));
-        tours.add_row({m.label, m.checkpoint, std::to_string(data.first_index + job.index), std::to_string(s.start),
-                       format_double(s.cost), join(nodes, " ")});
-      }
-      std::vector<HeatmapPanel> panels;
-      for (std::size_t i = 0; i < matrices.size(); ++i) {
-        panels.push_back({job.models[i].label + " " + spec.name + " COST " + fixed(matrices[i].cost, 3), &matrices[i]});
-      }
-      char caption[256];
-      std::snprintf(caption, sizeof caption,
-                    "INSTANCE %lld; S = EXP(-%g |H_C - H_I|^2); ROW T: THE STEP CHOOSING THE T-TH CUSTOMER; COLUMNS: CUSTOMERS; TOUR ORDER; WHITE: VISITED",
-                    static_cast<long long>(data.first_index + job.index), job.gamma);
-      write_png(dir + "/heatmap.png", similarity_heatmap(panels, caption));
-      tours.write(dir + "/tours.csv");
-      spdlog::info("{}: heatmap of instance {} in {}/heatmap.png", spec.name, data.first_index + job.index, dir);
-    }
+    if (job.heatmaps) write_heatmap(job, spec, data, options, dir);
     if (job.summary_num <= 0) continue;
     const Instance instances = data.instances.slice(0, std::min(job.summary_num, data.instances.batch()));
     for (const auto& m : job.models) {

@@ -101,6 +101,46 @@ BenchmarkSet read_solomon(const std::string& path, const std::string& solution, 
 
 bool is_lkh_text(const std::string& path) { return starts_with(trim(read_file(path)), "depot,"); }
 
+namespace {
+
+// The tour of one LKH record: customers in `order`, a new route wherever `flag` is 1.
+std::vector<int64_t> lkh_tour(const std::vector<int64_t>& order, const std::vector<int64_t>& flag, const std::string& where) {
+  const auto n = static_cast<int64_t>(order.size());
+  std::vector<int64_t> tour;
+  std::vector<bool> seen(static_cast<std::size_t>(n + 1), false);
+  for (int64_t k = 0; k < n; ++k) {
+    const int64_t c = order[static_cast<std::size_t>(k)];
+    if (c < 1 || c > n || seen[static_cast<std::size_t>(c)]) {
+      throw DataError(where + ": node_flag order is not a permutation of 1.." + std::to_string(n) + " (entry " +
+                      std::to_string(k + 1) + " = " + std::to_string(c) + ")");
+    }
+    seen[static_cast<std::size_t>(c)] = true;
+    if (flag[static_cast<std::size_t>(k)] == 1 && !tour.empty()) tour.push_back(0);
+    tour.push_back(c);
+  }
+  return tour;
+}
+
+// CVRP instances of `size` customers from the records' coordinates (depot first), demands and capacities.
+InstanceSet lkh_instances(Protocol protocol, int64_t size, const std::vector<std::vector<double>>& coords,
+                          const std::vector<std::vector<double>>& demands, const std::vector<double>& capacities) {
+  InstanceSet s = InstanceSet::neutral(protocol, static_cast<int64_t>(coords.size()), size);
+  for (int64_t b = 0; b < s.num; ++b) {
+    const auto bu = static_cast<std::size_t>(b);
+    s.capacity[bu] = static_cast<float>(capacities[bu]);
+    for (int64_t j = 0; j <= size; ++j) {
+      const auto ju = static_cast<std::size_t>(j);
+      const std::size_t node = s.node_index(b, j);
+      s.locs[2 * node] = static_cast<float>(coords[bu][2 * ju]);
+      s.locs[2 * node + 1] = static_cast<float>(coords[bu][2 * ju + 1]);
+      s.linehaul[node] = j == 0 ? 0.0f : static_cast<float>(demands[bu][ju - 1]);
+    }
+  }
+  return s;
+}
+
+}  // namespace
+
 BenchmarkSet read_lkh_text(const std::string& path, Protocol protocol) {
   const std::string text = read_file(path);
   std::vector<std::string> lines;
@@ -158,38 +198,14 @@ BenchmarkSet read_lkh_text(const std::string& path, Protocol protocol) {
     for (auto& o : order) o = static_cast<int64_t>(number("node_flag order"));
     for (auto& f : flag) f = static_cast<int64_t>(number("node_flag flag"));
     if (i != tok.size()) throw DataError(where + ": " + std::to_string(tok.size() - i) + " tokens after the node flags");
-    std::vector<int64_t> tour;
-    std::vector<bool> seen(static_cast<std::size_t>(n + 1), false);
-    for (int64_t k = 0; k < n; ++k) {
-      const int64_t c = order[static_cast<std::size_t>(k)];
-      if (c < 1 || c > n || seen[static_cast<std::size_t>(c)]) {
-        throw DataError(where + ": node_flag order is not a permutation of 1.." + std::to_string(n) + " (entry " +
-                        std::to_string(k + 1) + " = " + std::to_string(c) + ")");
-      }
-      seen[static_cast<std::size_t>(c)] = true;
-      if (flag[static_cast<std::size_t>(k)] == 1 && !tour.empty()) tour.push_back(0);
-      tour.push_back(c);
-    }
-    refs.tours.push_back(std::move(tour));
+    refs.tours.push_back(lkh_tour(order, flag, where));
     coords.push_back(std::move(xy));
     demands.push_back(std::move(d));
   }
 
-  InstanceSet& s = out.instances;
-  s = InstanceSet::neutral(protocol, static_cast<int64_t>(lines.size()), size);
-  s.source = path;
-  for (int64_t b = 0; b < s.num; ++b) {
-    const auto bu = static_cast<std::size_t>(b);
-    s.capacity[bu] = static_cast<float>(capacities[bu]);
-    for (int64_t j = 0; j <= size; ++j) {
-      const auto ju = static_cast<std::size_t>(j);
-      const std::size_t node = s.node_index(b, j);
-      s.locs[2 * node] = static_cast<float>(coords[bu][2 * ju]);
-      s.locs[2 * node + 1] = static_cast<float>(coords[bu][2 * ju + 1]);
-      s.linehaul[node] = j == 0 ? 0.0f : static_cast<float>(demands[bu][ju - 1]);
-    }
-  }
-  s.validate();
+  out.instances = lkh_instances(protocol, size, coords, demands, capacities);
+  out.instances.source = path;
+  out.instances.validate();
   out.references = std::move(refs);
   return out;
 }

@@ -42,6 +42,32 @@ struct Candidates {
   }
 };
 
+// The children of ranks [from, from + children) of every beam node, each completed greedily:
+// candidates ranked by their simulation's reward (redundant children, those the mask rules out
+// and replaced by the greedy child, by -inf). Every finished simulation is offered to `best`.
+Candidates simulate_children(model::RoutingModelImpl& model, const Env& beam, const at::Tensor& ordered_prob,
+                             const at::Tensor& ordered_node, int64_t from, int64_t children, BestTours& best, int64_t& calls) {
+  const int64_t b = beam.batch(), beta = beam.pomo();
+  const auto greedy = ordered_node.select(2, 0);
+  auto next = greedy.unsqueeze(2).expand({b, beta, children}).clone();
+  auto valid = torch::zeros({b, beta, children}, torch::kBool);
+  const int64_t ranks = std::min(children, ordered_node.size(2) - from);
+  if (ranks > 0) {
+    const auto prob = ordered_prob.slice(2, from, from + ranks), node = ordered_node.slice(2, from, from + ranks);
+    valid.slice(2, 0, ranks).copy_(prob > 0);
+    next.slice(2, 0, ranks).copy_(torch::where(prob > 0, node, next.slice(2, 0, ranks)));
+  }
+  const auto flat_next = next.view({b, beta * children}), flat_valid = valid.view({b, beta * children});
+  const auto parents = repeated_parents(b, beta, children);
+  Env simulation = beam.gather_trajectories(parents);
+  simulation.step(flat_next);
+  greedy_to_end(model, simulation, calls);
+  best.offer(simulation.cost(), simulation.actions(), flat_valid);
+  Candidates c;
+  c.append(simulation.reward().masked_fill(~flat_valid, -std::numeric_limits<float>::infinity()), flat_next, parents);
+  return c;
+}
+
 }  // namespace
 
 SearchOutcome sgbs(model::RoutingModelImpl& model, const Instance& instance, const SgbsOptions& options,
@@ -90,25 +116,7 @@ SearchOutcome sgbs(model::RoutingModelImpl& model, const Instance& instance, con
     const int64_t from = first ? 0 : 1;
     const int64_t children = first ? std::max<int64_t>(options.expansion - 1, 1) : options.expansion - 1;
     Candidates candidates;
-    if (children > 0) {
-      auto next = greedy.unsqueeze(2).expand({b, beta, children}).clone();
-      auto valid = torch::zeros({b, beta, children}, torch::kBool);
-      const int64_t ranks = std::min(children, ordered_node.size(2) - from);
-      if (ranks > 0) {
-        const auto prob = ordered_prob.slice(2, from, from + ranks), node = ordered_node.slice(2, from, from + ranks);
-        // A child the mask rules out (probability 0) is replaced by the greedy one, marked redundant.
-        valid.slice(2, 0, ranks).copy_(prob > 0);
-        next.slice(2, 0, ranks).copy_(torch::where(prob > 0, node, next.slice(2, 0, ranks)));
-      }
-      const auto flat_next = next.view({b, beta * children}), flat_valid = valid.view({b, beta * children});
-      const auto parents = repeated_parents(b, beta, children);
-      Env simulation = beam.gather_trajectories(parents);
-      simulation.step(flat_next);
-      greedy_to_end(model, simulation, calls);
-      best.offer(simulation.cost(), simulation.actions(), flat_valid);
-      candidates.append(simulation.reward().masked_fill(~flat_valid, -std::numeric_limits<float>::infinity()), flat_next,
-                        parents);
-    }
+    if (children > 0) candidates = simulate_children(model, beam, ordered_prob, ordered_node, from, children, best, calls);
     if (!first) {
       candidates.append(beam_reward, greedy, torch::arange(beta, torch::kLong).unsqueeze(0).expand({b, beta}));
     }

@@ -39,6 +39,35 @@ void ordered_crossover(const std::vector<int>& first, const std::vector<int>& se
 
 }  // namespace
 
+namespace {
+
+// The search's answer: the population's best, the initial solution where that is better, or, with
+// no feasible individual yet (a budget of almost nothing), every customer on its own vehicle,
+// which require_servable has proven feasible; checked against the env's rules.
+Solution answer(const Problem& problem, HgsPopulation& population, const Solution* initial) {
+  const RouteRules rules(problem);
+  Solution best;
+  if (const auto& individual = population.best()) {
+    best.routes = individual->routes;
+    best.reprice(rules);
+  }
+  if (initial && (best.routes.empty() || initial->cost < best.cost)) {
+    best = *initial;
+    best.reprice(rules);
+  }
+  if (best.routes.empty()) {
+    for (int c = 1; c <= problem.n; ++c) best.routes.push_back({c});
+    best.reprice(rules);
+  }
+  std::string why;
+  if (!tour_feasible(problem, best.tour(problem), &why)) {
+    throw Error(problem.label + ": the genetic search produced an infeasible solution (" + why + "); this is a solver bug");
+  }
+  return best;
+}
+
+}  // namespace
+
 SearchResult hybrid_genetic_search(const Problem& problem, const SearchOptions& options, const Solution* initial) {
   if (!HgsData::applies(problem)) {
     throw ConfigError(problem.label + ": the hybrid genetic search serves " + problem.variant.name() +
@@ -112,26 +141,8 @@ SearchResult hybrid_genetic_search(const Problem& problem, const SearchOptions& 
     }
   }
 
-  const RouteRules rules(problem);
-  if (const auto& best = population.best()) {
-    result.best.routes = best->routes;
-    result.best.reprice(rules);
-  }
-  if (initial && (result.best.routes.empty() || initial->cost < result.best.cost)) {
-    result.best = *initial;
-    result.best.reprice(rules);
-  }
-  if (result.best.routes.empty()) {
-    // No feasible individual yet (a budget of almost nothing): every customer on its own vehicle,
-    // which require_servable has proven feasible.
-    for (int c = 1; c <= problem.n; ++c) result.best.routes.push_back({c});
-    result.best.reprice(rules);
-  }
+  result.best = answer(problem, population, initial);
   result.seconds = std::chrono::duration<double>(Clock::now() - begin).count();
-  std::string why;
-  if (!tour_feasible(problem, result.best.tour(problem), &why)) {
-    throw Error(problem.label + ": the genetic search produced an infeasible solution (" + why + "); this is a solver bug");
-  }
   return result;
 }
 

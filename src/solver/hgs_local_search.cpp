@@ -16,6 +16,18 @@ constexpr int kTurn = 65536;
 
 int positive_mod(int a) { return ((a % kTurn) + kTurn) % kTurn; }
 
+// SWAP*'s new route: `nodes` without index `leaving` (-1: none), with `arriving` (0: none) after
+// index `after` of the route as it was (-1: first), so "in place of" index i is after = i - 1.
+std::vector<int> rebuilt_route(const std::vector<int>& nodes, int leaving, int arriving, int after) {
+  std::vector<int> out;
+  if (arriving > 0 && after == -1) out.push_back(arriving);
+  for (int k = 0; k < static_cast<int>(nodes.size()); ++k) {
+    if (k != leaving) out.push_back(nodes[static_cast<std::size_t>(k)]);
+    if (arriving > 0 && k == after) out.push_back(arriving);
+  }
+  return out;
+}
+
 }  // namespace
 
 HgsLocalSearch::HgsLocalSearch(const HgsData& data, Random& random)
@@ -386,21 +398,10 @@ bool HgsLocalSearch::swap_star(int ru, int rv) {
     }
   }
   if (best_u < 0 && best_v < 0) return false;
-  // Rebuild both routes: each loses its mover and gains the other's after the chosen position
-  // (indices of the route as it was, so "in place of" is position = index - 1).
-  auto rebuilt = [&](int route, int leaving, int arriving, int after) {
-    std::vector<int> out;
-    const int size = size_of(route);
-    if (arriving > 0 && after == -1) out.push_back(arriving);
-    for (int k = 0; k < size; ++k) {
-      if (k != leaving) out.push_back(at(route, k));
-      if (arriving > 0 && k == after) out.push_back(arriving);
-    }
-    return out;
-  };
+  // Rebuild both routes: each loses its mover and gains the other's after the chosen position.
   const int u = best_u >= 0 ? at(ru, best_u) : 0, v = best_v >= 0 ? at(rv, best_v) : 0;
-  std::vector<int> new_u = rebuilt(ru, best_u, v, position_v);
-  std::vector<int> new_v = rebuilt(rv, best_v, u, position_u);
+  std::vector<int> new_u = rebuilt_route(routes_[static_cast<std::size_t>(ru)].nodes, best_u, v, position_v);
+  std::vector<int> new_v = rebuilt_route(routes_[static_cast<std::size_t>(rv)].nodes, best_v, u, position_u);
   return replace_routes(ru, rv, std::move(new_u), std::move(new_v));
 }
 

@@ -80,11 +80,18 @@ bool analysis_pending(const Sweep& sweep, const SweepPoint& point) {
   return sweep.analyze.enabled && !analysis_current(point.dir, sweep.analyze.fingerprint_text());
 }
 
-std::vector<std::string> write_analysis_report(const Sweep& sweep) {
+namespace {
+
+// What the done points' analysis stages wrote, by row and dataset, in first-seen order.
+struct AnalysisData {
   std::vector<std::string> rows, datasets, mask_datasets;
   std::map<std::pair<std::string, std::string>, std::vector<Samples>> similarity;  // (row, dataset) -> per quantity
   std::map<std::pair<std::string, std::string>, Samples> hidden;                   // (row, dataset) -> hidden fraction
   std::map<std::string, double> reference_hidden;                                  // dataset -> along the references
+};
+
+AnalysisData collect_analysis(const Sweep& sweep) {
+  AnalysisData a;
   for (const auto& p : sweep.points) {
     const auto record = read_point_record(p.dir);
     if (!record || record->status != "done") continue;
@@ -93,9 +100,9 @@ std::vector<std::string> write_analysis_report(const Sweep& sweep) {
       const CsvTable t = read_csv(dir + "/similarity_summary.csv");
       for (std::size_t r = 0; r < t.rows(); ++r) {
         const std::string dataset = t.row(r)[t.column("dataset")];
-        note_order(rows, p.row);
-        note_order(datasets, dataset);
-        auto& cells = similarity[{p.row, dataset}];
+        note_order(a.rows, p.row);
+        note_order(a.datasets, dataset);
+        auto& cells = a.similarity[{p.row, dataset}];
         cells.resize(kQuantities.size());
         for (std::size_t q = 0; q < kQuantities.size(); ++q) cells[q].add(value_at(t, r, kQuantities[q].first));
       }
@@ -104,74 +111,85 @@ std::vector<std::string> write_analysis_report(const Sweep& sweep) {
       const CsvTable t = read_csv(dir + "/masks.csv");
       for (std::size_t r = 0; r < t.rows(); ++r) {
         const std::string dataset = t.row(r)[t.column("dataset")];
-        note_order(mask_datasets, dataset);
+        note_order(a.mask_datasets, dataset);
         const double v = value_at(t, r, "hidden_fraction");
         if (t.row(r)[t.column("tours")] == "reference") {
-          reference_hidden.emplace(dataset, v);
+          a.reference_hidden.emplace(dataset, v);
         } else {
-          note_order(rows, p.row);
-          hidden[{p.row, dataset}].add(v);
+          note_order(a.rows, p.row);
+          a.hidden[{p.row, dataset}].add(v);
         }
       }
     }
   }
-  std::vector<std::string> files;
-  if (!similarity.empty()) {
-    std::vector<std::string> header{"row", "dataset"}, headings{"row", "dataset"};
-    for (const auto& [column, heading] : kQuantities) {
-      header.push_back(column);
-      header.push_back(column + "_std");
-      headings.push_back(heading);
-    }
-    std::string md =
-        "Gaussian similarity between the decoder's state embedding and the node embeddings along each model's best greedy tour "
-        "(nco-analyze similarity; per point the mean over instances, here mean ± std over the row's replicates).\n\n" +
-        markdown_head(headings);
-    CsvTable csv(header);
-    for (const auto& dataset : datasets) {
-      for (const auto& row : rows) {
-        const auto it = similarity.find({row, dataset});
-        if (it == similarity.end()) continue;
-        std::vector<std::string> fields{row, dataset};
-        md += "| " + row + " | " + dataset;
-        for (const auto& s : it->second) {
-          fields.push_back(number(s.mean()));
-          fields.push_back(number(s.std()));
-          md += " | " + mean_pm(s, 4);
-        }
-        md += " |\n";
-        csv.add_row(fields);
-      }
-    }
-    write_table(sweep, "similarity", csv, md, files);
+  return a;
+}
+
+void write_similarity_table(const Sweep& sweep, const AnalysisData& a, std::vector<std::string>& files) {
+  std::vector<std::string> header{"row", "dataset"}, headings{"row", "dataset"};
+  for (const auto& [column, heading] : kQuantities) {
+    header.push_back(column);
+    header.push_back(column + "_std");
+    headings.push_back(heading);
   }
-  if (!hidden.empty() || !reference_hidden.empty()) {
-    std::vector<std::string> header{"dataset", "reference"};
-    header.insert(header.end(), rows.begin(), rows.end());
-    std::string md =
-        "Share of the unvisited customers the feasibility mask hides per decision (what PRE's attention loses and FGE's keeps; "
-        "nco-analyze masks), along the reference solutions and along each row's model tours (mean ± std over replicates).\n\n" +
-        markdown_head(header);
-    CsvTable csv(header);
-    for (const auto& dataset : mask_datasets) {
-      const auto ref = reference_hidden.find(dataset);
-      const double r = ref == reference_hidden.end() ? std::nan("") : ref->second;
-      std::vector<std::string> fields{dataset, number(r)};
-      md += "| " + dataset + " | " + (std::isnan(r) ? std::string("-") : decimals(100 * r, 1) + "%");
-      for (const auto& row : rows) {
-        const auto it = hidden.find({row, dataset});
-        Samples pct;
-        if (it != hidden.end()) {
-          for (double v : it->second.values) pct.add(100 * v);
-        }
-        fields.push_back(number(pct.mean() / 100));
-        md += " | " + (pct.values.empty() ? std::string("-") : mean_pm(pct, 1) + "%");
+  std::string md =
+      "Gaussian similarity between the decoder's state embedding and the node embeddings along each model's best greedy tour "
+      "(nco-analyze similarity; per point the mean over instances, here mean ± std over the row's replicates).\n\n" +
+      markdown_head(headings);
+  CsvTable csv(header);
+  for (const auto& dataset : a.datasets) {
+    for (const auto& row : a.rows) {
+      const auto it = a.similarity.find({row, dataset});
+      if (it == a.similarity.end()) continue;
+      std::vector<std::string> fields{row, dataset};
+      md += "| " + row + " | " + dataset;
+      for (const auto& s : it->second) {
+        fields.push_back(number(s.mean()));
+        fields.push_back(number(s.std()));
+        md += " | " + mean_pm(s, 4);
       }
       md += " |\n";
       csv.add_row(fields);
     }
-    write_table(sweep, "masks", csv, md, files);
   }
+  write_table(sweep, "similarity", csv, md, files);
+}
+
+void write_mask_table(const Sweep& sweep, const AnalysisData& a, std::vector<std::string>& files) {
+  std::vector<std::string> header{"dataset", "reference"};
+  header.insert(header.end(), a.rows.begin(), a.rows.end());
+  std::string md =
+      "Share of the unvisited customers the feasibility mask hides per decision (what PRE's attention loses and FGE's keeps; "
+      "nco-analyze masks), along the reference solutions and along each row's model tours (mean ± std over replicates).\n\n" +
+      markdown_head(header);
+  CsvTable csv(header);
+  for (const auto& dataset : a.mask_datasets) {
+    const auto ref = a.reference_hidden.find(dataset);
+    const double r = ref == a.reference_hidden.end() ? std::nan("") : ref->second;
+    std::vector<std::string> fields{dataset, number(r)};
+    md += "| " + dataset + " | " + (std::isnan(r) ? std::string("-") : decimals(100 * r, 1) + "%");
+    for (const auto& row : a.rows) {
+      const auto it = a.hidden.find({row, dataset});
+      Samples pct;
+      if (it != a.hidden.end()) {
+        for (double v : it->second.values) pct.add(100 * v);
+      }
+      fields.push_back(number(pct.mean() / 100));
+      md += " | " + (pct.values.empty() ? std::string("-") : mean_pm(pct, 1) + "%");
+    }
+    md += " |\n";
+    csv.add_row(fields);
+  }
+  write_table(sweep, "masks", csv, md, files);
+}
+
+}  // namespace
+
+std::vector<std::string> write_analysis_report(const Sweep& sweep) {
+  const AnalysisData a = collect_analysis(sweep);
+  std::vector<std::string> files;
+  if (!a.similarity.empty()) write_similarity_table(sweep, a, files);
+  if (!a.hidden.empty() || !a.reference_hidden.empty()) write_mask_table(sweep, a, files);
   return files;
 }
 
