@@ -1,0 +1,6 @@
+status: done
+fingerprint: c691a5ead6769f37fd4d42f3765dfa5a6b2221c398092e511b34eadbc5449991
+parameters: 478976
+train_seconds: 3858.7081589
+eval_seconds: 645.725144515
+weights_sha256: 06557cff06591be0fdfad3baa9597933eb09ef5a539107c4d22b67e3ed608650
