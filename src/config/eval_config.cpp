@@ -7,6 +7,19 @@
 
 namespace nco::train {
 
+namespace {
+
+// A key's help from a registry of {name, summary} entries: "intro name (summary); ... ."
+template <typename Registry>
+std::string registry_help(const std::string& intro, const Registry& registry) {
+  std::string help = intro;
+  for (const auto& entry : registry) help += std::string(" ") + entry.name + " (" + entry.summary + ");";
+  help.back() = '.';
+  return help;
+}
+
+}  // namespace
+
 void add_eval_keys(ConfigSchema& s) {
   s.add({"data.root", ValueType::String, "data",
          "folder with the published data: mvmoe/<VARIANT>/*.pkl, reld/*.txt, cvrplib-x/*.vrp, solomon/*.txt, "
@@ -48,20 +61,17 @@ void add_eval_keys(ConfigSchema& s) {
          "adds obj_improved and gap_improved_pct"});
   s.add({"eval.improve.iterations", ValueType::Int, "0",
          "the same with an iteration budget per instance (deterministic; with both, whichever ends first)"});
-  std::string searches = "test-time search from the trained model (docs/SEARCH.md):";
-  for (const auto& m : search_method_registry()) searches += std::string(" ") + m.name + " (" + m.summary + ");";
-  searches.back() = '.';
-  s.add({"eval.search.method", ValueType::String, "none", searches, search_method_names()});
+  s.add({"eval.search.method", ValueType::String, "none",
+         registry_help("test-time search from the trained model (docs/SEARCH.md):", search_method_registry()),
+         search_method_names()});
   s.add({"eval.search.beam", ValueType::Int, "4",
          "sgbs: beam width beta, the beam nodes kept per instance and augmentation (at most the POMO size; the "
          "search starts at the beta POMO starts whose greedy tours are best). Published default: 4 at N = 100"});
   s.add({"eval.search.expansion", ValueType::Int, "4",
          "sgbs: expansion gamma, the most probable children each beam node considers, its greedy child included "
          "(gamma - 1 are simulated per step). Published default: 4 at N = 100; beam = expansion = 1 is greedy decoding"});
-  std::string methods = "the classical solver's method:";
-  for (const auto& m : solver::method_registry()) methods += std::string(" ") + m.name + " (" + m.summary + ");";
-  methods.back() = '.';
-  s.add({"eval.improve.method", ValueType::String, "auto", methods, solver::method_names()});
+  s.add({"eval.improve.method", ValueType::String, "auto",
+         registry_help("the classical solver's method:", solver::method_registry()), solver::method_names()});
 }
 
 EvalConfig read_eval_config(const Config& config) {

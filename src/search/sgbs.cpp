@@ -96,8 +96,9 @@ SearchOutcome sgbs(model::RoutingModelImpl& model, const Instance& instance, con
   const Env started = pomo.gather_trajectories(torch::arange(p, torch::kLong).unsqueeze(0).expand({b, p}));
   greedy_to_end(model, pomo, calls);
   BestTours best(b, 2 * pomo.nodes() + 4);
-  best.offer(pomo.cost(), pomo.actions());
-  out.greedy_cost = std::get<0>(pomo.cost().min(1));
+  const auto pomo_cost = pomo.cost();
+  best.offer(pomo_cost, pomo.actions());
+  out.greedy_cost = std::get<0>(pomo_cost.min(1));
 
   // The beam starts at the beta starts whose greedy tours are best (ranked as the published code
   // ranks them: by reward, descending, with torch's sort).
