@@ -341,6 +341,73 @@ class RunningGap {
   int64_t gaps_ = 0;
 };
 
+/// The decoding's result tables, [augmentation, instance] over all instances: every task
+/// writes its own block.
+struct ResultTables {
+  at::Tensor best_row;    ///< the best tour's cost over the POMO starts (the searched one with a search)
+  at::Tensor greedy_row;  ///< with a search: the plain greedy decoding's best_row
+  at::Tensor best_tour;   ///< with eval.improve: [aug, total, longest] that tour's actions, zero-padded
+  int64_t longest = 0;
+
+  ResultTables(const TaskPlan& p, const EvalConfig& config, int64_t n) {
+    // Zero where another rank decodes: the ranks' tables are then summed, which is exact.
+    best_row = torch::zeros({p.aug, p.total}, torch::kDouble);
+    if (config.searching()) greedy_row = torch::zeros({p.aug, p.total}, torch::kDouble);
+    longest = config.improving() ? 2 * (n + 1) + 4 : 0;
+    if (config.improving()) best_tour = torch::zeros({p.aug, p.total, longest}, torch::kLong);
+  }
+};
+
+/// Which block a task decodes: augmentation group g of instances [begin, begin + b).
+struct TaskBlock {
+  int64_t g = 0, begin = 0, b = 0;
+
+  TaskBlock(const TaskPlan& p, int64_t task) : g(task % p.groups), begin(task / p.groups * p.chunk) {
+    b = std::min(p.total, begin + p.chunk) - begin;
+  }
+  at::Tensor of(const at::Tensor& table, const TaskPlan& p) const {
+    return table.slice(0, g * p.per_group, (g + 1) * p.per_group).slice(1, begin, begin + b);
+  }
+};
+
+/// One task: the rows of augmentation group g of instances [begin, end), decoded (or searched)
+/// into the tables' block; returns the decoder steps it took.
+int64_t decode_task(model::RoutingModelImpl& m, const Instance& all, const EvalConfig& config, const TaskPlan& p,
+                    const Decoders& d, int worker, int64_t task, ResultTables& tables) {
+  const TaskBlock t(p, task);
+  const int64_t g = t.g, b = t.b;
+  const Instance part = all.slice(t.begin, t.begin + b);
+  // augment8 lays its rows out augmentation-major: rows [a b, (a + 1) b) are augmentation a.
+  Instance input = p.aug == 8 ? augment8(part) : part;
+  if (p.groups > 1) input = input.slice(g * p.per_group * b, (g + 1) * p.per_group * b);
+  model::RolloutOptions run_options = d.options[static_cast<std::size_t>(worker)];
+  if (p.sampling) {
+    run_options.decode = model::Decode::Sample;
+    run_options.temperature = config.temperature;
+    if (p.independent) run_options.gen = task_generator(config.seed, task);
+  }
+  auto block = [&](const at::Tensor& table) { return t.of(table, p); };
+  const auto rows = block(tables.best_row);
+  const auto tours = tables.best_tour.defined() ? block(tables.best_tour) : at::Tensor();
+  if (config.searching()) {
+    const search::SearchOutcome found = run_search(m, input, config, run_options);
+    rows.copy_(found.cost.to(torch::kDouble).view({p.per_group, b}));
+    block(tables.greedy_row).copy_(found.greedy_cost.to(torch::kDouble).view({p.per_group, b}));
+    if (tours.defined()) tours.copy_(found.actions.view({p.per_group, b, tables.longest}));
+    return found.decoder_calls;
+  }
+  const int64_t rounds = p.sampling ? config.samples : 1;
+  const BestOfRounds best = best_of_rounds(
+      [&] {
+        return p.shard_workers > 1 ? light_rollout_in_shards(d.shard_models, input, run_options)
+                                   : model::rollout(m, input, run_options);
+      },
+      rounds, tables.longest);
+  rows.copy_(best.cost.to(torch::kDouble).view({p.per_group, b}));
+  if (tours.defined()) tours.copy_(best.actions.view({p.per_group, b, tables.longest}));
+  return best.steps;
+}
+
 }  // namespace
 
 DatasetResult evaluate(model::RoutingModelImpl& model, const LoadedDataset& data, const EvalConfig& config,
@@ -350,18 +417,7 @@ DatasetResult evaluate(model::RoutingModelImpl& model, const LoadedDataset& data
   const Instance& all = data.instances;
   const TaskPlan p = plan_tasks(model, all, config, communicator);
   Decoders d = make_decoders(model, p, data, config);
-
-  // best_row[a][i]: the best tour over the POMO starts of instance i under augmentation a (zero
-  // where another rank decodes: the ranks' rows are then summed, which is exact). With
-  // eval.improve, best_tour[a][i] holds that tour's actions, zero-padded.
-  auto best_row = torch::zeros({p.aug, p.total}, torch::kDouble);
-  // With a search: the plain greedy decoding's best_row, kept beside the searched one.
-  at::Tensor greedy_row;
-  if (config.searching()) greedy_row = torch::zeros({p.aug, p.total}, torch::kDouble);
-  const int64_t rounds = p.sampling ? config.samples : 1;
-  const int64_t longest = config.improving() ? 2 * (all.size() + 1) + 4 : 0;
-  at::Tensor best_tour;
-  if (config.improving()) best_tour = torch::zeros({p.aug, p.total, longest}, torch::kLong);
+  ResultTables tables(p, config, all.size());
   std::vector<int64_t> steps(static_cast<std::size_t>(p.tasks), 0);
   std::mutex progress_mutex;
   int64_t rows_done = 0;
@@ -370,43 +426,12 @@ DatasetResult evaluate(model::RoutingModelImpl& model, const LoadedDataset& data
     const int64_t task = p.mine[static_cast<std::size_t>(k)];
     torch::InferenceMode inference;  // thread-local
     model::RoutingModelImpl& m = worker == 0 ? model : *d.replicas[static_cast<std::size_t>(worker)];
-    const int64_t c = task / p.groups, g = task % p.groups;
-    const int64_t begin = c * p.chunk, end = std::min(p.total, begin + p.chunk), b = end - begin;
-    const Instance part = all.slice(begin, end);
-    // augment8 lays its rows out augmentation-major: rows [a b, (a + 1) b) are augmentation a.
-    Instance input = p.aug == 8 ? augment8(part) : part;
-    if (p.groups > 1) input = input.slice(g * p.per_group * b, (g + 1) * p.per_group * b);
-    model::RolloutOptions run_options = d.options[static_cast<std::size_t>(worker)];
-    if (p.sampling) {
-      run_options.decode = model::Decode::Sample;
-      run_options.temperature = config.temperature;
-      if (p.independent) run_options.gen = task_generator(config.seed, task);
-    }
-    const auto rows = best_row.slice(0, g * p.per_group, (g + 1) * p.per_group).slice(1, begin, end);
-    const auto tours = best_tour.defined() ? best_tour.slice(0, g * p.per_group, (g + 1) * p.per_group).slice(1, begin, end)
-                                           : at::Tensor();
-    if (config.searching()) {
-      const search::SearchOutcome found = run_search(m, input, config, run_options);
-      steps[static_cast<std::size_t>(task)] += found.decoder_calls;
-      rows.copy_(found.cost.to(torch::kDouble).view({p.per_group, b}));
-      greedy_row.slice(0, g * p.per_group, (g + 1) * p.per_group).slice(1, begin, end)
-          .copy_(found.greedy_cost.to(torch::kDouble).view({p.per_group, b}));
-      if (tours.defined()) tours.copy_(found.actions.view({p.per_group, b, longest}));
-    } else {
-      const BestOfRounds best = best_of_rounds(
-          [&] {
-            return p.shard_workers > 1 ? light_rollout_in_shards(d.shard_models, input, run_options)
-                                       : model::rollout(m, input, run_options);
-          },
-          rounds, longest);
-      steps[static_cast<std::size_t>(task)] += best.steps;
-      rows.copy_(best.cost.to(torch::kDouble).view({p.per_group, b}));
-      if (tours.defined()) tours.copy_(best.actions.view({p.per_group, b, longest}));
-    }
+    steps[static_cast<std::size_t>(task)] += decode_task(m, all, config, p, d, worker, task, tables);
     if (progress) {
+      const TaskBlock t(p, task);
       const std::lock_guard<std::mutex> lock(progress_mutex);
-      rows_done += p.per_group * b;
-      running.task_done(rows, begin);
+      rows_done += p.per_group * t.b;
+      running.task_done(t.of(tables.best_row, p), t.begin);
       progress(rows_done / p.aug, p.total, running.mean_gap());
     }
   });
@@ -414,19 +439,19 @@ DatasetResult evaluate(model::RoutingModelImpl& model, const LoadedDataset& data
   DatasetResult result;
   for (const auto s : steps) result.decode_steps += s;  // this rank's tasks (the others' are 0)
   if (p.world > 1) {
-    best_row = communicator->sum_tensor(best_row);
-    if (greedy_row.defined()) greedy_row = communicator->sum_tensor(greedy_row);
-    if (best_tour.defined()) best_tour = communicator->sum_tensor(best_tour);
+    tables.best_row = communicator->sum_tensor(tables.best_row);
+    if (tables.greedy_row.defined()) tables.greedy_row = communicator->sum_tensor(tables.greedy_row);
+    if (tables.best_tour.defined()) tables.best_tour = communicator->sum_tensor(tables.best_tour);
     result.decode_steps = static_cast<int64_t>(communicator->sum({static_cast<double>(result.decode_steps)}).front());
   }
-  const auto [best, best_aug] = best_row.min(0);
-  const auto identity = best_row[0].contiguous();
+  const auto [best, best_aug] = tables.best_row.min(0);
+  const auto identity = tables.best_row[0].contiguous();
   // The decoding time; the local search's is logged on its own.
   result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   at::Tensor improved;
-  if (config.improving()) improved = improved_costs(data, config, best_tour, best_aug, p.total, communicator);
+  if (config.improving()) improved = improved_costs(data, config, tables.best_tour, best_aug, p.total, communicator);
   at::Tensor greedy;
-  if (greedy_row.defined()) greedy = std::get<0>(greedy_row.min(0));
+  if (tables.greedy_row.defined()) greedy = std::get<0>(tables.greedy_row.min(0));
   result.scores = scores_of(data, best, identity, improved, greedy, p.total);
   result.rollouts = p.tasks;
   result.workers = p.shard_workers > 1 ? p.shard_workers

@@ -365,10 +365,8 @@ std::vector<Comparison> compare(const Sweep& sweep, const std::vector<Row>& rows
 
 std::string signed_fixed(double v) { return (v >= 0 ? "+" : "") + fixed(v); }
 
-std::string markdown(const Sweep& sweep, const std::vector<PointData>& points, const Layout& l, const std::vector<Row>& rows,
-                     const std::vector<Comparison>& comparisons, const ReportOutcome& counts) {
-  const std::size_t n = l.columns.size();
-  const auto best = column_best(rows, n + 3);
+// The table's opening paragraph: how many points ran and what a cell holds.
+std::string markdown_intro(const Sweep& sweep, const Layout& l, const ReportOutcome& counts) {
   std::string md = "# Sweep `" + sweep.name + "`\n\n";
   md += std::to_string(sweep.points.size()) + " points: " + std::to_string(counts.done) + " done, " + std::to_string(counts.failed) +
         " failed, " + std::to_string(counts.pending) + " not run or unfinished.";
@@ -387,19 +385,33 @@ std::string markdown(const Sweep& sweep, const std::vector<PointData>& points, c
     md += "; mean ± sample std over `" + sweep.report.replicate_key + "` = " + join(values, ", ");
   }
   md += ". * = a variant seen in training. Bold: the best per column. Best: the datasets on which the row is best.\n\n";
-  if (n == 0) return md + "No point has results yet.\n";
+  return md;
+}
 
-  std::vector<std::string> header{"Configuration", "Params"};
-  for (const auto& c : l.columns) header.push_back(c.dataset + (c.seen ? "*" : ""));
+// The groups the table averages over: seen and unseen where both occur, and all of them.
+std::vector<int> average_groups(const Layout& l) {
   std::vector<int> groups;
   if (l.any_seen) groups.push_back(kSeen);
   if (l.any_unseen) groups.push_back(kUnseen);
   if (l.any_seen && l.any_unseen) groups.push_back(kAll);
+  return groups;
+}
+
+std::string markdown_header_row(const std::vector<std::string>& header, std::size_t left_aligned) {
+  std::string md = "| " + join(header, " | ") + " |\n|";
+  for (std::size_t i = 0; i < header.size(); ++i) md += i < left_aligned ? ":---|" : "---:|";
+  return md + "\n";
+}
+
+// One row per configuration: mean ± std per dataset and per group, the best bold.
+std::string markdown_results(const Layout& l, const std::vector<Row>& rows, const std::vector<int>& groups) {
+  const std::size_t n = l.columns.size();
+  const auto best = column_best(rows, n + 3);
+  std::vector<std::string> header{"Configuration", "Params"};
+  for (const auto& c : l.columns) header.push_back(c.dataset + (c.seen ? "*" : ""));
   for (int g : groups) header.push_back(std::string("Avg ") + group_name(g));
   header.push_back("Best");
-  md += "| " + join(header, " | ") + " |\n|:---|---:";
-  for (std::size_t i = 2; i < header.size(); ++i) md += "|---:";
-  md += "|\n";
+  std::string md = markdown_header_row(header, 1);
   auto cell_text = [&](const Row& r, std::size_t c) -> std::string {
     const Cell& cell = r.cells[c];
     if (cell.values.empty()) return "–";
@@ -420,41 +432,53 @@ std::string markdown(const Sweep& sweep, const std::vector<PointData>& points, c
     cells.push_back(std::to_string(best_count(r, best, n)) + "/" + std::to_string(n));
     md += "| " + join(cells, " | ") + " |\n";
   }
-  if (!comparisons.empty()) {
-    md += "\n## Paired comparison with `" + *sweep.report.baseline + "`\n\n";
-    md += "Mean per-instance gap difference, row − " + *sweep.report.baseline +
-          ", in percentage points, on the same instances (each row's gaps averaged over its replicates), averaged per dataset "
-          "and then over the datasets, so it is the difference of the Avg columns; in brackets the stratified bootstrap 95% "
-          "interval (" + std::to_string(sweep.report.bootstrap_resamples) + " resamples, seed " +
-          std::to_string(sweep.report.bootstrap_seed) + "). Negative: the row is better. Better on: the datasets where the "
-          "row's mean gap is lower.\n\n";
-    std::vector<std::string> h{"Configuration"};
-    for (int g : groups) h.push_back(std::string("Δ Avg ") + group_name(g));
-    h.push_back("Better on");
-    md += "| " + join(h, " | ") + " |\n|:---";
-    for (std::size_t i = 1; i < h.size(); ++i) md += "|---:";
-    md += "|\n";
-    for (const auto& r : rows) {
-      std::vector<std::string> cells{r.label};
-      std::string better = "–";
-      bool any = false;
-      for (int g : groups) {
-        for (const auto& c : comparisons) {
-          if (c.row != r.label || c.group != g) continue;
-          any = true;
-          cells.push_back(c.interval ? signed_fixed(c.interval->estimate) + " [" + signed_fixed(c.interval->low) + ", " +
-                                           signed_fixed(c.interval->high) + "]"
-                                     : "–");
-        }
-      }
+  return md;
+}
+
+// The paired comparison of every row with the baseline, per group, with its interval.
+std::string markdown_comparison(const Sweep& sweep, const std::vector<Row>& rows, const std::vector<Comparison>& comparisons,
+                                const std::vector<int>& groups) {
+  std::string md = "\n## Paired comparison with `" + *sweep.report.baseline + "`\n\n";
+  md += "Mean per-instance gap difference, row − " + *sweep.report.baseline +
+        ", in percentage points, on the same instances (each row's gaps averaged over its replicates), averaged per dataset "
+        "and then over the datasets, so it is the difference of the Avg columns; in brackets the stratified bootstrap 95% "
+        "interval (" + std::to_string(sweep.report.bootstrap_resamples) + " resamples, seed " +
+        std::to_string(sweep.report.bootstrap_seed) + "). Negative: the row is better. Better on: the datasets where the "
+        "row's mean gap is lower.\n\n";
+  std::vector<std::string> h{"Configuration"};
+  for (int g : groups) h.push_back(std::string("Δ Avg ") + group_name(g));
+  h.push_back("Better on");
+  md += markdown_header_row(h, 1);
+  for (const auto& r : rows) {
+    std::vector<std::string> cells{r.label};
+    std::string better = "–";
+    bool any = false;
+    for (int g : groups) {
       for (const auto& c : comparisons) {
-        if (c.row == r.label && c.group == kAll) better = std::to_string(c.better) + "/" + std::to_string(c.datasets);
+        if (c.row != r.label || c.group != g) continue;
+        any = true;
+        cells.push_back(c.interval ? signed_fixed(c.interval->estimate) + " [" + signed_fixed(c.interval->low) + ", " +
+                                         signed_fixed(c.interval->high) + "]"
+                                   : "–");
       }
-      if (!any) continue;
-      cells.push_back(better);
-      md += "| " + join(cells, " | ") + " |\n";
     }
+    for (const auto& c : comparisons) {
+      if (c.row == r.label && c.group == kAll) better = std::to_string(c.better) + "/" + std::to_string(c.datasets);
+    }
+    if (!any) continue;
+    cells.push_back(better);
+    md += "| " + join(cells, " | ") + " |\n";
   }
+  return md;
+}
+
+std::string markdown(const Sweep& sweep, const std::vector<PointData>& points, const Layout& l, const std::vector<Row>& rows,
+                     const std::vector<Comparison>& comparisons, const ReportOutcome& counts) {
+  std::string md = markdown_intro(sweep, l, counts);
+  if (l.columns.empty()) return md + "No point has results yet.\n";
+  const auto groups = average_groups(l);
+  md += markdown_results(l, rows, groups);
+  if (!comparisons.empty()) md += markdown_comparison(sweep, rows, comparisons, groups);
   std::vector<std::string> failed;
   for (const auto& d : points) {
     if (d.state.status == PointStatus::Failed) failed.push_back("`" + d.point->name + "`: " + d.state.error);
