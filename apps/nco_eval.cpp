@@ -56,7 +56,9 @@ struct Args {
   nco::app::ConfigArgs config;
   std::string checkpoint, from, backbone, suite, variant, out, per_instance, list_suite, decode, improve_method, search;
   std::vector<std::string> data, references;
-  int64_t heads = 8, num = -1, offset = 0, aug = 8, samples = 16, improve_iterations = 0, beam = 4, expansion = 4;
+  int64_t heads = 8, num = -1, offset = 0, aug = 8, samples = 16, improve_iterations = 0, beam = 4, expansion = 4,
+          search_iterations = 200;
+  double search_seconds = 0.0;
   double temperature = 1.0, improve_seconds = 0.0;
   int threads = 0, nproc = 1;
   bool describe = false;
@@ -115,9 +117,17 @@ void add_options(CLI::App& cli, Args& a) {
                               "decoding's obj_greedy and gap_greedy_pct beside the searched obj and gap_pct")
                ->check(CLI::IsMember(nco::train::search_method_names())),
            [&a] { return "eval.search.method=" + a.search; });
-  key_flag(cli.add_option("--beam", a.beam, "sgbs: beam width beta (sets eval.search.beam; default 4)"),
+  key_flag(cli.add_option("--search-iterations", a.search_iterations,
+                          "eas-emb, eas-lay: sampled iterations per instance (published: 200); sgbs-eas: loops of one "
+                          "EAS iteration and one SGBS (default 28) (sets eval.search.iterations)"),
+           [&a] { return "eval.search.iterations=" + std::to_string(a.search_iterations); });
+  key_flag(cli.add_option("--search-seconds", a.search_seconds,
+                          "eas-*, sgbs-eas: time budget per instance in seconds of one core; with --search-iterations, "
+                          "whichever ends first (sets eval.search.seconds)"),
+           [&a] { return "eval.search.seconds=" + nco::format_double(a.search_seconds); });
+  key_flag(cli.add_option("--beam", a.beam, "sgbs, sgbs-eas: beam width beta (sets eval.search.beam; default 4)"),
            [&a] { return "eval.search.beam=" + std::to_string(a.beam); });
-  key_flag(cli.add_option("--expansion", a.expansion, "sgbs: children per beam node gamma (sets eval.search.expansion; default 4)"),
+  key_flag(cli.add_option("--expansion", a.expansion, "sgbs, sgbs-eas: children per beam node gamma (sets eval.search.expansion; default 4)"),
            [&a] { return "eval.search.expansion=" + std::to_string(a.expansion); });
   cli.add_option("--out", a.out, "summary CSV, one row per dataset (written atomically)");
   cli.add_option("--per-instance", a.per_instance, "per-instance CSV: dataset,index,obj,ref_obj,gap_pct,...");

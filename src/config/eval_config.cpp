@@ -3,6 +3,7 @@
 #include <algorithm>
 
 #include "core/error.h"
+#include "core/strings.h"
 #include "config/suites.h"
 
 namespace nco::train {
@@ -65,11 +66,24 @@ void add_eval_keys(ConfigSchema& s) {
          registry_help("test-time search from the trained model (docs/SEARCH.md):", search_method_registry()),
          search_method_names()});
   s.add({"eval.search.beam", ValueType::Int, "4",
-         "sgbs: beam width beta, the beam nodes kept per instance and augmentation (at most the POMO size; the "
+         "sgbs, sgbs-eas: beam width beta, the beam nodes kept per instance and augmentation (at most the POMO size; the "
          "search starts at the beta POMO starts whose greedy tours are best). Published default: 4 at N = 100"});
   s.add({"eval.search.expansion", ValueType::Int, "4",
-         "sgbs: expansion gamma, the most probable children each beam node considers, its greedy child included "
+         "sgbs, sgbs-eas: expansion gamma, the most probable children each beam node considers, its greedy child included "
          "(gamma - 1 are simulated per step). Published default: 4 at N = 100; beam = expansion = 1 is greedy decoding"});
+  s.add({"eval.search.iterations", ValueType::Int, "~",
+         "eas-emb, eas-lay: sampled iterations per instance after the greedy start (published default, ~: 200); "
+         "sgbs-eas: loops of one EAS iteration and one SGBS (~: 28, the published code's). 0: the greedy start alone",
+         {}, true});
+  s.add({"eval.search.seconds", ValueType::Float, "0",
+         "eas-*, sgbs-eas: time budget per instance in seconds of one core, checked after each iteration (a task of k "
+         "instances stops after k times this); 0: the iteration budget alone; with both, whichever ends first. Results "
+         "under a time budget depend on the machine's speed"});
+  s.add({"eval.search.lr", ValueType::Float, "0.0041", "eas-*, sgbs-eas: Adam's learning rate (published: 0.0041)"});
+  s.add({"eval.search.lambda", ValueType::Float, "~",
+         "eas-*, sgbs-eas: weight of the imitation loss on the incumbent (~: 0.013 for EAS, the EAS paper's; 0.01 for "
+         "sgbs-eas, the SGBS code's)",
+         {}, true});
   s.add({"eval.improve.method", ValueType::String, "auto",
          registry_help("the classical solver's method:", solver::method_registry()), solver::method_names()});
 }
@@ -111,6 +125,23 @@ EvalConfig read_eval_config(const Config& config) {
   e.search = parse_search_method(config.get_string("eval.search.method"));
   e.search_beam = at_least("eval.search.beam", 1);
   e.search_expansion = at_least("eval.search.expansion", 1);
+  const bool loops = e.search == SearchMethod::SgbsEas;
+  e.search_iterations = config.is_null("eval.search.iterations") ? (loops ? 28 : 200) : at_least("eval.search.iterations", 0);
+  e.search_seconds = config.get_float("eval.search.seconds");
+  if (!(e.search_seconds >= 0)) {
+    throw ConfigError(config.origin("eval.search.seconds") + ": key 'eval.search.seconds': must be 0 (none) or positive, got " +
+                      config.text("eval.search.seconds"));
+  }
+  e.search_lr = config.get_float("eval.search.lr");
+  if (!(e.search_lr > 0)) {
+    throw ConfigError(config.origin("eval.search.lr") + ": key 'eval.search.lr': must be positive, got " +
+                      config.text("eval.search.lr"));
+  }
+  e.search_lambda = config.is_null("eval.search.lambda") ? (loops ? 0.01 : 0.013) : config.get_float("eval.search.lambda");
+  if (!(e.search_lambda >= 0)) {
+    throw ConfigError(config.origin("eval.search.lambda") + ": key 'eval.search.lambda': must be 0 or more, got " +
+                      config.text("eval.search.lambda"));
+  }
   if (e.searching() && e.decode != EvalConfig::Decode::Greedy) {
     throw ConfigError(config.origin("eval.search.method") + ": key 'eval.search.method': " + search_method_name(e.search) +
                       " makes its own rollouts; it needs eval.decode greedy, got " + config.text("eval.decode"));
@@ -119,9 +150,16 @@ EvalConfig read_eval_config(const Config& config) {
 }
 
 std::string EvalConfig::search_budget() const {
+  const std::string time_part = search_seconds > 0 ? " or " + format_double(search_seconds) + " s per instance" : "";
+  const std::string training = ", lr " + format_double(search_lr) + ", lambda " + format_double(search_lambda);
   switch (search) {
     case SearchMethod::None: return "";
     case SearchMethod::Sgbs: return "beam " + std::to_string(search_beam) + ", expansion " + std::to_string(search_expansion);
+    case SearchMethod::EasEmb:
+    case SearchMethod::EasLay: return std::to_string(search_iterations) + " iterations" + time_part + training;
+    case SearchMethod::SgbsEas:
+      return std::to_string(search_iterations) + " loops" + time_part + ", beam " + std::to_string(search_beam) + ", expansion " +
+             std::to_string(search_expansion) + training;
   }
   return "";
 }

@@ -37,9 +37,14 @@ struct EvalConfig {
   SearchMethod search = SearchMethod::None;  ///< test-time search after (instead of) plain decoding
   int64_t search_beam = 4;                   ///< SGBS: beam width beta
   int64_t search_expansion = 4;              ///< SGBS: children per beam node gamma
+  int64_t search_iterations = 200;           ///< EAS: iterations; SGBS+EAS: loops (resolved from the method's default)
+  double search_seconds = 0.0;               ///< EAS, SGBS+EAS: time budget per instance (0: iterations alone)
+  double search_lr = 0.0041;                 ///< EAS: Adam's learning rate
+  double search_lambda = 0.013;              ///< EAS: the imitation loss's weight (resolved from the method's default)
 
   bool improving() const { return improve_seconds > 0 || improve_iterations > 0; }
   bool searching() const { return search != SearchMethod::None; }
+  bool search_trains() const { return search_method_trains(search); }
   /// The search's budget in words ("beam 4, expansion 4"); empty without a search.
   std::string search_budget() const;
 

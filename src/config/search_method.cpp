@@ -11,6 +11,15 @@ const std::vector<SearchMethodEntry>& search_method_registry() {
       {SearchMethod::Sgbs, "sgbs",
        "simulation-guided beam search (Choo et al. 2022): a beam of eval.search.beam nodes, each expanding its "
        "eval.search.expansion most probable children, every child completed greedily to rank it"},
+      {SearchMethod::EasEmb, "eas-emb",
+       "efficient active search (Hottung et al. 2022) of the node embeddings the pointer scores with, per instance, "
+       "for eval.search.iterations sampled iterations from the greedy start", true},
+      {SearchMethod::EasLay, "eas-lay",
+       "efficient active search of a residual layer added before the pointer, per instance (the trained model frozen)",
+       true},
+      {SearchMethod::SgbsEas, "sgbs-eas",
+       "SGBS+EAS (Choo et al. 2022): eval.search.iterations loops of one EAS-Lay iteration and one SGBS with the adapted "
+       "decoder, sharing the incumbent", true},
   };
   return methods;
 }
@@ -33,6 +42,13 @@ const char* search_method_name(SearchMethod method) {
     if (entry.method == method) return entry.name;
   }
   return "?";
+}
+
+bool search_method_trains(SearchMethod method) {
+  for (const auto& entry : search_method_registry()) {
+    if (entry.method == method) return entry.trains;
+  }
+  return false;
 }
 
 }  // namespace nco::train

@@ -105,6 +105,12 @@ std::vector<SummaryRow> evaluate_datasets(const model::LoadedModel& m, const std
     if (eval.searching()) {
       row.search = search_method_name(eval.search);
       row.search_budget = eval.search_budget();
+      // Under a time budget the iterations reached are the budget's other half.
+      if (eval.search_trains() && eval.search_seconds > 0) {
+        char reached[64];
+        std::snprintf(reached, sizeof reached, "; %.1f reached", result.search_iterations);
+        row.search_budget += reached;
+      }
     }
     row.gaps = summarize(result.scores);
     row.seconds = result.seconds;

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <functional>
 #include <mutex>
+#include <optional>
 
 #include "core/atomic_file.h"
 #include "core/error.h"
@@ -17,7 +18,10 @@
 #include "envs/checker.h"
 #include "envs/generator.h"
 #include "models/policy.h"
+#include "search/eas.h"
+#include "search/row_draws.h"
 #include "search/sgbs.h"
+#include "search/sgbs_eas.h"
 #include "solver/solve_set.h"
 #include "eval/solver_replay.h"
 #include "runtime/distributed.h"
@@ -256,11 +260,44 @@ BestOfRounds best_of_rounds(const std::function<model::Rollout()>& rollout, int6
   return best;
 }
 
+/// Which rows a task's search holds: row r of its input is instance `first_instance + r % instances`
+/// under augmentation `first_augmentation + r / instances` (augment8 is augmentation-major).
+struct SearchRows {
+  int64_t first_instance = 0, instances = 1, first_augmentation = 0, augmentations = 1;
+};
+
 /// eval.search: the method's search of one task's rows, from the rollout options of its worker.
+/// Its draws come from one stream per (instance, augmentation) under eval.seed, and its time
+/// budget is the task's share of instances: how the work is cut changes no iteration-budget result.
 search::SearchOutcome run_search(model::RoutingModelImpl& model, const Instance& input, const EvalConfig& config,
-                                 const model::RolloutOptions& options) {
+                                 const model::RolloutOptions& options, const SearchRows& rows) {
+  const search::SgbsOptions sgbs{config.search_beam, config.search_expansion};
+  auto eas_options = [&](search::EasOptions o) {
+    o.iterations = config.search_iterations;
+    o.seconds = config.search_seconds * static_cast<double>(rows.instances * rows.augmentations) / static_cast<double>(config.aug);
+    o.learning_rate = config.search_lr;
+    o.imitation_weight = config.search_lambda;
+    for (int64_t a = 0; a < rows.augmentations; ++a) {
+      for (int64_t i = 0; i < rows.instances; ++i) {
+        o.row_seeds.push_back(search::row_seed(static_cast<uint64_t>(config.seed), rows.first_instance + i, rows.first_augmentation + a));
+      }
+    }
+    return o;
+  };
   switch (config.search) {
-    case SearchMethod::Sgbs: return search::sgbs(model, input, {config.search_beam, config.search_expansion}, options);
+    case SearchMethod::Sgbs: return search::sgbs(model, input, sgbs, options);
+    case SearchMethod::EasEmb:
+    case SearchMethod::EasLay: {
+      search::EasOptions o;
+      o.parameters = config.search == SearchMethod::EasEmb ? search::EasParameters::Embeddings : search::EasParameters::Layer;
+      return search::eas(model, input, eas_options(o), options);
+    }
+    case SearchMethod::SgbsEas: {
+      search::SgbsEasOptions o = search::published_sgbs_eas_options();
+      o.eas = eas_options(o.eas);
+      o.sgbs = sgbs;
+      return search::sgbs_eas(model, input, o, options);
+    }
     case SearchMethod::None: break;
   }
   throw Error("run_search: no search method set");
@@ -370,10 +407,15 @@ struct TaskBlock {
   }
 };
 
+/// What a task took: decoder steps (calls, with a search) and, with EAS, its iterations.
+struct TaskEffort {
+  int64_t steps = 0, iterations = 0;
+};
+
 /// One task: the rows of augmentation group g of instances [begin, end), decoded (or searched)
-/// into the tables' block; returns the decoder steps it took.
-int64_t decode_task(model::RoutingModelImpl& m, const Instance& all, const EvalConfig& config, const TaskPlan& p,
-                    const Decoders& d, int worker, int64_t task, ResultTables& tables) {
+/// into the tables' block. `first_index`: the file index of instance 0 of `all`.
+TaskEffort decode_task(model::RoutingModelImpl& m, const Instance& all, int64_t first_index, const EvalConfig& config,
+                       const TaskPlan& p, const Decoders& d, int worker, int64_t task, ResultTables& tables) {
   const TaskBlock t(p, task);
   const int64_t g = t.g, b = t.b;
   const Instance part = all.slice(t.begin, t.begin + b);
@@ -390,11 +432,12 @@ int64_t decode_task(model::RoutingModelImpl& m, const Instance& all, const EvalC
   const auto rows = block(tables.best_row);
   const auto tours = tables.best_tour.defined() ? block(tables.best_tour) : at::Tensor();
   if (config.searching()) {
-    const search::SearchOutcome found = run_search(m, input, config, run_options);
+    const search::SearchOutcome found =
+        run_search(m, input, config, run_options, {first_index + t.begin, b, g * p.per_group, p.per_group});
     rows.copy_(found.cost.to(torch::kDouble).view({p.per_group, b}));
     block(tables.greedy_row).copy_(found.greedy_cost.to(torch::kDouble).view({p.per_group, b}));
     if (tours.defined()) tours.copy_(found.actions.view({p.per_group, b, tables.longest}));
-    return found.decoder_calls;
+    return {found.decoder_calls, found.iterations};
   }
   const int64_t rounds = p.sampling ? config.samples : 1;
   const BestOfRounds best = best_of_rounds(
@@ -405,7 +448,7 @@ int64_t decode_task(model::RoutingModelImpl& m, const Instance& all, const EvalC
       rounds, tables.longest);
   rows.copy_(best.cost.to(torch::kDouble).view({p.per_group, b}));
   if (tours.defined()) tours.copy_(best.actions.view({p.per_group, b, tables.longest}));
-  return best.steps;
+  return {best.steps, 0};
 }
 
 }  // namespace
@@ -418,15 +461,16 @@ DatasetResult evaluate(model::RoutingModelImpl& model, const LoadedDataset& data
   const TaskPlan p = plan_tasks(model, all, config, communicator);
   Decoders d = make_decoders(model, p, data, config);
   ResultTables tables(p, config, all.size());
-  std::vector<int64_t> steps(static_cast<std::size_t>(p.tasks), 0);
+  std::vector<TaskEffort> effort(static_cast<std::size_t>(p.tasks));
   std::mutex progress_mutex;
   int64_t rows_done = 0;
   RunningGap running(data, p.groups);
   run_tasks(static_cast<int64_t>(p.mine.size()), p.workers, [&](int64_t k, int worker) {
     const int64_t task = p.mine[static_cast<std::size_t>(k)];
-    torch::InferenceMode inference;  // thread-local
+    std::optional<torch::InferenceMode> inference;  // thread-local; EAS trains, so it needs autograd
+    if (!config.search_trains()) inference.emplace();
     model::RoutingModelImpl& m = worker == 0 ? model : *d.replicas[static_cast<std::size_t>(worker)];
-    steps[static_cast<std::size_t>(task)] += decode_task(m, all, config, p, d, worker, task, tables);
+    effort[static_cast<std::size_t>(task)] = decode_task(m, all, data.first_index, config, p, d, worker, task, tables);
     if (progress) {
       const TaskBlock t(p, task);
       const std::lock_guard<std::mutex> lock(progress_mutex);
@@ -437,8 +481,14 @@ DatasetResult evaluate(model::RoutingModelImpl& model, const LoadedDataset& data
   });
 
   DatasetResult result;
-  for (const auto s : steps) result.decode_steps += s;  // this rank's tasks (the others' are 0)
+  double iteration_rows = 0;  // iterations x rows, summed over this rank's tasks (the others' are 0)
+  for (int64_t task = 0; task < p.tasks; ++task) {
+    const TaskEffort& e = effort[static_cast<std::size_t>(task)];
+    result.decode_steps += e.steps;
+    iteration_rows += static_cast<double>(e.iterations * TaskBlock(p, task).b * p.per_group);
+  }
   if (p.world > 1) {
+    iteration_rows = communicator->sum({iteration_rows}).front();
     tables.best_row = communicator->sum_tensor(tables.best_row);
     if (tables.greedy_row.defined()) tables.greedy_row = communicator->sum_tensor(tables.greedy_row);
     if (tables.best_tour.defined()) tables.best_tour = communicator->sum_tensor(tables.best_tour);
@@ -453,6 +503,7 @@ DatasetResult evaluate(model::RoutingModelImpl& model, const LoadedDataset& data
   at::Tensor greedy;
   if (tables.greedy_row.defined()) greedy = std::get<0>(tables.greedy_row.min(0));
   result.scores = scores_of(data, best, identity, improved, greedy, p.total);
+  if (config.search_trains()) result.search_iterations = iteration_rows / static_cast<double>(p.total * p.aug);
   result.rollouts = p.tasks;
   result.workers = p.shard_workers > 1 ? p.shard_workers
                                        : static_cast<int>(std::min<int64_t>(p.workers, static_cast<int64_t>(p.mine.size())));

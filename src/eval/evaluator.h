@@ -44,6 +44,7 @@ struct DatasetResult {
   int64_t decode_steps = 0;           ///< env steps summed over the chunks' rollouts (with eval.search: the model's decoding calls)
   int64_t rollouts = 0;               ///< chunks decoded
   int workers = 1;                    ///< cores that decoded them
+  double search_iterations = 0.0;     ///< EAS, SGBS+EAS: iterations (loops) per instance and augmentation, mean
 };
 
 /// Called after each task with (instances done, instances total, the mean gap so far over the

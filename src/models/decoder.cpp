@@ -53,6 +53,9 @@ void DecoderImpl::register_combine(torch::nn::Module& owner) {
 }
 
 void DecoderImpl::set_kv(const at::Tensor& encoded) {
+  adapter_ = nullptr;
+  adapted_keys_ = false;
+  original_keys_ = at::Tensor();
   if (options_.rl4co_layout) {
     const auto parts = project_node_embeddings(encoded).chunk(3, -1);
     keys_ = prepare_glimpse_keys(reshape_by_heads(parts[0], options_.heads), reshape_by_heads(parts[1], options_.heads));
@@ -64,6 +67,28 @@ void DecoderImpl::set_kv(const at::Tensor& encoded) {
   // The fast pointer reads its keys along the nodes: laid out so once per batch, not per step.
   if (arithmetic_ == DecoderArithmetic::Fast) pointer_keys_ = pointer_keys_.contiguous();
   context_->prepare_nodes(factored_ ? encoded : at::Tensor());
+  fold_combine_into_pointer_keys();
+}
+
+void DecoderImpl::adapt(StateAdapter adapter, const at::Tensor& pointer_keys) {
+  adapter_ = std::move(adapter);
+  if (pointer_keys.defined()) {
+    if (pointer_keys.sizes() != pointer_keys_.sizes()) {
+      throw Error("decoder: adapted pointer keys of shape " + c10::str(pointer_keys.sizes()) + " for keys of shape " +
+                  c10::str(pointer_keys_.sizes()));
+    }
+    if (!adapted_keys_) original_keys_ = pointer_keys_;
+    pointer_keys_ = pointer_keys;
+    adapted_keys_ = true;
+  }
+  if (adapted()) folded_keys_ = folded_bias_ = at::Tensor();
+}
+
+void DecoderImpl::clear_adaptation() {
+  adapter_ = nullptr;
+  if (adapted_keys_) pointer_keys_ = original_keys_;
+  adapted_keys_ = false;
+  original_keys_ = at::Tensor();
   fold_combine_into_pointer_keys();
 }
 
@@ -181,6 +206,7 @@ at::Tensor DecoderImpl::decode(const QueryParts& parts, const at::Tensor& h_last
   if (parts.residual.defined() && !early) state = state + parts.residual;
   if (options_.idt) state = state + h_last + attr_mapping(context);
   if (options_.feed_forward) state = feed_forward(state) + state;
+  if (adapter_) state = adapter_(state);
   if (record_state_) last_state_ = state.detach();
   if (record_logits_) last_logits_ = pointer_scores(state, pointer_keys_).detach();
   return pointer_probs(state, pointer_keys_, probability_mask, options_.logit_clipping, {}, arithmetic_);

@@ -105,6 +105,19 @@ class DecoderImpl : public torch::nn::Module {
   };
   void share_light_gate(std::optional<LightGateSharing> sharing) { light_sharing_ = std::move(sharing); }
 
+  /// Test-time adaptation (EAS, search/eas.h), until the next set_kv: `adapter` maps the state
+  /// embedding (B, P, d) just before the pointer (EAS-Lay's added layer), and `pointer_keys`
+  /// (B, d', N+1) replaces the pointer keys of the current batch (EAS-Emb's embeddings). Either
+  /// disables the folded combine, whose keys no longer describe the step. Empty / undefined: off.
+  using StateAdapter = std::function<at::Tensor(const at::Tensor& state)>;
+  void adapt(StateAdapter adapter, const at::Tensor& pointer_keys);
+  /// Back to the batch's own decoder (the keys set_kv made).
+  void clear_adaptation();
+  bool adapted() const { return static_cast<bool>(adapter_) || adapted_keys_; }
+  /// The pointer keys of the current batch (B, d', N+1): H^T for the POMO family, RL4CO's
+  /// projected keys for RouteFinder's models.
+  const at::Tensor& pointer_keys() const { return pointer_keys_; }
+
   /// Diagnostics: keep each step's raw pointer scores (B, P, N+1), q . k / sqrt(d) before the
   /// clipping and the mask (an extra product per step, so off by default).
   void record_logits(bool on) { record_logits_ = on; }
@@ -138,6 +151,9 @@ class DecoderImpl : public torch::nn::Module {
 
   GlimpseKeys keys_;  ///< the glimpse's keys and values of the batch
   at::Tensor pointer_keys_;
+  StateAdapter adapter_;
+  bool adapted_keys_ = false;
+  at::Tensor original_keys_;  ///< while the keys are adapted: set_kv's
   bool factored_ = false;
   DecoderArithmetic arithmetic_ = DecoderArithmetic::Official;
   /// While folded: W^T K (B, d, N+1) and b K (B, 1, N+1); for a MoE, the E experts' side by side

@@ -10,20 +10,11 @@
 #include "models/decoder.h"
 #include "models/row_argmax.h"
 #include "search/best_tours.h"
+#include "search/pomo_start.h"
 
 namespace nco::search {
 
 namespace {
-
-// Completes every trajectory of `env` greedily, as a greedy rollout does.
-void greedy_to_end(model::RoutingModelImpl& model, Env& env, int64_t& calls) {
-  const int64_t limit = 2 * env.nodes() + 2;
-  while (!env.done()) {
-    if (env.steps() > limit) throw Error("sgbs: a simulation did not finish within " + std::to_string(limit) + " steps");
-    env.step(model::row_argmax(model.next_probs(env)));
-    ++calls;
-  }
-}
 
 // [B, n * k]: beam node j's index repeated k times in a row (children of one node side by side).
 at::Tensor repeated_parents(int64_t batch, int64_t n, int64_t k) {
@@ -70,39 +61,13 @@ Candidates simulate_children(model::RoutingModelImpl& model, const Env& beam, co
 
 }  // namespace
 
-SearchOutcome sgbs(model::RoutingModelImpl& model, const Instance& instance, const SgbsOptions& options,
-                   const model::RolloutOptions& rollout) {
-  if (options.beam < 1) throw ConfigError("sgbs: the beam width must be at least 1 (got " + std::to_string(options.beam) + ")");
-  if (options.expansion < 1) {
-    throw ConfigError("sgbs: the expansion must be at least 1 (got " + std::to_string(options.expansion) + ")");
-  }
-  if (!model::eval_chunks_independent(model.config())) {
-    throw ConfigError("sgbs: backbone " + model.config().backbone + " decodes a batch as a whole; a beam search needs rows "
-                      "that decode on their own");
-  }
-  c10::InferenceMode inference;
-  SearchOutcome out;
+void beam_search(model::RoutingModelImpl& model, const Env& started, const at::Tensor& start_reward, const SgbsOptions& options,
+                 BestTours& best, SearchOutcome& out) {
   int64_t& calls = out.decoder_calls;
-  model.light_decoder().set_factored(rollout.factored);
-  model.light_decoder().set_arithmetic(rollout.arithmetic);
-  model.begin(instance, rollout.gen);
-
-  // The greedy POMO rollout from every start: the search's starting point and its first tours.
-  EnvOptions env_options = rollout.env;
-  env_options.multi_start = true;
-  Env pomo(instance, env_options);
-  pomo.step(pomo.start_nodes());
-  const int64_t b = pomo.batch(), p = pomo.pomo(), beta = std::min(options.beam, p);
-  const Env started = pomo.gather_trajectories(torch::arange(p, torch::kLong).unsqueeze(0).expand({b, p}));
-  greedy_to_end(model, pomo, calls);
-  BestTours best(b, 2 * pomo.nodes() + 4);
-  const auto pomo_cost = pomo.cost();
-  best.offer(pomo_cost, pomo.actions());
-  out.greedy_cost = std::get<0>(pomo_cost.min(1));
-
-  // The beam starts at the beta starts whose greedy tours are best (ranked as the published code
-  // ranks them: by reward, descending, with torch's sort).
-  const auto top_starts = std::get<1>(pomo.reward().sort(1, /*descending=*/true)).slice(1, 0, beta);
+  const int64_t b = started.batch(), beta = std::min(options.beam, started.pomo());
+  // The beam starts at the beta starts whose tours are best (ranked as the published code ranks
+  // them: by reward, descending, with torch's sort).
+  const auto top_starts = std::get<1>(start_reward.sort(1, /*descending=*/true)).slice(1, 0, beta);
   Env beam = started.gather_trajectories(top_starts.contiguous());
   at::Tensor beam_reward;  // [B, beta] the reward each beam node was kept for
   const int64_t limit = 2 * beam.nodes() + 2;
@@ -131,6 +96,34 @@ SearchOutcome sgbs(model::RoutingModelImpl& model, const Instance& instance, con
   out.final_beam_actions = beam.actions();
   out.final_cost = std::get<0>(out.final_beam_cost.min(1));
   best.offer(beam.cost(), beam.actions());
+}
+
+void check_sgbs_options(const model::RoutingModelImpl& model, const SgbsOptions& options) {
+  if (options.beam < 1) throw ConfigError("sgbs: the beam width must be at least 1 (got " + std::to_string(options.beam) + ")");
+  if (options.expansion < 1) {
+    throw ConfigError("sgbs: the expansion must be at least 1 (got " + std::to_string(options.expansion) + ")");
+  }
+  if (!model::eval_chunks_independent(model.config())) {
+    throw ConfigError("sgbs: backbone " + model.config().backbone + " decodes a batch as a whole; a beam search needs rows "
+                      "that decode on their own");
+  }
+}
+
+SearchOutcome sgbs(model::RoutingModelImpl& model, const Instance& instance, const SgbsOptions& options,
+                   const model::RolloutOptions& rollout) {
+  check_sgbs_options(model, options);
+  c10::InferenceMode inference;
+  SearchOutcome out;
+  model.light_decoder().set_factored(rollout.factored);
+  model.light_decoder().set_arithmetic(rollout.arithmetic);
+  model.begin(instance, rollout.gen);
+  // The greedy POMO rollout from every start: the search's starting point and its first tours.
+  const PomoStart pomo = greedy_pomo(model, instance, rollout.env, out.decoder_calls);
+  BestTours best(pomo.greedy.batch(), 2 * pomo.greedy.nodes() + 4);
+  const auto pomo_cost = pomo.greedy.cost();
+  best.offer(pomo_cost, pomo.greedy.actions());
+  out.greedy_cost = std::get<0>(pomo_cost.min(1));
+  beam_search(model, pomo.started, pomo.greedy.reward(), options, best, out);
   out.cost = best.cost();
   out.actions = best.actions();
   return out;

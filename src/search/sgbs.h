@@ -14,6 +14,8 @@
 #include "envs/instance.h"
 #include "models/model.h"
 #include "models/policy.h"
+#include "search/best_tours.h"
+#include "search/search_outcome.h"
 
 namespace nco::search {
 
@@ -22,22 +24,21 @@ struct SgbsOptions {
   int64_t expansion = 4;  ///< gamma: children considered per beam node (its greedy child included)
 };
 
-/// The best tour a search found for each row of its (augmented) batch.
-struct SearchOutcome {
-  at::Tensor cost;         ///< [B] f32 env cost of the best tour found
-  at::Tensor actions;      ///< [B, L] int64 its actions, depot first, zero-padded to L = 2 (N+1) + 4
-  at::Tensor greedy_cost;  ///< [B] f32 the greedy POMO rollout's best over its starts (where the search starts)
-  at::Tensor final_cost;   ///< [B] f32 the best tour of the final beam (the published algorithm's answer)
-  at::Tensor final_beam_cost;     ///< [B, beta] f32 every final beam node's tour cost
-  at::Tensor final_beam_actions;  ///< [B, beta, T] int64 their actions
-  int64_t decoder_calls = 0;  ///< model.next_probs calls (each over a whole batch of trajectories)
-};
-
 /// Runs SGBS on `instance` (every row searched on its own). `rollout` gives the environment
 /// options (POMO size, cost rounding) and the decoder's arithmetic; its decode mode is ignored:
 /// every simulation is greedy. Throws ConfigError for beta or gamma < 1, and for a model whose
 /// decoding couples the rows of a batch (MVMoE-L).
 SearchOutcome sgbs(model::RoutingModelImpl& model, const Instance& instance, const SgbsOptions& options,
                    const model::RolloutOptions& rollout);
+
+/// Throws ConfigError for settings SGBS cannot run with (see sgbs()).
+void check_sgbs_options(const model::RoutingModelImpl& model, const SgbsOptions& options);
+
+/// The beam search alone, on the batch the model has begun: from `started` (the state after the
+/// POMO starts, P trajectories), the beam begins at the beta starts whose `start_reward` [B, P]
+/// is highest. Every tour it completes is offered to `best`; the final beam and the decoder calls
+/// go to `out`. SGBS+EAS runs it with the decoder EAS adapted.
+void beam_search(model::RoutingModelImpl& model, const Env& started, const at::Tensor& start_reward, const SgbsOptions& options,
+                 BestTours& best, SearchOutcome& out);
 
 }  // namespace nco::search

@@ -198,3 +198,35 @@ TEST_CASE("eval.search: the methods of the registry, and one error naming the ke
   for (const auto& name : train::search_method_names()) CHECK(train::search_method_name(train::parse_search_method(name)) == name);
   CHECK(train::search_method_names().front() == "none");
 }
+
+TEST_CASE("eval.search EAS: the methods' published defaults, the budget in words, and errors naming the key") {
+  ConfigSchema eval_schema;
+  train::add_eval_keys(eval_schema);
+  Config c(eval_schema);
+  c.apply_override("eval.search.method=eas-lay");
+  const EvalConfig lay = read_eval_config(c);
+  CHECK(lay.search_trains());
+  CHECK(lay.search_iterations == 200);
+  CHECK(lay.search_lambda == 0.013);
+  CHECK(lay.search_lr == 0.0041);
+  CHECK(lay.search_budget() == "200 iterations, lr 0.0041, lambda 0.013");
+  Config loops = c;
+  loops.apply_override("eval.search.method=sgbs-eas");
+  loops.apply_override("eval.search.seconds=2.5");
+  const EvalConfig both = read_eval_config(loops);
+  CHECK(both.search_iterations == 28);
+  CHECK(both.search_lambda == 0.01);
+  CHECK(both.search_budget() == "28 loops or 2.5 s per instance, beam 4, expansion 4, lr 0.0041, lambda 0.01");
+  Config set = c;
+  set.apply_override("eval.search.iterations=0");
+  set.apply_override("eval.search.lambda=0");
+  CHECK(read_eval_config(set).search_iterations == 0);
+  CHECK(read_eval_config(set).search_lambda == 0);
+  CHECK(!read_eval_config(Config(eval_schema)).search_trains());
+  for (const char* bad : {"eval.search.iterations=-1", "eval.search.seconds=-1", "eval.search.lr=0", "eval.search.lambda=-0.5"}) {
+    Config b = c;
+    b.apply_override(bad);
+    const std::string key = std::string(bad).substr(0, std::string(bad).find('='));
+    CHECK_THROWS_WITH(read_eval_config(b), Catch::Contains("key '" + key + "'"));
+  }
+}

@@ -23,6 +23,7 @@
 #include "support/models.h"
 #include "eval/evaluator.h"
 #include "train/trainer.h"
+#include "runtime/thread_layout.h"
 
 using namespace nco;
 using namespace nco::train;
@@ -397,4 +398,45 @@ TEST_CASE("eval.search sgbs: never worse than greedy x8, the same for 1 and 2 co
   REQUIRE(s.gap_greedy_pct);
   CHECK(*s.gap_pct < *s.gap_greedy_pct);
   CHECK(weights_digest(*m.model) == before);
+}
+
+TEST_CASE("eval.search eas-lay, eas-emb, sgbs-eas: never worse than greedy x8, the same for 1 and 2 cores, weights unchanged") {
+  // nco-eval's workers are single-threaded; so are these (with two OpenMP threads per worker on a
+  // busy 2-core machine, EAS's small products spend 10x longer waiting than computing).
+  train::use_single_threaded_kernels();
+  const model::LoadedModel m = model::load_official(golden_dir("mtpomo") + "weights.pt", "mtpomo");
+  const std::string before = weights_digest(*m.model);
+  EvalConfig greedy;
+  greedy.num = 2;
+  greedy.threads = 1;
+  const LoadedDataset ds = load_dataset(bundled_spec("VRPTW"), Protocol::Mvmoe, greedy);
+  const DatasetResult g = evaluate(*m.model, ds, greedy);
+  for (const SearchMethod method : {SearchMethod::EasLay, SearchMethod::EasEmb, SearchMethod::SgbsEas}) {
+    DYNAMIC_SECTION(search_method_name(method)) {
+      EvalConfig search = greedy;
+      search.search = method;
+      search.search_iterations = method == SearchMethod::SgbsEas ? 1 : 2;
+      search.search_lambda = method == SearchMethod::SgbsEas ? 0.01 : 0.013;
+      const DatasetResult one = evaluate(*m.model, ds, search);
+      CHECK(one.search_iterations == search.search_iterations);
+      // The row streams make the cut irrelevant (tests/search/test_eas.cpp checks every method's
+      // rows); one method is enough to check that the evaluator hands them over so.
+      search.threads = method == SearchMethod::EasLay ? 2 : 1;
+      const DatasetResult two = evaluate(*m.model, ds, search);
+      for (std::size_t i = 0; i < g.scores.size(); ++i) {
+        REQUIRE(one.scores[i].obj_greedy);
+        CHECK(*one.scores[i].obj_greedy == g.scores[i].obj);
+        CHECK(one.scores[i].obj <= g.scores[i].obj);
+        CHECK(two.scores[i].obj == one.scores[i].obj);
+      }
+      CHECK(weights_digest(*m.model) == before);
+    }
+  }
+  SECTION("with 0 iterations EAS is greedy x8") {
+    EvalConfig none = greedy;
+    none.search = SearchMethod::EasLay;
+    none.search_iterations = 0;
+    const DatasetResult zero = evaluate(*m.model, ds, none);
+    for (std::size_t i = 0; i < g.scores.size(); ++i) CHECK(zero.scores[i].obj == g.scores[i].obj);
+  }
 }

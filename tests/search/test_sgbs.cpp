@@ -10,47 +10,19 @@
 #include "envs/generator.h"
 #include "models/policy.h"
 #include "search/sgbs.h"
+#include "search/search_support.h"
 #include "support/models.h"
 
 using namespace nco;
 using namespace nco::model;
+using nco::test::check_tours_replay;
 using nco::test::small;
-
-namespace {
-
-std::shared_ptr<RoutingModelImpl> seeded(const ModelConfig& c, uint64_t seed = 1) {
-  torch::manual_seed(seed);
-  auto m = build_model(c);
-  m->eval();
-  return m;
-}
-
-Instance instances(Protocol protocol, const char* variant, int64_t batch = 3, int64_t n = 20) {
-  auto gen = at::make_generator<at::CPUGeneratorImpl>(21);
-  return generate({protocol, n, 0}, Variant::parse(variant), batch, gen);
-}
-
-// The feasibility and cost of each row's returned tour, replayed through the checker.
-void check_tours_replay(const Instance& inst, const search::SearchOutcome& out) {
-  SolutionSet sols;
-  for (int64_t i = 0; i < inst.batch(); ++i) {
-    const auto row = out.actions[i].contiguous();
-    sols.tours.push_back(canonical_tour(std::vector<int64_t>(row.data_ptr<int64_t>(), row.data_ptr<int64_t>() + row.numel())));
-    sols.costs.push_back(out.cost[i].item<double>());
-  }
-  for (const auto& rec : check_solutions(inst, sols)) {
-    CHECK(rec.feasible);
-    CHECK(rec.cost == Approx(rec.reference).epsilon(1e-5));
-  }
-}
-
-}  // namespace
 
 TEST_CASE("SGBS with beam 1 and expansion 1 is greedy decoding from the best POMO start") {
   for (const char* backbone : {"mtpomo", "reld"}) {
     DYNAMIC_SECTION(backbone) {
-      auto model = seeded(small(backbone, "carm"));
-      const Instance inst = instances(Protocol::Mvmoe, "VRPBLTW");
+      auto model = test::seeded_model(small(backbone, "carm"));
+      const Instance inst = test::generated(Protocol::Mvmoe, "VRPBLTW");
       RolloutOptions o;
       const Rollout greedy = rollout(*model, inst, o);
       const auto [cost, start] = greedy.cost.min(1);
@@ -81,8 +53,8 @@ TEST_CASE("SGBS never returns a tour worse than greedy, and every tour it return
       DYNAMIC_SECTION(c.backbone << " " << strategy << " " << c.variant) {
         ModelConfig config = small(c.backbone, strategy);
         config.protocol = c.protocol;
-        auto model = seeded(config);
-        const Instance inst = instances(c.protocol, c.variant);
+        auto model = test::seeded_model(config);
+        const Instance inst = test::generated(c.protocol, c.variant);
         const auto out = search::sgbs(*model, inst, {4, 4}, {});
         CHECK((out.cost <= out.greedy_cost).all().item<bool>());
         CHECK((out.cost <= out.final_cost).all().item<bool>());
@@ -99,17 +71,17 @@ TEST_CASE("SGBS never returns a tour worse than greedy, and every tour it return
 TEST_CASE("a wider SGBS finds tours at least as good on average on a trained-looking model") {
   // With random weights the model's preferences are arbitrary, so only the guarantee against the
   // search's own start holds per row; averaged over rows a wider beam should not lose to greedy.
-  auto model = seeded(small("mtpomo", "pre"));
-  const Instance inst = instances(Protocol::Mvmoe, "CVRP", 8, 20);
+  auto model = test::seeded_model(small("mtpomo", "pre"));
+  const Instance inst = test::generated(Protocol::Mvmoe, "CVRP", 8, 20);
   const auto out = search::sgbs(*model, inst, {4, 4}, {});
   CHECK(out.cost.mean().item<double>() < out.greedy_cost.mean().item<double>());
 }
 
 TEST_CASE("SGBS refuses widths below 1 and batch-coupled models") {
-  auto model = seeded(small("mtpomo"));
-  const Instance inst = instances(Protocol::Mvmoe, "CVRP", 1);
+  auto model = test::seeded_model(small("mtpomo"));
+  const Instance inst = test::generated(Protocol::Mvmoe, "CVRP", 1);
   CHECK_THROWS_AS(search::sgbs(*model, inst, {0, 4}, {}), ConfigError);
   CHECK_THROWS_WITH(search::sgbs(*model, inst, {4, 0}, {}), Catch::Contains("expansion must be at least 1"));
-  auto light = seeded(small("mvmoe_light"));
+  auto light = test::seeded_model(small("mvmoe_light"));
   CHECK_THROWS_WITH(search::sgbs(*light, inst, {4, 4}, {}), Catch::Contains("decodes a batch as a whole"));
 }
