@@ -1,0 +1,6 @@
+status: done
+fingerprint: b092cc94e5a0fa40e43def8d5942331aa5d55af941ebb84e619af436e7eb29a5
+parameters: 483776
+train_seconds: 681.458906678
+eval_seconds: 418.873032189
+weights_sha256: c1c2c5cc881e0980537824ea3502cef3a8aef6f7e244743f443512495bd72f00

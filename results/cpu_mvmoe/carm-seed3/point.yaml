@@ -1,0 +1,6 @@
+status: done
+fingerprint: e14e5330b0ce5e3c5e9c7a49a6828e311cdf767adfc1263bc84d45bf14c80131
+parameters: 483776
+train_seconds: 726.055193831
+eval_seconds: 270.53083697
+weights_sha256: 4db1f455fee8969c01aa03009401c1d487ec6f263a4fefc99650b67f48c8fa9e
