@@ -14,6 +14,7 @@
 #                                      each sweep's provenance.md and regenerate its report here
 #   scripts/campaign.sh status COMMIT  the points of every sweep, done or not
 #
+# NCO_SWEEPS (default: the reproduction's seven) the sweeps, in order;
 # NCO_CAMPAIGN (default: ../campaign beside this checkout) holds the campaign's own clone, build
 # and run directories; NCO_DATA (default: ../shared/data) the published datasets; NCO_NICE (default
 # 10) the campaign's niceness, so that work in the foreground keeps the cores it asks for.
@@ -21,8 +22,10 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 repo=$(pwd)
 
-# The campaign's order: the issue's tables a-g, the longest points (16x) last.
-sweeps=(mtpomo mvmoe reld stl_carm routefinder_cada curve_4x curve_16x)
+# The campaign's order: the issue's tables a-g, the longest points (16x) last. NCO_SWEEPS (names
+# under configs/sweeps/cpu/, space-separated) runs another list, e.g. the test-time search sweep,
+# whose eval-only points read models the training sweeps committed.
+read -r -a sweeps <<< "${NCO_SWEEPS:-mtpomo mvmoe reld stl_carm routefinder_cada curve_4x curve_16x}"
 # Files of a finished point that are committed; models are committed below this size.
 committed=(point.resolved.yaml point.yaml gaps.csv instances.csv.gz config.resolved.yaml metrics.csv validation.csv
            log.txt point.log weights.sha256)
