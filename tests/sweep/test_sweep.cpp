@@ -158,6 +158,27 @@ TEST_CASE("sweep files: set (nested or dotted), default names and rows, stages.e
   CHECK(sw.eval.data == std::vector<std::string>{"a.pkl"});
 }
 
+TEST_CASE("sweep files: a test-time search on an axis of an eval-only sweep, one model per point and no training") {
+  // The pattern of configs/sweeps/cpu/search_mtpomo.yaml: the methods zip their keys, the models
+  // are checkpoints another sweep trained, so a new search value never retrains anything.
+  TempDir dir;
+  const Sweep sw = load_sweep(sweep_file(dir,
+                                         "axes:\n"
+                                         "  - zip: {eval.search.method: [none, sgbs, eas-lay], eval.search.iterations: [0, 0, 6]}\n"
+                                         "  - zip: {point.checkpoint: [p.pt, c.pt], model.strategy: [pre, carm]}\n"
+                                         "point_name: \"{eval.search.method}-{model.strategy}\"\n"
+                                         "stages: {train: false, eval: {data: [a.pkl], num: 2}}\n"
+                                         "report: {row: \"{eval.search.method}-{model.strategy}\", baseline: none-pre}\n"));
+  CHECK_FALSE(sw.train);
+  REQUIRE(sw.points.size() == 6);
+  CHECK(sw.points[0].name == "none-pre");
+  CHECK(sw.points[5].name == "eas-lay-carm");
+  CHECK(sw.points[5].config.get_string("eval.search.method") == "eas-lay");
+  CHECK(sw.points[5].config.get_int("eval.search.iterations") == 6);
+  CHECK(sw.points[5].point.get_string("point.checkpoint") == "c.pt");
+  CHECK(sw.rows().size() == 6);
+}
+
 TEST_CASE("bad sweep files: one clear error naming the file, line and key") {
   TempDir dir;
   const std::string axes = "stages: {train: true}\naxes:\n";
