@@ -12,7 +12,7 @@ namespace nco::model {
 
 namespace {
 
-constexpr int64_t kHeadWidth = 16;  // one AVX-512 register
+constexpr int64_t kHeadWidth = 16;  // one AVX-512 register, two AVX2 ones
 
 bool floats(std::initializer_list<const at::Tensor*> tensors) {
   for (const auto* t : tensors) {
@@ -23,25 +23,24 @@ bool floats(std::initializer_list<const at::Tensor*> tensors) {
 
 }  // namespace
 
-bool fast_attention_available() {
-  static const bool supported = kernels::fast_attention_supported();
-  return supported;
-}
+bool fast_attention_available() { return kernels::active_fast_attention() != nullptr; }
 
 std::string active_isa_name() { return kernels::isa_name(kernels::active_isa()); }
 
 std::string describe_decoder_arithmetic(bool fast) {
   const std::string isa = active_isa_name();
   if (fast && fast_attention_available()) {
-    return "fast attention (nco's AVX-512 glimpse and pointer; a shape they do not cover, e.g. heads of 8, runs the official "
-           "operations), instruction set " + isa;
+    return "fast attention (nco's " + isa + " glimpse and pointer; a shape they do not cover, e.g. heads of 8, runs the "
+           "official operations), instruction set " + isa;
   }
-  if (fast) return "the official operations: eval.fast_attention needs avx512, the instruction set here is " + isa;
+  if (fast) return "the official operations: eval.fast_attention needs avx2 or avx512, the instruction set here is " + isa;
   return "the official operations at the official code's bits, instruction set " + isa;
 }
 
-at::Tensor fast_glimpse(const at::Tensor& q, const at::Tensor& keys_t, const at::Tensor& values, const at::Tensor& mask) {
-  if (!fast_attention_available() || q.dim() != 4 || keys_t.dim() != 4 || values.dim() != 4 || mask.dim() != 3) return {};
+at::Tensor fast_glimpse(const at::Tensor& q, const at::Tensor& keys_t, const at::Tensor& values, const at::Tensor& mask,
+                        const kernels::FastAttentionKernels* with) {
+  const kernels::FastAttentionKernels* k = with != nullptr ? with : kernels::active_fast_attention();
+  if (k == nullptr || q.dim() != 4 || keys_t.dim() != 4 || values.dim() != 4 || mask.dim() != 3) return {};
   const int64_t b = q.size(0), h = q.size(1), p = q.size(2), d = q.size(3), m = keys_t.size(3);
   const bool shapes = d == kHeadWidth && keys_t.size(0) == b && keys_t.size(1) == h && keys_t.size(2) == d &&
                       values.size(0) == b && values.size(1) == h && values.size(2) == m && values.size(3) == d &&
@@ -51,11 +50,11 @@ at::Tensor fast_glimpse(const at::Tensor& q, const at::Tensor& keys_t, const at:
   RECORD_FUNCTION("nco::fast_glimpse", std::vector<c10::IValue>({q, keys_t, values}));
   auto out = at::empty({b, p, h * d}, q.options());
   const float* q_data = q.data_ptr<float>();
-  // The kernel's block of attention weights: allocated here, not in the AVX-512 unit.
+  // The kernel's block of attention weights: allocated here, not in the kernel units.
   thread_local std::vector<float> workspace;
-  workspace.resize(static_cast<std::size_t>(kernels::fast_glimpse_workspace(m)));
+  workspace.resize(static_cast<std::size_t>(k->glimpse_workspace(m)));
   for (int64_t i = 0; i < b; ++i) {
-    kernels::fast_glimpse(q_data + i * q.stride(0), q.stride(1), q.stride(2), keys_t[i].data_ptr<float>(),
+    k->glimpse(q_data + i * q.stride(0), q.stride(1), q.stride(2), keys_t[i].data_ptr<float>(),
                           values[i].data_ptr<float>(), mask[i].data_ptr<float>(), h, p, m, workspace.data(),
                           out[i].data_ptr<float>());
   }
@@ -63,8 +62,9 @@ at::Tensor fast_glimpse(const at::Tensor& q, const at::Tensor& keys_t, const at:
 }
 
 at::Tensor fast_pointer(const at::Tensor& state, const at::Tensor& keys, const at::Tensor& node_bias, const at::Tensor& mask,
-                        double clip) {
-  if (!fast_attention_available() || state.dim() != 3 || keys.dim() != 3 || mask.dim() != 3) return {};
+                        double clip, const kernels::FastAttentionKernels* with) {
+  const kernels::FastAttentionKernels* kernel = with != nullptr ? with : kernels::active_fast_attention();
+  if (kernel == nullptr || state.dim() != 3 || keys.dim() != 3 || mask.dim() != 3) return {};
   const int64_t b = state.size(0), p = state.size(1), d = state.size(2), m = keys.size(2);
   const bool keys_rows = keys.stride(2) == 1;
   const bool keys_transposed = keys.stride(1) == 1 && keys.stride(2) == d && keys.stride(0) == m * d;
@@ -81,7 +81,7 @@ at::Tensor fast_pointer(const at::Tensor& state, const at::Tensor& keys, const a
     // The kernel reads the keys along the nodes: one copy per call of a transposed operand (d x M
     // floats, against the d x M x P multiply-adds that read it).
     const auto k = keys_rows ? keys[i] : keys[i].contiguous();
-    kernels::fast_pointer(state[i].data_ptr<float>(), p, d, k.data_ptr<float>(), k.stride(0),
+    kernel->pointer(state[i].data_ptr<float>(), p, d, k.data_ptr<float>(), k.stride(0),
                           node_bias.defined() ? node_bias[i].data_ptr<float>() : nullptr, mask[i].data_ptr<float>(), m,
                           static_cast<float>(clip), out[i].data_ptr<float>());
   }

@@ -8,9 +8,12 @@
 
 #include <string>
 
+#include "models/kernels/fast_attention.h"
+
 namespace nco::model {
 
-/// Whether this build and this CPU run the fast kernels (AVX-512).
+/// Whether this build and this CPU run fast kernels at the active instruction set (AVX-512 or
+/// AVX2 + FMA; NCO_ISA caps it, kernels/cpu_isa.h).
 bool fast_attention_available();
 
 /// One line saying which arithmetic the decoder runs when `fast` (eval.fast_attention) is or is
@@ -22,8 +25,10 @@ std::string active_isa_name();
 /// softmax(q k^T / 4 + mask) v, heads of d = 16 concatenated: q (B, H, P, 16) with unit stride
 /// in d (any row and head strides), keys_t (B, H, 16, M) and values (B, H, M, 16) contiguous,
 /// mask (B, P, M) float contiguous. Returns (B, P, H*16), or an undefined tensor where the kernel
-/// does not apply (no AVX-512, another d, other types or layouts).
-at::Tensor fast_glimpse(const at::Tensor& q, const at::Tensor& keys_t, const at::Tensor& values, const at::Tensor& mask);
+/// does not apply (no kernels at the active instruction set, another d, other types or layouts).
+/// `with`: one instruction set's kernels instead of the active ones (tests compare each).
+at::Tensor fast_glimpse(const at::Tensor& q, const at::Tensor& keys_t, const at::Tensor& values, const at::Tensor& mask,
+                        const kernels::FastAttentionKernels* with = nullptr);
 
 /// softmax(clip * tanh((state . keys + node_bias) / sqrt(d)) + mask): state (B, P, d) contiguous
 /// with d a multiple of 16, keys (B, d, M) with unit stride along M or the transpose of a
@@ -31,6 +36,6 @@ at::Tensor fast_glimpse(const at::Tensor& q, const at::Tensor& keys_t, const at:
 /// mask (B, P, M) float contiguous. Returns (B, P, M), or an undefined tensor where the kernel
 /// does not apply.
 at::Tensor fast_pointer(const at::Tensor& state, const at::Tensor& keys, const at::Tensor& node_bias, const at::Tensor& mask,
-                        double clip);
+                        double clip, const kernels::FastAttentionKernels* with = nullptr);
 
 }  // namespace nco::model

@@ -208,7 +208,7 @@ TEST_CASE("every app that reads configurations lists every key with its type, de
   CHECK(sweep.output.find("train.batch_size") != std::string::npos);
 }
 
-TEST_CASE("NCO_ISA forces each decoder path: the official bits never move, fast attention needs avx512, nco-eval says which ran") {
+TEST_CASE("NCO_ISA forces each decoder path: the official bits never move, fast attention runs at avx2 and avx512, nco-eval says which ran") {
   // The golden MTPOMO (heads of 16: a shape fast attention covers) on a bundled CVRP50 slice.
   const std::string data = std::string(NCO_TEST_DATA_DIR) + "/mvmoe/CVRP/";
   const std::string eval = bin("nco-eval") + " --from official --backbone mtpomo --checkpoint " + std::string(NCO_SOURCE_DIR) +
@@ -225,29 +225,33 @@ TEST_CASE("NCO_ISA forces each decoder path: the official bits never move, fast 
   const auto [auto_log, official] = per_instance("auto", false);
   CHECK(auto_log.find("decoder: the official operations at the official code's bits, instruction set ") != std::string::npos);
   // AVX2 (the one-pass softmax at torch's bits) and portable (torch's operations alone) decode the
-  // same bits as the default; asked for fast attention, both fall back to it and say so.
+  // same bits as the default.
   for (const std::string isa : {"avx2", "portable"}) {
     INFO(isa);
     const auto [log, csv] = per_instance(isa, false);
     CHECK(log.find("instruction set " + isa) != std::string::npos);
     CHECK(csv == official);
-    const auto [fast_log, fast_csv] = per_instance(isa, true);
-    CHECK(fast_log.find("eval.fast_attention needs avx512, the instruction set here is " + isa) != std::string::npos);
-    CHECK(fast_csv == official);
   }
-  // Fast attention itself, where this CPU has AVX-512: the golden model's tours come out the same
-  // (test_golden_models asserts it for every model), hence the same objectives.
-  const auto [fast_log, fast_csv] = per_instance("auto", true);
-  if (fast_log.find("decoder: fast attention") != std::string::npos) {
+  // Asked for fast attention, portable falls back to the official path and says so.
+  const auto [portable_log, portable_csv] = per_instance("portable", true);
+  CHECK(portable_log.find("eval.fast_attention needs avx2 or avx512, the instruction set here is portable") != std::string::npos);
+  CHECK(portable_csv == official);
+  // Fast attention itself at each instruction set this CPU has: the golden model's tours come out
+  // the same (test_golden_models asserts it for every model), hence the same objectives.
+  int compared = 0;
+  for (const std::string isa : {"avx2", "auto"}) {
+    INFO(isa);
+    const auto [fast_log, fast_csv] = per_instance(isa, true);
+    if (fast_log.find("decoder: fast attention (nco's ") == std::string::npos) continue;
+    ++compared;
     const CsvTable a = parse_csv(official, "official"), b = parse_csv(fast_csv, "fast");
     REQUIRE(a.rows() == b.rows());
     for (std::size_t r = 0; r < a.rows(); ++r) {
       const double x = *parse_double(a.row(r)[a.column("obj")]), y = *parse_double(b.row(r)[b.column("obj")]);
       CHECK(std::abs(x - y) <= 1e-6 * x);
     }
-  } else {
-    WARN("this CPU lacks AVX-512: fast attention itself not compared");
   }
+  if (compared == 0) WARN("this CPU lacks AVX2 and AVX-512: fast attention itself not compared");
   check_error(run("NCO_ISA=sse9 " + eval), 2, "NCO_ISA='sse9': expected auto, avx512, avx2 or portable");
 }
 

@@ -2,7 +2,9 @@
 // path: the same function to float round-off at every width the vector code splits differently
 // (partial registers, partial tiles, partial row blocks), masked nodes at exactly zero, the decoder
 // wiring (only without autograd, only where asked), and the step-level outputs of a real model.
-// SKIPPED where this CPU has no AVX-512 (the kernels do not run there).
+// Each test runs the active instruction set's kernels (NCO_ISA) and, at the kernel level, every
+// instruction set this CPU has (AVX2 and AVX-512 on an AVX-512 machine); SKIPPED where the CPU
+// has neither.
 #include <catch2/catch.hpp>
 
 #include <torch/types.h>
@@ -44,10 +46,20 @@ at::Tensor random_allowed(int64_t b, int64_t p, int64_t m) {
 
 double max_abs(const at::Tensor& t) { return t.abs().max().item<double>(); }
 
+// Every instruction set whose kernels this build has and this CPU runs, whatever NCO_ISA asks:
+// on an AVX-512 machine both the AVX-512 and the AVX2 kernels are held to the official path.
+std::vector<std::pair<const char*, const kernels::FastAttentionKernels*>> runnable_kernels() {
+  std::vector<std::pair<const char*, const kernels::FastAttentionKernels*>> out;
+  for (const auto isa : {kernels::Isa::Avx2, kernels::Isa::Avx512}) {
+    if (const auto* k = kernels::fast_attention_kernels(isa)) out.emplace_back(kernels::isa_name(isa), k);
+  }
+  return out;
+}
+
 }  // namespace
 
 TEST_CASE("the fast glimpse is the official glimpse to float round-off at every width", "[models][fast]") {
-  if (!fast_attention_available()) NCO_SKIP(Missing::Tool, "this CPU has no AVX-512: the fast kernels do not run");
+  if (!fast_attention_available()) NCO_SKIP(Missing::Tool, "no fast kernels at this instruction set (AVX2 or AVX-512 needed)");
   torch::NoGradGuard no_grad;
   torch::manual_seed(11);
   // Widths around the 16-lane register and the 48-node tile; rows around the 8-row block.
@@ -68,13 +80,19 @@ TEST_CASE("the fast glimpse is the official glimpse to float round-off at every 
         // A row that may attend one node only returns that node's values exactly.
         if (p > 1) CHECK(torch::equal(fast[0][1], official[0][1]));
         CHECK(torch::equal(fast, fast_glimpse(q, keys.keys_t, keys.values, additive_mask(allowed))));
+        for (const auto& [isa, k] : runnable_kernels()) {
+          const auto each = fast_glimpse(q, keys.keys_t, keys.values, additive_mask(allowed), k);
+          INFO(isa << ": max |fast - official| = " << max_abs(each - official));
+          CHECK(max_abs(each - official) <= 2e-6 * std::max(1.0, max_abs(official)));
+          if (p > 1) CHECK(torch::equal(each[0][1], official[0][1]));
+        }
       }
     }
   }
 }
 
 TEST_CASE("the fast glimpse takes a float bias mask (CaDA's) and rejects what it does not cover", "[models][fast]") {
-  if (!fast_attention_available()) NCO_SKIP(Missing::Tool, "this CPU has no AVX-512: the fast kernels do not run");
+  if (!fast_attention_available()) NCO_SKIP(Missing::Tool, "no fast kernels at this instruction set (AVX2 or AVX-512 needed)");
   torch::NoGradGuard no_grad;
   torch::manual_seed(12);
   const int64_t b = 1, h = 8, d = 16, p = 10, m = 51;
@@ -94,7 +112,7 @@ TEST_CASE("the fast glimpse takes a float bias mask (CaDA's) and rejects what it
 }
 
 TEST_CASE("the fast pointer is the official pointer to float round-off, masked nodes at exactly zero", "[models][fast]") {
-  if (!fast_attention_available()) NCO_SKIP(Missing::Tool, "this CPU has no AVX-512: the fast kernels do not run");
+  if (!fast_attention_available()) NCO_SKIP(Missing::Tool, "no fast kernels at this instruction set (AVX2 or AVX-512 needed)");
   torch::NoGradGuard no_grad;
   torch::manual_seed(13);
   for (const int64_t m : {1, 5, 16, 17, 48, 51, 101, 1001}) {
@@ -119,6 +137,13 @@ TEST_CASE("the fast pointer is the official pointer to float round-off, masked n
             CHECK(torch::equal(fast.masked_select(~allowed), torch::zeros({(~allowed).sum().item<int64_t>()})));
             CHECK(max_abs(fast.sum(2) - 1) <= 2e-6);
             if (p > 1) CHECK(fast[0][1][0].item<float>() == 1.0f);
+            for (const auto& [isa, k] : runnable_kernels()) {
+              const auto each = fast_pointer(state, keys, bias, mask.additive, 10.0, k);
+              REQUIRE(each.defined());
+              INFO(isa << ": max |fast - official| = " << max_abs(each - official));
+              CHECK(max_abs(each - official) <= 2e-6);
+              CHECK(torch::equal(each.masked_select(~allowed), torch::zeros({(~allowed).sum().item<int64_t>()})));
+            }
           }
         }
       }
@@ -127,7 +152,7 @@ TEST_CASE("the fast pointer is the official pointer to float round-off, masked n
 }
 
 TEST_CASE("fast attention runs only without autograd and only where asked", "[models][fast]") {
-  if (!fast_attention_available()) NCO_SKIP(Missing::Tool, "this CPU has no AVX-512: the fast kernels do not run");
+  if (!fast_attention_available()) NCO_SKIP(Missing::Tool, "no fast kernels at this instruction set (AVX2 or AVX-512 needed)");
   torch::manual_seed(14);
   const int64_t b = 1, h = 8, d = 16, p = 6, m = 21;
   const auto q = torch::randn({b, p, h, d}).transpose(1, 2).requires_grad_(true);
@@ -146,7 +171,7 @@ TEST_CASE("fast attention runs only without autograd and only where asked", "[mo
 }
 
 TEST_CASE("a model decodes the same tours in fast attention, with step probabilities to round-off", "[models][fast]") {
-  if (!fast_attention_available()) NCO_SKIP(Missing::Tool, "this CPU has no AVX-512: the fast kernels do not run");
+  if (!fast_attention_available()) NCO_SKIP(Missing::Tool, "no fast kernels at this instruction set (AVX2 or AVX-512 needed)");
   struct Case {
     const char* backbone;
     const char* strategy;

@@ -4,13 +4,14 @@
 //
 //   NCO_ISA=auto      (or unset) the best this CPU runs
 //   NCO_ISA=avx512    AVX-512 F+DQ kernels (fast attention); refused where the CPU lacks them
-//   NCO_ISA=avx2      AVX2 + FMA kernels only (the one-pass masked softmax at torch's bits)
+//   NCO_ISA=avx2      AVX2 + FMA kernels only (fast attention's AVX2 build; the one-pass masked
+//                     softmax at torch's bits)
 //   NCO_ISA=portable  no kernel of nco's: torch's own operations everywhere
 //
 // Read once, at the first question; a value outside these is an error naming the variable. No
 // path changes a number at the official bits (the AVX2 softmax reproduces torch's bits, checked at
-// run time); fast attention (eval.fast_attention) runs only at avx512 and otherwise falls back to
-// the official path.
+// run time); fast attention (eval.fast_attention) runs at avx512 and avx2, each with its own
+// kernels, and falls back to the official path at portable.
 #pragma once
 
 namespace nco::model::kernels {

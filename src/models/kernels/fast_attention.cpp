@@ -1,7 +1,5 @@
 #include "models/kernels/fast_attention.h"
 
-#include "models/kernels/cpu_isa.h"
-
 #if defined(__AVX512F__) && defined(__AVX512DQ__)
 #include <immintrin.h>
 
@@ -11,8 +9,6 @@
 namespace nco::model::kernels {
 
 #if defined(__AVX512F__) && defined(__AVX512DQ__)
-
-bool fast_attention_supported() { return active_isa() == Isa::Avx512; }
 
 namespace {
 
@@ -134,11 +130,9 @@ void block_rows(const float* first, int64_t stride, int64_t valid, const float* 
   for (int r = 0; r < kRows; ++r) rows[r] = first + min64(r, valid - 1) * stride;
 }
 
-}  // namespace
+int64_t glimpse_workspace(int64_t width) { return kRows * Columns(width).registers * kLanes; }
 
-int64_t fast_glimpse_workspace(int64_t width) { return kRows * Columns(width).registers * kLanes; }
-
-void fast_glimpse(const float* q, int64_t q_head_stride, int64_t q_row_stride, const float* keys_t, const float* values,
+void glimpse(const float* q, int64_t q_head_stride, int64_t q_row_stride, const float* keys_t, const float* values,
                   const float* mask, int64_t heads, int64_t rows, int64_t width, float* workspace, float* out) {
   const Columns cols(width);
   const int64_t padded = cols.registers * kLanes;
@@ -194,7 +188,7 @@ void fast_glimpse(const float* q, int64_t q_head_stride, int64_t q_row_stride, c
   }
 }
 
-void fast_pointer(const float* state, int64_t rows, int64_t d, const float* keys, int64_t keys_stride, const float* node_bias,
+void pointer(const float* state, int64_t rows, int64_t d, const float* keys, int64_t keys_stride, const float* node_bias,
                   const float* mask, int64_t width, float clip, float* probs) {
   const Columns cols(width);
   const __m512 inverse_scale = _mm512_set1_ps(1.0f / std::sqrt(static_cast<float>(d)));
@@ -227,16 +221,15 @@ void fast_pointer(const float* state, int64_t rows, int64_t d, const float* keys
   }
 }
 
+const FastAttentionKernels kAvx512{glimpse_workspace, glimpse, pointer};
+
+}  // namespace
+
+const FastAttentionKernels* avx512_fast_attention() { return &kAvx512; }
+
 #else
 
-bool fast_attention_supported() { return false; }
-
-int64_t fast_glimpse_workspace(int64_t) { return 0; }
-
-void fast_glimpse(const float*, int64_t, int64_t, const float*, const float*, const float*, int64_t, int64_t, int64_t, float*,
-                  float*) {}
-
-void fast_pointer(const float*, int64_t, int64_t, const float*, int64_t, const float*, const float*, int64_t, float, float*) {}
+const FastAttentionKernels* avx512_fast_attention() { return nullptr; }
 
 #endif
 

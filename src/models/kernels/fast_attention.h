@@ -1,6 +1,7 @@
 // The decoder's glimpse and pointer in nco's own arithmetic: one fused pass per block of query
-// rows, AVX-512 throughout (one 16-float register is one head of d = 16), instead of the official
-// code's operations at the official code's bits (masked_softmax.h, blocked_decoder.h).
+// rows, in vector registers throughout (AVX-512: one 16-float register is one head of d = 16;
+// AVX2: two 8-float registers), instead of the official code's operations at the official code's
+// bits (masked_softmax.h, blocked_decoder.h).
 //
 // Why a second arithmetic: at the official bits the decoder is bound by OpenBLAS's AVX2 kernels on
 // the glimpse's thin products (16 deep, or 16 wide) and by SLEEF's exp/tanh at one rounding per
@@ -12,34 +13,47 @@
 // same bits: a near-tie between two nodes may therefore resolve the other way. Masked nodes get
 // exactly zero weight and probability, as on the official path.
 //
-// This file is compiled for AVX-512 alone and includes no torch headers; fast_attention_supported()
-// says whether this build and this CPU run it.
+// Each implementation is compiled for its instruction set alone and includes no torch headers;
+// fast_attention_kernels() says which this build and this CPU run.
 #pragma once
 
 #include <cstdint>
 
+#include "models/kernels/cpu_isa.h"
+
 namespace nco::model::kernels {
 
-/// Whether the kernels are built and the active instruction set (cpu_isa.h) is AVX-512 (F, DQ).
-bool fast_attention_supported();
-
-/// One instance's glimpse over `width` nodes with `heads` heads of 16: for every row p and head h,
+/// One implementation of the two kernels, for one instruction set.
+///
+/// glimpse: one instance's glimpse over `width` nodes with `heads` heads of 16: for every row p
+/// and head h,
 ///   out[p, h*16 : h*16+16] = softmax(q[h, p] . keys_t[h] / 4 + mask[p]) . values[h]
-/// q: head h, row p at q + h * q_head_stride + p * q_row_stride (16 contiguous floats);
-/// keys_t (heads, 16, width), values (heads, width, 16), mask (rows, width) additive (0 / -inf,
-/// or any finite bias), all contiguous; out (rows, heads * 16) contiguous.
-/// `workspace` holds fast_glimpse_workspace(width) floats (the caller's, so that this AVX-512 unit
-/// allocates nothing).
-void fast_glimpse(const float* q, int64_t q_head_stride, int64_t q_row_stride, const float* keys_t, const float* values,
-                  const float* mask, int64_t heads, int64_t rows, int64_t width, float* workspace, float* out);
-/// The floats of fast_glimpse's workspace for `width` nodes.
-int64_t fast_glimpse_workspace(int64_t width);
-
-/// One instance's pointer probabilities:
+/// q: head h, row p at q + h * q_head_stride + p * q_row_stride (16 contiguous floats); keys_t
+/// (heads, 16, width), values (heads, width, 16), mask (rows, width) additive (0 / -inf, or any
+/// finite bias), all contiguous; out (rows, heads * 16) contiguous. `workspace` holds
+/// glimpse_workspace(width) floats (the caller's, so that the kernel units allocate nothing).
+///
+/// pointer: one instance's pointer probabilities
 ///   probs[p] = softmax(clip * tanh((state[p] . keys + node_bias) / sqrt(d)) + mask[p])
 /// state (rows, d) contiguous, d a multiple of 16; keys (d, width) with rows `keys_stride` apart;
 /// node_bias (width) or null; mask (rows, width) additive; probs (rows, width) contiguous.
-void fast_pointer(const float* state, int64_t rows, int64_t d, const float* keys, int64_t keys_stride, const float* node_bias,
+struct FastAttentionKernels {
+  int64_t (*glimpse_workspace)(int64_t width);
+  void (*glimpse)(const float* q, int64_t q_head_stride, int64_t q_row_stride, const float* keys_t, const float* values,
+                  const float* mask, int64_t heads, int64_t rows, int64_t width, float* workspace, float* out);
+  void (*pointer)(const float* state, int64_t rows, int64_t d, const float* keys, int64_t keys_stride, const float* node_bias,
                   const float* mask, int64_t width, float clip, float* probs);
+};
+
+/// Each instruction set's kernels (fast_attention.cpp: AVX-512 F + DQ; fast_attention_avx2.cpp:
+/// AVX2 + FMA), or null where this build lacks them. They do not check the CPU.
+const FastAttentionKernels* avx512_fast_attention();
+const FastAttentionKernels* avx2_fast_attention();
+
+/// The kernels of `isa` where this build has them and this CPU runs them; null otherwise (and for
+/// Isa::Portable, which has none of nco's kernels).
+const FastAttentionKernels* fast_attention_kernels(Isa isa);
+/// fast_attention_kernels(active_isa()): what eval.fast_attention runs (cpu_isa.h, NCO_ISA).
+const FastAttentionKernels* active_fast_attention();
 
 }  // namespace nco::model::kernels
