@@ -41,6 +41,16 @@ def instance_gaps(path):
     return out
 
 
+def seconds_per_instance(path):
+    """The point's decoding (and search) seconds over its instances, from its gaps.csv (one core)."""
+    seconds = instances = 0.0
+    with open(path) as f:
+        for r in csv.DictReader(f):
+            seconds += float(r["time_s"])
+            instances += float(r["instances"])
+    return [seconds / instances] if instances else []
+
+
 def paired(results, method, row, base, resamples=2000, seed=0):
     """Stratified bootstrap of the mean per-instance gap difference row - base (points' seeds averaged)."""
     def per_instance(strategy):
@@ -80,14 +90,12 @@ def main():
         for r in csv.DictReader(f):
             if r["status"] != "done" or not r["gap_pct"]:
                 continue
-            p = points.setdefault(r["point"], {"method": method_of(r), "strategy": r["model.strategy"], "gaps": [],
-                                               "seconds": []})
+            p = points.setdefault(r["point"], {"method": method_of(r), "strategy": r["model.strategy"], "gaps": []})
             p["gaps"].append(float(r["gap_pct"]))
-            if r.get("s_per_instance"):
-                p["seconds"].append(float(r["s_per_instance"]))
     results = defaultdict(lambda: defaultdict(list))
     for name, p in points.items():
         p["instances"] = instance_gaps(os.path.join(args.results, name, "instances.csv.gz"))
+        p["seconds"] = seconds_per_instance(os.path.join(args.results, name, "gaps.csv"))
         results[p["method"]][p["strategy"]].append(p)
     strategies = [s for s in ("pre", "fge", "carm") if any(s in results[m] for m in results)]
     methods = [m for m in METHOD_ORDER if m in results] + sorted(m for m in results if m not in METHOD_ORDER)
