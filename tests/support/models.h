@@ -1,6 +1,8 @@
 // Helpers for the model tests.
 #pragma once
 
+#include <cstdlib>
+
 #include <torch/types.h>
 
 #include <string>
@@ -53,11 +55,17 @@ struct DecodingMode {
   }
 };
 
-/// Every mode this machine runs: the fast ones only where the CPU has the kernels' AVX-512
-/// (test_fast_attention reports SKIPPED elsewhere).
+/// Every mode this machine runs: the fast ones only where the CPU has the kernels (AVX2 or
+/// AVX-512 at the active instruction set; test_fast_attention reports SKIPPED elsewhere). With
+/// NCO_TEST_FAST_MODES_ONLY set (the ctest run at NCO_ISA=avx2, whose official modes the plain run
+/// already covers), the fast modes alone where they run.
 inline std::vector<DecodingMode> decoding_modes() {
-  std::vector<DecodingMode> modes{{false, model::DecoderArithmetic::Official}, {true, model::DecoderArithmetic::Official}};
-  if (model::fast_attention_available()) {
+  std::vector<DecodingMode> modes;
+  const bool fast = model::fast_attention_available();
+  if (!(fast && std::getenv("NCO_TEST_FAST_MODES_ONLY"))) {
+    modes = {{false, model::DecoderArithmetic::Official}, {true, model::DecoderArithmetic::Official}};
+  }
+  if (fast) {
     modes.push_back({false, model::DecoderArithmetic::Fast});
     modes.push_back({true, model::DecoderArithmetic::Fast});
   }
