@@ -1,0 +1,6 @@
+status: done
+fingerprint: 0ce296fa0421c63f1439eb2cbd89059b43a51743c775c58add9ab2229a0f402a
+parameters: 199232
+train_seconds: 74.187186114
+eval_seconds: 1094.919797898
+weights_sha256: 9fe4eb41f874b171bca8e22b537825a9293b675dad32171d8140dfa0a5084181

@@ -1,0 +1,6 @@
+status: done
+fingerprint: 57da2b44ed383f2c0bd9b4144d4b954ae1390813209029e213f8b99dae4b1f2b
+parameters: 199232
+train_seconds: 38.767792568
+eval_seconds: 1113.735278357
+weights_sha256: e3dbb8914d5ed6c6efc363348b874c449639892e7d9cd1e32ccf1ba870a4a434
