@@ -103,9 +103,9 @@ add_test(NAME lint_kernel_units_define_no_weak_symbols
          COMMAND_EXPAND_LISTS)
 set_tests_properties(lint_kernel_units_define_no_weak_symbols PROPERTIES SKIP_RETURN_CODE 77 LABELS unit)
 
-# The golden models' greedy and x8 tours with fast attention at AVX2 + FMA (the AVX-512 machine's
+# The golden models' greedy tours (and MTPOMO's x8 scores) with fast attention at AVX2 + FMA (the AVX-512 machine's
 # own run covers AVX-512): NCO_ISA caps the instruction set, so this runs the AVX2 kernels here,
 # in the fast modes alone.
-add_test(NAME golden_models_fast_attention_avx2 COMMAND test_golden_models "greedy multi-start*,x8-augmented*")
+add_test(NAME golden_models_fast_attention_avx2 COMMAND test_golden_models "greedy multi-start*,*: MTPOMO")
 set_tests_properties(golden_models_fast_attention_avx2 PROPERTIES LABELS golden TIMEOUT 900
                      ENVIRONMENT "NCO_ISA=avx2;NCO_TEST_FAST_MODES_ONLY=1;NCO_SKIP_EXIT=77" SKIP_RETURN_CODE 77)
