@@ -92,6 +92,14 @@ void add_eval_keys(ConfigSchema& s) {
 EvalConfig read_eval_config(const Config& config) {
   EvalConfig e;
   auto at_least = [&](const char* key, int64_t min) { return config.get_int_at_least(key, min); };
+  // A float key's value where `ok` holds it (NaN never does); otherwise one error naming the key.
+  auto checked_float = [&](const char* key, bool (*ok)(double), const char* requirement) {
+    const double v = config.get_float(key);
+    if (!ok(v)) {
+      throw ConfigError(config.origin(key) + ": key '" + key + "': must be " + requirement + ", got " + config.text(key));
+    }
+    return v;
+  };
   e.data_root = config.get_string("data.root");
   if (!config.is_null("eval.suite")) e.suite = config.get_string("eval.suite");
   e.aug = config.get_int("eval.aug");
@@ -110,17 +118,10 @@ EvalConfig read_eval_config(const Config& config) {
   e.threads = static_cast<int>(at_least("eval.threads", 0));
   e.decode = config.get_string("eval.decode") == "sampling" ? EvalConfig::Decode::Sampling : EvalConfig::Decode::Greedy;
   e.samples = at_least("eval.samples", 1);
-  e.temperature = config.get_float("eval.temperature");
+  e.temperature = checked_float("eval.temperature", [](double v) { return v > 0; }, "positive");
   e.factored_decoding = config.get_bool("eval.factored_decoding");
   e.fast_attention = config.get_bool("eval.fast_attention");
-  if (!(e.temperature > 0)) {
-    throw ConfigError(config.origin("eval.temperature") + ": key 'eval.temperature': must be positive, got " +
-                      config.text("eval.temperature"));
-  }
-  e.improve_seconds = config.get_float("eval.improve.seconds");
-  if (e.improve_seconds < 0) {
-    throw ConfigError(config.origin("eval.improve.seconds") + ": key 'eval.improve.seconds': must be 0 (off) or positive");
-  }
+  e.improve_seconds = checked_float("eval.improve.seconds", [](double v) { return v >= 0; }, "0 (off) or positive");
   e.improve_iterations = at_least("eval.improve.iterations", 0);
   e.improve_method = solver::parse_method(config.get_string("eval.improve.method"));
   e.search = parse_search_method(config.get_string("eval.search.method"));
@@ -128,21 +129,10 @@ EvalConfig read_eval_config(const Config& config) {
   e.search_expansion = at_least("eval.search.expansion", 1);
   const bool loops = e.search == SearchMethod::SgbsEas;
   e.search_iterations = config.is_null("eval.search.iterations") ? (loops ? 28 : 200) : at_least("eval.search.iterations", 0);
-  e.search_seconds = config.get_float("eval.search.seconds");
-  if (!(e.search_seconds >= 0)) {
-    throw ConfigError(config.origin("eval.search.seconds") + ": key 'eval.search.seconds': must be 0 (none) or positive, got " +
-                      config.text("eval.search.seconds"));
-  }
-  e.search_lr = config.get_float("eval.search.lr");
-  if (!(e.search_lr > 0)) {
-    throw ConfigError(config.origin("eval.search.lr") + ": key 'eval.search.lr': must be positive, got " +
-                      config.text("eval.search.lr"));
-  }
-  e.search_lambda = config.is_null("eval.search.lambda") ? (loops ? 0.01 : 0.013) : config.get_float("eval.search.lambda");
-  if (!(e.search_lambda >= 0)) {
-    throw ConfigError(config.origin("eval.search.lambda") + ": key 'eval.search.lambda': must be 0 or more, got " +
-                      config.text("eval.search.lambda"));
-  }
+  e.search_seconds = checked_float("eval.search.seconds", [](double v) { return v >= 0; }, "0 (none) or positive");
+  e.search_lr = checked_float("eval.search.lr", [](double v) { return v > 0; }, "positive");
+  e.search_lambda = config.is_null("eval.search.lambda") ? (loops ? 0.01 : 0.013)
+                                                          : checked_float("eval.search.lambda", [](double v) { return v >= 0; }, "0 or more");
   if (e.searching() && e.decode != EvalConfig::Decode::Greedy) {
     throw ConfigError(config.origin("eval.search.method") + ": key 'eval.search.method': " + search_method_name(e.search) +
                       " makes its own rollouts; it needs eval.decode greedy, got " + config.text("eval.decode"));
