@@ -14,13 +14,14 @@ Nothing of the official codes is copied here: their modules are imported from EA
 """
 import argparse
 import os
-import pickle
 import sys
 import time
 import types
 
 import numpy as np
 import torch
+
+from official_pomo import load_exported_pomo, read_cvrp_records, write_costs
 
 
 class PomoAdapter(torch.nn.Module):
@@ -66,25 +67,13 @@ def main():
     from source.cvrp.utilities import get_episode_data, augment_and_repeat_episode_data  # noqa: E402
     from CVRPModel import CVRPModel  # noqa: E402  (the POMO CVRP architecture)
 
-    state = torch.load(args.checkpoint, map_location="cpu")["model_state_dict"]
-    renames = {"addAndNormalization1": "add_n_normalization_1", "addAndNormalization2": "add_n_normalization_2",
-               "feedForward": "feed_forward"}
-    fixed = {}
-    for key, value in state.items():
-        for old, new in renames.items():
-            key = key.replace("." + old + ".", "." + new + ".")
-        fixed[key] = value
-    d = fixed["encoder.embedding_depot.weight"].size(0)
-    layers = 1 + max(int(k.split(".")[2]) for k in fixed if k.startswith("encoder.layers."))
-    ff = fixed["encoder.layers.0.feed_forward.W1.weight"].size(0)
-    model = CVRPModel(embedding_dim=d, sqrt_embedding_dim=d ** 0.5, encoder_layer_num=layers, qkv_dim=d // args.heads,
-                      head_num=args.heads, logit_clipping=10, ff_hidden_dim=ff, eval_type="argmax")
-    model.load_state_dict(fixed)
+    state, model_params = load_exported_pomo(args.checkpoint, args.heads)
+    model = CVRPModel(**model_params)
+    model.load_state_dict(state)
     model.eval()
 
-    with open(args.data, "rb") as f:
-        records = pickle.load(f)[args.offset:args.offset + args.num]
-    coords = np.stack([np.array([r[0][0] if isinstance(r[0][0], (list, tuple)) else r[0]] + list(r[1])) for r in records])
+    records = read_cvrp_records(args.data)[args.offset:args.offset + args.num]
+    coords = np.stack([np.array([r[0]] + list(r[1])) for r in records])
     demands = np.stack([np.array(r[2], dtype=float) / float(r[3]) for r in records])
     n = demands.shape[1]
     config = types.SimpleNamespace(batch_size=args.batch, p_runs=1, problem="CVRP", round_distances=False,
@@ -93,10 +82,7 @@ def main():
     costs, _ = run_eas_emb(PomoAdapter(model), (coords, demands), n, config, get_episode_data,
                            augment_and_repeat_episode_data)
     seconds = time.time() - start
-    with open(args.out, "w") as f:
-        f.write("index,obj\n")
-        for i, v in enumerate(costs.tolist()):
-            f.write(f"{args.offset + i},{v!r}\n")
+    write_costs(args.out, args.offset, costs.tolist())
     print(f"official EAS-Emb: {args.num} instances, {args.iterations} iterations, mean {float(np.mean(costs)):.6f}, "
           f"{seconds:.1f} s ({seconds / args.num:.3f} s per instance)")
 

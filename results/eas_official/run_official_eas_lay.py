@@ -17,6 +17,8 @@ import time
 
 import torch
 
+from official_pomo import load_exported_pomo, read_cvrp_records, write_costs
+
 
 def main():
     ap = argparse.ArgumentParser()
@@ -42,23 +44,9 @@ def main():
     torch.manual_seed(args.seed)
     from CVRPTester import CVRPTester  # noqa: E402  (the official tester)
 
-    ckpt = torch.load(args.checkpoint, map_location="cpu")
-    # MVMoE's names (what nco exports) for two encoder sub-blocks of the original POMO code.
-    renames = {"addAndNormalization1": "add_n_normalization_1", "addAndNormalization2": "add_n_normalization_2",
-               "feedForward": "feed_forward"}
-    state = {}
-    for key, value in ckpt["model_state_dict"].items():
-        for old, new in renames.items():
-            key = key.replace("." + old + ".", "." + new + ".")
-        state[key] = value
-    d = state["encoder.embedding_depot.weight"].size(0)
-    layers = 1 + max(int(k.split(".")[2]) for k in state if k.startswith("encoder.layers."))
-    ff = state["encoder.layers.0.feed_forward.W1.weight"].size(0)
-    with open(args.data, "rb") as f:
-        records = pickle.load(f)
-    n = len(records[0][1])
-    # MVMoE's files hold the depot as [[x, y]], the original POMO format as [x, y].
-    flat = [(r[0][0] if isinstance(r[0][0], (list, tuple)) else r[0], r[1], r[2], r[3]) for r in records]
+    state, model_params = load_exported_pomo(args.checkpoint, args.heads)
+    flat = read_cvrp_records(args.data)
+    n = len(flat[0][1])
     work = os.path.abspath(os.path.dirname(args.out) or ".")
     data = os.path.join(work, "instances.tmp.pkl")
     with open(data, "wb") as f:
@@ -68,9 +56,7 @@ def main():
     cwd = os.getcwd()
     tester = CVRPTester(
         env_params={"problem_size": n, "pomo_size": n},
-        model_params={"embedding_dim": d, "sqrt_embedding_dim": d ** 0.5, "encoder_layer_num": layers,
-                      "qkv_dim": d // args.heads, "head_num": args.heads, "logit_clipping": 10, "ff_hidden_dim": ff,
-                      "eval_type": "argmax"},
+        model_params=model_params,
         run_params={"use_cuda": False, "cuda_device_num": 0, "model_load": {"path": work, "epoch": 0},
                     "test_data_load": {"enable": True, "filename": data, "index_begin": args.offset},
                     "num_episodes": args.num, "solution_max_length": 2 * (n + 1) + 4, "num_eas_sgbs_loop": 1,
@@ -86,10 +72,7 @@ def main():
     tester._run_eas(num_iter=args.iterations)
     seconds = time.time() - start
     best = tester.all_incumbent_score.min(dim=0).values  # over the augmentations
-    with open(args.out, "w") as f:
-        f.write("index,obj\n")
-        for i, v in enumerate(best.tolist()):
-            f.write(f"{args.offset + i},{v!r}\n")
+    write_costs(args.out, args.offset, best.tolist())
     print(f"official EAS-Lay: {args.num} instances, {args.iterations} iterations, mean {best.mean().item():.6f}, "
           f"{seconds:.1f} s ({seconds / args.num:.3f} s per instance)")
 
