@@ -1,0 +1,6 @@
+status: done
+fingerprint: 7327dc60be230fbc6cb8dd5ef270715a9df710f6342db883ae6ab9f235f465b0
+parameters: 199232
+train_seconds: 2325.276793361
+eval_seconds: 311.25090097
+weights_sha256: b8babc90a022a8e161b53890c109c530ddd52ace92d2c7f977411c4c655167f9

@@ -1,0 +1,6 @@
+status: done
+fingerprint: 51fd6e673aa9e1bf663264d88d774c141d4ab7e4ac2830637be75a132b4ebf4a
+parameters: 199232
+train_seconds: 2340.875078018
+eval_seconds: 308.458981459
+weights_sha256: ec983babb7a53af3bc70652b889c9369e6e03262ee1866872605520fa3342574
