@@ -161,7 +161,9 @@ void add_options(CLI::App& cli, Args& a) {
       ->default_val(1)
       ->check(CLI::PositiveNumber);
   cli.add_option("--profile-ops", w.profile_ops,
-                 "train/eval: one more pass timing every tensor operator; print the top K by self time to stderr");
+                 "train/eval: one more pass timing every tensor operator of the timed work; print the top K by self time, "
+                 "then the time by category (products, softmax_norm, sampling, memory, views, elementwise, outside every "
+                 "operator) as shares of the worker time, to stderr; the shares also go on the JSON line (share_*)");
   cli.add_option("--out", a.out_path, "train/eval: also write the JSON lines to FILE (atomically)");
   cli.add_option("--compare", a.compare_path, "train/eval: print the before/after table against this saved JSON Lines file");
   cli.add_option("--threads", w.threads,

@@ -5,21 +5,32 @@
 #
 #   scripts/campaign.sh run COMMIT     build COMMIT's apps once into $NCO_CAMPAIGN/COMMIT/src/build,
 #                                      take over the points this checkout has committed under
-#                                      results/, then run the sweeps that are not finished, in order
-#                                      (restartable: run it again after a stop, on this machine or a
-#                                      new one; a half-trained point resumes exactly where its
-#                                      checkpoint is still on disk)
+#                                      results/ (finished ones, and half-trained ones parked under
+#                                      results/partial/COMMIT/), then run the sweeps that are not
+#                                      finished, in order (restartable: run it again after a stop,
+#                                      on this machine or a new one; a half-trained point resumes
+#                                      exactly from its last checkpoint)
 #   scripts/campaign.sh sync COMMIT    copy the finished points' committable files (no checkpoints,
 #                                      models only under 2 MiB) into this checkout's results/, write
-#                                      each sweep's provenance.md and regenerate its report here
+#                                      each sweep's provenance.md and regenerate its report here;
+#                                      park the points still training (their last checkpoint)
 #   scripts/campaign.sh status COMMIT  the points of every sweep, done or not
-#
 # NCO_SWEEPS (default: the reproduction's seven) the sweeps, in order;
 # NCO_CAMPAIGN (default: ../campaign beside this checkout) holds the campaign's own clone, build
 # and run directories; NCO_DATA (default: ../shared/data) the published datasets; NCO_NICE (default
 # 10) the campaign's niceness, so that work in the foreground keeps the cores it asks for.
 set -euo pipefail
-cd "$(dirname "$0")/.."
+# bash reads a script as it runs it, so an edit or a checkout while a campaign runs would change
+# the commands it has not read yet: it runs from a private copy instead.
+if [ -z "${NCO_CAMPAIGN_REPO:-}" ]; then
+  NCO_CAMPAIGN_REPO=$(cd "$(dirname "$0")/.." && pwd)
+  export NCO_CAMPAIGN_REPO
+  copy=$(mktemp "${TMPDIR:-/tmp}/nco-campaign.XXXXXX")
+  cp "$0" "$copy"
+  exec bash "$copy" "$@"
+fi
+[ "$0" = "$NCO_CAMPAIGN_REPO/scripts/campaign.sh" ] || trap 'rm -f "$0"' EXIT
+cd "$NCO_CAMPAIGN_REPO"
 repo=$(pwd)
 
 # The campaign's order: the issue's tables a-g, the longest points (16x) last. NCO_SWEEPS (names
@@ -30,8 +41,10 @@ read -r -a sweeps <<< "${NCO_SWEEPS:-mtpomo mvmoe reld stl_carm routefinder_cada
 committed=(point.resolved.yaml point.yaml gaps.csv instances.csv.gz config.resolved.yaml metrics.csv validation.csv
            log.txt point.log weights.sha256)
 model_limit=$((2 * 1024 * 1024))
+# A half-trained point's checkpoint (weights and optimiser state) is parked below this size.
+checkpoint_limit=$((8 * 1024 * 1024))
 
-usage() { sed -n '5,16p' "$0" >&2; exit 2; }
+usage() { sed -n '6,17p' "$0" >&2; exit 2; }
 [ $# -eq 2 ] || usage
 action=$1
 commit=$(git rev-parse --verify "$2^{commit}" 2>/dev/null) || { echo "campaign: '$2' is not a commit of $repo" >&2; exit 2; }
@@ -42,6 +55,7 @@ root=$(cd "$root" && pwd)
 data=${NCO_DATA:-$repo/../shared/data}
 home=$root/$short
 src=$home/src
+partial=$repo/results/partial/$short
 
 sweep_dir() {  # the results directory a sweep file names
   sed -n 's/^dir: *//p' "$1/configs/sweeps/cpu/$2.yaml"
@@ -58,6 +72,8 @@ build() {
     export CCACHE_SLOPPINESS=pch_defines,time_macros,include_file_mtime,include_file_ctime CCACHE_BASEDIR=$root/..
     cmake -S "$src" -B "$src/build" -G Ninja -DCMAKE_BUILD_TYPE=Release -DNCO_BUILD_TESTS=OFF > /dev/null
     cmake --build "$src/build" -j "$(nproc)" --target nco-sweep nco-train nco-eval nco-analyze
+  fi
+  if [ ! -f "$home/provenance.txt" ]; then
     { echo "commit: $commit"; echo "built: $(date -u +%FT%TZ)"; lscpu | sed -n 's/^Model name: *//p' | sed 's/^/cpu: /'
       echo "cores: $(nproc)"; } > "$home/provenance.txt"
   fi
@@ -81,6 +97,31 @@ adopt() {
       echo "campaign: adopted $dir/$name from $repo"
     done
   done
+  # Points a stopped campaign left half-trained, parked by sync: they resume from their checkpoint.
+  [ -d "$partial" ] || return 0
+  local rel
+  while IFS= read -r rel; do
+    { [ -f "$src/results/$rel/point.yaml" ] || [ -f "$src/results/$rel/checkpoints/last.pt" ]; } && continue
+    mkdir -p "$src/results/$rel"
+    cp -a "$partial/$rel/." "$src/results/$rel/"
+    echo "campaign: adopted half-trained results/$rel from $partial"
+  done < <(cd "$partial" && find . -name point.resolved.yaml -printf '%h\n' | sed 's|^\./||' | sort)
+}
+
+# A point still training: what resuming it needs (its fingerprint, configuration, logs so far and
+# last checkpoint), parked as results/partial/COMMIT/<sweep dir>/<point>/ so that a new machine
+# continues it.
+park() {
+  local p=$1 rel=$2 f
+  [ -f "$p/checkpoints/last.pt" ] || return 0
+  [ "$(stat -c %s "$p/checkpoints/last.pt")" -lt "$checkpoint_limit" ] || return 0
+  rm -rf "$partial/$rel"
+  mkdir -p "$partial/$rel/checkpoints"
+  for f in point.resolved.yaml config.resolved.yaml metrics.csv validation.csv log.txt; do
+    [ -f "$p/$f" ] && cp -p "$p/$f" "$partial/$rel/$f"
+  done
+  cp -p "$p/checkpoints/last.pt" "$partial/$rel/checkpoints/last.pt"
+  echo "campaign: parked half-trained $rel"
 }
 
 run() {
@@ -141,8 +182,9 @@ sync() {
     [ -d "$src/$dir" ] || continue
     local any=0
     for p in "$src/$dir"/*/; do
-      grep -qx 'status: done' "$p/point.yaml" 2>/dev/null || continue
       name=$(basename "$p")
+      if ! grep -qx 'status: done' "$p/point.yaml" 2>/dev/null; then park "$p" "${dir#results/}/$name"; continue; fi
+      rm -rf "${partial:?}/${dir#results/}/$name"
       mkdir -p "$repo/$dir/$name"
       for f in "${committed[@]}"; do
         [ -f "$p/$f" ] && cp -p "$p/$f" "$repo/$dir/$name/$f"
@@ -153,6 +195,7 @@ sync() {
       if [ -d "$p/analysis" ]; then rm -rf "$repo/$dir/$name/analysis"; cp -a "$p/analysis" "$repo/$dir/$name/analysis"; fi
       any=1
     done
+    [ -d "$partial" ] && find "$partial" -depth -type d -empty -delete
     [ "$any" = 1 ] || continue
     provenance "$s" "$dir"
     "$repo/build/nco-sweep" --config "$repo/configs/sweeps/cpu/$s.yaml" --report > /dev/null || true

@@ -3,7 +3,10 @@
 #include <ATen/record_function.h>
 #include <torch/types.h>
 
+#include <algorithm>
 #include <atomic>
+#include <iterator>
+#include <string>
 #include <cstring>
 
 #include "core/error.h"
@@ -38,20 +41,20 @@ void add(double flops) {
   ++counted_calls;
 }
 
+// mm(a, b), bmm(a, b): operands 0 and 1; addmm / baddbmm / addbmm(self, a, b) and their
+// in-place forms (separate operators): 1 and 2. Out= overloads share their operator's name.
+constexpr const char* two_operand[] = {"aten::mm", "aten::bmm", "nco::batched_matmul", "nco::fused_pointer", "nco::fast_pointer"};
+constexpr const char* accumulating[] = {"aten::addmm", "aten::baddbmm", "aten::addbmm", "aten::addmm_", "aten::baddbmm_", "aten::addbmm_"};
+// The blocked and the fast glimpse (q, keys_t, values): q k^T, then weights v.
+constexpr const char* glimpses[] = {"nco::blocked_glimpse", "nco::fast_glimpse"};
+
 std::unique_ptr<at::ObserverContext> on_call(const at::RecordFunction& fn) {
   const char* name = fn.name();
-  // mm(a, b), bmm(a, b): operands 0 and 1; addmm / baddbmm / addbmm(self, a, b) and their
-  // in-place forms (separate operators): 1 and 2. Out= overloads share their operator's name.
-  static const char* const two_operand[] = {"aten::mm", "aten::bmm", "nco::batched_matmul", "nco::fused_pointer",
-                                            "nco::fast_pointer"};
-  static const char* const accumulating[] = {"aten::addmm",  "aten::baddbmm",  "aten::addbmm",
-                                             "aten::addmm_", "aten::baddbmm_", "aten::addbmm_"};
   for (const char* op : two_operand) {
     if (std::strcmp(name, op) == 0) return add(product_flops(sizes_of(fn, 0), sizes_of(fn, 1))), nullptr;
   }
-  // The blocked and the fast glimpse (q, keys_t, values): q k^T, then weights v, as many FLOPs again.
-  if (std::strcmp(name, "nco::blocked_glimpse") == 0 || std::strcmp(name, "nco::fast_glimpse") == 0) {
-    return add(2 * product_flops(sizes_of(fn, 0), sizes_of(fn, 1))), nullptr;
+  for (const char* op : glimpses) {  // the second product has as many FLOPs as the first
+    if (std::strcmp(name, op) == 0) return add(2 * product_flops(sizes_of(fn, 0), sizes_of(fn, 1))), nullptr;
   }
   for (const char* op : accumulating) {
     if (std::strcmp(name, op) == 0) return add(product_flops(sizes_of(fn, 1), sizes_of(fn, 2))), nullptr;
@@ -60,6 +63,13 @@ std::unique_ptr<at::ObserverContext> on_call(const at::RecordFunction& fn) {
 }
 
 }  // namespace
+
+bool counted_as_product(const std::string& name) {
+  const auto in = [&](const auto& names) {
+    return std::any_of(std::begin(names), std::end(names), [&](const char* op) { return name == op; });
+  };
+  return in(two_operand) || in(accumulating) || in(glimpses);
+}
 
 FlopCounter::FlopCounter() {
   if (counter_live.exchange(true)) throw Error("FlopCounter: another counter is already live");

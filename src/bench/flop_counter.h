@@ -11,8 +11,12 @@
 #pragma once
 
 #include <cstdint>
+#include <string>
 
 namespace nco::train {
+
+/// Whether the operator `name` is one whose products FlopCounter counts.
+bool counted_as_product(const std::string& name);
 
 class FlopCounter {
  public:

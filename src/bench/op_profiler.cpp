@@ -57,6 +57,31 @@ OpProfiler::~OpProfiler() {
   profiler_live = false;
 }
 
+namespace {
+
+void sort_by_self_time(std::vector<OpTime>& ops) {
+  std::sort(ops.begin(), ops.end(), [](const OpTime& a, const OpTime& b) { return a.self_seconds > b.self_seconds; });
+}
+
+}  // namespace
+
+std::vector<OpTime> combine_profiles(const std::vector<OpTime>& a, const std::vector<OpTime>& b, int sign) {
+  std::map<std::string, OpTime> sum;
+  for (const auto& o : a) sum[o.name] = o;
+  for (const auto& o : b) {
+    OpTime& t = sum[o.name];
+    t.name = o.name;
+    t.calls += sign * o.calls;
+    t.self_seconds += sign * o.self_seconds;
+  }
+  std::vector<OpTime> out;
+  for (const auto& [name, t] : sum) {
+    if (t.calls != 0) out.push_back(t);
+  }
+  sort_by_self_time(out);
+  return out;
+}
+
 std::vector<OpTime> OpProfiler::table() const {
   std::vector<OpTime> out;
   {
@@ -66,7 +91,7 @@ std::vector<OpTime> OpProfiler::table() const {
       out.back().name = name;
     }
   }
-  std::sort(out.begin(), out.end(), [](const OpTime& a, const OpTime& b) { return a.self_seconds > b.self_seconds; });
+  sort_by_self_time(out);
   return out;
 }
 

@@ -31,4 +31,8 @@ class OpProfiler {
   uint64_t handle_ = 0;
 };
 
+/// `a` plus `sign` times `b`, operator by operator (sign -1: what a profile gained between two
+/// of its tables), largest self time first; operators left with no calls are dropped.
+std::vector<OpTime> combine_profiles(const std::vector<OpTime>& a, const std::vector<OpTime>& b, int sign);
+
 }  // namespace nco::train

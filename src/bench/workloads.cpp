@@ -17,6 +17,7 @@
 #include "models/glimpse.h"
 #include "catalog/model_config.h"
 #include "bench/flop_counter.h"
+#include "bench/op_categories.h"
 #include "bench/op_profiler.h"
 #include "config/eval_config.h"
 #include "eval/evaluator.h"
@@ -72,10 +73,18 @@ struct Measured {
   double flops = 0;         ///< matrix-product FLOPs of the timed work (passes with a counter)
   int64_t shards = 1;       ///< train: batch shards
   int64_t workers = 1;      ///< worker threads the work ran on
+  std::vector<OpTime> ops;  ///< the operators of the timed work (passes with a profiler)
 };
 
-// The train workload; with `counter`, the FLOPs of the timed steps are read off it.
-Measured train_pass(const BenchWorkload& w, const Config& config, const FlopCounter* counter) {
+// What a pass may observe besides its time: matrix-product FLOPs, or operator times.
+struct Probes {
+  const FlopCounter* counter = nullptr;
+  const OpProfiler* profiler = nullptr;
+};
+
+// The train workload; the probes read the timed steps only.
+Measured train_pass(const BenchWorkload& w, const Config& config, const Probes& probes) {
+  const FlopCounter* counter = probes.counter;
   const EnvConfig env = read_env_config(config);
   const auto model_config = model::read_model_config(config, env.protocol, env.variants);
   const TrainConfig train = read_train_config(config, env.protocol);
@@ -92,11 +101,13 @@ Measured train_pass(const BenchWorkload& w, const Config& config, const FlopCoun
   for (int64_t step = 0; step < 1 + w.repeats; ++step) {
     const TrainingBatch batch = draw_training_batch(env, train, w.batch, gen);
     const double flops_before = counter ? counter->flops() : 0.0;
+    const std::vector<OpTime> ops_before = probes.profiler ? probes.profiler->table() : std::vector<OpTime>{};
     const auto start = Clock::now();
     const StepStats s = reinforce.run(*optimizer, normalizer.get(), train, env, batch.instances, gen);
     if (step == 0) continue;  // warm-up: first-touch allocations, lazy initialisation
     m.seconds += seconds_since(start);
     if (counter) m.flops += counter->flops() - flops_before;
+    if (probes.profiler) m.ops = combine_profiles(m.ops, combine_profiles(probes.profiler->table(), ops_before, -1), +1);
     m.units += 1;
     m.instances += w.batch;
     m.decode_steps += s.decode_steps;
@@ -117,7 +128,8 @@ model::LoadedModel eval_model(const BenchWorkload& w, const Config& config, cons
   return model::load_model(w.checkpoint);
 }
 
-Measured eval_pass(const BenchWorkload& w, const Config& config, const FlopCounter* counter) {
+Measured eval_pass(const BenchWorkload& w, const Config& config, const Probes& probes) {
+  const FlopCounter* counter = probes.counter;
   const EnvConfig env = read_env_config(config);
   EvalConfig eval = read_eval_config(config);
   eval.aug = w.aug;
@@ -139,9 +151,11 @@ Measured eval_pass(const BenchWorkload& w, const Config& config, const FlopCount
   const model::LoadedModel loaded = eval_model(w, config, env);
   const LoadedDataset data = load_dataset(spec, loaded.config.protocol, eval);
   const double flops_before = counter ? counter->flops() : 0.0;
+  const std::vector<OpTime> ops_before = probes.profiler ? probes.profiler->table() : std::vector<OpTime>{};
   const DatasetResult r = evaluate(*loaded.model, data, eval);
   Measured m;
   if (counter) m.flops = counter->flops() - flops_before;
+  if (probes.profiler) m.ops = combine_profiles(probes.profiler->table(), ops_before, -1);
   m.seconds = r.seconds;
   m.units = data.instances.batch();
   m.instances = m.units;
@@ -152,8 +166,45 @@ Measured eval_pass(const BenchWorkload& w, const Config& config, const FlopCount
   return m;
 }
 
-Measured run_pass(const BenchWorkload& w, const Config& config, const FlopCounter* counter = nullptr) {
-  return w.mode == "train" ? train_pass(w, config, counter) : eval_pass(w, config, counter);
+Measured run_pass(const BenchWorkload& w, const Config& config, const Probes& probes = {}) {
+  return w.mode == "train" ? train_pass(w, config, probes) : eval_pass(w, config, probes);
+}
+
+// Once more, timing every operator of the timed work (the hooks' overhead makes these times
+// larger than the timed pass's; their shares are what to read): the top operators to stderr,
+// then the step by category (op_categories.h) as shares of the pass's worker time (wall time x
+// workers), with what lies outside every operator, and the time the counted products would take
+// at the mm rate. The shares also go on the JSON line.
+void add_profile(JsonLine& line, const BenchWorkload& w, const Config& config, double counted_flops, double mm_gflops) {
+  Measured p;
+  {
+    const OpProfiler profiler;
+    p = run_pass(w, config, Probes{nullptr, &profiler});
+  }
+  double in_ops = 0;
+  for (const auto& o : p.ops) in_ops += o.self_seconds;
+  const double capacity = p.seconds * static_cast<double>(p.workers);
+  std::fprintf(stderr, "operators by self time (%s; timed work %.2f s x %ld worker(s), %.2f s in operators):\n", w.key().c_str(),
+               p.seconds, static_cast<long>(p.workers), in_ops);
+  for (std::size_t i = 0; i < p.ops.size() && i < static_cast<std::size_t>(w.profile_ops); ++i) {
+    std::fprintf(stderr, "  %5.1f %%  %8.3f s  %9ld calls  %s\n", 100.0 * p.ops[i].self_seconds / in_ops, p.ops[i].self_seconds,
+                 static_cast<long>(p.ops[i].calls), p.ops[i].name.c_str());
+  }
+  std::fprintf(stderr, "by category (share of the worker time):\n");
+  for (const auto& c : by_category(p.ops)) {
+    std::fprintf(stderr, "  %5.1f %%  %8.3f s  %9ld calls  %s\n", 100.0 * c.self_seconds / capacity, c.self_seconds,
+                 static_cast<long>(c.calls), c.category.c_str());
+    line.add("share_" + c.category, c.self_seconds / capacity);
+  }
+  const double outside = std::max(0.0, capacity - in_ops);
+  std::fprintf(stderr, "  %5.1f %%  %8.3f s  %9s        outside every operator (autograd engine, nco's loops, waiting)\n",
+               100.0 * outside / capacity, outside, "");
+  line.add("share_outside_ops", outside / capacity).add("profile_seconds", p.seconds);
+  if (counted_flops > 0) {
+    const double ideal = counted_flops / (mm_gflops * 1e9);
+    std::fprintf(stderr, "  the counted products at the mm rate (%.0f GFLOP/s): %.3f s, %.1f %% of the timed pass's %.3f s\n",
+                 mm_gflops, ideal, 100.0 * ideal / capacity, p.seconds);
+  }
 }
 
 }  // namespace
@@ -216,17 +267,19 @@ JsonLine run_bench(const BenchWorkload& w, double mm_gflops) {
   line.add("decode_steps_per_rollout", static_cast<double>(m.decode_steps) / static_cast<double>(m.rollouts));
   line.add("seconds", m.seconds).add("passes", w.best_of).add("slowest_pass_seconds", slowest);
   line.add("peak_rss_gib", gib(peak)).add("peak_rss_scope", peak_is_per_workload ? "workload" : "process");
+  double counted_flops = 0;  // of the timed work; 0: not counted
   if (w.count_flops) {
     // The same work again (the same seed gives the same decisions), counting matrix products.
     Measured counted;
     {
       const FlopCounter counter;
-      counted = run_pass(w, config, &counter);
+      counted = run_pass(w, config, Probes{&counter, nullptr});
     }
     if (counted.decode_steps != m.decode_steps) {
       throw Error("nco-bench: the counting pass took " + std::to_string(counted.decode_steps) + " decoding steps, the timed one " +
                   std::to_string(m.decode_steps) + " (the workload is not deterministic)");
     }
+    counted_flops = counted.flops;
     const double gflop = counted.flops / 1e9;
     line.add("gflop_per_instance", gflop / static_cast<double>(m.instances));
     line.add("gflop_per_s", gflop / m.seconds);
@@ -235,23 +288,7 @@ JsonLine run_bench(const BenchWorkload& w, double mm_gflops) {
   } else {
     line.add("mm_gflop_per_s", mm_gflops);
   }
-  if (w.profile_ops > 0) {
-    // Once more, timing every operator (the hooks' overhead makes these times larger than the
-    // timed pass's; their shares are what to read).
-    std::vector<OpTime> ops;
-    {
-      const OpProfiler profiler;
-      (void)run_pass(w, config);
-      ops = profiler.table();
-    }
-    double total = 0;
-    for (const auto& o : ops) total += o.self_seconds;
-    std::fprintf(stderr, "operators by self time (%s; %.2f s in operators under the profiler):\n", w.key().c_str(), total);
-    for (std::size_t i = 0; i < ops.size() && i < static_cast<std::size_t>(w.profile_ops); ++i) {
-      std::fprintf(stderr, "  %5.1f %%  %8.3f s  %9ld calls  %s\n", 100.0 * ops[i].self_seconds / total, ops[i].self_seconds,
-                   static_cast<long>(ops[i].calls), ops[i].name.c_str());
-    }
-  }
+  if (w.profile_ops > 0) add_profile(line, w, config, counted_flops, mm_gflops);
   return line;
 }
 

@@ -637,8 +637,23 @@ TEST_CASE("nco-bench train and eval print one valid JSON line per workload, and 
   CHECK(table.output.find("| 1.00x |") != std::string::npos);
   CHECK(table.output.find("| — |") == std::string::npos);
   // Without the FLOP pass a line has no fraction of the mm rate: the table says so, not 0 %.
-  const auto quick = run(bin("nco-bench") + " train --batch 4 --repeats 1 --strategy pre --no-flops" + common + " --out " + dir.file("c.jsonl"));
+  const auto quick = run(bin("nco-bench") + " train --batch 4 --repeats 1 --strategy pre --no-flops --threads 1 --profile-ops 5" +
+                         common + " --out " + dir.file("c.jsonl"));
+  INFO(quick.output);
   REQUIRE(quick.code == 0);
+  // The profile by category: the shares of the worker time and what lies outside the operators
+  // make the whole of it.
+  const auto profiled = parse_json_line(split(read_file(dir.file("c.jsonl")), '\n')[0], "c.jsonl");
+  double shares = json_number(profiled, "share_outside_ops", -1);
+  for (const char* c : {"products", "softmax_norm", "sampling", "memory", "views", "elementwise"}) {
+    const double share = json_number(profiled, std::string("share_") + c, -1);
+    CHECK(share >= 0);
+    shares += share;
+  }
+  CHECK(json_number(profiled, "share_products", 0) > 0);
+  // The line prints 6 significant digits: each of the 7 shares (< 1) is off by at most 5e-7.
+  CHECK(shares == Approx(1.0).margin(7 * 5e-7));
+  CHECK(quick.output.find("by category") != std::string::npos);
   const auto dashed = run(bin("nco-bench") + " compare " + dir.file("a.jsonl") + " " + dir.file("c.jsonl"));
   INFO(dashed.output);
   CHECK(dashed.output.find("| train mtpomo pre N=20 batch=4") != std::string::npos);
