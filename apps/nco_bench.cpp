@@ -23,6 +23,7 @@
 #include "envs/env.h"
 #include "envs/generator.h"
 #include "models/model.h"
+#include "bench/op_categories.h"
 #include "bench/workloads.h"
 #include "runtime/thread_layout.h"
 
@@ -162,8 +163,8 @@ void add_options(CLI::App& cli, Args& a) {
       ->check(CLI::PositiveNumber);
   cli.add_option("--profile-ops", w.profile_ops,
                  "train/eval: one more pass timing every tensor operator of the timed work; print the top K by self time, "
-                 "then the time by category (products, softmax_norm, sampling, memory, views, elementwise, outside every "
-                 "operator) as shares of the worker time, to stderr; the shares also go on the JSON line (share_*)");
+                 "then the time by category (" + nco::join(std::vector<std::string>(nco::train::kOpCategories.begin(), nco::train::kOpCategories.end()), ", ") +
+                 ", outside every operator) as shares of the worker time, to stderr; the shares also go on the JSON line (share_*)");
   cli.add_option("--out", a.out_path, "train/eval: also write the JSON lines to FILE (atomically)");
   cli.add_option("--compare", a.compare_path, "train/eval: print the before/after table against this saved JSON Lines file");
   cli.add_option("--threads", w.threads,
