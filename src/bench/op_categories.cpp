@@ -18,6 +18,7 @@ bool contains(const std::string& name, const char* part) { return name.find(part
 
 std::string op_category(const std::string& name) {
   if (counted_as_product(name)) return "products";
+  if (name.rfind("autograd::", 0) == 0) return "autograd";
   if (contains(name, "softmax") || contains(name, "_norm")) return "softmax_norm";
   if (named_in(name, {"aten::exponential_", "aten::multinomial", "aten::argmax", "aten::max", "aten::topk", "aten::sort",
                       "aten::uniform_", "aten::random_"})) {

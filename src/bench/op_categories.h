@@ -7,6 +7,8 @@
 //   memory        operators that move or fill memory: copy_, cat, gather, index, masked_fill_..
 //   views         shape bookkeeping without arithmetic (select, slice, as_strided, view..):
 //                 cheap per call, dear in numbers
+//   autograd      the backward graph's own nodes (autograd::engine::evaluate_function: ...),
+//                 their bookkeeping beyond the operators they call
 //   elementwise   everything else: pointwise arithmetic and reductions
 // The time outside every operator (the autograd engine, nco's own loops) is what a profiled
 // pass's wall time leaves after the operators' self times.
@@ -20,8 +22,8 @@
 
 namespace nco::train {
 
-inline constexpr std::array<const char*, 6> kOpCategories = {"products", "softmax_norm", "sampling", "memory", "views",
-                                                             "elementwise"};
+inline constexpr std::array<const char*, 7> kOpCategories = {"products", "softmax_norm", "sampling", "memory", "views",
+                                                             "autograd",  "elementwise"};
 
 /// The category of the operator `name` (an entry of kOpCategories).
 std::string op_category(const std::string& name);

@@ -191,19 +191,21 @@ void add_profile(JsonLine& line, const BenchWorkload& w, const Config& config, d
                  static_cast<long>(p.ops[i].calls), p.ops[i].name.c_str());
   }
   std::fprintf(stderr, "by category (share of the worker time):\n");
-  for (const auto& c : by_category(p.ops)) {
+  const std::vector<CategoryTime> categories = by_category(p.ops);  // products first
+  for (const auto& c : categories) {
     std::fprintf(stderr, "  %5.1f %%  %8.3f s  %9ld calls  %s\n", 100.0 * c.self_seconds / capacity, c.self_seconds,
                  static_cast<long>(c.calls), c.category.c_str());
     line.add("share_" + c.category, c.self_seconds / capacity);
   }
   const double outside = std::max(0.0, capacity - in_ops);
-  std::fprintf(stderr, "  %5.1f %%  %8.3f s  %9s        outside every operator (autograd engine, nco's loops, waiting)\n",
+  std::fprintf(stderr, "  %5.1f %%  %8.3f s  %9s        outside every operator (the autograd engine's scheduling, nco's loops, waiting)\n",
                100.0 * outside / capacity, outside, "");
   line.add("share_outside_ops", outside / capacity).add("profile_seconds", p.seconds);
   if (counted_flops > 0) {
     const double ideal = counted_flops / (mm_gflops * 1e9);
-    std::fprintf(stderr, "  the counted products at the mm rate (%.0f GFLOP/s): %.3f s, %.1f %% of the timed pass's %.3f s\n",
-                 mm_gflops, ideal, 100.0 * ideal / capacity, p.seconds);
+    std::fprintf(stderr, "  the counted products would take %.3f s at the mm rate (%.0f GFLOP/s, every core): %.1f %% of the "
+                 "profiled pass's %.3f s wall time; in the products the workers spent %.3f s\n",
+                 ideal, mm_gflops, 100.0 * ideal / p.seconds, p.seconds, categories.front().self_seconds);
   }
 }
 

@@ -645,14 +645,14 @@ TEST_CASE("nco-bench train and eval print one valid JSON line per workload, and 
   // make the whole of it.
   const auto profiled = parse_json_line(split(read_file(dir.file("c.jsonl")), '\n')[0], "c.jsonl");
   double shares = json_number(profiled, "share_outside_ops", -1);
-  for (const char* c : {"products", "softmax_norm", "sampling", "memory", "views", "elementwise"}) {
+  for (const char* c : {"products", "softmax_norm", "sampling", "memory", "views", "autograd", "elementwise"}) {
     const double share = json_number(profiled, std::string("share_") + c, -1);
     CHECK(share >= 0);
     shares += share;
   }
   CHECK(json_number(profiled, "share_products", 0) > 0);
-  // The line prints 6 significant digits: each of the 7 shares (< 1) is off by at most 5e-7.
-  CHECK(shares == Approx(1.0).margin(7 * 5e-7));
+  // The line prints 6 significant digits: each of the 8 shares (< 1) is off by at most 5e-7.
+  CHECK(shares == Approx(1.0).margin(8 * 5e-7));
   CHECK(quick.output.find("by category") != std::string::npos);
   const auto dashed = run(bin("nco-bench") + " compare " + dir.file("a.jsonl") + " " + dir.file("c.jsonl"));
   INFO(dashed.output);

@@ -32,6 +32,7 @@ TEST_CASE("op_category: the products are exactly what the FLOP counter counts; t
   CHECK(op_category("aten::gather") == "memory");
   CHECK(op_category("aten::select") == "views");
   CHECK(op_category("aten::as_strided") == "views");
+  CHECK(op_category("autograd::engine::evaluate_function: BmmBackward0") == "autograd");
   CHECK(op_category("aten::tanh") == "elementwise");
   CHECK(op_category("aten::sum") == "elementwise");
 }
