@@ -5,7 +5,12 @@ paired CARM − PRE and FGE − PRE differences with a stratified bootstrap 95 %
 committed per-point files (results.csv and every point's instances.csv.gz); optionally the plot of
 gap against time per instance.
 
-    scripts/search_summary.py results/search_cpu [--plot results/search_cpu/gap_vs_time.png]
+    scripts/search_summary.py results/search_cpu [--timing results/search_cpu/timing.csv]
+                              [--plot results/search_cpu/gap_vs_time.png]
+
+With --timing (written by results/search_cpu/time_methods.sh: each method's seconds per instance on
+one otherwise idle core) the time column and the plot use those figures, and the points' own
+times, measured beside other work, move to a column of their own.
 
 A method is a point's (eval.decode, eval.search.method) pair, the strategy its model.strategy; the
 seed is the replicate. The paired difference averages, per instance, each strategy's gap over its
@@ -51,6 +56,16 @@ def seconds_per_instance(path):
     return [seconds / instances] if instances else []
 
 
+def idle_core_seconds(path):
+    """(method, strategy) -> seconds per instance, from time_methods.sh's CSV."""
+    labels = {"none-greedy": "greedy x8", "none-sampling": "sampling"}
+    out = {}
+    with open(path) as f:
+        for r in csv.DictReader(f):
+            out[(labels.get(r["method"], r["method"]), r["strategy"])] = float(r["s_per_instance"])
+    return out
+
+
 def paired(results, method, row, base, resamples=2000, seed=0):
     """Stratified bootstrap of the mean per-instance gap difference row - base (points' seeds averaged)."""
     def per_instance(strategy):
@@ -81,6 +96,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("results")
     ap.add_argument("--plot")
+    ap.add_argument("--timing", help="time_methods.sh's CSV: seconds per instance on an idle core")
     args = ap.parse_args()
     path = os.path.join(args.results, "results.csv")
     if not os.path.exists(path):
@@ -99,7 +115,9 @@ def main():
         results[p["method"]][p["strategy"]].append(p)
     strategies = [s for s in ("pre", "fge", "carm") if any(s in results[m] for m in results)]
     methods = [m for m in METHOD_ORDER if m in results] + sorted(m for m in results if m not in METHOD_ORDER)
-    head = ["method"] + [f"{s.upper()} gap %" for s in strategies] + ["s / instance"]
+    timing = idle_core_seconds(args.timing) if args.timing else None
+    head = ["method"] + [f"{s.upper()} gap %" for s in strategies]
+    head += ["s / instance, idle core", "s / instance in the sweep"] if timing else ["s / instance"]
     head += [f"{s.upper()} − PRE (95 %)" for s in strategies if s != "pre"]
     print("| " + " | ".join(head) + " |")
     print("|:---|" + "---:|" * (len(head) - 1))
@@ -117,9 +135,14 @@ def main():
             if len(avgs) > 1:
                 text += f" ± {statistics.stdev(avgs):.2f}"
             cells.append(text + ("" if len(avgs) == 3 else f" (n={len(avgs)})"))
-            if results[m][s] and results[m][s][0]["seconds"]:
+            if timing and (m, s) in timing:
+                plot[s].append((timing[(m, s)], statistics.fmean(avgs), m))
+            elif not timing and results[m][s] and results[m][s][0]["seconds"]:
                 plot[s].append((statistics.fmean(statistics.fmean(p["seconds"]) for p in results[m][s]),
                                 statistics.fmean(avgs), m))
+        if timing:
+            idle = [timing[(m, s)] for s in strategies if (m, s) in timing]
+            cells.append(f"{statistics.fmean(idle):.3g}" if idle else "–")
         cells.append(f"{statistics.fmean(seconds):.3g}" if seconds else "–")
         for s in strategies:
             if s == "pre":

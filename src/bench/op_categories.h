@@ -7,8 +7,9 @@
 //   memory        operators that move or fill memory: copy_, cat, gather, index, masked_fill_..
 //   views         shape bookkeeping without arithmetic (select, slice, as_strided, view..):
 //                 cheap per call, dear in numbers
-//   autograd      the backward graph's own nodes (autograd::engine::evaluate_function: ...),
-//                 their bookkeeping beyond the operators they call
+//   autograd      the backward graph's nodes (autograd::engine::evaluate_function: ...), beyond
+//                 the operators they call: the engine's work per node, and the own loops of
+//                 nco's hand-written backward passes (the recomputing glimpse's softmax backward)
 //   elementwise   everything else: pointwise arithmetic and reductions
 // The time outside every operator (the autograd engine, nco's own loops) is what a profiled
 // pass's wall time leaves after the operators' self times.
