@@ -47,6 +47,8 @@ constexpr const char* two_operand[] = {"aten::mm", "aten::bmm", "nco::batched_ma
 constexpr const char* accumulating[] = {"aten::addmm", "aten::baddbmm", "aten::addbmm", "aten::addmm_", "aten::baddbmm_", "aten::addbmm_"};
 // The blocked and the fast glimpse (q, keys_t, values): q k^T, then weights v.
 constexpr const char* glimpses[] = {"nco::blocked_glimpse", "nco::fast_glimpse"};
+// The fast glimpse's backward (q, keys_t, values): four products of q k^T's size (dW, dq, dkeys, dvalues).
+constexpr const char* glimpse_backwards[] = {"nco::fast_glimpse_backward"};
 
 std::unique_ptr<at::ObserverContext> on_call(const at::RecordFunction& fn) {
   const char* name = fn.name();
@@ -55,6 +57,9 @@ std::unique_ptr<at::ObserverContext> on_call(const at::RecordFunction& fn) {
   }
   for (const char* op : glimpses) {  // the second product has as many FLOPs as the first
     if (std::strcmp(name, op) == 0) return add(2 * product_flops(sizes_of(fn, 0), sizes_of(fn, 1))), nullptr;
+  }
+  for (const char* op : glimpse_backwards) {
+    if (std::strcmp(name, op) == 0) return add(4 * product_flops(sizes_of(fn, 0), sizes_of(fn, 1))), nullptr;
   }
   for (const char* op : accumulating) {
     if (std::strcmp(name, op) == 0) return add(product_flops(sizes_of(fn, 1), sizes_of(fn, 2))), nullptr;
@@ -68,7 +73,7 @@ bool counted_as_product(const std::string& name) {
   const auto in = [&](const auto& names) {
     return std::any_of(std::begin(names), std::end(names), [&](const char* op) { return name == op; });
   };
-  return in(two_operand) || in(accumulating) || in(glimpses);
+  return in(two_operand) || in(accumulating) || in(glimpses) || in(glimpse_backwards);
 }
 
 FlopCounter::FlopCounter() {

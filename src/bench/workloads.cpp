@@ -258,7 +258,8 @@ JsonLine run_bench(const BenchWorkload& w, double mm_gflops) {
       .add("blocked_glimpse", model::glimpse_uses_blocked_forward())
       .add("fused_pointer", model::pointer_uses_fused_forward())
       .add("factored_decoding", config.get_bool(w.mode == "train" ? "train.factored_decoding" : "eval.factored_decoding"))
-      .add("fast_attention", w.mode == "eval" && config.get_bool("eval.fast_attention") && model::fast_attention_available())
+      .add("fast_attention", config.get_bool(w.mode == "train" ? "train.fast_attention" : "eval.fast_attention") &&
+                                 model::fast_attention_available())
       .add("isa", model::active_isa_name());
   line.add("instances_per_s", m.instances / m.seconds);
   if (w.mode == "train") {

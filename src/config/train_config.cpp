@@ -35,6 +35,11 @@ void add_train_keys(ConfigSchema& s) {
          "the dense head combine's output itself (the original query: PRE, FGE) the combine is folded into the pointer "
          "keys. Same math in another float order (about 1e-7 relative), fewer products per step; false: the official "
          "code's operations, bit for bit"});
+  s.add({"train.fast_attention", ValueType::Bool, "false",
+         "the decoder's glimpse in nco's own fused kernels during training (models/fast_decoder.h; AVX-512, or AVX2 + FMA): "
+         "its backward pass always, its forward where the step keeps no attention weights. The same gradients to float "
+         "round-off (tests/models/test_fast_training.cpp), not the official bits; where the CPU has neither instruction "
+         "set the official path runs. false: the official code's operations"});
   s.add({"train.nproc", ValueType::Int, "1",
          "data-parallel processes on this machine (what nco-train --nproc sets; a sweep point's training then runs "
          "nco-train with as many workers)"});
@@ -89,6 +94,7 @@ TrainConfig read_train_config(const Config& config, Protocol protocol) {
   t.threads = static_cast<int>(non_negative("train.threads"));
   t.saved_activations_mib = non_negative("train.saved_activations_mib");
   t.factored_decoding = config.get_bool("train.factored_decoding");
+  t.fast_attention = config.get_bool("train.fast_attention");
   if (t.saved_activations_mib > (int64_t{1} << 20)) {
     throw ConfigError(config.origin("train.saved_activations_mib") + ": key 'train.saved_activations_mib': at most 1048576 (1 TiB)");
   }

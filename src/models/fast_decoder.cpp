@@ -61,6 +61,34 @@ at::Tensor fast_glimpse(const at::Tensor& q, const at::Tensor& keys_t, const at:
   return out;
 }
 
+std::vector<at::Tensor> fast_glimpse_backward(const at::Tensor& q, const at::Tensor& keys_t, const at::Tensor& values,
+                                              const at::Tensor& weights, const at::Tensor& grad_out,
+                                              const kernels::FastAttentionKernels* with) {
+  const kernels::FastAttentionKernels* k = with != nullptr ? with : kernels::active_fast_attention();
+  if (k == nullptr || q.dim() != 4 || keys_t.dim() != 4 || values.dim() != 4 || weights.dim() != 4 || grad_out.dim() != 3) return {};
+  const int64_t b = q.size(0), h = q.size(1), p = q.size(2), d = q.size(3), m = keys_t.size(3);
+  const bool shapes = d == kHeadWidth && keys_t.size(0) == b && keys_t.size(1) == h && keys_t.size(2) == d &&
+                      values.size(0) == b && values.size(1) == h && values.size(2) == m && values.size(3) == d &&
+                      weights.size(0) == b && weights.size(1) == h && weights.size(2) == p && weights.size(3) == m &&
+                      grad_out.size(0) == b && grad_out.size(1) == p && grad_out.size(2) == h * d && m > 0 && p > 0;
+  const bool layouts = q.stride(3) == 1 && keys_t.is_contiguous() && values.is_contiguous() && weights.is_contiguous() &&
+                       grad_out.is_contiguous();
+  if (!shapes || !layouts || !floats({&q, &keys_t, &values, &weights, &grad_out})) return {};
+  RECORD_FUNCTION("nco::fast_glimpse_backward", std::vector<c10::IValue>({q, keys_t, values}));
+  auto grad_q = at::empty({b, h, p, d}, q.options());
+  auto grad_keys_t = at::empty_like(keys_t);
+  auto grad_values = at::empty_like(values);
+  thread_local std::vector<float> workspace;
+  workspace.resize(static_cast<std::size_t>(k->glimpse_backward_workspace(m)));
+  const float* q_data = q.data_ptr<float>();
+  for (int64_t i = 0; i < b; ++i) {
+    k->glimpse_backward(q_data + i * q.stride(0), q.stride(1), q.stride(2), keys_t[i].data_ptr<float>(), values[i].data_ptr<float>(),
+                        weights[i].data_ptr<float>(), grad_out[i].data_ptr<float>(), h, p, m, workspace.data(),
+                        grad_q[i].data_ptr<float>(), grad_keys_t[i].data_ptr<float>(), grad_values[i].data_ptr<float>());
+  }
+  return {grad_q, grad_keys_t, grad_values};
+}
+
 at::Tensor fast_pointer(const at::Tensor& state, const at::Tensor& keys, const at::Tensor& node_bias, const at::Tensor& mask,
                         double clip, const kernels::FastAttentionKernels* with) {
   const kernels::FastAttentionKernels* kernel = with != nullptr ? with : kernels::active_fast_attention();

@@ -1,12 +1,13 @@
 // The decoder's glimpse and pointer in nco's own arithmetic (kernels/fast_attention.h), at the
 // tensor level: the shapes and layouts the decoder hands over, one instance at a time. Used only
-// where no gradient is recorded and the caller asked for it (eval.fast_attention); the official
-// path (glimpse.h) is what every other case runs.
+// where the caller asked for it (eval.fast_attention, and train.fast_attention for the glimpse's
+// backward); the official path (glimpse.h) is what every other case runs.
 #pragma once
 
 #include <ATen/core/Tensor.h>
 
 #include <string>
+#include <vector>
 
 #include "models/kernels/fast_attention.h"
 
@@ -29,6 +30,14 @@ std::string active_isa_name();
 /// `with`: one instruction set's kernels instead of the active ones (tests compare each).
 at::Tensor fast_glimpse(const at::Tensor& q, const at::Tensor& keys_t, const at::Tensor& values, const at::Tensor& mask,
                         const kernels::FastAttentionKernels* with = nullptr);
+
+/// The gradients {q, keys_t, values} of fast_glimpse's function (the official glimpse's, to float
+/// round-off) from the forward's attention weights (B, H, P, M) contiguous and the output's
+/// gradient (B, P, H*16); q, keys_t and values as for fast_glimpse. The q gradient is (B, H, P,
+/// 16) contiguous. Empty where the kernel does not apply (as fast_glimpse).
+std::vector<at::Tensor> fast_glimpse_backward(const at::Tensor& q, const at::Tensor& keys_t, const at::Tensor& values,
+                                              const at::Tensor& weights, const at::Tensor& grad_out,
+                                              const kernels::FastAttentionKernels* with = nullptr);
 
 /// softmax(clip * tanh((state . keys + node_bias) / sqrt(d)) + mask): state (B, P, d) contiguous
 /// with d a multiple of 16, keys (B, d, M) with unit stride along M or the transpose of a

@@ -136,16 +136,28 @@ at::Tensor glimpse_forward(const at::Tensor& q, const GlimpseKeys& keys, const a
 // Keeps q, the keys and either the attention weights, while the training step's budget for them
 // lasts (saved_activations.h), or the mask (boolean where it was given so: a quarter of the float
 // mask's memory), from which the backward recomputes the weights.
+//
+// `fast` (train.fast_attention, where this CPU runs the kernels): a forward that keeps no weights
+// runs nco's fused glimpse, and the backward is the fused kernel of fast_decoder.h from the
+// weights (kept, or recomputed at the official bits): the same gradients to float round-off.
 class RecomputingGlimpse : public torch::autograd::Function<RecomputingGlimpse> {
  public:
   static at::Tensor forward(torch::autograd::AutogradContext* ctx, const at::Tensor& q, const at::Tensor& keys_t,
-                            const at::Tensor& values, const at::Tensor& additive, const at::Tensor& kept) {
+                            const at::Tensor& values, const at::Tensor& additive, const at::Tensor& kept, bool fast) {
     const GlimpseKeys keys{keys_t, values};
     const int64_t weight_bytes = q.size(0) * q.size(1) * q.size(2) * keys_t.size(3) * static_cast<int64_t>(sizeof(float));
     // Per byte, the weights save far less than the pointer's tanh (H times its size for about
     // the same time), so they may fill only half the budget: the pointer keeps the rest.
     const bool keep = SavedActivationBudget::reserve(weight_bytes, 0.5);
     ctx->saved_data["kept_weights"] = keep;
+    ctx->saved_data["fast"] = fast;
+    if (!keep && fast) {
+      auto out = fast_glimpse(q, keys_t, values, additive);
+      if (out.defined()) {
+        ctx->save_for_backward({q, keys_t, values, kept});
+        return out;
+      }
+    }
     if (!keep && use_blocked()) {
       // Weights not kept need not be written out at all: the blocked forward, the same bits.
       auto out = blocked_glimpse(q, keys_t, values, additive);
@@ -165,8 +177,13 @@ class RecomputingGlimpse : public torch::autograd::Function<RecomputingGlimpse> 
     const GlimpseKeys keys{saved[1], saved[2]};
     const int64_t b = q.size(0), h = q.size(1), n = q.size(2), d = q.size(3), m = keys.keys_t.size(3);
     // The forward's weights, kept or recomputed from its inputs: the same bits either way.
-    const auto weights = (ctx->saved_data["kept_weights"].toBool() ? saved[3] : attention_weights(q, keys, as_additive_mask(saved[3])))
-                             .view({b * h, n, m});
+    const auto forward_weights =
+        ctx->saved_data["kept_weights"].toBool() ? saved[3] : attention_weights(q, keys, as_additive_mask(saved[3]));
+    if (ctx->saved_data["fast"].toBool()) {
+      const auto g = fast_glimpse_backward(q, keys.keys_t, keys.values, forward_weights, grads[0].contiguous());
+      if (!g.empty()) return {g[0], g[1], g[2], at::Tensor(), at::Tensor(), at::Tensor()};
+    }
+    const auto weights = forward_weights.view({b * h, n, m});
     // The output was weights @ values with the heads moved back and concatenated: undo that first.
     const auto grad_heads = grads[0].reshape({b, n, h, d}).transpose(1, 2).contiguous().view({b * h, n, d});
     const auto values = keys.values.view({b * h, m, d});
@@ -177,7 +194,8 @@ class RecomputingGlimpse : public torch::autograd::Function<RecomputingGlimpse> 
     const auto grad_scores = torch::_softmax_backward_data(grad_weights, weights, 2, weights.scalar_type()).div_(head_scale(d));
     const auto grad_q = batched_matmul_any(grad_scores, keys_t.transpose(1, 2));
     const auto grad_keys_t = batched_matmul_any(q.reshape({b * h, n, d}).transpose(1, 2), grad_scores);
-    return {grad_q.view({b, h, n, d}), grad_keys_t.view({b, h, d, m}), grad_values.view({b, h, m, d}), at::Tensor(), at::Tensor()};
+    return {grad_q.view({b, h, n, d}), grad_keys_t.view({b, h, d, m}), grad_values.view({b, h, m, d}), at::Tensor(), at::Tensor(),
+            at::Tensor()};
   }
 };
 
@@ -332,7 +350,8 @@ at::Tensor glimpse(const at::Tensor& q, const GlimpseKeys& keys, const NodeMask&
     return multi_head_attention(q, keys.keys_t.transpose(2, 3), keys.values, mask.additive);
   }
   if (!tracked) return glimpse_forward(q, keys, mask.additive);
-  return RecomputingGlimpse::apply(q, keys.keys_t, keys.values, mask.additive, mask.kept());
+  const bool fast = arithmetic == DecoderArithmetic::Fast && fast_attention_available();
+  return RecomputingGlimpse::apply(q, keys.keys_t, keys.values, mask.additive, mask.kept(), fast);
 }
 
 at::Tensor glimpse(const at::Tensor& q, const GlimpseKeys& keys, const at::Tensor& mask) {

@@ -36,8 +36,10 @@ struct NodeMask {
 
 /// The arithmetic of the glimpse and the pointer. Official (the default): the official code's
 /// bits, by the fastest path that proved to give them (blocked and fused forwards, recomputing
-/// backwards). Fast: nco's own fused kernels where no gradient is recorded (fast_decoder.h: the
-/// same function to float round-off, other bits), where this CPU runs them. Reference: the
+/// backwards). Fast: nco's own fused kernels (fast_decoder.h: the same function to float
+/// round-off, other bits), where this CPU runs them: without autograd the glimpse and the
+/// pointer; under autograd (train.fast_attention) the glimpse's backward, and its forward where
+/// the step keeps no weights (the pointer stays official there). Reference: the
 /// official operations one after another, every intermediate recorded under autograd: what the
 /// blocked, fused and recomputing paths are tested against, and what measures their saving.
 enum class DecoderArithmetic { Official, Fast, Reference };

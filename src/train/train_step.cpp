@@ -63,6 +63,7 @@ model::RolloutOptions sampling(const EnvConfig& env, const TrainConfig& train, a
   o.env.pomo_size = env.pomo_size;
   o.gen = std::move(gen);
   o.factored = train.factored_decoding;
+  o.arithmetic = train.fast_attention ? model::DecoderArithmetic::Fast : model::DecoderArithmetic::Official;
   return o;
 }
 

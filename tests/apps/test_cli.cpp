@@ -687,6 +687,21 @@ TEST_CASE("nco-bench eval with eval.fast_attention decodes through the fast kern
   CHECK(official.output.find("nco::blocked_glimpse") != std::string::npos);
 }
 
+TEST_CASE("nco-bench train with train.fast_attention trains through the fused glimpse backward and says so") {
+  TempDir dir;
+  const auto out = run(bin("nco-bench") + " train --batch 4 --repeats 1 --size 20 --no-flops --threads 1 --profile-ops 80"
+                       " --set model.encoder_layers=1 --set model.embedding_dim=64 --set model.heads=4"
+                       " --set train.fast_attention=true --set train.saved_activations_mib=0 --out " + dir.file("t.jsonl"));
+  INFO(out.output);
+  REQUIRE(out.code == 0);
+  const auto line = parse_json_line(split(read_file(dir.file("t.jsonl")), '\n')[0], "t.jsonl");
+  const auto it = line.find("fast_attention");
+  REQUIRE(it != line.end());
+  if (!std::get<bool>(it->second)) NCO_SKIP(Missing::Tool, "this CPU runs neither the AVX2 nor the AVX-512 kernels");
+  CHECK(out.output.find("nco::fast_glimpse_backward") != std::string::npos);
+  CHECK(out.output.find("nco::fast_glimpse\n") != std::string::npos);  // the forward, as no weights are kept
+}
+
 TEST_CASE("nco-analyze: similarity heatmaps and summaries of two models, the masks table, and bad input") {
   TempDir dir;
   const std::string analyze = bin("nco-analyze");

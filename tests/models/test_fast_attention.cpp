@@ -1,7 +1,7 @@
 // nco's own decoder arithmetic (eval.fast_attention, models/fast_decoder.h) against the official
 // path: the same function to float round-off at every width the vector code splits differently
 // (partial registers, partial tiles, partial row blocks), masked nodes at exactly zero, the decoder
-// wiring (only without autograd, only where asked), and the step-level outputs of a real model.
+// wiring (only where asked; under autograd the glimpse alone), and the step-level outputs of a real model.
 // Each test runs the active instruction set's kernels (NCO_ISA) and, at the kernel level, every
 // instruction set this CPU has (AVX2 and AVX-512 on an AVX-512 machine); SKIPPED where the CPU
 // has neither.
@@ -151,20 +151,24 @@ TEST_CASE("the fast pointer is the official pointer to float round-off, masked n
   }
 }
 
-TEST_CASE("fast attention runs only without autograd and only where asked", "[models][fast]") {
+TEST_CASE("fast attention runs only where asked, and under autograd keeps the glimpse's gradient", "[models][fast]") {
   if (!fast_attention_available()) NCO_SKIP(Missing::Tool, "no fast kernels at this instruction set (AVX2 or AVX-512 needed)");
   torch::manual_seed(14);
   const int64_t b = 1, h = 8, d = 16, p = 6, m = 21;
   const auto q = torch::randn({b, p, h, d}).transpose(1, 2).requires_grad_(true);
   const GlimpseKeys keys = prepare_glimpse_keys(torch::randn({b, h, m, d}), torch::randn({b, h, m, d}));
   const auto allowed = random_allowed(b, p, m);
-  // Under autograd: the official path, gradient and all.
+  // Under autograd (train.fast_attention): the same fused forward, recorded for the fused
+  // backward (test_fast_training.cpp); the official arithmetic stays the official path.
   const auto tracked = glimpse(q, keys, NodeMask::of(allowed), DecoderArithmetic::Fast);
   CHECK(tracked.requires_grad());
-  CHECK(torch::equal(tracked, glimpse(q, keys, allowed)));
+  const auto tracked_official = glimpse(q, keys, allowed);
+  CHECK(tracked_official.requires_grad());
   torch::NoGradGuard no_grad;
   const auto official = glimpse(q, keys, allowed);
   const auto fast = glimpse(q, keys, NodeMask::of(allowed), DecoderArithmetic::Fast);
+  CHECK(torch::equal(tracked, fast));
+  CHECK(torch::equal(tracked_official, official));
   // Not the same bits (else this test could not tell the paths apart), the same function.
   CHECK_FALSE(torch::equal(fast, official));
   CHECK(max_abs(fast - official) <= 2e-6 * max_abs(official));

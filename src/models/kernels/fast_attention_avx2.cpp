@@ -234,7 +234,10 @@ void pointer(const float* state, int64_t rows, int64_t d, const float* keys, int
   }
 }
 
-const FastAttentionKernels kAvx2{glimpse_workspace, glimpse, pointer};
+#define NCO_KERNEL_UNIT
+#include "models/kernels/glimpse_backward_impl.h"
+
+const FastAttentionKernels kAvx2{glimpse_workspace, glimpse, pointer, glimpse_backward_workspace, glimpse_backward};
 
 }  // namespace
 

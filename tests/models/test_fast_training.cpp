@@ -1,0 +1,154 @@
+// The glimpse's fused backward (train.fast_attention, fast_decoder.h: fast_glimpse_backward)
+// against the official backward (four batched products and torch's softmax backward): the same
+// gradients to float round-off, by a bound derived from the arithmetic, at every width and row
+// count the vector loops split differently, for every instruction set this CPU runs; and the
+// decoder's wiring under autograd (only where asked, forward and backward). The training step's
+// update with it against the official Trainer: tests/train/test_train_step_golden.cpp.
+#include <catch2/catch.hpp>
+
+#include <torch/types.h>
+#include <torch/utils.h>
+#include <torch/autograd.h>
+
+#include <cmath>
+
+#include "models/blocks.h"
+#include "models/fast_decoder.h"
+#include "models/glimpse.h"
+#include "support/skip.h"
+
+using namespace nco;
+using namespace nco::model;
+
+namespace {
+
+constexpr double kU = 1.0 / (1 << 24);  // float32's unit round-off
+
+at::Tensor allowed_for_backward(int64_t b, int64_t p, int64_t m) {
+  auto allowed = torch::rand({b, p, m}) > 0.4;
+  allowed.select(2, 0).fill_(true);
+  return allowed;
+}
+
+struct Gradients {
+  at::Tensor q, keys_t, values;
+};
+
+// A bound on |fast - official| per element of each gradient. Each path computes, per head and
+// query row, dW = g V^T (16 terms), c = sum_j w dW (M terms), dS = w (dW - c) / 4, then
+// dq = dS K (M terms), dK^T = q^T dS (P terms), dV = w^T g (P terms), in its own order. A sum of
+// n terms is off by at most n u times the sum of the terms' magnitudes (u = 2^-24); dS inherits
+// dW's and c's errors plus three roundings; the weights w are the same tensor on both sides. The
+// two paths' errors add: twice the bound of one. Computed in double from the magnitudes.
+Gradients round_off_bound(const at::Tensor& q, const at::Tensor& keys_t, const at::Tensor& values, const at::Tensor& w,
+                          const at::Tensor& g) {
+  const int64_t b = q.size(0), h = q.size(1), p = q.size(2), m = keys_t.size(3), d = q.size(3);
+  const auto Q = q.to(torch::kDouble).abs(), K = keys_t.to(torch::kDouble).abs().transpose(2, 3);  // (B,H,M,d)
+  const auto V = values.to(torch::kDouble).abs(), W = w.to(torch::kDouble);
+  const auto G = g.to(torch::kDouble).view({b, p, h, d}).transpose(1, 2);  // (B,H,P,d)
+  const auto dw = torch::matmul(G, values.to(torch::kDouble).transpose(2, 3));  // (B,H,P,M), exact enough
+  const auto c = (W * dw).sum(3, true);
+  const auto ds = W * (dw - c) / 4;
+  const auto dw_mag = torch::matmul(G.abs(), V.transpose(2, 3));
+  const auto err_dw = static_cast<double>(d) * kU * dw_mag;
+  const auto err_c = (W * err_dw).sum(3, true) + static_cast<double>(m) * kU * (W * dw.abs()).sum(3, true);
+  const auto err_ds = W * (err_dw + err_c + 3 * kU * (dw.abs() + c.abs())) / 4;
+  const auto dq = torch::matmul(err_ds, K) + static_cast<double>(m) * kU * torch::matmul(ds.abs(), K);
+  const auto dk_t = torch::matmul(Q.transpose(2, 3), err_ds) + static_cast<double>(p) * kU * torch::matmul(Q.transpose(2, 3), ds.abs());
+  const auto dv = static_cast<double>(p) * kU * torch::matmul(W.transpose(2, 3), G.abs());
+  return {2 * dq, 2 * dk_t, 2 * dv};
+}
+
+// The official gradients of the glimpse at (q, keys, mask) for the output gradient g, and the
+// weights its forward formed (the plain expression: softmax(q k^T / 4 + mask)).
+Gradients official_gradients(const at::Tensor& q_leaf, const at::Tensor& keys_t_leaf, const at::Tensor& values_leaf,
+                             const at::Tensor& allowed, const at::Tensor& g, DecoderArithmetic arithmetic = DecoderArithmetic::Official) {
+  const auto q = q_leaf.transpose(1, 2);  // reshape_by_heads' layout
+  const GlimpseKeys keys{keys_t_leaf, values_leaf};
+  const auto out = glimpse(q, keys, NodeMask::of(allowed), arithmetic);
+  const auto grads = torch::autograd::grad({out}, {q_leaf, keys_t_leaf, values_leaf}, {g});
+  return {grads[0].transpose(1, 2), grads[1], grads[2]};
+}
+
+void check_within(const char* what, const at::Tensor& fast, const at::Tensor& official, const at::Tensor& bound) {
+  const auto excess = ((fast - official).abs().to(torch::kDouble) - bound).max().item<double>();
+  INFO(what << ": max |fast - official| = " << (fast - official).abs().max().item<double>()
+            << ", max bound = " << bound.max().item<double>());
+  CHECK(excess <= 0);
+}
+
+std::vector<std::pair<const char*, const kernels::FastAttentionKernels*>> backward_kernel_sets() {
+  std::vector<std::pair<const char*, const kernels::FastAttentionKernels*>> out;
+  for (const auto isa : {kernels::Isa::Avx2, kernels::Isa::Avx512}) {
+    if (const auto* k = kernels::fast_attention_kernels(isa)) out.emplace_back(kernels::isa_name(isa), k);
+  }
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("the fused glimpse backward gives the official gradients to float round-off at every width", "[models][fast]") {
+  const auto isas = backward_kernel_sets();
+  if (isas.empty()) NCO_SKIP(Missing::Tool, "this CPU runs neither the AVX2 nor the AVX-512 kernels");
+  torch::manual_seed(17);
+  // Widths around the 16-float partial sums and rows around nothing in particular (the kernel
+  // works row by row); heads of 16 as the kernels need.
+  for (const int64_t m : {1, 5, 16, 17, 33, 51, 101}) {
+    for (const int64_t p : {1, 3, 20, 50}) {
+      DYNAMIC_SECTION("M = " << m << ", P = " << p) {
+        const int64_t b = 2, h = 4, d = 16;
+        const auto q_leaf = (torch::randn({b, p, h, d}) * 2).requires_grad_();
+        const auto keys_t = (torch::randn({b, h, d, m}) * 2).requires_grad_();
+        const auto values = torch::randn({b, h, m, d}).requires_grad_();
+        const auto allowed = allowed_for_backward(b, p, m);
+        const auto g = torch::randn({b, p, h * d});
+        const Gradients official = official_gradients(q_leaf, keys_t, values, allowed, g);
+        const torch::NoGradGuard no_grad;
+        const auto q = q_leaf.detach().transpose(1, 2);
+        const auto weights = torch::softmax(torch::matmul(q, keys_t.detach()) / 4 + additive_mask(allowed).unsqueeze(1), 3).contiguous();
+        const Gradients bound = round_off_bound(q, keys_t.detach(), values.detach(), weights, g);
+        for (const auto& [isa, kernels] : isas) {
+          INFO("instruction set " << isa);
+          const auto fast = fast_glimpse_backward(q, keys_t.detach(), values.detach(), weights, g, kernels);
+          REQUIRE(fast.size() == 3);
+          check_within("dq", fast[0], official.q, bound.q);
+          check_within("dkeys_t", fast[1], official.keys_t, bound.keys_t);
+          check_within("dvalues", fast[2], official.values, bound.values);
+          // A masked node has exactly zero weight, so it gets exactly no gradient in its values.
+          const auto hidden_everywhere = (~allowed).all(1);  // (B, M): hidden from every row
+          for (int64_t i = 0; i < b; ++i) {
+            for (int64_t j = 0; j < m; ++j) {
+              if (hidden_everywhere[i][j].item<bool>()) CHECK(fast[2][i].select(1, j).abs().max().item<float>() == 0.0f);
+            }
+          }
+        }
+      }
+    }
+  }
+}
+
+TEST_CASE("the decoder's glimpse takes the fused backward only under DecoderArithmetic::Fast", "[models][fast]") {
+  if (!fast_attention_available()) NCO_SKIP(Missing::Tool, "no fast kernels at this instruction set (AVX2 or AVX-512 needed)");
+  torch::manual_seed(23);
+  const int64_t b = 3, p = 50, h = 8, d = 16, m = 51;
+  const auto q_leaf = torch::randn({b, p, h, d}).requires_grad_();
+  const auto keys_t = torch::randn({b, h, d, m}).requires_grad_();
+  const auto values = torch::randn({b, h, m, d}).requires_grad_();
+  const auto allowed = allowed_for_backward(b, p, m);
+  const auto g = torch::randn({b, p, h * d});
+  const Gradients official = official_gradients(q_leaf, keys_t, values, allowed, g);
+  // Outside a training step's activation scope nothing is kept: the fast forward and the
+  // backward from recomputed weights, as in a step whose budget is spent.
+  const Gradients fast = official_gradients(q_leaf, keys_t, values, allowed, g, DecoderArithmetic::Fast);
+  const Gradients again = official_gradients(q_leaf, keys_t, values, allowed, g);
+  CHECK(torch::equal(again.q, official.q));  // the official path is untouched by the other's run
+  const torch::NoGradGuard no_grad;
+  const auto q = q_leaf.detach().transpose(1, 2);
+  const auto weights = torch::softmax(torch::matmul(q, keys_t.detach()) / 4 + additive_mask(allowed).unsqueeze(1), 3).contiguous();
+  const Gradients bound = round_off_bound(q, keys_t.detach(), values.detach(), weights, g);
+  check_within("dq", fast.q, official.q, bound.q);
+  check_within("dkeys_t", fast.keys_t, official.keys_t, bound.keys_t);
+  check_within("dvalues", fast.values, official.values, bound.values);
+  // Not the same bits: the fused path did run.
+  CHECK_FALSE(torch::equal(fast.q, official.q));
+}
