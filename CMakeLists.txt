@@ -130,21 +130,20 @@ endif()
 
 # nco's own decoder arithmetic (eval.fast_attention) is vector code with no torch headers; the
 # CPU is checked at run time before it runs, and a compiler without the flags builds a stub (GCC 12's
-# own AVX-512 reduction intrinsics trip -Wmaybe-uninitialized, hence the flag). The glimpse's
-# backward there is plain loops over the nodes, which -O2's cheapest cost model leaves scalar.
+# own AVX-512 reduction intrinsics trip -Wmaybe-uninitialized, hence the flag).
 include(CheckCXXCompilerFlag)
 check_cxx_compiler_flag("-mavx512f -mavx512dq" NCO_HAVE_AVX512_FLAGS)
 if(NCO_HAVE_AVX512_FLAGS AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
   set_source_files_properties(src/models/kernels/fast_attention.cpp PROPERTIES
     SKIP_PRECOMPILE_HEADERS ON SKIP_UNITY_BUILD_INCLUSION ON
-    COMPILE_OPTIONS "-mavx512f;-mavx512dq;-mfma;-Wno-maybe-uninitialized;-fvect-cost-model=dynamic")
+    COMPILE_OPTIONS "-mavx512f;-mavx512dq;-mfma;-Wno-maybe-uninitialized")
 else()
   set_source_files_properties(src/models/kernels/fast_attention.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON SKIP_UNITY_BUILD_INCLUSION ON)
 endif()
 # The same kernels for AVX2 + FMA CPUs (the instruction set is checked at run time likewise).
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
   set_source_files_properties(src/models/kernels/fast_attention_avx2.cpp PROPERTIES
-    SKIP_PRECOMPILE_HEADERS ON SKIP_UNITY_BUILD_INCLUSION ON COMPILE_OPTIONS "-mavx2;-mfma;-fvect-cost-model=dynamic")
+    SKIP_PRECOMPILE_HEADERS ON SKIP_UNITY_BUILD_INCLUSION ON COMPILE_OPTIONS "-mavx2;-mfma")
 else()
   set_source_files_properties(src/models/kernels/fast_attention_avx2.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON SKIP_UNITY_BUILD_INCLUSION ON)
 endif()

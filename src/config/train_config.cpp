@@ -36,10 +36,10 @@ void add_train_keys(ConfigSchema& s) {
          "keys. Same math in another float order (about 1e-7 relative), fewer products per step; false: the official "
          "code's operations, bit for bit"});
   s.add({"train.fast_attention", ValueType::Bool, "false",
-         "the decoder's glimpse in nco's own fused kernels during training (models/fast_decoder.h; AVX-512, or AVX2 + FMA): "
-         "its backward pass always, its forward where the step keeps no attention weights. The same gradients to float "
-         "round-off (tests/models/test_fast_training.cpp), not the official bits; where the CPU has neither instruction "
-         "set the official path runs. false: the official code's operations"});
+         "the decoder's glimpse in nco's own fused kernels during training (models/fast_decoder.h): its backward pass "
+         "(AVX-512 only), and its forward where the step keeps no attention weights (AVX-512, or AVX2 + FMA). The same "
+         "gradients to float round-off (tests/models/test_fast_training.cpp), not the official bits; where the CPU lacks "
+         "the instruction set the official path runs. false: the official code's operations"});
   s.add({"train.nproc", ValueType::Int, "1",
          "data-parallel processes on this machine (what nco-train --nproc sets; a sweep point's training then runs "
          "nco-train with as many workers)"});

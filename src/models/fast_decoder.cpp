@@ -65,7 +65,10 @@ std::vector<at::Tensor> fast_glimpse_backward(const at::Tensor& q, const at::Ten
                                               const at::Tensor& weights, const at::Tensor& grad_out,
                                               const kernels::FastAttentionKernels* with) {
   const kernels::FastAttentionKernels* k = with != nullptr ? with : kernels::active_fast_attention();
-  if (k == nullptr || q.dim() != 4 || keys_t.dim() != 4 || values.dim() != 4 || weights.dim() != 4 || grad_out.dim() != 3) return {};
+  if (k == nullptr || k->glimpse_backward == nullptr || q.dim() != 4 || keys_t.dim() != 4 || values.dim() != 4 ||
+      weights.dim() != 4 || grad_out.dim() != 3) {
+    return {};
+  }
   const int64_t b = q.size(0), h = q.size(1), p = q.size(2), d = q.size(3), m = keys_t.size(3);
   const bool shapes = d == kHeadWidth && keys_t.size(0) == b && keys_t.size(1) == h && keys_t.size(2) == d &&
                       values.size(0) == b && values.size(1) == h && values.size(2) == m && values.size(3) == d &&
@@ -79,7 +82,7 @@ std::vector<at::Tensor> fast_glimpse_backward(const at::Tensor& q, const at::Ten
   auto grad_keys_t = at::empty_like(keys_t);
   auto grad_values = at::empty_like(values);
   thread_local std::vector<float> workspace;
-  workspace.resize(static_cast<std::size_t>(k->glimpse_backward_workspace(m)));
+  workspace.resize(static_cast<std::size_t>(k->glimpse_backward_workspace(p, m)));
   const float* q_data = q.data_ptr<float>();
   for (int64_t i = 0; i < b; ++i) {
     k->glimpse_backward(q_data + i * q.stride(0), q.stride(1), q.stride(2), keys_t[i].data_ptr<float>(), values[i].data_ptr<float>(),

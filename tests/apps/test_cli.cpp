@@ -698,7 +698,9 @@ TEST_CASE("nco-bench train with train.fast_attention trains through the fused gl
   const auto it = line.find("fast_attention");
   REQUIRE(it != line.end());
   if (!std::get<bool>(it->second)) NCO_SKIP(Missing::Tool, "this CPU runs neither the AVX2 nor the AVX-512 kernels");
-  CHECK(out.output.find("nco::fast_glimpse_backward") != std::string::npos);
+  // The fused backward exists for AVX-512 alone; under AVX2 the official backward runs.
+  const bool fused_backward = json_string(line, "isa") == "avx512";
+  CHECK((out.output.find("nco::fast_glimpse_backward") != std::string::npos) == fused_backward);
   CHECK(out.output.find("nco::fast_glimpse\n") != std::string::npos);  // the forward, as no weights are kept
 }
 

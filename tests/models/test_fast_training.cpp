@@ -1,7 +1,7 @@
 // The glimpse's fused backward (train.fast_attention, fast_decoder.h: fast_glimpse_backward)
 // against the official backward (four batched products and torch's softmax backward): the same
 // gradients to float round-off, by a bound derived from the arithmetic, at every width and row
-// count the vector loops split differently, for every instruction set this CPU runs; and the
+// count the vector loops split differently, for every instruction set that has it (AVX-512); and the
 // decoder's wiring under autograd (only where asked, forward and backward). The training step's
 // update with it against the official Trainer: tests/train/test_train_step_golden.cpp.
 #include <catch2/catch.hpp>
@@ -80,7 +80,8 @@ void check_within(const char* what, const at::Tensor& fast, const at::Tensor& of
 std::vector<std::pair<const char*, const kernels::FastAttentionKernels*>> backward_kernel_sets() {
   std::vector<std::pair<const char*, const kernels::FastAttentionKernels*>> out;
   for (const auto isa : {kernels::Isa::Avx2, kernels::Isa::Avx512}) {
-    if (const auto* k = kernels::fast_attention_kernels(isa)) out.emplace_back(kernels::isa_name(isa), k);
+    const auto* k = kernels::fast_attention_kernels(isa);
+    if (k != nullptr && k->glimpse_backward != nullptr) out.emplace_back(kernels::isa_name(isa), k);
   }
   return out;
 }
@@ -89,7 +90,7 @@ std::vector<std::pair<const char*, const kernels::FastAttentionKernels*>> backwa
 
 TEST_CASE("the fused glimpse backward gives the official gradients to float round-off at every width", "[models][fast]") {
   const auto isas = backward_kernel_sets();
-  if (isas.empty()) NCO_SKIP(Missing::Tool, "this CPU runs neither the AVX2 nor the AVX-512 kernels");
+  if (isas.empty()) NCO_SKIP(Missing::Tool, "this CPU runs no fused glimpse backward (AVX-512 only)");
   torch::manual_seed(17);
   // Widths around the 16-float partial sums and rows around nothing in particular (the kernel
   // works row by row); heads of 16 as the kernels need.
@@ -128,7 +129,10 @@ TEST_CASE("the fused glimpse backward gives the official gradients to float roun
 }
 
 TEST_CASE("the decoder's glimpse takes the fused backward only under DecoderArithmetic::Fast", "[models][fast]") {
-  if (!fast_attention_available()) NCO_SKIP(Missing::Tool, "no fast kernels at this instruction set (AVX2 or AVX-512 needed)");
+  const auto* active = kernels::active_fast_attention();
+  if (active == nullptr || active->glimpse_backward == nullptr) {
+    NCO_SKIP(Missing::Tool, "no fused glimpse backward at this instruction set (AVX-512 only)");
+  }
   torch::manual_seed(23);
   const int64_t b = 3, p = 50, h = 8, d = 16, m = 51;
   const auto q_leaf = torch::randn({b, p, h, d}).requires_grad_();

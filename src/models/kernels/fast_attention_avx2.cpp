@@ -234,10 +234,9 @@ void pointer(const float* state, int64_t rows, int64_t d, const float* keys, int
   }
 }
 
-#define NCO_KERNEL_UNIT
-#include "models/kernels/glimpse_backward_impl.h"
-
-const FastAttentionKernels kAvx2{glimpse_workspace, glimpse, pointer, glimpse_backward_workspace, glimpse_backward};
+// No fused glimpse backward at this width (glimpse_backward_impl.h says why): training's glimpse
+// backward stays the official one here.
+const FastAttentionKernels kAvx2{glimpse_workspace, glimpse, pointer, nullptr, nullptr};
 
 }  // namespace
 
