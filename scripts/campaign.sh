@@ -143,15 +143,20 @@ run() {
 # provenance.md of one results directory, from the points' records and the campaign's notes.
 provenance() {
   local s=$1 dir=$2 out=$repo/$2/provenance.md
+  # Every build of the commit that produced points (a new machine builds it again): the committed
+  # file's earlier dates, and this one's.
+  local builds
+  builds=$({ [ -f "$out" ] && sed -n 's/^    built: //p' "$out"; sed -n 's/^built: //p' "$home/provenance.txt"; } | sort -u | paste -sd, - | sed 's/,/, /g')
   {
     echo "# Provenance of \`$dir\`"
     echo
-    echo "Every point below was trained and evaluated by the binaries of commit \`$commit\`, built once"
-    echo "into a folder of their own (\`scripts/campaign.sh run $short\`), with"
+    echo "Every point below was trained and evaluated by the binaries of commit \`$commit\`, built into a"
+    echo "folder of their own on each machine that ran points (\`scripts/campaign.sh run $short\`; the build dates"
+    echo "below), with"
     echo
     echo "    nice -n ${NCO_NICE:-10} build/nco-sweep --config configs/sweeps/cpu/$s.yaml --jobs 2 data.root=<the published data>"
     echo
-    sed 's/^/    /' "$home/provenance.txt"
+    sed "s/^built: .*/built: $builds/; s/^/    /" "$home/provenance.txt"
     echo
     echo "Seconds per point from its \`point.yaml\` (one thread each, two points at a time; other work shared"
     echo "the machine at times, so these are upper bounds):"

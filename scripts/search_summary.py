@@ -5,7 +5,7 @@ paired CARM − PRE and FGE − PRE differences with a stratified bootstrap 95 %
 committed per-point files (results.csv and every point's instances.csv.gz); optionally the plot of
 gap against time per instance.
 
-    scripts/search_summary.py results/search_cpu [--timing results/search_cpu/timing.csv]
+    scripts/search_summary.py results/search_cpu [--timing results/search_cpu/timing/idle_core.csv]
                               [--plot results/search_cpu/gap_vs_time.png]
 
 With --timing (written by results/search_cpu/time_methods.sh: each method's seconds per instance on

@@ -6,7 +6,7 @@
 #
 #   results/search_cpu/time_methods.sh BIN_DIR DATA_ROOT [NUM]     (run from the repository root)
 #
-# Writes results/search_cpu/timing.csv: method, strategy, instances, seconds (the decoding time the
+# Writes results/search_cpu/timing/idle_core.csv: method, strategy, instances, seconds (the decoding time the
 # summary CSV records, summed over the sets), s_per_instance, gap_pct (mean over the sets).
 # Stop other work on the machine first: on this 2-vCPU machine the two vCPUs share one core's
 # floating-point units, so a busy sibling slows a product-bound decode by up to half.
@@ -14,7 +14,8 @@ set -euo pipefail
 bin=$(cd "${1:?usage: $0 BIN_DIR DATA_ROOT [NUM]}" && pwd)
 data=${2:?usage: $0 BIN_DIR DATA_ROOT [NUM]}
 num=${3:-2}
-out=results/search_cpu/timing.csv
+out=results/search_cpu/timing/idle_core.csv
+mkdir -p "$(dirname "$out")"
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 

@@ -1,0 +1,6 @@
+status: done
+fingerprint: e5e95fe118b07d0e335a4de23217fcf52c2b1f50a84dcfdd016d824aab1ae421
+parameters: 204032
+train_seconds: 2791.344912649
+eval_seconds: 405.154263498
+weights_sha256: e484d93d42a2602bc4d6f3354c5c66223368d0fbaae8bd81a91dd55eed9920f3

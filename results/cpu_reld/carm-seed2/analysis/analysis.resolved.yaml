@@ -1,0 +1,9 @@
+stages.analyze.suite: 'mvmoe50'
+stages.analyze.data: []
+stages.analyze.reference: []
+stages.analyze.variant: ''
+stages.analyze.num: 100
+stages.analyze.index: 0
+stages.analyze.gamma: 0.002
+stages.analyze.masks: true
+stages.analyze.heatmaps: true

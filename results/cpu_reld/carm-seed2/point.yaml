@@ -1,0 +1,6 @@
+status: done
+fingerprint: 7e9837caf97e6a1b8d7eff93ce837f360b4ce84633ff1435299014bc92c1805b
+parameters: 204032
+train_seconds: 2809.460039895
+eval_seconds: 423.782742113
+weights_sha256: 529e80fa72062940ef476649c2626ca546b1afeecfabfc2b6d22e34e0ae74e93

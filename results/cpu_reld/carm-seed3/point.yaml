@@ -1,0 +1,6 @@
+status: done
+fingerprint: 94417e031ba2b7869ae1377371a235569a04f70cfc0944b1072759e2bb91819f
+parameters: 204032
+train_seconds: 811.650373095
+eval_seconds: 705.1662054
+weights_sha256: b22febd997bd2c873ad5c02ff4d3072694c5238ee3fb8a128aefd484ee2458b7
