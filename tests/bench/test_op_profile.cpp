@@ -14,7 +14,7 @@
 
 using namespace nco::train;
 
-TEST_CASE("op_category: the products are exactly what the FLOP counter counts; the rest by what the operator does") {
+TEST_CASE("op_category: the products are exactly what the FLOP counter counts, and the rest go by what the operator does") {
   for (const char* op : {"aten::mm", "aten::bmm", "aten::addmm", "aten::baddbmm_", "nco::batched_matmul", "nco::blocked_glimpse",
                          "nco::fast_glimpse", "nco::fused_pointer", "nco::fast_pointer"}) {
     INFO(op);
