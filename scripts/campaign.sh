@@ -146,7 +146,8 @@ provenance() {
   # Every build of the commit that produced points (a new machine builds it again): the committed
   # file's earlier dates, and this one's.
   local builds
-  builds=$({ [ -f "$out" ] && sed -n 's/^    built: //p' "$out"; sed -n 's/^built: //p' "$home/provenance.txt"; } | sort -u | paste -sd, - | sed 's/,/, /g')
+  builds=$({ [ -f "$out" ] && sed -n 's/^    built: //p' "$out" | tr ',' '\n'; sed -n 's/^built: //p' "$home/provenance.txt"; } |
+    sed 's/^ *//; s/ *$//' | grep -v '^$' | sort -u | paste -sd, - | sed 's/,/, /g')
   {
     echo "# Provenance of \`$dir\`"
     echo

@@ -1,0 +1,6 @@
+status: done
+fingerprint: 91c48df5bdef5062206eec1773bddc5292998b5741b35214ae65b97df1bb8fc8
+parameters: 166336
+train_seconds: 1653.536845334
+eval_seconds: 32.645181226
+weights_sha256: 9343105f4b1bbdd51ccb6397d4faa51f7a5aacb135094b5830b7cbc0d4ccc593

@@ -1,0 +1,6 @@
+status: done
+fingerprint: 5d89cb151248a02cb1a36727f96ee1053bd15dca24095fe9a1e80654df21a7ae
+parameters: 166336
+train_seconds: 1698.869138942
+eval_seconds: 21.30287139
+weights_sha256: 2fa037fb150860869e3e4fcb16fbc5a9240f003153fea1c0738fb8e4cb9e58a3
