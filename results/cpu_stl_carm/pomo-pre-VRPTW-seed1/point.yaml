@@ -1,0 +1,6 @@
+status: done
+fingerprint: 805dcb8dc653d53ce65cd58cd036b34e09194ff810a27916523c8b409f9aad74
+parameters: 166528
+train_seconds: 1514.807464713
+eval_seconds: 35.582171446
+weights_sha256: da31a2873bb4ff2cb1f33dff4ab8d961ba14ef0a1f011ebb10d2f73629dd78ba
