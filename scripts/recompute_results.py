@@ -72,13 +72,22 @@ def main():
     checked, bad = 0, 0
     with open(os.path.join(args.results_dir, "table.csv"), newline="") as f:
         table = list(csv.DictReader(f))
+    # The report's rules for an unfinished row: a dataset's cell averages the replicates that have
+    # it; Avg all averages, over the replicates that have every dataset of the table, each one's
+    # mean, and is empty where none has them all.
+    all_datasets = {d for reps in rows.values() for per in reps.values() for d in per}
     for t in table:
         reps = rows.get(t["row"])
         if not reps or int(t["done"]) == 0:
-            continue  # no finished point: nothing to recompute (an unfinished row averages what is there)
+            continue  # no finished point: nothing to recompute
         datasets = sorted({d for per in reps.values() for d in per})
-        recomputed = {d: mean([per[d] for per in reps.values()]) for d in datasets}
-        recomputed["avg_all"] = mean([mean(list(per.values())) for per in reps.values()])
+        recomputed = {d: mean([per[d] for per in reps.values() if d in per]) for d in datasets}
+        whole = [mean(list(per.values())) for per in reps.values() if all_datasets <= set(per)]
+        if whole:
+            recomputed["avg_all"] = mean(whole)
+        elif t.get("avg_all", "") != "":
+            print(f"{t['row']}: avg_all is {t['avg_all']} in table.csv, but no replicate has every dataset")
+            bad += 1
         for column, value in recomputed.items():
             if t.get(column, "") == "":
                 print(f"{t['row']}: column {column} is empty in table.csv")
