@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <chrono>
 #include <numeric>
+#include <utility>
 
 #include "bench/flop_counter.h"
 #include "bench/op_categories.h"
@@ -22,19 +23,25 @@ TEST_CASE("op_category: the products are exactly what the FLOP counter counts, a
     CHECK(op_category(op) == "products");
   }
   CHECK_FALSE(counted_as_product("aten::matmul"));  // a composite: its mm or bmm is what is counted
-  CHECK(op_category("aten::matmul") == "elementwise");
-  CHECK(op_category("aten::_softmax") == "softmax_norm");
-  CHECK(op_category("aten::_softmax_backward_data") == "softmax_norm");
-  CHECK(op_category("aten::native_batch_norm_backward") == "softmax_norm");
-  CHECK(op_category("aten::exponential_") == "sampling");
-  CHECK(op_category("aten::argmax") == "sampling");
-  CHECK(op_category("aten::copy_") == "memory");
-  CHECK(op_category("aten::gather") == "memory");
-  CHECK(op_category("aten::select") == "views");
-  CHECK(op_category("aten::as_strided") == "views");
-  CHECK(op_category("autograd::engine::evaluate_function: BmmBackward0") == "autograd");
-  CHECK(op_category("aten::tanh") == "elementwise");
-  CHECK(op_category("aten::sum") == "elementwise");
+  const std::pair<const char*, const char*> expected[] = {
+      {"aten::matmul", "elementwise"},
+      {"aten::_softmax", "softmax_norm"},
+      {"aten::_softmax_backward_data", "softmax_norm"},
+      {"aten::native_batch_norm_backward", "softmax_norm"},
+      {"aten::exponential_", "sampling"},
+      {"aten::argmax", "sampling"},
+      {"aten::copy_", "memory"},
+      {"aten::gather", "memory"},
+      {"aten::select", "views"},
+      {"aten::as_strided", "views"},
+      {"autograd::engine::evaluate_function: BmmBackward0", "autograd"},
+      {"aten::tanh", "elementwise"},
+      {"aten::sum", "elementwise"},
+  };
+  for (const auto& [op, category] : expected) {
+    INFO(op);
+    CHECK(op_category(op) == category);
+  }
 }
 
 TEST_CASE("by_category sums every operator into one category, in the fixed order") {
