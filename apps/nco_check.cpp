@@ -80,7 +80,7 @@ int main(int argc, char** argv) {
                "under the rule of its first infeasible move, so the counts add up to I).\n"
                "Exit 0 when the check ran (whatever the verdicts), non-zero on bad input."};
   std::string data, solutions, protocol, variant, csv;
-  int64_t offset = 0, num = -1;
+  int64_t offset = 0, num = -1, solutions_start = 0;
   bool quiet = false, by_rule = false;
   int threads = 0;
   cli.add_option("--data", data, "instance file (" + nco::instance_formats() + ")")->required();
@@ -89,7 +89,12 @@ int main(int argc, char** argv) {
   cli.add_option("--variant", variant, "variant of a .pkl file; default: from its name (e.g. vrptw50_uniform.pkl)");
   cli.add_option("--offset", offset, "first instance to check")->default_val(0);
   cli.add_option("--num", num, "number of instances to check; default: all from the offset");
-  cli.add_option("--csv", csv, "write the per-instance results as CSV (written atomically)");
+  cli.add_option("--solutions-start", solutions_start,
+                 "the instance that the solution file's first entry solves (0: the file covers the data from its first "
+                 "instance; a file written by nco-solve --offset K --num M starts at K)")
+      ->default_val(0)
+      ->check(CLI::NonNegativeNumber);
+  cli.add_option("--csv", csv, "write the per-instance results as CSV (written atomically; index: the instance's index in --data)");
   cli.add_flag("--quiet", quiet, "print only the summary line");
   cli.add_flag("--by-rule", by_rule, "before the summary line, a table of the refused tours per first violated rule, with how "
                                      "many of them exceed it by less than 1e-6 (float rounding, e.g. an exact capacity fit)");
@@ -102,8 +107,12 @@ int main(int argc, char** argv) {
     if (!variant.empty()) load.variant = nco::Variant::parse(variant);
     load.offset = offset;
     load.num = num;
+    if (offset < solutions_start) {
+      throw nco::ConfigError("--offset " + std::to_string(offset) + " is before --solutions-start " +
+                             std::to_string(solutions_start) + ": " + solutions + " has no solution of those instances");
+    }
     const nco::InstanceSet set = nco::read_instance_file(data, load).instances;
-    const nco::SolutionSet sols = nco::load_solutions(solutions, offset, set.num);
+    const nco::SolutionSet sols = nco::load_solutions(solutions, offset - solutions_start, set.num);
     const nco::Instance instances = nco::Instance::from_set(set);
     nco::check_servable(instances);
     const auto records = nco::check_solutions(instances, sols);
@@ -121,7 +130,7 @@ int main(int argc, char** argv) {
       sum_ref += r.reference;
       max_diff = std::max(max_diff, diff);
       if (!quiet) {
-        std::cout << "instance " << r.index << ": ";
+        std::cout << "instance " << offset + r.index << ": ";
         if (r.feasible) {
           std::cout << "feasible";
         } else if (r.rule == "incomplete") {
@@ -133,7 +142,7 @@ int main(int argc, char** argv) {
         }
         std::cout << "; cost " << fixed(r.cost) << ", reference " << fixed(r.reference) << "\n";
       }
-      table.add_row({std::to_string(r.index), r.feasible ? "1" : "0", r.rule, std::to_string(r.step), std::to_string(r.node),
+      table.add_row({std::to_string(offset + r.index), r.feasible ? "1" : "0", r.rule, std::to_string(r.step), std::to_string(r.node),
                      std::to_string(r.prev_node), nco::format_double(r.excess), std::to_string(r.violations),
                      nco::format_double(r.cost), nco::format_double(r.reference), nco::format_double(diff)});
     }

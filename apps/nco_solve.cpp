@@ -43,6 +43,7 @@ struct Args {
   uint64_t seed = 1;
   nco::solver::SearchOptions search;
   std::string method = "auto";
+  std::string clock = "wall";
   /// CVRPLib .vrp files hold one instance whose costs round every edge; their solutions are .sol files.
   bool vrplib() const { return nco::ends_with(data, ".vrp"); }
 };
@@ -55,7 +56,10 @@ void add_options(CLI::App& cli, Args& a) {
   cli.add_option("--variant", a.variant, "variant of a .pkl file; default: from its name (e.g. vrptw50_uniform.pkl)");
   cli.add_option("--offset", a.offset, "first instance to solve")->default_val(0);
   cli.add_option("--num", a.num, "number of instances; default: all from the offset");
-  cli.add_option("--time-limit", a.time_limit, "seconds per instance (0: none; then --iterations is needed)")->default_val(0.0);
+  cli.add_option("--time-limit", a.time_limit, "seconds per instance, on --clock (0: none; then --iterations is needed)")->default_val(0.0);
+  std::string clock_help = "what --time-limit counts:";
+  for (const auto& c : nco::solver::budget_clock_registry()) clock_help += std::string("\n  ") + c.name + ": " + c.summary;
+  cli.add_option("--clock", a.clock, clock_help)->default_val("wall")->check(CLI::IsMember(nco::solver::budget_clock_names()));
   cli.add_option("--method", a.method, method_help)->default_val("auto")->check(CLI::IsMember(nco::solver::method_names()));
   cli.add_option("--iterations", a.iterations,
                  "iterations per instance: SISR's ruin-and-recreate steps or HGS's offspring (0: none; then "
@@ -114,6 +118,7 @@ std::vector<nco::solver::SearchResult> solve(const Args& a, const Input& in) {
   how.options.method = nco::solver::parse_method(a.method);
   how.options.iterations = a.iterations;
   how.options.time_limit = a.time_limit;
+  how.options.clock = nco::solver::parse_budget_clock(a.clock);
   how.options.seed = a.seed;
   how.jobs = a.jobs;
   how.first_index = a.offset;
@@ -225,6 +230,7 @@ void write_metadata(const Args& a, const Input& in, const Tally& t, double mean_
       .add("seed", static_cast<double>(a.seed))
       .add("iterations", a.iterations)
       .add("time_limit_s", a.time_limit)
+      .add("time_limit_clock", a.clock)
       .add("stopped_by_time_limit", t.stopped_by_time)
       .add("deterministic", a.time_limit <= 0)
       .add("initial", a.initial)

@@ -1,6 +1,5 @@
 #include "solver/hgs.h"
 
-#include <chrono>
 #include <numeric>
 
 #include "core/error.h"
@@ -73,11 +72,8 @@ SearchResult hybrid_genetic_search(const Problem& problem, const SearchOptions& 
     throw ConfigError(problem.label + ": the hybrid genetic search serves " + problem.variant.name() +
                       " only where capacity is the only constraint (CVRP); use the SISR method");
   }
-  using Clock = std::chrono::steady_clock;
-  const auto begin = Clock::now();
-  auto out_of_time = [&] {
-    return options.time_limit > 0 && std::chrono::duration<double>(Clock::now() - begin).count() >= options.time_limit;
-  };
+  Stopwatch stopwatch(options.clock);
+  auto out_of_time = [&] { return options.time_limit > 0 && stopwatch.seconds() >= options.time_limit; };
   const HgsParameters parameters;
   const HgsData data(problem, parameters);
   Random random(options.seed);
@@ -142,7 +138,7 @@ SearchResult hybrid_genetic_search(const Problem& problem, const SearchOptions& 
   }
 
   result.best = answer(problem, population, initial);
-  result.seconds = std::chrono::duration<double>(Clock::now() - begin).count();
+  result.seconds = stopwatch.exact_seconds();
   return result;
 }
 

@@ -1,11 +1,11 @@
 #include "solver/search.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <numeric>
 
 #include "core/error.h"
+#include "solver/budget_clock.h"
 #include "solver/hgs.h"
 #include "solver/hgs_individual.h"
 #include "solver/random.h"
@@ -69,15 +69,14 @@ class Sisr {
   }
 
   SearchResult run(Solution start) {
-    using Clock = std::chrono::steady_clock;
-    const auto begin = Clock::now();
+    Stopwatch stopwatch(options_.clock);
     SearchResult result;
     Solution current = std::move(start);
     result.best = current;
     const double t0 = options_.start_temperature * mean_distance_;
     const double t1 = options_.end_temperature * mean_distance_;
     for (int64_t it = 0;; ++it) {
-      const double elapsed = std::chrono::duration<double>(Clock::now() - begin).count();
+      const double elapsed = stopwatch.seconds();
       double progress = 0.0;
       if (options_.iterations > 0) {
         if (it >= options_.iterations) break;
@@ -98,7 +97,7 @@ class Sisr {
       if (candidate_.cost < current.cost - temperature * std::log(random_.uniform() + 1e-300)) std::swap(current, candidate_);
       result.iterations = it + 1;
     }
-    result.seconds = std::chrono::duration<double>(Clock::now() - begin).count();
+    result.seconds = stopwatch.exact_seconds();
     std::string why;
     if (!tour_feasible(p_, result.best.tour(p_), &why)) {
       throw Error(p_.label + ": the search produced an infeasible solution (" + why + "); this is a solver bug");

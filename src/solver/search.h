@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "solver/budget_clock.h"
 #include "solver/method.h"
 #include "solver/problem.h"
 #include "solver/solution.h"
@@ -25,6 +26,7 @@ struct SearchOptions {
   /// Iterations: SISR's ruin-and-recreate steps, or HGS's offspring (each a full local search).
   int64_t iterations = 0;      ///< stop after this many (0: only the time limit stops it)
   double time_limit = 0.0;     ///< seconds (0: only the iterations stop it)
+  BudgetClock clock = BudgetClock::Wall;  ///< what time_limit counts
   uint64_t seed = 1;
   double mean_removed = 10.0;  ///< c-bar: customers removed per iteration on average
   int max_string = 10;         ///< L-max: the longest removed string

@@ -808,14 +808,33 @@ TEST_CASE("nco-solve writes env-feasible references that nco-check reads, the sa
   // A time-limited run says so; RouteFinder .npz references read back through nco-check.
   const std::string npz = dir.file("ovrpmbltw.npz");
   REQUIRE(run(bin("nco-gen") + " --protocol routefinder --variant OVRPMBLTW --size 20 --num 3 --seed 4 --out " + npz).code == 0);
-  const Result rf = run(bin("nco-solve") + " --data " + npz + " --time-limit 0.2 --out " + dir.file("refs.npz"));
+  // On the CPU clock (what a busy machine's benchmark states), the budget is the solving thread's CPU seconds.
+  const Result rf = run(bin("nco-solve") + " --data " + npz + " --time-limit 0.2 --clock cpu --out " + dir.file("refs.npz"));
   INFO(rf.output);
   REQUIRE(rf.code == 0);
   const auto rf_meta = parse_json_line(read_file(dir.file("refs.npz.meta.json")), "meta");
   CHECK(std::get<bool>(rf_meta.at("stopped_by_time_limit")));
   CHECK(!std::get<bool>(rf_meta.at("deterministic")));
+  CHECK(std::get<std::string>(rf_meta.at("time_limit_clock")) == "cpu");
+  CHECK(json_number(rf_meta, "mean_seconds_per_instance", 0) >= 0.2);
   const Result rf_check = run(bin("nco-check") + " --quiet --data " + npz + " --solutions " + dir.file("refs.npz"));
   CHECK(rf_check.output.rfind("checked 3: 3 feasible, 0 infeasible", 0) == 0);
+
+  // A slice's solutions hold only the slice: nco-check reads them with --solutions-start, and both
+  // tools' CSVs index the instances as the data file does.
+  REQUIRE(run(bin("nco-solve") + " --data " + npz + " --offset 1 --num 2 --iterations 200 --out " + dir.file("slice.npz") +
+              " --csv " + dir.file("slice.csv")).code == 0);
+  const Result slice = run(bin("nco-check") + " --quiet --data " + npz + " --solutions " + dir.file("slice.npz") +
+                           " --offset 1 --num 2 --solutions-start 1 --csv " + dir.file("check_slice.csv"));
+  INFO(slice.output);
+  CHECK(slice.output.rfind("checked 2: 2 feasible, 0 infeasible", 0) == 0);
+  const std::string slice_csv = read_file(dir.file("slice.csv")), check_csv = read_file(dir.file("check_slice.csv"));
+  CHECK(slice_csv.find("\n1,") != std::string::npos);
+  CHECK(slice_csv.find("\n2,") != std::string::npos);
+  CHECK(check_csv.find("\n1,1,") != std::string::npos);
+  CHECK(check_csv.find("\n2,1,") != std::string::npos);
+  check_error(run(bin("nco-check") + " --quiet --data " + npz + " --solutions " + dir.file("slice.npz") + " --offset 0 --solutions-start 1"),
+              2, "before --solutions-start 1");
 }
 
 TEST_CASE("nco-solve --initial never returns worse tours than it was given") {
@@ -852,6 +871,9 @@ TEST_CASE("nco-solve refuses bad input with one line") {
   check_error(run(bin("nco-solve") + " --data " + data + " --num 2 --iterations 10 --initial " + data + " --out " +
                   dir.file("x.pkl")),
               3, "cvrp50_uniform.pkl");
+  const Result clock = run(bin("nco-solve") + " --data " + data + " --num 1 --time-limit 1 --clock gpu --out " + dir.file("x.pkl"));
+  CHECK(clock.code != 0);
+  CHECK(clock.output.find("--clock: gpu not in {wall,cpu}") != std::string::npos);
 }
 
 TEST_CASE("nco-eval counts the reference tours the env refuses and gives the gap over the accepted ones beside the gap over all") {

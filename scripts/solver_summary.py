@@ -1,0 +1,117 @@
+#!/usr/bin/env python3
+"""The table of nco-solve against PyVRP on the RouteFinder test sets (docs/SOLVER.md), from the
+files scripts/solver_vs_pyvrp.sh writes and nothing else:
+
+    scripts/solver_summary.py results/solver_pyvrp [--targets 5:0.1,20:0.0]
+
+One row per dataset (variant and N), per time limit T three cells: the mean per-instance gap to
+PyVRP over every instance, the same over the instances whose PyVRP tour the env accepts, and how
+many of nco's tours the env accepts (from nco-check of the written tours; nco-solve replays every
+tour itself, so anything but all of them is a bug). The gap is nco's env cost against the published
+cost, which PyVRP rounded to 3 decimals (at most 0.0005 of tours of length 5-30: under 0.01 %).
+A dataset not yet run at a time limit shows "-". --targets marks each cell against the issue's
+target at that time limit (at most +0.1 % at 5 s, at most 0.0 % at 20 s): the closing lines count
+the cells that meet it.
+"""
+import argparse
+import csv
+import math
+import os
+import re
+import sys
+
+VARIANT_ORDER = ["CVRP", "OVRP", "VRPB", "VRPL", "VRPTW", "OVRPTW", "OVRPB", "OVRPL", "VRPBL", "VRPBTW", "VRPLTW",
+                 "OVRPBL", "OVRPBTW", "OVRPLTW", "VRPBLTW", "OVRPBLTW", "VRPMB", "OVRPMB", "VRPMBL", "VRPMBTW",
+                 "OVRPMBL", "OVRPMBTW", "VRPMBLTW", "OVRPMBLTW"]
+
+
+def read_rows(path):
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def dataset_key(name):
+    m = re.fullmatch(r"([A-Z]+)(\d+)", name)
+    if not m:
+        return (99, 0, name)
+    variant, size = m.group(1), int(m.group(2))
+    return (size, VARIANT_ORDER.index(variant) if variant in VARIANT_ORDER else 98, name)
+
+
+def mean(values):
+    return sum(values) / len(values) if values else float("nan")
+
+
+def cell(root, t, name, accepted_refs):
+    """(gap all, gap over accepted references, feasible count, instances, mean seconds) or None."""
+    per_instance = os.path.join(root, f"t{t}", f"{name}.csv")
+    check = os.path.join(root, f"t{t}", f"check_{name}.csv")
+    if not (os.path.exists(per_instance) and os.path.exists(check)):
+        return None
+    rows = read_rows(per_instance)
+    checked = {int(r["index"]): r["feasible"] == "1" for r in read_rows(check)}
+    gaps = {int(r["index"]): float(r["gap_pct"]) for r in rows}
+    missing = set(gaps) - set(checked)
+    if missing:
+        sys.exit(f"{check}: no verdict for instances {sorted(missing)[:5]} of {per_instance}")
+    unknown = set(gaps) - set(accepted_refs)
+    if unknown:
+        sys.exit(f"references/check_{name}.csv: no verdict for instances {sorted(unknown)[:5]}")
+    on_accepted = [g for i, g in gaps.items() if accepted_refs[i]]
+    return (mean(list(gaps.values())), mean(on_accepted), sum(checked.values()), len(rows),
+            mean([float(r["seconds"]) for r in rows]))
+
+
+def worst(c):
+    """The larger of a cell's two gaps (the gap over accepted references when there are any)."""
+    return c[0] if math.isnan(c[1]) else max(c[0], c[1])
+
+
+def target_of(targets, t):
+    return next((v for k, v in targets.items() if float(k) == float(t)), None)
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("root")
+    parser.add_argument("--targets", default="5:0.1,20:0.0", help="T:gap pairs, the largest mean gap allowed at T s")
+    args = parser.parse_args()
+    targets = {t: float(g) for t, g in (pair.split(":") for pair in args.targets.split(",") if pair)}
+    times = sorted((d[1:] for d in os.listdir(args.root) if re.fullmatch(r"t[0-9.]+", d)), key=float)
+    refs_dir = os.path.join(args.root, "references")
+    names = sorted((f[len("check_"):-len(".csv")] for f in os.listdir(refs_dir) if f.startswith("check_")), key=dataset_key)
+    refs = {n: {int(r["index"]): r["feasible"] == "1" for r in read_rows(os.path.join(refs_dir, f"check_{n}.csv"))}
+            for n in names}
+    cells = {(t, n): cell(args.root, t, n, refs[n]) for t in times for n in names}
+
+    header = ["dataset", "PyVRP tours the env accepts"]
+    for t in times:
+        header += [f"{t} s: gap, all", f"{t} s: gap, accepted refs", f"{t} s: nco feasible"]
+    print("| " + " | ".join(header) + " |")
+    print("|" + "---|" * len(header))
+    for n in names:
+        row = [n, f"{sum(refs[n].values())} / {len(refs[n])}"]
+        for t in times:
+            c = cells[(t, n)]
+            if c is None:
+                row += ["-", "-", "-"]
+                continue
+            gap_all, gap_accepted, feasible, count, _ = c
+            limit = target_of(targets, t)
+            mark = " ✗" if limit is not None and worst(c) > limit else ""
+            accepted = "none accepted" if math.isnan(gap_accepted) else f"{gap_accepted:+.3f} %"
+            row += [f"{gap_all:+.3f} %{mark}", accepted, f"{feasible} / {count}"]
+        print("| " + " | ".join(row) + " |")
+    print()
+    for t in times:
+        run = [c for (tt, _), c in cells.items() if tt == t and c]
+        line = f"{t} s per instance (CPU clock; measured {mean([c[4] for c in run]):.2f} s): {len(run)} of {len(names)} datasets run"
+        limit = target_of(targets, t)
+        if limit is not None:
+            met = sum(worst(c) <= limit for c in run)
+            line += f"; target at most {limit:+.1f} % on both gaps: met on {met} of {len(run)}"
+        print(line + ".")
+
+
+if __name__ == "__main__":
+    main()
