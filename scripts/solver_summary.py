@@ -5,10 +5,12 @@ files scripts/solver_vs_pyvrp.sh writes and nothing else:
     scripts/solver_summary.py results/solver_pyvrp [--targets 5:0.1,20:0.0]
 
 One row per dataset (variant and N), per time limit T three cells: the mean per-instance gap to
-PyVRP over every instance, the same over the instances whose PyVRP tour the env accepts, and how
-many of nco's tours the env accepts (from nco-check of the written tours; nco-solve replays every
-tour itself, so anything but all of them is a bug). The gap is nco's env cost against the published
-cost, which PyVRP rounded to 3 decimals (at most 0.0005 of tours of length 5-30: under 0.01 %).
+PyVRP over every instance, the mean gap over the instances whose PyVRP tour the env accepts, and
+how many of nco's tours the env accepts (from nco-check of the written tours; nco-solve replays
+every tour itself, so anything but all of them is a bug). The first gap is nco's env cost against
+the published cost, which PyVRP computed on distances scaled by 1000 and rounded to integers (on
+these files 0.01 % or so above the same tour's float32 length); the second compares like with like:
+nco's env cost against the env's cost of the PyVRP tour.
 A dataset not yet run at a time limit shows "-". --targets marks each cell against the issue's
 target at that time limit (at most +0.1 % at 5 s, at most 0.0 % at 20 s): the closing lines count
 the cells that meet it.
@@ -42,8 +44,9 @@ def mean(values):
     return sum(values) / len(values) if values else float("nan")
 
 
-def cell(root, t, name, accepted_refs):
-    """(gap all, gap over accepted references, feasible count, instances, mean seconds) or None."""
+def cell(root, t, name, refs):
+    """(gap all, gap over accepted references, feasible count, instances, mean seconds) or None.
+    refs: per instance index, (the env accepts the PyVRP tour, the env's cost of that tour)."""
     per_instance = os.path.join(root, f"t{t}", f"{name}.csv")
     check = os.path.join(root, f"t{t}", f"check_{name}.csv")
     if not (os.path.exists(per_instance) and os.path.exists(check)):
@@ -54,10 +57,11 @@ def cell(root, t, name, accepted_refs):
     missing = set(gaps) - set(checked)
     if missing:
         sys.exit(f"{check}: no verdict for instances {sorted(missing)[:5]} of {per_instance}")
-    unknown = set(gaps) - set(accepted_refs)
+    unknown = set(gaps) - set(refs)
     if unknown:
         sys.exit(f"references/check_{name}.csv: no verdict for instances {sorted(unknown)[:5]}")
-    on_accepted = [g for i, g in gaps.items() if accepted_refs[i]]
+    costs = {int(r["index"]): float(r["cost"]) for r in rows}
+    on_accepted = [100.0 * (costs[i] - refs[i][1]) / refs[i][1] for i in gaps if refs[i][0]]
     return (mean(list(gaps.values())), mean(on_accepted), sum(checked.values()), len(rows),
             mean([float(r["seconds"]) for r in rows]))
 
@@ -80,8 +84,8 @@ def main():
     times = sorted((d[1:] for d in os.listdir(args.root) if re.fullmatch(r"t[0-9.]+", d)), key=float)
     refs_dir = os.path.join(args.root, "references")
     names = sorted((f[len("check_"):-len(".csv")] for f in os.listdir(refs_dir) if f.startswith("check_")), key=dataset_key)
-    refs = {n: {int(r["index"]): r["feasible"] == "1" for r in read_rows(os.path.join(refs_dir, f"check_{n}.csv"))}
-            for n in names}
+    refs = {n: {int(r["index"]): (r["feasible"] == "1", float(r["cost"]))
+                for r in read_rows(os.path.join(refs_dir, f"check_{n}.csv"))} for n in names}
     cells = {(t, n): cell(args.root, t, n, refs[n]) for t in times for n in names}
 
     header = ["dataset", "PyVRP tours the env accepts"]
@@ -90,7 +94,7 @@ def main():
     print("| " + " | ".join(header) + " |")
     print("|" + "---|" * len(header))
     for n in names:
-        row = [n, f"{sum(refs[n].values())} / {len(refs[n])}"]
+        row = [n, f"{sum(ok for ok, _ in refs[n].values())} / {len(refs[n])}"]
         for t in times:
             c = cells[(t, n)]
             if c is None:

@@ -54,10 +54,11 @@ void add_eval_keys(ConfigSchema& s) {
          "fewer products per step, float sums in another order, so a near-tie may choose another node; false: the "
          "official code's operations, bit for bit"});
   s.add({"eval.fast_attention", ValueType::Bool, "false",
-         "the decoder's glimpse and pointer in nco's own fused kernels (models/fast_decoder.h; AVX-512, or AVX2 + FMA "
-         "where the CPU has no AVX-512): the same function to float round-off (about 1e-6), other bits, so a near-tie may "
-         "choose another node; 2-4x faster decoding steps at N = 1000. Where the CPU has neither the official path runs "
-         "(nco-eval and nco-bench report which)"});
+         "the decoder's glimpse and pointer and the encoders' self-attention in nco's own fused kernels "
+         "(models/fast_decoder.h, fast_encoder.h; AVX-512, or AVX2 + FMA where the CPU has no AVX-512): the same function "
+         "to float round-off (about 1e-6), other bits, so a near-tie may choose another node; 2-4x faster decoding steps "
+         "at N = 1000; with eval.factored_decoding the fastest evaluation. Where the CPU has neither the official path "
+         "runs (nco-eval and nco-bench report which)"});
   s.add({"eval.improve.seconds", ValueType::Float, "0",
          "after decoding, run nco's classical solver from each instance's best tour for this many seconds (0: off); "
          "adds obj_improved and gap_improved_pct"});

@@ -29,7 +29,7 @@ at::Tensor EncoderLayerImpl::forward(const at::Tensor& x, at::Tensor& aux, c10::
   const auto k = reshape_by_heads(Wk(x), heads_);
   const auto v = reshape_by_heads(Wv(x), heads_);
   const int64_t topk = sparse_topk_ < 0 ? x.size(1) / 2 : sparse_topk_;
-  const auto attention = topk > 0 ? sparse_topk_attention(q, k, v, topk) : multi_head_attention(q, k, v);
+  const auto attention = topk > 0 ? sparse_topk_attention(q, k, v, topk) : self_attention(q, k, v, attention_arithmetic());
   const auto out1 = norm1_(x + multi_head_combine(attention));
   const auto out2 = moe_ ? moe_(out1, aux, gen) : swiglu_ ? swiglu_(out1) : dense_(out1);
   return norm2_(out1 + out2);

@@ -9,6 +9,7 @@
 #include <torch/nn/modules/linear.h>
 
 #include "models/blocks.h"
+#include "models/fast_encoder.h"
 #include "models/moe.h"
 
 namespace nco::model {
@@ -25,7 +26,7 @@ struct EncoderOptions {
   std::string norm1_name = "addAndNormalization1", norm2_name = "addAndNormalization2", ffn_name = "feedForward";
 };
 
-class EncoderLayerImpl : public torch::nn::Module {
+class EncoderLayerImpl : public torch::nn::Module, public AttentionArithmetic {
  public:
   EncoderLayerImpl(const EncoderOptions& o, bool moe);
   at::Tensor forward(const at::Tensor& x, at::Tensor& aux, c10::optional<at::Generator> gen);

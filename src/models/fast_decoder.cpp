@@ -30,8 +30,8 @@ std::string active_isa_name() { return kernels::isa_name(kernels::active_isa());
 std::string describe_decoder_arithmetic(bool fast) {
   const std::string isa = active_isa_name();
   if (fast && fast_attention_available()) {
-    return "fast attention (nco's " + isa + " glimpse and pointer; a shape they do not cover, e.g. heads of 8, runs the "
-           "official operations), instruction set " + isa;
+    return "fast attention (nco's " + isa + " glimpse, pointer and encoder self-attention; a shape they do not cover, "
+           "e.g. heads of 8, runs the official operations), instruction set " + isa;
   }
   if (fast) return "the official operations: eval.fast_attention needs avx2 or avx512, the instruction set here is " + isa;
   return "the official operations at the official code's bits, instruction set " + isa;
@@ -53,10 +53,16 @@ at::Tensor fast_glimpse(const at::Tensor& q, const at::Tensor& keys_t, const at:
   // The kernel's block of attention weights: allocated here, not in the kernel units.
   thread_local std::vector<float> workspace;
   workspace.resize(static_cast<std::size_t>(k->glimpse_workspace(m)));
+  // Instance i's operands by pointer arithmetic (indexing a tensor per instance would make four
+  // views per instance and decoding step: 8 % of an evaluation's time at N = 50).
+  const float* keys_data = keys_t.data_ptr<float>();
+  const float* values_data = values.data_ptr<float>();
+  const float* mask_data = mask.data_ptr<float>();
+  float* out_data = out.data_ptr<float>();
   for (int64_t i = 0; i < b; ++i) {
-    k->glimpse(q_data + i * q.stride(0), q.stride(1), q.stride(2), keys_t[i].data_ptr<float>(),
-                          values[i].data_ptr<float>(), mask[i].data_ptr<float>(), h, p, m, workspace.data(),
-                          out[i].data_ptr<float>());
+    k->glimpse(q_data + i * q.stride(0), q.stride(1), q.stride(2), keys_data + i * keys_t.stride(0),
+               values_data + i * values.stride(0), mask_data + i * mask.stride(0), h, p, m, workspace.data(),
+               out_data + i * out.stride(0));
   }
   return out;
 }
@@ -84,10 +90,18 @@ std::vector<at::Tensor> fast_glimpse_backward(const at::Tensor& q, const at::Ten
   thread_local std::vector<float> workspace;
   workspace.resize(static_cast<std::size_t>(k->glimpse_backward_workspace(p, m)));
   const float* q_data = q.data_ptr<float>();
+  const float* keys_data = keys_t.data_ptr<float>();
+  const float* values_data = values.data_ptr<float>();
+  const float* weights_data = weights.data_ptr<float>();
+  const float* grad_out_data = grad_out.data_ptr<float>();
+  float* grad_q_data = grad_q.data_ptr<float>();
+  float* grad_keys_data = grad_keys_t.data_ptr<float>();
+  float* grad_values_data = grad_values.data_ptr<float>();
   for (int64_t i = 0; i < b; ++i) {
-    k->glimpse_backward(q_data + i * q.stride(0), q.stride(1), q.stride(2), keys_t[i].data_ptr<float>(), values[i].data_ptr<float>(),
-                        weights[i].data_ptr<float>(), grad_out[i].data_ptr<float>(), h, p, m, workspace.data(),
-                        grad_q[i].data_ptr<float>(), grad_keys_t[i].data_ptr<float>(), grad_values[i].data_ptr<float>());
+    k->glimpse_backward(q_data + i * q.stride(0), q.stride(1), q.stride(2), keys_data + i * keys_t.stride(0),
+                        values_data + i * values.stride(0), weights_data + i * weights.stride(0),
+                        grad_out_data + i * grad_out.stride(0), h, p, m, workspace.data(), grad_q_data + i * grad_q.stride(0),
+                        grad_keys_data + i * grad_keys_t.stride(0), grad_values_data + i * grad_values.stride(0));
   }
   return {grad_q, grad_keys_t, grad_values};
 }
@@ -108,13 +122,18 @@ at::Tensor fast_pointer(const at::Tensor& state, const at::Tensor& keys, const a
   if (!shapes || !layouts || !floats({&state, &keys, &mask})) return {};
   RECORD_FUNCTION("nco::fast_pointer", std::vector<c10::IValue>({state, keys}));
   auto out = at::empty({b, p, m}, state.options());
+  // The kernel reads the keys along the nodes: a transposed operand is copied once per call (d x M
+  // floats per instance, against the d x M x P multiply-adds that read it).
+  const at::Tensor k = keys_rows ? keys : keys.contiguous();
+  const float* state_data = state.data_ptr<float>();
+  const float* keys_data = k.data_ptr<float>();
+  const float* bias_data = node_bias.defined() ? node_bias.data_ptr<float>() : nullptr;
+  const float* mask_data = mask.data_ptr<float>();
+  float* out_data = out.data_ptr<float>();
   for (int64_t i = 0; i < b; ++i) {
-    // The kernel reads the keys along the nodes: one copy per call of a transposed operand (d x M
-    // floats, against the d x M x P multiply-adds that read it).
-    const auto k = keys_rows ? keys[i] : keys[i].contiguous();
-    kernel->pointer(state[i].data_ptr<float>(), p, d, k.data_ptr<float>(), k.stride(0),
-                          node_bias.defined() ? node_bias[i].data_ptr<float>() : nullptr, mask[i].data_ptr<float>(), m,
-                          static_cast<float>(clip), out[i].data_ptr<float>());
+    kernel->pointer(state_data + i * state.stride(0), p, d, keys_data + i * k.stride(0), k.stride(1),
+                    bias_data != nullptr ? bias_data + i * node_bias.stride(0) : nullptr, mask_data + i * mask.stride(0), m,
+                    static_cast<float>(clip), out_data + i * out.stride(0));
   }
   return out;
 }

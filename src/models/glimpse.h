@@ -14,6 +14,8 @@
 
 #include <ATen/core/Tensor.h>
 
+#include "models/arithmetic.h"
+
 namespace nco::model {
 
 /// Keys (B, H, d, M) and values (B, H, M, d), contiguous, of one batch's nodes.
@@ -33,16 +35,6 @@ struct NodeMask {
   static NodeMask of(const at::Tensor& mask);
   const at::Tensor& kept() const { return allowed.defined() ? allowed : additive; }
 };
-
-/// The arithmetic of the glimpse and the pointer. Official (the default): the official code's
-/// bits, by the fastest path that proved to give them (blocked and fused forwards, recomputing
-/// backwards). Fast: nco's own fused kernels (fast_decoder.h: the same function to float
-/// round-off, other bits), where this CPU runs them: without autograd the glimpse and the
-/// pointer; under autograd (train.fast_attention) the glimpse's backward, and its forward where
-/// the step keeps no weights (the pointer stays official there). Reference: the
-/// official operations one after another, every intermediate recorded under autograd: what the
-/// blocked, fused and recomputing paths are tested against, and what measures their saving.
-enum class DecoderArithmetic { Official, Fast, Reference };
 
 // With the step's mask built once (NodeMask) and the arithmetic chosen: Official is what the
 // tensor-mask overloads below promise bit for bit; Fast is fast_decoder.h where it applies.

@@ -8,6 +8,8 @@
 
 #include "core/error.h"
 #include "core/strings.h"
+#include "models/decoder.h"
+#include "models/fast_encoder.h"
 
 namespace nco::model {
 
@@ -70,6 +72,11 @@ std::shared_ptr<RoutingModelImpl> replicate(const RoutingModelImpl& model) {
   copy_weights(model, *copy);
   copy->train(model.is_training());
   return copy;
+}
+
+void RoutingModelImpl::set_arithmetic(DecoderArithmetic arithmetic) {
+  light_decoder().set_arithmetic(arithmetic);
+  set_attention_arithmetic(*this, arithmetic);
 }
 
 int64_t parameter_count(const torch::nn::Module& model) {

@@ -12,6 +12,7 @@
 #include "envs/env.h"
 #include "problem/variant.h"
 #include "catalog/model_config.h"
+#include "models/arithmetic.h"
 
 namespace nco::model {
 
@@ -33,6 +34,10 @@ class RoutingModelImpl : public torch::nn::Module {
   /// H^(L), the encoder output of the current batch (B, N+1, d).
   virtual DecoderImpl& light_decoder() = 0;
   virtual const at::Tensor& node_embeddings() const = 0;
+
+  /// The arithmetic of the decoder's glimpse and pointer and of the encoders' self-attention
+  /// (arithmetic.h); a rollout sets it before it encodes.
+  void set_arithmetic(DecoderArithmetic arithmetic);
 
   /// The architecture it was built from (set by build_model).
   const ModelConfig& config() const { return config_; }

@@ -54,7 +54,7 @@ RolloutRun::RolloutRun(RoutingModelImpl& model, const Instance& instance, const 
     : state_(std::make_unique<State>(model, instance, options, env_options_of(options))) {
   State& s = *state_;
   model.light_decoder().set_factored(options.factored);
-  model.light_decoder().set_arithmetic(options.arithmetic);
+  model.set_arithmetic(options.arithmetic);
   model.begin(instance, options.gen);
   const int64_t b = s.env.batch(), p = s.env.pomo();
   s.probs_of_chosen.push_back(torch::ones({b, p}));  // the initial depot

@@ -11,6 +11,7 @@
 #include <torch/nn/modules/linear.h>
 
 #include "models/blocks.h"
+#include "models/fast_encoder.h"
 #include "models/moe.h"
 
 namespace nco::model {
@@ -26,7 +27,7 @@ struct TransformerOptions {
 
 /// RL4CO's MultiHeadAttention: one Linear(d -> 3d) split [Q | K | V], scaled dot-product per
 /// head, out_proj; both with bias.
-class PackedAttentionImpl : public torch::nn::Module {
+class PackedAttentionImpl : public torch::nn::Module, public AttentionArithmetic {
  public:
   PackedAttentionImpl(int64_t dim, int64_t heads);
   at::Tensor forward(const at::Tensor& x);

@@ -122,7 +122,7 @@ EasRun::EasRun(model::RoutingModelImpl& model, const Instance& instance, const E
   {
     torch::NoGradGuard no_grad;
     decoder.set_factored(rollout.factored);
-    decoder.set_arithmetic(rollout.arithmetic);
+    model.set_arithmetic(rollout.arithmetic);
     model.begin(instance, rollout.gen);
     PomoStart pomo = greedy_pomo(model, instance, rollout.env, s.out.decoder_calls);
     s.best.emplace(pomo.greedy.batch(), 2 * pomo.greedy.nodes() + 4);

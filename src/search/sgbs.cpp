@@ -115,7 +115,7 @@ SearchOutcome sgbs(model::RoutingModelImpl& model, const Instance& instance, con
   c10::InferenceMode inference;
   SearchOutcome out;
   model.light_decoder().set_factored(rollout.factored);
-  model.light_decoder().set_arithmetic(rollout.arithmetic);
+  model.set_arithmetic(rollout.arithmetic);
   model.begin(instance, rollout.gen);
   // The greedy POMO rollout from every start: the search's starting point and its first tours.
   const PomoStart pomo = greedy_pomo(model, instance, rollout.env, out.decoder_calls);
