@@ -21,7 +21,13 @@ RouteRules::RouteRules(const Problem& problem)
       has_backhaul_(problem.variant.backhaul),
       has_limit_(problem.variant.limit),
       has_tw_(problem.variant.tw),
-      mixed_(problem.variant.mixed) {}
+      mixed_(problem.variant.mixed) {
+  bool pure = true;  // every customer a delivery or a pickup, not both
+  for (int c = 1; c <= p_.n; ++c) {
+    pure = pure && ((p_.linehaul[static_cast<std::size_t>(c)] > 0) != (p_.backhaul[static_cast<std::size_t>(c)] > 0));
+  }
+  insertion_test_ = p_.protocol == Protocol::RouteFinder && !has_tw_ && !mixed_ && pure;
+}
 
 VehicleState RouteRules::at_depot(bool deliveries_left) const {
   VehicleState s;
@@ -135,6 +141,42 @@ void RouteRules::latest_arrivals(const int* customers, int count, std::vector<do
     latest[static_cast<std::size_t>(k)] = mvmoe_rules ? serve_by : std::min(serve_by, end);
     next_latest = latest[static_cast<std::size_t>(k)];
   }
+}
+
+RouteSummary RouteRules::summarize(const int* customers, int count) const {
+  RouteSummary r;
+  r.first_pickup = count;
+  int prev = 0;
+  for (int k = 0; k < count; ++k) {
+    const std::size_t c = static_cast<std::size_t>(customers[k]);
+    r.linehaul += p_.linehaul[c];
+    r.backhaul += p_.backhaul[c];
+    r.length += p_.d(prev, customers[k]);
+    if (p_.backhaul[c] > 0 && r.first_pickup == count) r.first_pickup = k;
+    if (p_.linehaul[c] > 0) r.last_delivery = k;
+    prev = customers[k];
+  }
+  if (count > 0 && !open_) r.length += p_.d(prev, 0);
+  return r;
+}
+
+bool RouteRules::surely_allows(const RouteSummary& route, int c, int pos, double added_length) const {
+  if (!insertion_test_) return false;
+  // Float32 sums of a route's positive fractions stay within ~1e-5 of the double sums (a few
+  // hundred additions at 6e-8 each); the lengths' triangle inequality holds for float32 legs up
+  // to a few units in the last place per leg: 1e-4 (of the limit, if larger) covers both.
+  constexpr double kSlack = 1e-4;
+  const std::size_t j = static_cast<std::size_t>(c);
+  const bool delivery = p_.linehaul[j] > 0;
+  if (route.linehaul + p_.linehaul[j] > 1.0 - kSlack || route.backhaul + p_.backhaul[j] > 1.0 - kSlack) return false;
+  // B: deliveries first. A delivery goes where every customer before it is a delivery; a pickup
+  // where no delivery follows it.
+  if (has_backhaul_ && (delivery ? pos > route.first_pickup : pos <= route.last_delivery)) return false;
+  if (has_limit_) {
+    const double limit = static_cast<double>(p_.route_limit);
+    if (route.length + added_length > limit - kSlack * std::max(1.0, limit)) return false;
+  }
+  return true;
 }
 
 double RouteRules::route_cost(const int* customers, int count) const {

@@ -19,6 +19,14 @@
 
 namespace nco::solver {
 
+/// What RouteRules::surely_allows needs of a feasible route, kept per route by the search.
+struct RouteSummary {
+  double linehaul = 0.0, backhaul = 0.0;  ///< delivered and collected totals, in double
+  double length = 0.0;   ///< the rules' length (Problem::d, summed in double; no return leg when open)
+  int first_pickup = 0;  ///< index of its first pickup customer (its size if none)
+  int last_delivery = -1;  ///< index of its last delivery customer (-1 if none)
+};
+
 /// A vehicle's state after its last move.
 struct VehicleState {
   int current = 0;
@@ -67,6 +75,21 @@ class RouteRules {
   /// roundings of 6e-8 relative each.
   double lateness_margin() const;
 
+  /// The totals, length and delivery / pickup order of a route (customers in order).
+  RouteSummary summarize(const int* customers, int count) const;
+  /// A sufficient condition, without walking the route, for the judge to allow customer `c` at
+  /// position `pos` (before customers[pos]) of a feasible route, `added_length` being what the
+  /// insertion adds to its length (Problem::d; no return leg when open): RouteFinder's rules
+  /// without time windows and without mixed backhauls, on an instance where every customer is a
+  /// delivery or a pickup, not both (has_insertion_test()). There the judge's checks reduce to the
+  /// two totals at most 1, the route's length within the limit (each step's length plus the leg
+  /// home is at most the whole closed route's, by the triangle inequality) and, under B, no
+  /// delivery after a pickup; each must hold with a margin above float32 round-off. False where
+  /// it cannot tell: then the caller walks the route.
+  bool surely_allows(const RouteSummary& route, int c, int pos, double added_length) const;
+  /// Whether surely_allows can ever say yes on this instance.
+  bool has_insertion_test() const { return insertion_test_; }
+
   /// Cost of a route as the env charges it: the leg out of the depot, the legs between
   /// customers and, unless open, the leg back (Problem::leg, summed in double).
   double route_cost(const int* customers, int count) const;
@@ -78,6 +101,7 @@ class RouteRules {
   bool open_;
   float closed_;          ///< 1 for closed routes, 0 for open (the env multiplies by it)
   bool has_backhaul_, has_limit_, has_tw_, mixed_;
+  bool insertion_test_ = false;
 };
 
 /// Replays a whole tour in the env's encoding (customers, single 0 between routes, no leading or

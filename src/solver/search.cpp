@@ -207,6 +207,13 @@ class Sisr {
     }
     prefixes_.resize(s.routes.size());
     for (auto& prefix : prefixes_) prefix.valid = false;
+    const bool insertion_test = rules_.has_insertion_test() && !capacity_only_;
+    if (insertion_test) {
+      summaries_.resize(s.routes.size());
+      for (std::size_t r = 0; r < s.routes.size(); ++r) {
+        summaries_[r] = rules_.summarize(s.routes[r].data(), static_cast<int>(s.routes[r].size()));
+      }
+    }
     for (const int c : customers) {
       double best = std::numeric_limits<double>::infinity();
       int best_route = -1, best_position = 0;
@@ -226,7 +233,12 @@ class Sisr {
           const double delta =
               static_cast<double>(p_.leg(a, c)) + (free_return ? 0.0 : static_cast<double>(p_.leg(c, b)) - p_.leg(a, b));
           if (delta >= best) continue;
-          if (fits_anywhere) {
+          // Without walking the route where the rules reduce to totals, length and order
+          // (RouteRules::surely_allows); the walk below decides everything else.
+          const double added_length =
+              p_.variant.limit ? static_cast<double>(p_.d(a, c)) + (free_return ? 0.0 : static_cast<double>(p_.d(c, b)) - p_.d(a, b))
+                               : 0.0;
+          if (fits_anywhere || (insertion_test && rules_.surely_allows(summaries_[r], c, pos, added_length))) {
             best = delta;
             best_route = static_cast<int>(r);
             best_position = pos;
@@ -260,12 +272,16 @@ class Sisr {
         totals_.push_back(load);
         prefixes_.resize(s.routes.size());
         prefixes_.back().valid = false;
+        if (insertion_test) summaries_.push_back(rules_.summarize(&c, 1));
       } else {
         auto& route = s.routes[static_cast<std::size_t>(best_route)];
         route.insert(route.begin() + best_position, c);
         prefixes_[static_cast<std::size_t>(best_route)].valid = false;
         totals_[static_cast<std::size_t>(best_route)].first += load.first;
         totals_[static_cast<std::size_t>(best_route)].second += load.second;
+        if (insertion_test) {
+          summaries_[static_cast<std::size_t>(best_route)] = rules_.summarize(route.data(), static_cast<int>(route.size()));
+        }
       }
     }
     s.reprice(rules_);
@@ -337,6 +353,7 @@ class Sisr {
   Solution candidate_;                     // reused every iteration (keeps its buffers)
   std::vector<RoutePrefix> prefixes_;      // per route of the solution being recreated
   std::vector<std::pair<double, double>> totals_;  // per route: delivered, collected
+  std::vector<RouteSummary> summaries_;            // per route, where the rules have an insertion test
   std::vector<std::vector<int>> neighbours_;
   std::vector<int> route_of_;
   double mean_distance_ = 1.0;

@@ -205,6 +205,55 @@ TEST_CASE("the latest-arrival bound never refuses what the judge allows, and doe
   CHECK(refused_seen > 1000);
 }
 
+TEST_CASE("the insertion test without a walk never allows what the judge refuses, and often decides") {
+  // RouteFinder's variants without time windows or mixed backhauls: every customer of every other
+  // route of solved instances, at every position of each route; wherever surely_allows says yes,
+  // the judge must accept the route with the customer inserted.
+  int64_t surely = 0, walked_yes = 0, judged = 0;
+  for (const auto& [protocol, variant] : all_variants()) {
+    const bool covered = protocol == Protocol::RouteFinder && !variant.tw && !variant.mixed;
+    const auto g = generate_set(protocol, variant, 20, 3, 23, 20);
+    for (int64_t i = 0; i < g.set.num; ++i) {
+      const Problem problem = Problem::from_set(g.set, i);
+      const RouteRules rules(problem);
+      INFO(label(protocol, variant) << ", instance " << i);
+      REQUIRE(rules.has_insertion_test() == covered);
+      if (!covered) continue;
+      SearchOptions options;
+      options.iterations = 300;
+      options.seed = 7 + static_cast<uint64_t>(i);
+      const auto routes = search(problem, options).best.routes;
+      for (const auto& route : routes) {
+        const RouteSummary summary = rules.summarize(route.data(), static_cast<int>(route.size()));
+        for (const auto& other : routes) {
+          if (&other == &route) continue;
+          for (const int c : other) {
+            for (int pos = 0; pos <= static_cast<int>(route.size()); ++pos) {
+              const int a = pos == 0 ? 0 : route[static_cast<std::size_t>(pos - 1)];
+              const int b = pos == static_cast<int>(route.size()) ? 0 : route[static_cast<std::size_t>(pos)];
+              const double added = static_cast<double>(problem.d(a, c)) +
+                                   (b == 0 && problem.variant.open ? 0.0 : static_cast<double>(problem.d(c, b)) - problem.d(a, b));
+              std::vector<int> inserted = route;
+              inserted.insert(inserted.begin() + pos, c);
+              const bool judge = rules.route_feasible(inserted.data(), static_cast<int>(inserted.size()));
+              const bool quick = rules.surely_allows(summary, c, pos, added);
+              INFO("customer " << c << " at " << pos);
+              if (quick) CHECK(judge);
+              surely += quick;
+              walked_yes += judge && !quick;
+              ++judged;
+            }
+          }
+        }
+      }
+    }
+  }
+  // Not vacuous: the quick test decides a good share, and leaves the near-limit cases to the walk.
+  INFO(surely << " quick yes, " << walked_yes << " judge-only yes of " << judged);
+  CHECK(surely > 1000);
+  CHECK(walked_yes > 0);
+}
+
 TEST_CASE("the solver finds the exhaustive optimum on 8-customer instances of every variant") {
   for (const auto& [protocol, variant] : all_variants()) {
     const auto g = generate_set(protocol, variant, 8, 2, 21, 15);
