@@ -79,6 +79,12 @@ void add_options(CLI::App& cli, Args& a) {
   cli.add_option("--removed", a.search.mean_removed, "mean customers removed per iteration (SISR's c-bar)")->default_val(10.0);
   cli.add_option("--max-string", a.search.max_string, "longest removed string (SISR's L-max)")->default_val(10);
   cli.add_option("--blink-rate", a.search.blink_rate, "probability of skipping an insertion position")->default_val(0.01);
+  cli.add_option("--split-rate", a.search.split_rate,
+                 "probability that a removed string is a split string, which keeps a middle block in place")
+      ->default_val(a.search.split_rate);
+  cli.add_option("--split-keep", a.search.split_keep,
+                 "probability of keeping one more customer in a split string's middle block")
+      ->default_val(a.search.split_keep);
   cli.add_option("--start-temperature", a.search.start_temperature,
                  "annealing start temperature, as a fraction of the mean pairwise distance")
       ->default_val(0.2);
