@@ -37,8 +37,11 @@ std::string describe_decoder_arithmetic(bool fast) {
   return "the official operations at the official code's bits, instruction set " + isa;
 }
 
-at::Tensor fast_glimpse(const at::Tensor& q, const at::Tensor& keys_t, const at::Tensor& values, const at::Tensor& mask,
-                        const kernels::FastAttentionKernels* with) {
+namespace {
+
+// fast_glimpse, and where `weights` is given its attention weights (B, H, P, M) into it.
+at::Tensor run_fast_glimpse(const at::Tensor& q, const at::Tensor& keys_t, const at::Tensor& values, const at::Tensor& mask,
+                            const kernels::FastAttentionKernels* with, at::Tensor* weights) {
   const kernels::FastAttentionKernels* k = with != nullptr ? with : kernels::active_fast_attention();
   if (k == nullptr || q.dim() != 4 || keys_t.dim() != 4 || values.dim() != 4 || mask.dim() != 3) return {};
   const int64_t b = q.size(0), h = q.size(1), p = q.size(2), d = q.size(3), m = keys_t.size(3);
@@ -49,6 +52,7 @@ at::Tensor fast_glimpse(const at::Tensor& q, const at::Tensor& keys_t, const at:
   if (!shapes || !layouts || !floats({&q, &keys_t, &values, &mask})) return {};
   RECORD_FUNCTION("nco::fast_glimpse", std::vector<c10::IValue>({q, keys_t, values}));
   auto out = at::empty({b, p, h * d}, q.options());
+  if (weights != nullptr) *weights = at::empty({b, h, p, m}, q.options());
   const float* q_data = q.data_ptr<float>();
   // The kernel's block of attention weights: allocated here, not in the kernel units.
   thread_local std::vector<float> workspace;
@@ -59,12 +63,29 @@ at::Tensor fast_glimpse(const at::Tensor& q, const at::Tensor& keys_t, const at:
   const float* values_data = values.data_ptr<float>();
   const float* mask_data = mask.data_ptr<float>();
   float* out_data = out.data_ptr<float>();
+  float* weights_data = weights != nullptr ? weights->data_ptr<float>() : nullptr;
   for (int64_t i = 0; i < b; ++i) {
     k->glimpse(q_data + i * q.stride(0), q.stride(1), q.stride(2), keys_data + i * keys_t.stride(0),
                values_data + i * values.stride(0), mask_data + i * mask.stride(0), h, p, m, workspace.data(),
-               out_data + i * out.stride(0));
+               out_data + i * out.stride(0), weights_data != nullptr ? weights_data + i * h * p * m : nullptr);
   }
   return out;
+}
+
+}  // namespace
+
+at::Tensor fast_glimpse(const at::Tensor& q, const at::Tensor& keys_t, const at::Tensor& values, const at::Tensor& mask,
+                        const kernels::FastAttentionKernels* with) {
+  return run_fast_glimpse(q, keys_t, values, mask, with, nullptr);
+}
+
+std::pair<at::Tensor, at::Tensor> fast_glimpse_with_weights(const at::Tensor& q, const at::Tensor& keys_t,
+                                                            const at::Tensor& values, const at::Tensor& mask,
+                                                            const kernels::FastAttentionKernels* with) {
+  at::Tensor weights;
+  auto out = run_fast_glimpse(q, keys_t, values, mask, with, &weights);
+  if (!out.defined()) return {};
+  return {out, weights};
 }
 
 std::vector<at::Tensor> fast_glimpse_backward(const at::Tensor& q, const at::Tensor& keys_t, const at::Tensor& values,

@@ -7,6 +7,7 @@
 #include <ATen/core/Tensor.h>
 
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "models/kernels/fast_attention.h"
@@ -30,6 +31,12 @@ std::string active_isa_name();
 /// `with`: one instruction set's kernels instead of the active ones (tests compare each).
 at::Tensor fast_glimpse(const at::Tensor& q, const at::Tensor& keys_t, const at::Tensor& values, const at::Tensor& mask,
                         const kernels::FastAttentionKernels* with = nullptr);
+
+/// fast_glimpse and its attention weights softmax(q k^T / 4 + mask), (B, H, P, M) contiguous:
+/// what training keeps for fast_glimpse_backward. Both undefined where the kernel does not apply.
+std::pair<at::Tensor, at::Tensor> fast_glimpse_with_weights(const at::Tensor& q, const at::Tensor& keys_t,
+                                                            const at::Tensor& values, const at::Tensor& mask,
+                                                            const kernels::FastAttentionKernels* with = nullptr);
 
 /// The gradients {q, keys_t, values} of fast_glimpse's function (the official glimpse's, to float
 /// round-off) from the forward's attention weights (B, H, P, M) contiguous and the output's

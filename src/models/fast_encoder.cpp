@@ -35,7 +35,8 @@ at::Tensor fast_multi_head_attention(const at::Tensor& q, const at::Tensor& k, c
   float* out_data = out.data_ptr<float>();
   for (int64_t i = 0; i < b; ++i) {
     kernel->glimpse(q_data + i * q.stride(0), q.stride(1), q.stride(2), keys_data + i * keys_t.stride(0),
-                    values_data + i * values.stride(0), zeros.data(), h, n, m, workspace.data(), out_data + i * out.stride(0));
+                    values_data + i * values.stride(0), zeros.data(), h, n, m, workspace.data(), out_data + i * out.stride(0),
+                    nullptr);
   }
   return out;
 }

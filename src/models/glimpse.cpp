@@ -137,9 +137,10 @@ at::Tensor glimpse_forward(const at::Tensor& q, const GlimpseKeys& keys, const a
 // lasts (saved_activations.h), or the mask (boolean where it was given so: a quarter of the float
 // mask's memory), from which the backward recomputes the weights.
 //
-// `fast` (train.fast_attention, where this CPU runs the kernels): a forward that keeps no weights
-// runs nco's fused glimpse, and the backward is the fused kernel of fast_decoder.h from the
-// weights (kept, or recomputed at the official bits): the same gradients to float round-off.
+// `fast` (train.fast_attention, where this CPU runs the kernels): the forward is nco's fused
+// glimpse, which writes out the weights where they are kept, and the backward is the fused kernel
+// of fast_decoder.h from the weights (kept, or recomputed at the official bits): the same
+// gradients to float round-off.
 class RecomputingGlimpse : public torch::autograd::Function<RecomputingGlimpse> {
  public:
   static at::Tensor forward(torch::autograd::AutogradContext* ctx, const at::Tensor& q, const at::Tensor& keys_t,
@@ -155,6 +156,14 @@ class RecomputingGlimpse : public torch::autograd::Function<RecomputingGlimpse> 
       auto out = fast_glimpse(q, keys_t, values, additive);
       if (out.defined()) {
         ctx->save_for_backward({q, keys_t, values, kept});
+        return out;
+      }
+    }
+    if (keep && fast) {
+      // The fused forward writes the weights out for the fused backward.
+      auto [out, weights] = fast_glimpse_with_weights(q, keys_t, values, additive);
+      if (out.defined()) {
+        ctx->save_for_backward({q, keys_t, values, weights});
         return out;
       }
     }

@@ -15,6 +15,7 @@
 #include "models/blocks.h"
 #include "models/fast_decoder.h"
 #include "models/glimpse.h"
+#include "models/saved_activations.h"
 #include "support/skip.h"
 
 using namespace nco;
@@ -69,6 +70,8 @@ Gradients official_gradients(const at::Tensor& q_leaf, const at::Tensor& keys_t_
   const auto grads = torch::autograd::grad({out}, {q_leaf, keys_t_leaf, values_leaf}, {g});
   return {grads[0].transpose(1, 2), grads[1], grads[2]};
 }
+
+double max_abs_difference(const at::Tensor& a, const at::Tensor& b) { return (a - b).abs().max().item<double>(); }
 
 void check_within(const char* what, const at::Tensor& fast, const at::Tensor& official, const at::Tensor& bound) {
   const auto excess = ((fast - official).abs().to(torch::kDouble) - bound).max().item<double>();
@@ -155,4 +158,22 @@ TEST_CASE("the decoder's glimpse takes the fused backward only under DecoderArit
   check_within("dvalues", fast.values, official.values, bound.values);
   // Not the same bits: the fused path did run.
   CHECK_FALSE(torch::equal(fast.q, official.q));
+
+  // Inside a training step's scope the weights are kept: the fused forward writes them out (the
+  // official weights to the forward's round-off) and the fused backward starts from exactly those.
+  {
+    torch::GradMode::set_enabled(true);
+    const SavedActivationBudget scope(int64_t{1} << 30);
+    const Gradients kept = official_gradients(q_leaf, keys_t, values, allowed, g, DecoderArithmetic::Fast);
+    CHECK(SavedActivationBudget::reserved() > 0);
+    torch::GradMode::set_enabled(false);
+    const auto [out, fast_weights] = fast_glimpse_with_weights(q, keys_t.detach(), values.detach(), additive_mask(allowed));
+    REQUIRE(fast_weights.defined());
+    CHECK(max_abs_difference(fast_weights, weights) <= 2e-6);  // weights are at most 1: the forward's bound
+    const auto direct = fast_glimpse_backward(q, keys_t.detach(), values.detach(), fast_weights, g);
+    REQUIRE(direct.size() == 3);
+    CHECK(torch::equal(kept.q, direct[0]));
+    CHECK(torch::equal(kept.keys_t, direct[1]));
+    CHECK(torch::equal(kept.values, direct[2]));
+  }
 }

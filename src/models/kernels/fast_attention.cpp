@@ -133,7 +133,7 @@ void block_rows(const float* first, int64_t stride, int64_t valid, const float* 
 int64_t glimpse_workspace(int64_t width) { return kRows * Columns(width).registers * kLanes; }
 
 void glimpse(const float* q, int64_t q_head_stride, int64_t q_row_stride, const float* keys_t, const float* values,
-                  const float* mask, int64_t heads, int64_t rows, int64_t width, float* workspace, float* out) {
+                  const float* mask, int64_t heads, int64_t rows, int64_t width, float* workspace, float* out, float* weights) {
   const Columns cols(width);
   const int64_t padded = cols.registers * kLanes;
   float* w = workspace;
@@ -183,6 +183,17 @@ void glimpse(const float* q, int64_t q_head_stride, int64_t q_row_stride, const 
       for (int64_t r = 0; r < valid; ++r) {
         const __m512 o = _mm512_mul_ps(_mm512_add_ps(acc[r][0], acc[r][1]), _mm512_set1_ps(inverse_sum[r]));
         _mm512_storeu_ps(out + (p0 + r) * heads * kLanes + h * kLanes, o);
+      }
+      // Training keeps the normalised weights for the backward: (heads, rows, width).
+      if (weights != nullptr) {
+        for (int64_t r = 0; r < valid; ++r) {
+          const __m512 inverse = _mm512_set1_ps(inverse_sum[r]);
+          float* row = weights + (h * rows + p0 + r) * width;
+          for (int64_t t = 0; t < cols.registers; ++t) {
+            const __mmask16 lanes = cols.lanes(t);
+            _mm512_mask_storeu_ps(row + t * kLanes, lanes, _mm512_mul_ps(_mm512_loadu_ps(w + r * padded + t * kLanes), inverse));
+          }
+        }
       }
     }
   }

@@ -32,6 +32,8 @@ namespace nco::model::kernels {
 /// (heads, 16, width), values (heads, width, 16), mask (rows, width) additive (0 / -inf, or any
 /// finite bias), all contiguous; out (rows, heads * 16) contiguous. `workspace` holds
 /// glimpse_workspace(width) floats (the caller's, so that the kernel units allocate nothing).
+/// `weights`, where not null, receives the attention weights softmax(q . keys_t / 4 + mask),
+/// (heads, rows, width) contiguous: what training keeps for the backward.
 ///
 /// pointer: one instance's pointer probabilities
 ///   probs[p] = softmax(clip * tanh((state[p] . keys + node_bias) / sqrt(d)) + mask[p])
@@ -47,7 +49,8 @@ namespace nco::model::kernels {
 struct FastAttentionKernels {
   int64_t (*glimpse_workspace)(int64_t width);
   void (*glimpse)(const float* q, int64_t q_head_stride, int64_t q_row_stride, const float* keys_t, const float* values,
-                  const float* mask, int64_t heads, int64_t rows, int64_t width, float* workspace, float* out);
+                  const float* mask, int64_t heads, int64_t rows, int64_t width, float* workspace, float* out,
+                  float* weights);
   void (*pointer)(const float* state, int64_t rows, int64_t d, const float* keys, int64_t keys_stride, const float* node_bias,
                   const float* mask, int64_t width, float clip, float* probs);
   int64_t (*glimpse_backward_workspace)(int64_t rows, int64_t width);

@@ -154,7 +154,7 @@ void block_rows(const float* first, int64_t stride, int64_t valid, const float* 
 int64_t glimpse_workspace(int64_t width) { return kRows * Columns(width).registers * kLanes; }
 
 void glimpse(const float* q, int64_t q_head_stride, int64_t q_row_stride, const float* keys_t, const float* values,
-             const float* mask, int64_t heads, int64_t rows, int64_t width, float* workspace, float* out) {
+             const float* mask, int64_t heads, int64_t rows, int64_t width, float* workspace, float* out, float* weights) {
   const Columns cols(width);
   const int64_t padded = cols.registers * kLanes;
   float* w = workspace;
@@ -198,6 +198,17 @@ void glimpse(const float* q, int64_t q_head_stride, int64_t q_row_stride, const 
         float* o = out + (p0 + r) * heads * kHead + h * kHead;
         _mm256_storeu_ps(o, _mm256_mul_ps(acc[r][0], inverse));
         _mm256_storeu_ps(o + kLanes, _mm256_mul_ps(acc[r][1], inverse));
+      }
+      // Training keeps the normalised weights for the backward: (heads, rows, width).
+      if (weights != nullptr) {
+        for (int64_t r = 0; r < valid; ++r) {
+          const __m256 inverse = _mm256_set1_ps(inverse_sum[r]);
+          float* row = weights + (h * rows + p0 + r) * width;
+          for (int64_t t = 0; t < cols.registers; ++t) {
+            const __m256i lanes = cols.lanes(t);
+            _mm256_maskstore_ps(row + t * kLanes, lanes, _mm256_mul_ps(_mm256_loadu_ps(w + r * padded + t * kLanes), inverse));
+          }
+        }
       }
     }
   }
