@@ -1,0 +1,6 @@
+status: done
+fingerprint: a94243beb6f5f57cf8f9c998dcbe318aa185df0e80428ceac5d20c392ac262da
+parameters: 170752
+train_seconds: 1927.289967463
+eval_seconds: 71.313899323
+weights_sha256: 7c64d990dbaa1949743338996a9be39959e431c754a0c57e5a4b05566cf303c4

@@ -1,0 +1,6 @@
+status: done
+fingerprint: f764a9a340b9ee0d23e20452a946389e25ad0a2a774618d9c00c14c6a6816ac4
+parameters: 170752
+train_seconds: 2325.741117736
+eval_seconds: 150.431973252
+weights_sha256: 7783d562f8f8601b760a5e621f84fb978e9e6be9b366d06ba9bebed0e4ee6be4

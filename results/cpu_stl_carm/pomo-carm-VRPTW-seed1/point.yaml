@@ -1,0 +1,6 @@
+status: done
+fingerprint: 57375a00c1bb3cbcc1f7ca91e7c479984b6470104557d4ec51ee6295ccdedff1
+parameters: 171072
+train_seconds: 3589.334133343
+eval_seconds: 56.079400026
+weights_sha256: 37a2a6289cad072d0d31e178d128e678380e3d0ead06a3e3bed46646c46af114

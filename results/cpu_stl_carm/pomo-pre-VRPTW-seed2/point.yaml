@@ -1,0 +1,6 @@
+status: done
+fingerprint: ed05b79e71cf9b2b154b1c575c3574091e6c5f29972c14f7f534ad1231c386d8
+parameters: 166528
+train_seconds: 155.747109651
+eval_seconds: 40.108673338
+weights_sha256: fbd25cb655411cc863251a20612ceda2ab41d23319433e90976944fee06c08db

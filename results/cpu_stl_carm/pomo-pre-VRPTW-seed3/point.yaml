@@ -1,0 +1,6 @@
+status: done
+fingerprint: 8891e596cb16af6d24ced5ac58af18b8d10a80b8f502af5bda2763d128216090
+parameters: 166528
+train_seconds: 323.112045064
+eval_seconds: 21.318480308
+weights_sha256: 9454a0824d3854e5a1104a6e2b674e2d9b5dfa802d1c9f7ab4ee6036c2ddfdfb
