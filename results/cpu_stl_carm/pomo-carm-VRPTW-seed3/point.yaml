@@ -1,0 +1,6 @@
+status: done
+fingerprint: c6aaca489f01f2b2eead36bc79b5c1c4104a73c9b965566d9581336969e4975b
+parameters: 171072
+train_seconds: 1913.558868357
+eval_seconds: 40.57448281
+weights_sha256: deff7ce1d6ff53f5c8815dfaddcc059fe8f484ba7dcd1ab4394a11b79d91ed88
