@@ -58,7 +58,7 @@ void add_options(CLI::App& cli, Args& a) {
   cli.add_option("--num", a.num, "number of instances; default: all from the offset");
   cli.add_option("--time-limit", a.time_limit, "seconds per instance, on --clock (0: none; then --iterations is needed)")->default_val(0.0);
   std::string clock_help = "what --time-limit counts:";
-  for (const auto& c : nco::solver::budget_clock_registry()) clock_help += std::string("\n  ") + c.name + ": " + c.summary;
+  for (const auto& c : nco::solver::budget_clock_registry().entries()) clock_help += "\n  " + c.name + ": " + c.summary;
   cli.add_option("--clock", a.clock, clock_help)->default_val("wall")->check(CLI::IsMember(nco::solver::budget_clock_names()));
   cli.add_option("--method", a.method, method_help)->default_val("auto")->check(CLI::IsMember(nco::solver::method_names()));
   cli.add_option("--iterations", a.iterations,

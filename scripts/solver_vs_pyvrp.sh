@@ -38,13 +38,13 @@ for t in $times; do
   for size in $sizes; do
     "$bin/nco-eval" --list-datasets "routefinder$size" data.root="$root" | while IFS=$'\t' read -r name variant _ _ data reference; do
       [ -f "$data" ] && [ -f "$reference" ] || { echo "skipped $name: $data or its reference is not in $root"; continue; }
+      check_ref="$out/references/check_$name.csv" per_instance="$out/t$t/$name.csv"
+      if complete "$check_ref" "$num" && complete "$per_instance" "$num"; then continue; fi
       # The file's instance count, from nco-check's summary line ("checked N: ...") over all of it.
       total=$("$bin/nco-check" --quiet --data "$data" --solutions "$reference" | sed -n 's/^checked \([0-9]*\):.*/\1/p')
       offset=$((total - num))
-      check_ref="$out/references/check_$name.csv"
       complete "$check_ref" "$num" ||
         "$bin/nco-check" --quiet --data "$data" --solutions "$reference" --offset "$offset" --num "$num" --csv "$check_ref" > /dev/null
-      per_instance="$out/t$t/$name.csv"
       if complete "$per_instance" "$num"; then continue; fi
       echo "[$(date -u +%H:%M:%S)] $name: instances $offset-$((total - 1)), $t CPU s each, $jobs job(s)"
       "$bin/nco-solve" --data "$data" --offset "$offset" --num "$num" --time-limit "$t" --clock cpu --jobs "$jobs" \

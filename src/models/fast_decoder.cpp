@@ -48,7 +48,9 @@ at::Tensor run_fast_glimpse(const at::Tensor& q, const at::Tensor& keys_t, const
   const bool shapes = d == kHeadWidth && keys_t.size(0) == b && keys_t.size(1) == h && keys_t.size(2) == d &&
                       values.size(0) == b && values.size(1) == h && values.size(2) == m && values.size(3) == d &&
                       mask.size(0) == b && mask.size(1) == p && mask.size(2) == m && m > 0 && p > 0;
-  const bool layouts = q.stride(3) == 1 && keys_t.is_contiguous() && values.is_contiguous() && mask.is_contiguous();
+  // The mask: one per instance, or one for every instance (expanded over the batch, stride 0).
+  const bool mask_layout = mask.is_contiguous() || (mask.stride(0) == 0 && mask.select(0, 0).is_contiguous());
+  const bool layouts = q.stride(3) == 1 && keys_t.is_contiguous() && values.is_contiguous() && mask_layout;
   if (!shapes || !layouts || !floats({&q, &keys_t, &values, &mask})) return {};
   RECORD_FUNCTION("nco::fast_glimpse", std::vector<c10::IValue>({q, keys_t, values}));
   auto out = at::empty({b, p, h * d}, q.options());

@@ -26,7 +26,7 @@ std::string active_isa_name();
 
 /// softmax(q k^T / 4 + mask) v, heads of d = 16 concatenated: q (B, H, P, 16) with unit stride
 /// in d (any row and head strides), keys_t (B, H, 16, M) and values (B, H, M, 16) contiguous,
-/// mask (B, P, M) float contiguous. Returns (B, P, H*16), or an undefined tensor where the kernel
+/// mask (B, P, M) float contiguous, or a contiguous (P, M) mask expanded over the batch. Returns (B, P, H*16), or an undefined tensor where the kernel
 /// does not apply (no kernels at the active instruction set, another d, other types or layouts).
 /// `with`: one instruction set's kernels instead of the active ones (tests compare each).
 at::Tensor fast_glimpse(const at::Tensor& q, const at::Tensor& keys_t, const at::Tensor& values, const at::Tensor& mask,

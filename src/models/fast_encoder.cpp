@@ -1,44 +1,25 @@
 #include "models/fast_encoder.h"
 
 #include <ATen/ATen.h>
-#include <ATen/record_function.h>
-
-#include <vector>
 
 #include "models/blocks.h"
+#include "models/fast_decoder.h"
 
 namespace nco::model {
 
 at::Tensor fast_multi_head_attention(const at::Tensor& q, const at::Tensor& k, const at::Tensor& v,
                                      const kernels::FastAttentionKernels* with) {
-  const kernels::FastAttentionKernels* kernel = with != nullptr ? with : kernels::active_fast_attention();
   constexpr int64_t kHeadWidth = 16;
-  if (kernel == nullptr || q.dim() != 4 || k.dim() != 4 || v.dim() != 4) return {};
-  const int64_t b = q.size(0), h = q.size(1), n = q.size(2), d = q.size(3), m = k.size(2);
-  const bool shapes = d == kHeadWidth && k.size(0) == b && k.size(1) == h && k.size(3) == d && v.sizes() == k.sizes() &&
-                      n > 0 && m > 0;
-  const bool types = q.scalar_type() == at::kFloat && k.scalar_type() == at::kFloat && v.scalar_type() == at::kFloat;
-  if (!shapes || !types || q.stride(3) != 1) return {};
-  RECORD_FUNCTION("nco::fast_self_attention", std::vector<c10::IValue>({q, k, v}));
-  // The kernel's layouts: keys transposed (B, H, 16, M) and values (B, H, M, 16), contiguous (a
-  // copy of 2 M d floats per instance, against the 4 N M d multiply-adds of the products).
-  const auto keys_t = k.transpose(2, 3).contiguous();
-  const auto values = v.contiguous();
-  auto out = at::empty({b, n, h * d}, q.options());
-  // No mask: one row of zeros per query, shared by every instance.
-  thread_local std::vector<float> zeros, workspace;
-  zeros.assign(static_cast<std::size_t>(n * m), 0.0f);
-  workspace.resize(static_cast<std::size_t>(kernel->glimpse_workspace(m)));
-  const float* q_data = q.data_ptr<float>();
-  const float* keys_data = keys_t.data_ptr<float>();
-  const float* values_data = values.data_ptr<float>();
-  float* out_data = out.data_ptr<float>();
-  for (int64_t i = 0; i < b; ++i) {
-    kernel->glimpse(q_data + i * q.stride(0), q.stride(1), q.stride(2), keys_data + i * keys_t.stride(0),
-                    values_data + i * values.stride(0), zeros.data(), h, n, m, workspace.data(), out_data + i * out.stride(0),
-                    nullptr);
+  const kernels::FastAttentionKernels* kernel = with != nullptr ? with : kernels::active_fast_attention();
+  // Before the copies below: whether the glimpse kernel can take these at all (it checks the rest).
+  if (kernel == nullptr || q.dim() != 4 || k.dim() != 4 || v.dim() != 4 || q.size(3) != kHeadWidth || k.size(3) != kHeadWidth) {
+    return {};
   }
-  return out;
+  // The kernel's layouts: keys transposed (B, H, 16, M) and values (B, H, M, 16), contiguous (a
+  // copy of 2 M d floats per instance, against the 4 N M d multiply-adds of the products), and no
+  // mask: one (N, M) row block of zeros shared by every instance.
+  const auto mask = at::zeros({1, q.size(2), k.size(2)}, q.options()).expand({q.size(0), q.size(2), k.size(2)});
+  return fast_glimpse(q, k.transpose(2, 3).contiguous(), v.contiguous(), mask, kernel);
 }
 
 at::Tensor self_attention(const at::Tensor& q, const at::Tensor& k, const at::Tensor& v, DecoderArithmetic arithmetic) {

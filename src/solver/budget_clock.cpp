@@ -4,35 +4,25 @@
 
 #include <chrono>
 
-#include "core/error.h"
-#include "core/strings.h"
-
 namespace nco::solver {
 
-const std::vector<BudgetClockEntry>& budget_clock_registry() {
-  static const std::vector<BudgetClockEntry> clocks = {
-      {BudgetClock::Wall, "wall", "elapsed real time"},
-      {BudgetClock::Cpu, "cpu", "CPU time of the thread solving the instance (the same search on a busy machine)"},
-  };
+const NamedRegistry<BudgetClockEntry>& budget_clock_registry() {
+  static const NamedRegistry<BudgetClockEntry> clocks = [] {
+    NamedRegistry<BudgetClockEntry> r("time-limit clock", "the clocks are registered in budget_clock.cpp");
+    r.add({BudgetClock::Wall, "wall", "elapsed real time"});
+    r.add({BudgetClock::Cpu, "cpu", "CPU time of the thread solving the instance (the same search on a busy machine)"});
+    return r;
+  }();
   return clocks;
 }
 
-std::vector<std::string> budget_clock_names() {
-  std::vector<std::string> names;
-  for (const auto& entry : budget_clock_registry()) names.emplace_back(entry.name);
-  return names;
-}
+std::vector<std::string> budget_clock_names() { return budget_clock_registry().names(); }
 
-BudgetClock parse_budget_clock(const std::string& name) {
-  for (const auto& entry : budget_clock_registry()) {
-    if (name == entry.name) return entry.clock;
-  }
-  throw ConfigError("unknown time-limit clock '" + name + "' (one of: " + join(budget_clock_names(), ", ") + ")");
-}
+BudgetClock parse_budget_clock(const std::string& name) { return budget_clock_registry().at(name).clock; }
 
 const char* budget_clock_name(BudgetClock clock) {
-  for (const auto& entry : budget_clock_registry()) {
-    if (entry.clock == clock) return entry.name;
+  for (const auto& entry : budget_clock_registry().entries()) {
+    if (entry.clock == clock) return entry.name.c_str();
   }
   return "?";
 }

@@ -9,6 +9,8 @@
 #include <string>
 #include <vector>
 
+#include "core/registry.h"
+
 namespace nco::solver {
 
 enum class BudgetClock {
@@ -18,13 +20,13 @@ enum class BudgetClock {
 
 struct BudgetClockEntry {
   BudgetClock clock;
-  const char* name;
-  const char* summary;
+  std::string name;
+  std::string summary;
 };
 
-const std::vector<BudgetClockEntry>& budget_clock_registry();
+const NamedRegistry<BudgetClockEntry>& budget_clock_registry();
 std::vector<std::string> budget_clock_names();
-/// Throws ConfigError naming `name` and the valid names.
+/// Throws ConfigError naming `name` and the valid names (NamedRegistry::at).
 BudgetClock parse_budget_clock(const std::string& name);
 const char* budget_clock_name(BudgetClock clock);
 

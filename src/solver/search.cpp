@@ -235,10 +235,11 @@ class Sisr {
           if (delta >= best) continue;
           // Without walking the route where the rules reduce to totals, length and order
           // (RouteRules::surely_allows); the walk below decides everything else.
-          const double added_length =
-              p_.variant.limit ? static_cast<double>(p_.d(a, c)) + (free_return ? 0.0 : static_cast<double>(p_.d(c, b)) - p_.d(a, b))
-                               : 0.0;
-          if (fits_anywhere || (insertion_test && rules_.surely_allows(summaries_[r], c, pos, added_length))) {
+          auto added_length = [&] {
+            if (!p_.variant.limit) return 0.0;
+            return static_cast<double>(p_.d(a, c)) + (free_return ? 0.0 : static_cast<double>(p_.d(c, b)) - p_.d(a, b));
+          };
+          if (fits_anywhere || (insertion_test && rules_.surely_allows(summaries_[r], c, pos, added_length()))) {
             best = delta;
             best_route = static_cast<int>(r);
             best_position = pos;
