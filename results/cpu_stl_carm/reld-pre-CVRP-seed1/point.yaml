@@ -1,0 +1,6 @@
+status: done
+fingerprint: ad7d27c3696d0ba2eca7172760bd17b1def7d5e9e9535677c7acc951eecd074d
+parameters: 199232
+train_seconds: 1570.495516384
+eval_seconds: 29.698514483
+weights_sha256: c8c07ba0746237e7de51d0b00c0837f56219b8db654631fa21822d2e2cbb66b4
