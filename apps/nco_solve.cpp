@@ -1,5 +1,5 @@
 // nco-solve: solves every instance of a dataset file with the native classical solver
-// (src/solver: HGS where capacity is the only constraint, SISR elsewhere) and writes the solutions as a reference file of that dataset family, so
+// (src/solver: HGS without time windows or mixed backhauls, SISR elsewhere) and writes the solutions as a reference file of that dataset family, so
 // nco-eval --reference and nco-check read it unchanged. Every tour is replayed through the
 // environment before anything is written; its cost there is the cost written.
 #include <torch/types.h>
@@ -266,7 +266,7 @@ void print_summary(const Args& a, const Tally& t, const nco::train::GapSummary& 
 
 int main(int argc, char** argv) {
   CLI::App cli{"nco-solve: solve VRP instances with nco's classical solver (a hybrid genetic search with SWAP*\n"
-               "where capacity is the only constraint; string removals and greedy re-insertion under simulated\n"
+               "without time windows or mixed backhauls; string removals and greedy re-insertion under simulated\n"
                "annealing for every other variant; both judged by the env's own rules) and write reference\n"
                "solutions. Each instance gets seed = --seed + its index in the file, so the result is the same\n"
                "for any --jobs and any --offset/--num slice. With --iterations and no --time-limit a run is\n"

@@ -69,8 +69,9 @@ Solution answer(const Problem& problem, HgsPopulation& population, const Solutio
 
 SearchResult hybrid_genetic_search(const Problem& problem, const SearchOptions& options, const Solution* initial) {
   if (!HgsData::applies(problem)) {
-    throw ConfigError(problem.label + ": the hybrid genetic search serves " + problem.variant.name() +
-                      " only where capacity is the only constraint (CVRP); use the SISR method");
+    throw ConfigError(problem.label + ": the hybrid genetic search does not serve " + problem.variant.name() + " under " +
+                      protocol_name(problem.protocol) +
+                      "'s rules (time windows, mixed backhauls or MVMoE's backhauls); use the SISR method");
   }
   Stopwatch stopwatch(options.clock);
   auto out_of_time = [&] { return options.time_limit > 0 && stopwatch.seconds() >= options.time_limit; };

@@ -1,10 +1,11 @@
-// Hybrid genetic search for the capacitated VRP (T. Vidal, "Hybrid genetic search for the CVRP:
-// Open-source implementation and SWAP* neighborhood", Computers & Operations Research 140, 2022),
-// written from the paper's description: a population of giant tours, ordered crossover, Split
-// into routes, a granular local search with SWAP* as the mutation, capacity as a soft constraint
-// at an adaptive penalty, survivors chosen by cost and diversity, restarts when it stalls.
-// It serves the variants where capacity is the only constraint (HgsData::applies); SISR
-// (search.h) serves every variant.
+// Hybrid genetic search (T. Vidal, "Hybrid genetic search for the CVRP: Open-source implementation
+// and SWAP* neighborhood", Computers & Operations Research 140, 2022), written from the paper's
+// description: a population of giant tours, ordered crossover, Split into routes, a granular local
+// search with SWAP* as the mutation, capacity as a soft constraint at an adaptive penalty,
+// survivors chosen by cost and diversity, restarts when it stalls. Beyond the CVRP it serves open
+// routes, the length limit (a second penalised excess) and RouteFinder's backhauls (a second
+// capacity; deliveries before pickups kept by every move): HgsData::applies says where. SISR
+// (search.h) serves every variant, time windows and mixed backhauls included.
 #pragma once
 
 #include "solver/problem.h"

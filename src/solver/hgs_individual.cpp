@@ -2,17 +2,30 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace nco::solver {
 
-HgsData::HgsData(const Problem& p, const HgsParameters& params) : problem(p), parameters(params), rules(p) {
+HgsData::HgsData(const Problem& p, const HgsParameters& params)
+    : problem(p),
+      parameters(params),
+      rules(p),
+      open(p.variant.open),
+      ordered(p.variant.backhaul && p.protocol == Protocol::RouteFinder),
+      has_limit(p.variant.limit),
+      limit(p.variant.limit ? static_cast<double>(p.route_limit) : std::numeric_limits<double>::infinity()) {
   const int n = p.n;
   demand.resize(static_cast<std::size_t>(n) + 1);
+  pickup.assign(static_cast<std::size_t>(n) + 1, 0.0);
   angle.resize(static_cast<std::size_t>(n) + 1);
   for (int i = 0; i <= n; ++i) {
-    demand[static_cast<std::size_t>(i)] = static_cast<double>(p.linehaul[static_cast<std::size_t>(i)]);
-    max_demand = std::max(max_demand, demand[static_cast<std::size_t>(i)]);
-    if (demand[static_cast<std::size_t>(i)] > 0) min_demand = std::min(min_demand, demand[static_cast<std::size_t>(i)]);
+    const auto k = static_cast<std::size_t>(i);
+    demand[k] = static_cast<double>(p.linehaul[k]);
+    if (p.variant.backhaul) pickup[k] = static_cast<double>(p.backhaul[k]);
+    for (const double amount : {demand[k], pickup[k]}) {
+      max_demand = std::max(max_demand, amount);
+      if (amount > 0) min_demand = std::min(min_demand, amount);
+    }
     if (!p.x.empty()) {
       angle[static_cast<std::size_t>(i)] = std::atan2(static_cast<double>(p.y[static_cast<std::size_t>(i)]) - p.y[0],
                                                       static_cast<double>(p.x[static_cast<std::size_t>(i)]) - p.x[0]);
@@ -43,15 +56,49 @@ HgsData::HgsData(const Problem& p, const HgsParameters& params) : problem(p), pa
   }
 }
 
-double HgsData::route_excess(const std::vector<int>& route, double load) const {
+RouteLoad HgsData::measure(const std::vector<int>& route) const {
+  RouteLoad r;
+  int previous = 0;
+  for (const int c : route) {
+    r.linehaul += demand[static_cast<std::size_t>(c)];
+    r.backhaul += pickup[static_cast<std::size_t>(c)];
+    r.length += leg(previous, c);
+    previous = c;
+  }
+  if (!route.empty()) r.length += leg(previous, 0);
+  return r;
+}
+
+double HgsData::route_excess(const std::vector<int>& route, const RouteLoad& load) const {
   const double over = excess(load);
-  if (over > 0.0 || load <= 1.0 - 1e-4) return over;
+  // Well inside every bound the judge agrees (float32 sums stay within ~1e-5 of these doubles).
+  const bool clear = load.linehaul <= 1.0 - 1e-4 && load.backhaul <= 1.0 - 1e-4 &&
+                     (!has_limit || load.length <= limit - 1e-4 * std::max(1.0, limit));
+  if (over > 0.0 || clear) return over;
   return rules.route_feasible(route.data(), static_cast<int>(route.size())) ? 0.0 : min_demand;
+}
+
+bool HgsData::keeps_order(const std::vector<int>& route) const {
+  if (!ordered) return true;
+  bool collecting = false;
+  for (const int c : route) {
+    if (collecting && !is_pickup(c)) return false;
+    collecting = collecting || is_pickup(c);
+  }
+  return true;
 }
 
 bool HgsData::applies(const Problem& p) {
   const Variant& v = p.variant;
-  if (v.open || v.backhaul || v.mixed || v.limit || v.tw) return false;
+  if (v.mixed || v.tw) return false;
+  if (v.backhaul) {
+    if (p.protocol != Protocol::RouteFinder) return false;  // MVMoE's pickups mix freely with deliveries
+    for (int c = 1; c <= p.n; ++c) {
+      if ((p.linehaul[static_cast<std::size_t>(c)] > 0) == (p.backhaul[static_cast<std::size_t>(c)] > 0)) return false;
+    }
+  }
+  // The limit is on the length and the search prices the cost: the two must be one number.
+  if (v.limit && !p.leg_cost.empty()) return false;
   for (int i = 0; i <= p.n; ++i) {
     for (int j = 0; j < i; ++j) {
       if (p.leg(i, j) != p.leg(j, i)) return false;
@@ -68,17 +115,15 @@ void HgsIndividual::evaluate(const HgsData& data, double penalty) {
   distance = 0.0;
   excess = 0.0;
   for (const auto& route : routes) {
-    double load = 0.0;
     int previous = 0;
     for (const int c : route) {
       distance += data.leg(previous, c);
-      load += data.demand[static_cast<std::size_t>(c)];
       predecessor[static_cast<std::size_t>(c)] = previous;
       if (previous != 0) successor[static_cast<std::size_t>(previous)] = c;
       previous = c;
     }
     distance += data.leg(previous, 0);
-    excess += data.route_excess(route, load);
+    excess += data.route_excess(route, data.measure(route));
   }
   feasible = excess == 0.0;
   reprice(penalty);

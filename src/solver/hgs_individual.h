@@ -1,7 +1,7 @@
-// What the hybrid genetic search (hgs.h) works on: the instance seen as a capacitated VRP with a
-// soft capacity (a route's excess load is paid for at a penalty per unit), and one individual —
-// a giant tour, its routes, their cost and excess, and its place among the others (the
-// broken-pairs distances behind the population's diversity).
+// What the hybrid genetic search (hgs.h) works on: the instance with soft capacities and a soft
+// length limit (a route's excess is paid for at a penalty per unit), the order of deliveries
+// before pickups kept hard, and one individual — a giant tour, its routes, their cost and excess,
+// and its place among the others (the broken-pairs distances behind the population's diversity).
 #pragma once
 
 #include <utility>
@@ -24,8 +24,22 @@ struct HgsParameters {
   int penalty_every = 100;       ///< iterations between penalty updates
 };
 
+/// What a route carries and travels, in double: the delivered and collected totals (fractions of
+/// the capacity) and its length (what HgsData::leg sums: no return leg when routes are open).
+struct RouteLoad {
+  double linehaul = 0.0, backhaul = 0.0;
+  double length = 0.0;
+};
+
 /// The instance as HGS sees it: loads in double (fractions of the capacity), the legs the env
 /// charges, each customer's granular neighbours, polar angles around the depot, and the judge.
+///
+/// Beyond the CVRP it serves, under either protocol, open routes (the leg home costs nothing)
+/// and a route length limit and, under RouteFinder's rules, backhauls (B: a second capacity for
+/// the collected load and no delivery after a pickup). The length excess is paid per unit of the
+/// limit, so one penalty prices both excesses in fractions of what is allowed. The B order is
+/// not priced: every route HGS builds keeps it (Split orders each route's deliveries first; the
+/// local search refuses moves that break it).
 class HgsData {
  public:
   HgsData(const Problem& problem, const HgsParameters& parameters);
@@ -34,21 +48,38 @@ class HgsData {
   const HgsParameters parameters;
   const RouteRules rules;
   std::vector<double> demand;                   ///< [n+1] delivered fraction of the capacity
+  std::vector<double> pickup;                   ///< [n+1] collected fraction of the capacity (0 without B)
   std::vector<std::vector<int>> neighbours;     ///< [n+1] granular neighbours (symmetric relation)
   std::vector<double> angle;                    ///< [n+1] polar angle around the depot, radians
   double max_leg = 0.0, max_demand = 0.0;
-  double min_demand = 1.0;  ///< smallest positive demand
+  double min_demand = 1.0;  ///< smallest positive demand or pickup
+  const bool open;          ///< routes end at their last customer
+  const bool ordered;       ///< B under RouteFinder's rules: a route's deliveries before its pickups
+  const bool has_limit;
+  const double limit;       ///< the route length limit (+inf without L)
 
-  double leg(int a, int b) const { return static_cast<double>(problem.leg(a, b)); }
+  /// What a leg costs; nothing for the leg home of an open route.
+  double leg(int a, int b) const { return open && b == 0 ? 0.0 : static_cast<double>(problem.leg(a, b)); }
+  bool is_pickup(int c) const { return pickup[static_cast<std::size_t>(c)] > 0; }
   /// A route's load beyond the capacity. Sums of float32 fractions of integer demands land within
   /// ~1e-7 of an exact fit, so 1e-6 of slack keeps exact fits exact; the judge has the last word.
   static double excess(double load) { return load > 1.0 + 1e-6 ? load - 1.0 : 0.0; }
-  /// A route's excess for HGS: its excess load or, for a route within its slack that the judge
-  /// still refuses (an exact fit under RouteFinder's strict float32 comparison), the smallest
+  /// A route's length beyond the limit, in units of the limit (the same relative slack).
+  double length_excess(double length) const { return length > limit * (1.0 + 1e-6) ? (length - limit) / limit : 0.0; }
+  /// Both capacities' excess and the length's, as the local search prices a changed route.
+  double excess(const RouteLoad& r) const { return excess(r.linehaul) + excess(r.backhaul) + length_excess(r.length); }
+  /// A route's totals and length, summed in route order.
+  RouteLoad measure(const std::vector<int>& route) const;
+  /// A route's excess for HGS: excess(load) or, for a route within its slack that the judge
+  /// still refuses (an exact fit under RouteFinder's strict float32 comparisons), the smallest
   /// customer demand, as if over by one customer's worth.
-  double route_excess(const std::vector<int>& route, double load) const;
-  /// Whether HGS serves this instance: capacity the only constraint (no open routes, pickups,
-  /// duration limit or time windows) and symmetric legs (its 2-opt moves reverse paths for free).
+  double route_excess(const std::vector<int>& route, const RouteLoad& load) const;
+  /// Whether every pickup of a route comes after its last delivery.
+  bool keeps_order(const std::vector<int>& route) const;
+  /// Whether HGS serves this instance: no time windows, no mixed backhauls, backhauls only under
+  /// RouteFinder's rules with every customer a delivery or a pickup, not both, legs that cost
+  /// their length where a limit applies, and symmetric legs (its 2-opt moves reverse paths between
+  /// customers for free).
   static bool applies(const Problem& problem);
 };
 
@@ -56,7 +87,7 @@ struct HgsIndividual {
   std::vector<int> giant;                   ///< every customer once, routes one after another
   std::vector<std::vector<int>> routes;     ///< non-empty routes
   double distance = 0.0;                    ///< what the env charges
-  double excess = 0.0;                      ///< sum of the routes' excess loads
+  double excess = 0.0;                      ///< sum of the routes' excesses (HgsData::route_excess)
   double penalised = 0.0;                   ///< distance + penalty x excess
   bool feasible = false;                    ///< no excess: the judge allows every route
   std::vector<int> successor, predecessor;  ///< [n+1] per customer, 0 = the depot

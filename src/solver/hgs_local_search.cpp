@@ -5,6 +5,8 @@
 #include <limits>
 #include <numeric>
 
+#include "core/error.h"
+
 namespace nco::solver {
 
 namespace {
@@ -56,17 +58,26 @@ void HgsLocalSearch::load(const HgsIndividual& individual) {
 
 void HgsLocalSearch::refresh(int r) {
   Route& route = routes_[static_cast<std::size_t>(r)];
-  route.cumulative.resize(route.nodes.size());
-  double load = 0.0;
-  for (std::size_t k = 0; k < route.nodes.size(); ++k) {
+  const std::size_t size = route.nodes.size();
+  route.cumulative.resize(size);
+  route.distance_to.resize(size);
+  Load load;
+  double length = 0.0;
+  route.first_pickup = static_cast<int>(size);
+  for (std::size_t k = 0; k < size; ++k) {
     const int c = route.nodes[k];
     route_of_[static_cast<std::size_t>(c)] = r;
     position_of_[static_cast<std::size_t>(c)] = static_cast<int>(k);
-    load += q(c);
+    load = load + q(c);
     route.cumulative[k] = load;
+    length += d(k == 0 ? 0 : route.nodes[k - 1], c);
+    route.distance_to[k] = length;
+    if (data_.is_pickup(c) && route.first_pickup == static_cast<int>(size)) route.first_pickup = static_cast<int>(k);
   }
+  if (size > 0) length += d(route.nodes.back(), 0);
   route.load = load;
-  route.penalty = penalty_ * data_.route_excess(route.nodes, load);
+  route.length = length;
+  route.penalty = penalty_ * data_.route_excess(route.nodes, RouteLoad{load.linehaul, load.backhaul, length});
   route.modified = moves_;
   // The smallest arc of the circle holding every customer's polar angle (grown one customer at a
   // time towards the nearer side, as Vidal's CircleSector).
@@ -99,15 +110,66 @@ int HgsLocalSearch::empty_route() {
   return static_cast<int>(routes_.size()) - 1;
 }
 
-bool HgsLocalSearch::inter_delta(int ru, int rv, double distance, double new_load_u, double new_load_v,
-                                 double& delta) const {
+bool HgsLocalSearch::inter_delta(int ru, int rv, double distance, double change_u, double change_v, const Load& new_load_u,
+                                 const Load& new_load_v, double& delta) const {
   const Route& u = routes_[static_cast<std::size_t>(ru)];
   const Route& v = routes_[static_cast<std::size_t>(rv)];
   // Penalties are never negative, so a move whose distance change exceeds both routes' current
   // penalties cannot gain.
   if (distance >= u.penalty + v.penalty) return false;
-  delta = distance + penalty_of(new_load_u) - u.penalty + penalty_of(new_load_v) - v.penalty;
+  delta = distance + penalty_of(new_load_u, u.length + change_u) - u.penalty + penalty_of(new_load_v, v.length + change_v) -
+          v.penalty;
   return true;
+}
+
+double HgsLocalSearch::intra_delta(int r, double distance) const {
+  if (!data_.has_limit) return distance;  // the loads do not change, nor does the penalty
+  const Route& route = routes_[static_cast<std::size_t>(r)];
+  return distance + penalty_of(route.load, route.length + distance) - route.penalty;
+}
+
+bool HgsLocalSearch::ordered(std::initializer_list<Piece> pieces) const {
+  if (!data_.ordered) return true;
+  // A piece of a route that keeps the order holds deliveries below the route's first pickup and
+  // pickups from it on.
+  bool collecting = false;
+  for (const Piece& piece : pieces) {
+    if (piece.last < piece.first) continue;
+    const int first_pickup = routes_[static_cast<std::size_t>(piece.route)].first_pickup;
+    const bool deliveries = piece.first < first_pickup, pickups = piece.last >= first_pickup;
+    if ((piece.reversed && deliveries && pickups) || (collecting && deliveries)) return false;
+    collecting = collecting || pickups;
+  }
+  return true;
+}
+
+bool HgsLocalSearch::fits_order(int r, int c, int after, int skip) const {
+  if (!data_.ordered) return true;
+  const int first_pickup = routes_[static_cast<std::size_t>(r)].first_pickup;
+  if (!data_.is_pickup(c)) {  // only deliveries at indices 0..after, `skip` aside
+    const int pickups = std::max(0, after - first_pickup + 1) - (skip >= first_pickup && skip <= after ? 1 : 0);
+    return pickups == 0;
+  }
+  // Only pickups from after + 1 on: no delivery at indices after + 1 .. first_pickup - 1.
+  const int deliveries = std::max(0, first_pickup - after - 1) - (skip > after && skip < first_pickup ? 1 : 0);
+  return deliveries == 0;
+}
+
+bool HgsLocalSearch::swap_keeps_order(int ru, int iu, int length_u, int rv, int iv, int length_v) const {
+  if (ru != rv) {
+    return ordered({{ru, 0, iu - 1}, {rv, iv, iv + length_v - 1}, {ru, iu + length_u, size_of(ru) - 1}}) &&
+           ordered({{rv, 0, iv - 1}, {ru, iu, iu + length_u - 1}, {rv, iv + length_v, size_of(rv) - 1}});
+  }
+  int first = iu, first_length = length_u, second = iv, second_length = length_v;
+  if (first > second) {
+    std::swap(first, second);
+    std::swap(first_length, second_length);
+  }
+  return ordered({{ru, 0, first - 1},
+                  {ru, second, second + second_length - 1},
+                  {ru, first + first_length, second - 1},
+                  {ru, first, first + first_length - 1},
+                  {ru, second + second_length, size_of(ru) - 1}});
 }
 
 void HgsLocalSearch::save(int ru, int rv) {
@@ -128,9 +190,9 @@ bool HgsLocalSearch::commit(int ru, int rv) {
   // leave a route it refuses is undone.
   for (const int r : {ru, rv}) {
     const auto& nodes = routes_[static_cast<std::size_t>(r)].nodes;
-    double load = 0.0;
-    for (const int c : nodes) load += q(c);
-    if (HgsData::excess(load) == 0.0 && data_.route_excess(nodes, load) > 0.0) {
+    if (!data_.keeps_order(nodes)) throw Error("HGS's local search put a delivery after a pickup; this is a solver bug");
+    const RouteLoad load = data_.measure(nodes);
+    if (data_.excess(load) == 0.0 && data_.route_excess(nodes, load) > 0.0) {
       routes_[static_cast<std::size_t>(ru)].nodes = saved_u_;
       routes_[static_cast<std::size_t>(rv)].nodes = saved_v_;
       return false;
@@ -151,15 +213,27 @@ bool HgsLocalSearch::relocate(int ru, int iu, int rv, int iv, int length, bool r
   const int v = at(rv, iv), y = at(rv, iv + 1);
   const int first_in = reversed ? last : u, last_in = reversed ? u : last;
   const double distance = d(before, after) - d(before, u) - d(last, after) + d(v, first_in) + d(last_in, y) - d(v, y);
-  double delta = distance;
+  double delta = 0.0;
   if (ru != rv) {
-    const double moved = load_to(ru, iu + length - 1) - load_to(ru, iu - 1);
-    if (!inter_delta(ru, rv, distance, routes_[static_cast<std::size_t>(ru)].load - moved,
+    const Load moved = load_to(ru, iu + length - 1) - load_to(ru, iu - 1);
+    // The segment's own legs leave u's route for v's (either way round they cost the same).
+    const auto& to = routes_[static_cast<std::size_t>(ru)].distance_to;
+    const double inside = to[static_cast<std::size_t>(iu + length - 1)] - to[static_cast<std::size_t>(iu)];
+    if (!inter_delta(ru, rv, distance, d(before, after) - d(before, u) - d(last, after) - inside,
+                     d(v, first_in) + d(last_in, y) - d(v, y) + inside, routes_[static_cast<std::size_t>(ru)].load - moved,
                      routes_[static_cast<std::size_t>(rv)].load + moved, delta)) {
       return false;
     }
+  } else {
+    delta = intra_delta(ru, distance);
   }
   if (delta > -kGain) return false;
+  const Piece segment{ru, iu, iu + length - 1, reversed};
+  const int end_u = size_of(ru) - 1, end_v = size_of(rv) - 1;
+  const bool keeps = ru != rv ? ordered({{rv, 0, iv}, segment, {rv, iv + 1, end_v}})
+                     : iv < iu ? ordered({{ru, 0, iv}, segment, {ru, iv + 1, iu - 1}, {ru, iu + length, end_u}})
+                               : ordered({{ru, 0, iu - 1}, {ru, iu + length, iv}, segment, {ru, iv + 1, end_u}});
+  if (!keeps) return false;
   return apply_relocate(ru, iu, length, reversed, rv, iv);
 }
 
@@ -169,12 +243,13 @@ bool HgsLocalSearch::swap_one(int ru, int iu, int rv, int iv) {
   const int v = at(rv, iv), pv = at(rv, iv - 1), y = at(rv, iv + 1);
   const double distance =
       d(pu, v) + d(v, x) - d(pu, u) - d(u, x) + d(pv, u) + d(u, y) - d(pv, v) - d(v, y);
-  double delta = distance;
-  if (ru != rv && !inter_delta(ru, rv, distance, routes_[static_cast<std::size_t>(ru)].load - q(u) + q(v),
+  double delta = ru == rv ? intra_delta(ru, distance) : 0.0;
+  if (ru != rv && !inter_delta(ru, rv, distance, d(pu, v) + d(v, x) - d(pu, u) - d(u, x), d(pv, u) + d(u, y) - d(pv, v) - d(v, y),
+                               routes_[static_cast<std::size_t>(ru)].load - q(u) + q(v),
                                routes_[static_cast<std::size_t>(rv)].load - q(v) + q(u), delta)) {
     return false;
   }
-  if (delta > -kGain) return false;
+  if (delta > -kGain || !swap_keeps_order(ru, iu, 1, rv, iv, 1)) return false;
   return apply_swap(ru, iu, 1, rv, iv, 1);
 }
 
@@ -184,12 +259,15 @@ bool HgsLocalSearch::swap_pair_with_one(int ru, int iu, int rv, int iv) {
   const int v = at(rv, iv), pv = at(rv, iv - 1), y = at(rv, iv + 1);
   const double distance =
       d(pu, v) + d(v, xx) - d(pu, u) - d(x, xx) + d(pv, u) + d(x, y) - d(pv, v) - d(v, y);
-  double delta = distance;
-  if (ru != rv && !inter_delta(ru, rv, distance, routes_[static_cast<std::size_t>(ru)].load - q(u) - q(x) + q(v),
-                               routes_[static_cast<std::size_t>(rv)].load + q(u) + q(x) - q(v), delta)) {
+  double delta = ru == rv ? intra_delta(ru, distance) : 0.0;
+  if (ru != rv &&
+      !inter_delta(ru, rv, distance, d(pu, v) + d(v, xx) - d(pu, u) - d(x, xx) - d(u, x),
+                   d(pv, u) + d(x, y) - d(pv, v) - d(v, y) + d(u, x),
+                   routes_[static_cast<std::size_t>(ru)].load - q(u) - q(x) + q(v),
+                   routes_[static_cast<std::size_t>(rv)].load + q(u) + q(x) - q(v), delta)) {
     return false;
   }
-  if (delta > -kGain) return false;
+  if (delta > -kGain || !swap_keeps_order(ru, iu, 2, rv, iv, 1)) return false;
   return apply_swap(ru, iu, 2, rv, iv, 1);
 }
 
@@ -199,12 +277,15 @@ bool HgsLocalSearch::swap_pairs(int ru, int iu, int rv, int iv) {
   const int v = at(rv, iv), pv = at(rv, iv - 1), y = at(rv, iv + 1), yy = at(rv, iv + 2);
   const double distance =
       d(pu, v) + d(y, xx) - d(pu, u) - d(x, xx) + d(pv, u) + d(x, yy) - d(pv, v) - d(y, yy);
-  double delta = distance;
-  if (ru != rv && !inter_delta(ru, rv, distance, routes_[static_cast<std::size_t>(ru)].load - q(u) - q(x) + q(v) + q(y),
-                               routes_[static_cast<std::size_t>(rv)].load + q(u) + q(x) - q(v) - q(y), delta)) {
+  double delta = ru == rv ? intra_delta(ru, distance) : 0.0;
+  if (ru != rv &&
+      !inter_delta(ru, rv, distance, d(pu, v) + d(y, xx) - d(pu, u) - d(x, xx) + d(v, y) - d(u, x),
+                   d(pv, u) + d(x, yy) - d(pv, v) - d(y, yy) + d(u, x) - d(v, y),
+                   routes_[static_cast<std::size_t>(ru)].load - q(u) - q(x) + q(v) + q(y),
+                   routes_[static_cast<std::size_t>(rv)].load + q(u) + q(x) - q(v) - q(y), delta)) {
     return false;
   }
-  if (delta > -kGain) return false;
+  if (delta > -kGain || !swap_keeps_order(ru, iu, 2, rv, iv, 2)) return false;
   return apply_swap(ru, iu, 2, rv, iv, 2);
 }
 
@@ -212,10 +293,23 @@ bool HgsLocalSearch::swap_pairs(int ru, int iu, int rv, int iv) {
 bool HgsLocalSearch::two_opt(int ru, int iu, int rv, int iv) {
   if (ru != rv || iv < iu + 2) return false;
   const int u = at(ru, iu), x = at(ru, iu + 1), v = at(rv, iv), y = at(rv, iv + 1);
-  if (d(u, v) + d(x, y) - d(u, x) - d(v, y) > -kGain) return false;
+  if (intra_delta(ru, d(u, v) + d(x, y) - d(u, x) - d(v, y)) > -kGain) return false;
+  if (!ordered({{ru, 0, iu}, {ru, iu + 1, iv, true}, {ru, iv + 1, size_of(ru) - 1}})) return false;
   save(ru, ru);
   auto& nodes = routes_[static_cast<std::size_t>(ru)].nodes;
   std::reverse(nodes.begin() + iu + 1, nodes.begin() + iv + 1);
+  return commit(ru, ru);
+}
+
+// Open routes: reverses the route's customers up to u, so the route starts with u.
+bool HgsLocalSearch::reverse_head(int ru, int iu) {
+  if (iu < 1) return false;
+  const int first = at(ru, 0), u = at(ru, iu), x = at(ru, iu + 1);
+  if (intra_delta(ru, d(0, u) + d(first, x) - d(0, first) - d(u, x)) > -kGain) return false;
+  if (!ordered({{ru, 0, iu, true}, {ru, iu + 1, size_of(ru) - 1}})) return false;
+  save(ru, ru);
+  auto& nodes = routes_[static_cast<std::size_t>(ru)].nodes;
+  std::reverse(nodes.begin(), nodes.begin() + iu + 1);
   return commit(ru, ru);
 }
 
@@ -224,13 +318,27 @@ bool HgsLocalSearch::two_opt(int ru, int iu, int rv, int iv) {
 bool HgsLocalSearch::two_opt_star_reversing(int ru, int iu, int rv, int iv) {
   if (ru == rv) return false;
   const int u = at(ru, iu), x = at(ru, iu + 1), v = at(rv, iv), y = at(rv, iv + 1);
-  const double distance = d(u, v) + d(x, y) - d(u, x) - d(v, y);
   const Route& a = routes_[static_cast<std::size_t>(ru)];
   const Route& b = routes_[static_cast<std::size_t>(rv)];
+  // Each route's share: u's route keeps its head, then v's head backwards to the depot; v's route
+  // starts with u's tail backwards. Paths between customers cost the same either way; the legs
+  // out of and back to the depot need not (open routes).
+  const bool v_head = iv >= 0, u_tail = iu + 1 < size_of(ru);
+  const int b_first = v_head ? b.nodes.front() : 0, a_last = u_tail ? a.nodes.back() : 0;
+  const double head_v = v_head ? b.distance_to[static_cast<std::size_t>(iv)] : 0.0;  // depot .. v
+  const double tail_u = u_tail ? tail_cost(ru, iu + 1) : 0.0;                          // x .. depot
+  const double head_v_backwards = v_head ? head_v - d(0, b_first) + d(b_first, 0) : 0.0;
+  const double tail_u_backwards = u_tail ? d(0, a_last) + tail_u - d(a_last, 0) : 0.0;
+  const double change_u = d(u, v) + head_v_backwards - d(u, x) - tail_u;
+  const double change_v = tail_u_backwards + d(x, y) - head_v - d(v, y);
+  const double distance = data_.open ? change_u + change_v : d(u, v) + d(x, y) - d(u, x) - d(v, y);
   double delta = 0.0;
-  if (!inter_delta(ru, rv, distance, load_to(ru, iu) + load_to(rv, iv), a.load - load_to(ru, iu) + b.load - load_to(rv, iv),
-                   delta) ||
+  if (!inter_delta(ru, rv, distance, change_u, change_v, load_to(ru, iu) + load_to(rv, iv),
+                   a.load - load_to(ru, iu) + b.load - load_to(rv, iv), delta) ||
       delta > -kGain) {
+    return false;
+  }
+  if (!ordered({{ru, 0, iu}, {rv, 0, iv, true}}) || !ordered({{ru, iu + 1, size_of(ru) - 1, true}, {rv, iv + 1, size_of(rv) - 1}})) {
     return false;
   }
   std::vector<int> new_u(a.nodes.begin(), a.nodes.begin() + iu + 1);
@@ -247,12 +355,14 @@ bool HgsLocalSearch::two_opt_star(int ru, int iu, int rv, int iv) {
   const double distance = d(u, y) + d(v, x) - d(u, x) - d(v, y);
   const Route& a = routes_[static_cast<std::size_t>(ru)];
   const Route& b = routes_[static_cast<std::size_t>(rv)];
+  const double tail_u = tail_cost(ru, iu + 1), tail_v = tail_cost(rv, iv + 1);  // from x, from y
   double delta = 0.0;
-  if (!inter_delta(ru, rv, distance, load_to(ru, iu) + b.load - load_to(rv, iv), load_to(rv, iv) + a.load - load_to(ru, iu),
-                   delta) ||
+  if (!inter_delta(ru, rv, distance, d(u, y) + tail_v - d(u, x) - tail_u, d(v, x) + tail_u - d(v, y) - tail_v,
+                   load_to(ru, iu) + b.load - load_to(rv, iv), load_to(rv, iv) + a.load - load_to(ru, iu), delta) ||
       delta > -kGain) {
     return false;
   }
+  if (!ordered({{ru, 0, iu}, {rv, iv + 1, size_of(rv) - 1}}) || !ordered({{rv, 0, iv}, {ru, iu + 1, size_of(ru) - 1}})) return false;
   std::vector<int> new_u(a.nodes.begin(), a.nodes.begin() + iu + 1);
   new_u.insert(new_u.end(), b.nodes.begin() + iv + 1, b.nodes.end());
   std::vector<int> new_v(b.nodes.begin(), b.nodes.begin() + iv + 1);
@@ -321,6 +431,7 @@ void HgsLocalSearch::best_insertions(int from, int into) {
     ThreeBest& best = insertion_[static_cast<std::size_t>(c)];
     best = ThreeBest{};
     for (int p = -1; p < size_into; ++p) {
+      if (!fits_order(into, c, p, -2)) continue;
       const int a = at(into, p), b = at(into, p + 1);
       best.offer(d(a, c) + d(c, b) - d(a, b), p);
     }
@@ -349,7 +460,7 @@ bool HgsLocalSearch::swap_star(int ru, int rv) {
       }
     }
     const double in_place = d(at(route, ig - 1), c) + d(c, at(route, ig + 1)) - d(at(route, ig - 1), at(route, ig + 1));
-    if (position == -2 || in_place < cost) {
+    if (fits_order(route, c, ig - 1, ig) && (position == -2 || in_place < cost)) {
       position = ig - 1;
       cost = in_place;
     }
@@ -361,11 +472,20 @@ bool HgsLocalSearch::swap_star(int ru, int rv) {
     const int u = at(ru, iu);
     for (int iv = 0; iv < size_of(rv); ++iv) {
       const int v = at(rv, iv);
-      const double penalties = penalty_of(a.load + q(v) - q(u)) - a.penalty + penalty_of(b.load + q(u) - q(v)) - b.penalty;
-      const double removals = removal_[static_cast<std::size_t>(u)] + removal_[static_cast<std::size_t>(v)];
-      if (penalties + removals >= best_delta) continue;  // insertions cost at least 0 (triangle inequality)
+      const double removal_u = removal_[static_cast<std::size_t>(u)], removal_v = removal_[static_cast<std::size_t>(v)];
+      const Load load_a = a.load + q(v) - q(u), load_b = b.load + q(u) - q(v);
+      // Insertions cost at least 0 (triangle inequality), so the lengths without them bound the
+      // penalties from below.
+      double penalties = penalty_of(load_a, a.length + removal_u) - a.penalty + penalty_of(load_b, b.length + removal_v) - b.penalty;
+      const double removals = removal_u + removal_v;
+      if (penalties + removals >= best_delta) continue;
       int pu = -2, pv = -2;
-      const double delta = penalties + removals + insert_without(u, rv, iv, pu) + insert_without(v, ru, iu, pv);
+      const double insert_u = insert_without(u, rv, iv, pu), insert_v = insert_without(v, ru, iu, pv);
+      if (data_.has_limit) {
+        penalties = penalty_of(load_a, a.length + removal_u + insert_v) - a.penalty +
+                    penalty_of(load_b, b.length + removal_v + insert_u) - b.penalty;
+      }
+      const double delta = penalties + removals + insert_u + insert_v;
       if (delta < best_delta) {
         best_delta = delta;
         best_u = iu;
@@ -377,8 +497,9 @@ bool HgsLocalSearch::swap_star(int ru, int rv) {
   }
   for (int iu = 0; iu < size_of(ru); ++iu) {
     const int u = at(ru, iu);
-    const double delta = removal_[static_cast<std::size_t>(u)] + insertion_[static_cast<std::size_t>(u)].cost[0] +
-                         penalty_of(a.load - q(u)) - a.penalty + penalty_of(b.load + q(u)) - b.penalty;
+    const double removal = removal_[static_cast<std::size_t>(u)], insertion = insertion_[static_cast<std::size_t>(u)].cost[0];
+    const double delta = removal + insertion + penalty_of(a.load - q(u), a.length + removal) - a.penalty +
+                         penalty_of(b.load + q(u), b.length + insertion) - b.penalty;
     if (delta < best_delta) {
       best_delta = delta;
       best_u = iu;
@@ -388,8 +509,9 @@ bool HgsLocalSearch::swap_star(int ru, int rv) {
   }
   for (int iv = 0; iv < size_of(rv); ++iv) {
     const int v = at(rv, iv);
-    const double delta = removal_[static_cast<std::size_t>(v)] + insertion_[static_cast<std::size_t>(v)].cost[0] +
-                         penalty_of(b.load - q(v)) - b.penalty + penalty_of(a.load + q(v)) - a.penalty;
+    const double removal = removal_[static_cast<std::size_t>(v)], insertion = insertion_[static_cast<std::size_t>(v)].cost[0];
+    const double delta = removal + insertion + penalty_of(b.load - q(v), b.length + removal) - b.penalty +
+                         penalty_of(a.load + q(v), a.length + insertion) - a.penalty;
     if (delta < best_delta) {
       best_delta = delta;
       best_u = -1;
@@ -436,6 +558,7 @@ void HgsLocalSearch::run(HgsIndividual& individual, double penalty, double evalu
     for (const int u : order_) {
       const int64_t last = tested_[static_cast<std::size_t>(u)];
       tested_[static_cast<std::size_t>(u)] = moves_;
+      if (data_.open) reverse_head(route_of_[static_cast<std::size_t>(u)], position_of_[static_cast<std::size_t>(u)]);
       for (const int v : neighbours_[static_cast<std::size_t>(u)]) {
         const int ru = route_of_[static_cast<std::size_t>(u)], rv = route_of_[static_cast<std::size_t>(v)];
         if (pass > 0 && std::max(routes_[static_cast<std::size_t>(ru)].modified, routes_[static_cast<std::size_t>(rv)].modified) <= last) {

@@ -2,11 +2,15 @@
 // granular neighbours v, the first improving move among relocating u, (u, x) or (x, u) after v,
 // swapping u or (u, x) with v or (v, y), 2-opt within a route and the two 2-opt* between routes
 // (x, y: the customers after u, v), also with v the start of v's route and, after the first
-// pass, of an empty route; then SWAP* between routes whose polar sectors overlap. Moves are
-// priced with the soft capacity; the search stops when a whole pass finds nothing.
+// pass, of an empty route; then SWAP* between routes whose polar sectors overlap. With open routes
+// also the reversal of a route's first customers up to u (the leg home is free, so a route and
+// its reverse differ). Moves are priced with the soft capacities and length (HgsData); under B a
+// move that would put a delivery after a pickup is not made. The search stops when a whole pass
+// finds nothing.
 #pragma once
 
 #include <cstdint>
+#include <initializer_list>
 #include <vector>
 
 #include "solver/hgs_individual.h"
@@ -23,31 +27,66 @@ class HgsLocalSearch {
   void run(HgsIndividual& individual, double penalty, double evaluation_penalty);
 
  private:
+  /// Delivered and collected amounts (the second is 0 without B).
+  struct Load {
+    double linehaul = 0.0, backhaul = 0.0;
+    Load operator+(const Load& o) const { return {linehaul + o.linehaul, backhaul + o.backhaul}; }
+    Load operator-(const Load& o) const { return {linehaul - o.linehaul, backhaul - o.backhaul}; }
+  };
+  /// A stretch of a route as it was before a move, first..last (empty if last < first), maybe
+  /// reversed: the pieces a move builds a new route from, for the B-order test.
+  struct Piece {
+    int route, first, last;
+    bool reversed = false;
+  };
   struct Route {
     std::vector<int> nodes;
-    std::vector<double> cumulative;  ///< load of nodes[0..k]
-    double load = 0.0;
-    double penalty = 0.0;            ///< penalty x excess(load)
+    std::vector<Load> cumulative;     ///< load of nodes[0..k]
+    std::vector<double> distance_to;  ///< cost from the depot to nodes[k]
+    Load load;
+    double length = 0.0;              ///< what HgsData::leg sums over the route
+    int first_pickup = 0;             ///< index of its first pickup (its size if none)
+    double penalty = 0.0;             ///< penalty x its excess
     int64_t modified = -1;           ///< move counter when last changed
     int64_t swap_star_tested = -1;
     int sector_start = 0, sector_end = 0;  ///< polar sector of its customers, in 1/65536 turns
   };
 
   double d(int a, int b) const { return data_.leg(a, b); }
-  double penalty_of(double load) const { return penalty_ * HgsData::excess(load); }
+  double penalty_of(const Load& load, double length) const {
+    return penalty_ * data_.excess(RouteLoad{load.linehaul, load.backhaul, length});
+  }
   int at(int r, int i) const {
     const auto& nodes = routes_[static_cast<std::size_t>(r)].nodes;
     return i < 0 || i >= static_cast<int>(nodes.size()) ? 0 : nodes[static_cast<std::size_t>(i)];
   }
-  double load_to(int r, int i) const { return i < 0 ? 0.0 : routes_[static_cast<std::size_t>(r)].cumulative[static_cast<std::size_t>(i)]; }
+  Load load_to(int r, int i) const { return i < 0 ? Load{} : routes_[static_cast<std::size_t>(r)].cumulative[static_cast<std::size_t>(i)]; }
+  /// Cost from customer i of route r to the route's end, the leg home included (0 past the end).
+  double tail_cost(int r, int i) const {
+    const Route& route = routes_[static_cast<std::size_t>(r)];
+    return i >= static_cast<int>(route.nodes.size()) ? 0.0 : route.length - route.distance_to[static_cast<std::size_t>(i)];
+  }
   int size_of(int r) const { return static_cast<int>(routes_[static_cast<std::size_t>(r)].nodes.size()); }
-  double q(int c) const { return data_.demand[static_cast<std::size_t>(c)]; }
+  Load q(int c) const { return {data_.demand[static_cast<std::size_t>(c)], data_.pickup[static_cast<std::size_t>(c)]}; }
 
   void load(const HgsIndividual& individual);
   void refresh(int r);
   int empty_route();
-  /// Prices a change of two routes' loads; false if the distance change alone cannot pay.
-  bool inter_delta(int ru, int rv, double distance, double new_load_u, double new_load_v, double& delta) const;
+  /// Prices a move between two routes: `distance` the change in total, `change_u`, `change_v`
+  /// each route's share (for the length limit), and the new loads; false if the distance change
+  /// alone cannot pay.
+  bool inter_delta(int ru, int rv, double distance, double change_u, double change_v, const Load& new_load_u,
+                   const Load& new_load_v, double& delta) const;
+  /// Prices a move within route r that changes its length by `distance`.
+  double intra_delta(int r, double distance) const;
+  /// Under B, whether the route made of `pieces` in order keeps every delivery before every
+  /// pickup (each piece of a route that keeps the order; a reversed one must be all of one kind).
+  bool ordered(std::initializer_list<Piece> pieces) const;
+  /// Under B, whether customer c may go after index `after` of route r (-1: first), the
+  /// customer at index `skip` having left it (-2: none).
+  bool fits_order(int r, int c, int after, int skip) const;
+  /// The B-order test of exchanging u's `length_u` customers with v's `length_v` (as apply_swap).
+  bool swap_keeps_order(int ru, int iu, int length_u, int rv, int iv, int length_v) const;
 
   // The moves; (ru, iu) is u, (rv, iv) is v, iv = -1 the depot at the start of route rv.
   bool relocate(int ru, int iu, int rv, int iv, int length, bool reversed);
@@ -55,6 +94,7 @@ class HgsLocalSearch {
   bool swap_pair_with_one(int ru, int iu, int rv, int iv);
   bool swap_pairs(int ru, int iu, int rv, int iv);
   bool two_opt(int ru, int iu, int rv, int iv);
+  bool reverse_head(int ru, int iu);
   bool two_opt_star_reversing(int ru, int iu, int rv, int iv);
   bool two_opt_star(int ru, int iu, int rv, int iv);
   bool try_pair(int ru, int iu, int rv, int iv, bool u_is_lower);

@@ -1,5 +1,6 @@
 #include "solver/hgs_split.h"
 
+#include <algorithm>
 #include <limits>
 
 namespace nco::solver {
@@ -12,13 +13,31 @@ void split(const HgsData& data, HgsIndividual& individual, double penalty) {
   std::vector<int> cut(static_cast<std::size_t>(n) + 1, 0);
   best[0] = 0.0;
   for (int i = 0; i < n; ++i) {
-    double load = 0.0, length = 0.0;
+    // The route of giant[i..j] serves its deliveries first, then its pickups, each in giant
+    // order (without B there are no pickups): `head` runs from the depot through the
+    // deliveries, `tail` from the first pickup to the last.
+    double linehaul = 0.0, backhaul = 0.0, head = 0.0, tail = 0.0;
+    int last_delivery = 0, first_pickup = 0, last_pickup = 0;  // 0: none yet
     for (int j = i; j < n; ++j) {
       const int c = giant[static_cast<std::size_t>(j)];
-      load += data.demand[static_cast<std::size_t>(c)];
-      if (load > 1.5 && j > i) break;
-      length += j == i ? data.leg(0, c) : data.leg(giant[static_cast<std::size_t>(j - 1)], c);
-      const double cost = best[static_cast<std::size_t>(i)] + length + data.leg(c, 0) + penalty * HgsData::excess(load);
+      linehaul += data.demand[static_cast<std::size_t>(c)];
+      backhaul += data.pickup[static_cast<std::size_t>(c)];
+      if ((linehaul > 1.5 || backhaul > 1.5) && j > i) break;
+      if (data.is_pickup(c)) {
+        if (first_pickup == 0) {
+          first_pickup = c;
+        } else {
+          tail += data.leg(last_pickup, c);
+        }
+        last_pickup = c;
+      } else {
+        head += data.leg(last_delivery, c);
+        last_delivery = c;
+      }
+      const double closing = first_pickup == 0 ? data.leg(last_delivery, 0)
+                                               : data.leg(last_delivery, first_pickup) + tail + data.leg(last_pickup, 0);
+      const double excess = HgsData::excess(linehaul) + HgsData::excess(backhaul) + data.length_excess(head + closing);
+      const double cost = best[static_cast<std::size_t>(i)] + head + closing + penalty * excess;
       if (cost < best[static_cast<std::size_t>(j) + 1]) {
         best[static_cast<std::size_t>(j) + 1] = cost;
         cut[static_cast<std::size_t>(j) + 1] = i;
@@ -27,7 +46,8 @@ void split(const HgsData& data, HgsIndividual& individual, double penalty) {
   }
   individual.routes.clear();
   for (int j = n; j > 0; j = cut[static_cast<std::size_t>(j)]) {
-    individual.routes.emplace_back(giant.begin() + cut[static_cast<std::size_t>(j)], giant.begin() + j);
+    auto& route = individual.routes.emplace_back(giant.begin() + cut[static_cast<std::size_t>(j)], giant.begin() + j);
+    std::stable_partition(route.begin(), route.end(), [&](int c) { return !data.is_pickup(c); });
   }
   individual.evaluate(data, penalty);
 }

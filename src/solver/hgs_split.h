@@ -1,7 +1,9 @@
 // Prins's Split: the best cutting of a giant tour into routes (Bellman over the tour's positions),
-// here with the soft capacity of HGS: a route's excess load is paid for at `penalty` per unit, and
-// routes beyond 1.5 capacities are never formed (Vidal's bound, which keeps Split linear in
-// practice). The fleet is unlimited in both protocols.
+// here with the soft capacities and length limit of HGS: a route's excess is paid for at `penalty`
+// per unit, and routes beyond 1.5 capacities are never formed (Vidal's bound, which keeps Split
+// linear in practice). Under B a route serves its slice's deliveries first, then its pickups,
+// each in the giant tour's order, so every route Split forms keeps the B order. The fleet is
+// unlimited in both protocols.
 #pragma once
 
 #include "solver/hgs_individual.h"

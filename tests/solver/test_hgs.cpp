@@ -1,6 +1,7 @@
 // The hybrid genetic search (src/solver/hgs*.{h,cpp}): Split against every cutting of a giant
-// tour, the local search's outputs against exhaustive neighbourhoods, the broken-pairs distance,
-// the judge's last word near the capacity, and the search's determinism, dispatch and guarantees.
+// tour, the local search's outputs against exhaustive neighbourhoods (CVRP, and the variants with
+// open routes, a length limit and RouteFinder's backhauls), the broken-pairs distance, the judge's
+// last word near the capacity, and the search's determinism, dispatch and guarantees.
 #include <catch2/catch.hpp>
 
 #include <torch/types.h>
@@ -30,16 +31,45 @@ double penalised_cost(const HgsData& data, const std::vector<std::vector<int>>& 
   double total = 0.0;
   for (const auto& route : routes) {
     if (route.empty()) continue;
-    double load = 0.0;
+    RouteLoad load;
     int previous = 0;
     for (const int c : route) {
-      total += data.leg(previous, c);
-      load += data.demand[static_cast<std::size_t>(c)];
+      load.length += data.leg(previous, c);
+      load.linehaul += data.demand[static_cast<std::size_t>(c)];
+      load.backhaul += data.pickup[static_cast<std::size_t>(c)];
       previous = c;
     }
-    total += data.leg(previous, 0) + penalty * data.route_excess(route, load);
+    load.length += data.leg(previous, 0);
+    total += load.length + penalty * data.route_excess(route, load);
   }
   return total;
+}
+
+bool keeps_order(const HgsData& data, const std::vector<std::vector<int>>& routes) {
+  return std::all_of(routes.begin(), routes.end(), [&](const auto& r) { return data.keeps_order(r); });
+}
+
+/// The variants HGS serves beyond the CVRP, with the protocol whose rules they follow.
+const std::vector<std::pair<Protocol, const char*>>& extended_variants() {
+  static const std::vector<std::pair<Protocol, const char*>> variants = {
+      {Protocol::RouteFinder, "VRPB"}, {Protocol::RouteFinder, "OVRPBL"}, {Protocol::RouteFinder, "VRPBL"},
+      {Protocol::RouteFinder, "OVRP"}, {Protocol::Mvmoe, "VRPL"},         {Protocol::Mvmoe, "OVRPL"}};
+  return variants;
+}
+
+/// Instance `i` of `g`, with a length limit (where the variant has one) that many routes of two or
+/// more customers exceed, so the search's pricing of lengths is exercised: 1.3 times the longest
+/// single-customer route (generated limits rarely bind on a few customers).
+Problem tight_problem(const Generated& g, int64_t i) {
+  Problem problem = Problem::from_set(g.set, i);
+  if (problem.variant.limit) {
+    float longest = 0.0f;
+    for (int c = 1; c <= problem.n; ++c) {
+      longest = std::max(longest, problem.d(0, c) + (problem.variant.open ? 0.0f : problem.d(c, 0)));
+    }
+    problem.route_limit = 1.3f * longest;
+  }
+  return problem;
 }
 
 std::vector<int> shuffled_customers(int n, std::mt19937_64& rng) {
@@ -51,37 +81,50 @@ std::vector<int> shuffled_customers(int n, std::mt19937_64& rng) {
 
 }  // namespace
 
-TEST_CASE("HGS's Split finds the cheapest cutting of a giant tour") {
+TEST_CASE("HGS's Split finds the cheapest cutting of a giant tour, each route's deliveries before its pickups") {
   std::mt19937_64 rng(3);
-  const auto g = generate_set(Protocol::Mvmoe, Variant::parse("CVRP"), 11, 6, 7, 20);
-  for (int64_t i = 0; i < g.set.num; ++i) {
-    const Problem problem = Problem::from_set(g.set, i);
-    const HgsData data(problem, HgsParameters{});
-    for (const double penalty : {0.5, 5.0, 500.0}) {
-      HgsIndividual individual;
-      individual.giant = shuffled_customers(problem.n, rng);
-      split(data, individual, penalty);
-      // Every cutting (a bit per gap between consecutive customers), with Split's bound: no route
-      // of two or more customers above 1.5 capacities.
-      double best = std::numeric_limits<double>::infinity();
-      const int gaps = problem.n - 1;
-      for (int mask = 0; mask < (1 << gaps); ++mask) {
-        std::vector<std::vector<int>> routes{{individual.giant[0]}};
-        for (int k = 1; k < problem.n; ++k) {
-          if (mask & (1 << (k - 1))) routes.emplace_back();
-          routes.back().push_back(individual.giant[static_cast<std::size_t>(k)]);
+  auto cases = extended_variants();
+  cases.insert(cases.begin(), {Protocol::Mvmoe, "CVRP"});
+  for (const auto& [protocol, name] : cases) {
+    const auto g = generate_set(protocol, Variant::parse(name), 11, 3, 7, 20);
+    for (int64_t i = 0; i < g.set.num; ++i) {
+      const Problem problem = tight_problem(g, i);
+      const HgsData data(problem, HgsParameters{});
+      for (const double penalty : {0.5, 5.0, 500.0}) {
+        HgsIndividual individual;
+        individual.giant = shuffled_customers(problem.n, rng);
+        split(data, individual, penalty);
+        // Every cutting (a bit per gap between consecutive customers), with Split's bound: no route
+        // of two or more customers above 1.5 capacities.
+        double best = std::numeric_limits<double>::infinity();
+        const int gaps = problem.n - 1;
+        for (int mask = 0; mask < (1 << gaps); ++mask) {
+          std::vector<std::vector<int>> routes{{individual.giant[0]}};
+          for (int k = 1; k < problem.n; ++k) {
+            if (mask & (1 << (k - 1))) routes.emplace_back();
+            routes.back().push_back(individual.giant[static_cast<std::size_t>(k)]);
+          }
+          bool allowed = true;
+          for (auto& route : routes) {
+            double linehaul = 0.0, backhaul = 0.0;
+            for (const int c : route) {
+              linehaul += data.demand[static_cast<std::size_t>(c)];
+              backhaul += data.pickup[static_cast<std::size_t>(c)];
+            }
+            allowed = allowed && (route.size() == 1 || (linehaul <= 1.5 && backhaul <= 1.5));
+            // The route serves its deliveries, then its pickups, in the giant tour's order.
+            std::vector<int> ordered;
+            for (const int c : route) if (!data.is_pickup(c)) ordered.push_back(c);
+            for (const int c : route) if (data.is_pickup(c)) ordered.push_back(c);
+            route = ordered;
+          }
+          if (allowed) best = std::min(best, penalised_cost(data, routes, penalty));
         }
-        bool allowed = true;
-        for (const auto& route : routes) {
-          double load = 0.0;
-          for (const int c : route) load += data.demand[static_cast<std::size_t>(c)];
-          allowed = allowed && (route.size() == 1 || load <= 1.5);
-        }
-        if (allowed) best = std::min(best, penalised_cost(data, routes, penalty));
+        INFO(protocol_name(protocol) << " " << name << " instance " << i << ", penalty " << penalty);
+        CHECK(individual.penalised == Approx(best).epsilon(1e-12));
+        CHECK(penalised_cost(data, individual.routes, penalty) == Approx(best).epsilon(1e-12));
+        CHECK(keeps_order(data, individual.routes));
       }
-      INFO("instance " << i << ", penalty " << penalty);
-      CHECK(individual.penalised == Approx(best).epsilon(1e-12));
-      CHECK(penalised_cost(data, individual.routes, penalty) == Approx(best).epsilon(1e-12));
     }
   }
 }
@@ -89,17 +132,19 @@ TEST_CASE("HGS's Split finds the cheapest cutting of a giant tour") {
 TEST_CASE("HGS's local search leaves no improving relocation, swap, 2-opt or 2-opt* when every pair is a neighbour") {
   std::mt19937_64 rng(5);
   int64_t improved_runs = 0;
-  for (const Protocol protocol : {Protocol::Mvmoe, Protocol::RouteFinder}) {
-    const auto g = generate_set(protocol, Variant::parse("CVRP"), 24, 4, 9, 30);
+  auto cases = extended_variants();
+  cases.insert(cases.begin(), {{Protocol::Mvmoe, "CVRP"}, {Protocol::RouteFinder, "CVRP"}});
+  for (const auto& [protocol, name] : cases) {
+    const auto g = generate_set(protocol, Variant::parse(name), 24, 2, 9, 30);
     for (int64_t i = 0; i < g.set.num; ++i) {
-      const Problem problem = Problem::from_set(g.set, i);
+      const Problem problem = tight_problem(g, i);
       HgsParameters parameters;
       parameters.granular = problem.n;  // every customer is every customer's neighbour
       const HgsData data(problem, parameters);
       Random random(11 + static_cast<uint64_t>(i));
       HgsLocalSearch search(data, random);
       for (const double penalty : {0.3, 3.0, 300.0}) {
-        INFO(protocol_name(protocol) << " instance " << i << ", penalty " << penalty);
+        INFO(protocol_name(protocol) << " " << name << " instance " << i << ", penalty " << penalty);
         HgsIndividual individual;
         individual.giant = shuffled_customers(problem.n, rng);
         split(data, individual, penalty);
@@ -109,6 +154,7 @@ TEST_CASE("HGS's local search leaves no improving relocation, swap, 2-opt or 2-o
         const double after = penalised_cost(data, routes, penalty);
         CHECK(after <= before + 1e-12);
         CHECK(individual.penalised == Approx(after).epsilon(1e-12));
+        CHECK(keeps_order(data, routes));
         improved_runs += after < before - 1e-9;
         // Every customer exactly once; the giant tour holds the same customers.
         std::vector<int> seen;
@@ -123,8 +169,19 @@ TEST_CASE("HGS's local search leaves no improving relocation, swap, 2-opt or 2-o
 
         int found = 0;
         std::string first_found;  // the first improving neighbour, for the failure message
+        // Neighbours HGS may not reach: a delivery after a pickup, or a changed route that the
+        // judge refuses within HGS's slack (an exact fit: the move is undone, not priced).
+        auto reachable = [&](const std::vector<std::vector<int>>& changed) {
+          if (!keeps_order(data, changed)) return false;
+          for (const auto& route : changed) {
+            if (route.empty() || std::find(routes.begin(), routes.end(), route) != routes.end()) continue;
+            const RouteLoad load = data.measure(route);
+            if (data.excess(load) == 0.0 && data.route_excess(route, load) > 0.0) return false;
+          }
+          return true;
+        };
         auto gains = [&](const std::vector<std::vector<int>>& changed) {
-          const bool better = penalised_cost(data, changed, penalty) < after - 1e-9;
+          const bool better = reachable(changed) && penalised_cost(data, changed, penalty) < after - 1e-9;
           if (better && first_found.empty()) {
             first_found = "from";
             for (const auto& r : routes) {
@@ -246,15 +303,25 @@ TEST_CASE("HGS takes no route for feasible that the judge refuses, even within i
   CHECK(individual.feasible);
 }
 
-TEST_CASE("the method registry: auto picks HGS for CVRP only, HGS refuses other variants, names are checked") {
+TEST_CASE("the method registry: auto picks HGS where it applies, HGS refuses the other variants, names are checked") {
   const auto cvrp = generate_set(Protocol::Mvmoe, Variant::parse("CVRP"), 15, 1, 19, 30);
-  const auto ovrp = generate_set(Protocol::Mvmoe, Variant::parse("OVRP"), 15, 1, 19, 30);
   SearchOptions options;
   options.iterations = 20;
   CHECK(search(Problem::from_set(cvrp.set, 0), options).method == Method::Hgs);
-  CHECK(search(Problem::from_set(ovrp.set, 0), options).method == Method::Sisr);
-  options.method = Method::Hgs;
-  CHECK_THROWS_WITH(search(Problem::from_set(ovrp.set, 0), options), Catch::Contains("use the SISR method"));
+  for (const auto& [protocol, name] : extended_variants()) {
+    const auto g = generate_set(protocol, Variant::parse(name), 15, 1, 19, 30);
+    CHECK(search(Problem::from_set(g.set, 0), options).method == Method::Hgs);
+  }
+  const std::vector<std::pair<Protocol, const char*>> refused = {
+      {Protocol::Mvmoe, "VRPB"}, {Protocol::Mvmoe, "VRPTW"}, {Protocol::RouteFinder, "VRPMB"}, {Protocol::RouteFinder, "OVRPBLTW"}};
+  for (const auto& [protocol, name] : refused) {
+    const auto g = generate_set(protocol, Variant::parse(name), 15, 1, 19, 30);
+    INFO(protocol_name(protocol) << " " << name);
+    options.method = Method::Auto;
+    CHECK(search(Problem::from_set(g.set, 0), options).method == Method::Sisr);
+    options.method = Method::Hgs;
+    CHECK_THROWS_WITH(search(Problem::from_set(g.set, 0), options), Catch::Contains("use the SISR method"));
+  }
   options.method = Method::Sisr;
   CHECK(search(Problem::from_set(cvrp.set, 0), options).method == Method::Sisr);
   CHECK(parse_method("hgs") == Method::Hgs);
@@ -263,26 +330,33 @@ TEST_CASE("the method registry: auto picks HGS for CVRP only, HGS refuses other 
 }
 
 TEST_CASE("HGS is deterministic for a seed and an iteration budget, and never worse than its start") {
-  const auto g = generate_set(Protocol::Mvmoe, Variant::parse("CVRP"), 40, 3, 23, 40);
-  for (int64_t i = 0; i < g.set.num; ++i) {
-    const Problem problem = Problem::from_set(g.set, i);
-    SearchOptions options;
-    options.method = Method::Hgs;
-    options.iterations = 150;
-    options.seed = 4;
-    const SearchResult one = search(problem, options);
-    const SearchResult two = search(problem, options);
-    CHECK(one.best.routes == two.best.routes);
-    CHECK(one.iterations == 150);
-    CHECK(tour_feasible(problem, one.best.tour(problem)));
-    // From a good start (SISR's), a short HGS run keeps it or finds better.
-    SearchOptions sisr;
-    sisr.method = Method::Sisr;
-    sisr.iterations = 3000;
-    const Solution start = search(problem, sisr).best;
-    options.iterations = 5;
-    const SearchResult improved = search(problem, options, &start);
-    CHECK(improved.best.cost <= start.cost);
-    CHECK(tour_feasible(problem, improved.best.tour(problem)));
+  auto cases = extended_variants();
+  cases.insert(cases.begin(), {Protocol::Mvmoe, "CVRP"});
+  for (const auto& [protocol, name] : cases) {
+    const int64_t instances = std::string(name) == "CVRP" ? 3 : 1;
+    const auto g = generate_set(protocol, Variant::parse(name), 40, instances, 23, 40);
+    for (int64_t i = 0; i < g.set.num; ++i) {
+      const Problem problem = tight_problem(g, i);
+      INFO(protocol_name(protocol) << " " << name << " instance " << i);
+      SearchOptions options;
+      options.method = Method::Hgs;
+      options.iterations = 150;
+      options.seed = 4;
+      const SearchResult one = search(problem, options);
+      const SearchResult two = search(problem, options);
+      CHECK(one.best.routes == two.best.routes);
+      CHECK(one.iterations == 150);
+      CHECK(tour_feasible(problem, one.best.tour(problem)));
+      // From a good start (SISR's), a short HGS run keeps it or finds better.
+      SearchOptions sisr;
+      sisr.method = Method::Sisr;
+      sisr.iterations = 3000;
+      const Solution start = search(problem, sisr).best;
+      options.iterations = 5;
+      const SearchResult improved = search(problem, options, &start);
+      CHECK(improved.best.cost <= start.cost);
+      CHECK(tour_feasible(problem, improved.best.tour(problem)));
+    }
   }
 }
+
