@@ -15,6 +15,14 @@ HgsData::HgsData(const Problem& p, const HgsParameters& params)
       has_limit(p.variant.limit),
       limit(p.variant.limit ? static_cast<double>(p.route_limit) : std::numeric_limits<double>::infinity()) {
   const int n = p.n;
+  stride_ = static_cast<std::size_t>(n) + 1;
+  cost_.resize(stride_ * stride_);
+  for (int a = 0; a <= n; ++a) {
+    for (int b = 0; b <= n; ++b) {
+      cost_[static_cast<std::size_t>(a) * stride_ + static_cast<std::size_t>(b)] =
+          open && b == 0 ? 0.0 : static_cast<double>(p.leg(a, b));
+    }
+  }
   demand.resize(static_cast<std::size_t>(n) + 1);
   pickup.assign(static_cast<std::size_t>(n) + 1, 0.0);
   angle.resize(static_cast<std::size_t>(n) + 1);

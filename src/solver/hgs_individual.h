@@ -58,8 +58,8 @@ class HgsData {
   const bool has_limit;
   const double limit;       ///< the route length limit (+inf without L)
 
-  /// What a leg costs; nothing for the leg home of an open route.
-  double leg(int a, int b) const { return open && b == 0 ? 0.0 : static_cast<double>(problem.leg(a, b)); }
+  /// What a leg costs (the env's cost in double); nothing for the leg home of an open route.
+  double leg(int a, int b) const { return cost_[static_cast<std::size_t>(a) * stride_ + static_cast<std::size_t>(b)]; }
   bool is_pickup(int c) const { return pickup[static_cast<std::size_t>(c)] > 0; }
   /// A route's load beyond the capacity. Sums of float32 fractions of integer demands land within
   /// ~1e-7 of an exact fit, so 1e-6 of slack keeps exact fits exact; the judge has the last word.
@@ -81,6 +81,11 @@ class HgsData {
   /// their length where a limit applies, and symmetric legs (its 2-opt moves reverse paths between
   /// customers for free).
   static bool applies(const Problem& problem);
+
+ private:
+  // Every leg's cost, row-major: the local search reads little else, so one dense lookup.
+  std::size_t stride_ = 0;
+  std::vector<double> cost_;
 };
 
 struct HgsIndividual {
