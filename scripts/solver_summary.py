@@ -4,7 +4,8 @@ files scripts/solver_vs_pyvrp.sh writes and nothing else:
 
     scripts/solver_summary.py results/solver_pyvrp [--targets 5:0.1,20:0.0]
 
-One row per dataset (variant and N), per time limit T three cells: the mean per-instance gap to
+One row per dataset (variant and N): the method that solved it and the commit of its binaries (from
+the solution's metadata and the build's provenance note), then per time limit T three cells: the mean per-instance gap to
 PyVRP over every instance, the mean gap over the instances whose PyVRP tour the env accepts, and
 how many of nco's tours the env accepts (from nco-check of the written tours; nco-solve replays
 every tour itself, so anything but all of them is a bug). The first gap is nco's env cost against
@@ -17,6 +18,7 @@ the cells that meet it.
 """
 import argparse
 import csv
+import json
 import math
 import os
 import re
@@ -66,6 +68,22 @@ def cell(root, t, name, refs):
             mean([float(r["seconds"]) for r in rows]))
 
 
+def made_by(root, t, name):
+    """'method (commit)' of a dataset's run at T s, or None if it has not run."""
+    meta = os.path.join(root, f"t{t}", f"{name}.npz.meta.json")
+    if not os.path.exists(meta):
+        return None
+    with open(meta) as f:
+        method = json.load(f).get("methods_used", "?")
+    provenance = os.path.join(root, f"t{t}", f"{name}.provenance.txt")
+    commit = "?"
+    if os.path.exists(provenance):
+        with open(provenance) as f:
+            m = re.search(r"commit ([0-9a-f]{7})", f.read())
+        commit = m.group(1) if m else "?"
+    return f"{method} ({commit})"
+
+
 def worst(c):
     """The larger of a cell's two gaps (the gap over accepted references when there are any)."""
     return c[0] if math.isnan(c[1]) else max(c[0], c[1])
@@ -88,13 +106,14 @@ def main():
                 for r in read_rows(os.path.join(refs_dir, f"check_{n}.csv"))} for n in names}
     cells = {(t, n): cell(args.root, t, n, refs[n]) for t in times for n in names}
 
-    header = ["dataset", "PyVRP tours the env accepts"]
+    header = ["dataset", "method (commit)", "PyVRP tours the env accepts"]
     for t in times:
         header += [f"{t} s: gap, all", f"{t} s: gap, accepted refs", f"{t} s: nco feasible"]
     print("| " + " | ".join(header) + " |")
     print("|" + "---|" * len(header))
     for n in names:
-        row = [n, f"{sum(ok for ok, _ in refs[n].values())} / {len(refs[n])}"]
+        made = [m for m in (made_by(args.root, t, n) for t in times) if m]
+        row = [n, "; ".join(dict.fromkeys(made)) or "-", f"{sum(ok for ok, _ in refs[n].values())} / {len(refs[n])}"]
         for t in times:
             c = cells[(t, n)]
             if c is None:

@@ -11,7 +11,8 @@
 # Writes, per time limit T and dataset D (e.g. VRPTW50):
 #   DIR/t<T>/D.csv        nco-solve's per-instance results (index, cost, seconds, iterations, routes,
 #                         reference, gap_pct; index is the instance's index in the published file)
-#   DIR/t<T>/D.npz        its tours (RL4CO layout), DIR/t<T>/D.npz.meta.json its settings
+#   DIR/t<T>/D.npz        its tours (RL4CO layout), DIR/t<T>/D.npz.meta.json its settings,
+#                         DIR/t<T>/D.provenance.txt the build folder's provenance note (its commit)
 #   DIR/t<T>/check_D.csv  nco-check of those tours through the env (every one must be feasible)
 #   DIR/references/check_D.csv  nco-check of the PyVRP tours of the same instances (which ones the
 #                         env accepts)
@@ -51,6 +52,8 @@ for t in $times; do
         --reference "$reference" --out "$out/t$t/$name.npz" --csv "$per_instance.tmp" 2>/dev/null | head -1
       "$bin/nco-check" --quiet --data "$data" --solutions "$out/t$t/$name.npz" --offset "$offset" --num "$num" \
         --solutions-start "$offset" --csv "$out/t$t/check_$name.csv"
+      # Which binaries made it: the provenance note of the build folder, where it has one.
+      if [ -f "$bin/../provenance.txt" ]; then cp "$bin/../provenance.txt" "$out/t$t/$name.provenance.txt"; fi
       mv "$per_instance.tmp" "$per_instance"   # last: a complete per-instance file means the dataset is done
     done
   done
