@@ -819,6 +819,16 @@ TEST_CASE("nco-solve writes env-feasible references that nco-check reads, the sa
   CHECK(json_number(rf_meta, "mean_seconds_per_instance", 0) >= 0.2);
   const Result rf_check = run(bin("nco-check") + " --quiet --data " + npz + " --solutions " + dir.file("refs.npz"));
   CHECK(rf_check.output.rfind("checked 3: 3 feasible, 0 infeasible", 0) == 0);
+  CHECK(std::get<std::string>(rf_meta.at("methods_used")) == "sisr");  // mixed backhauls and time windows: SISR
+
+  // RouteFinder's backhauls with a length limit: auto runs the genetic search, whose tours the env accepts.
+  const std::string vrpbl = dir.file("vrpbl.npz");
+  REQUIRE(run(bin("nco-gen") + " --protocol routefinder --variant VRPBL --size 20 --num 3 --seed 5 --out " + vrpbl).code == 0);
+  REQUIRE(run(bin("nco-solve") + " --data " + vrpbl + " --iterations 100 --out " + dir.file("vrpbl_refs.npz")).code == 0);
+  const auto b_meta = parse_json_line(read_file(dir.file("vrpbl_refs.npz.meta.json")), "meta");
+  CHECK(std::get<std::string>(b_meta.at("methods_used")) == "hgs");
+  const Result b_check = run(bin("nco-check") + " --quiet --data " + vrpbl + " --solutions " + dir.file("vrpbl_refs.npz"));
+  CHECK(b_check.output.rfind("checked 3: 3 feasible, 0 infeasible", 0) == 0);
 
   // A slice's solutions hold only the slice: nco-check reads them with --solutions-start, and both
   // tools' CSVs index the instances as the data file does.
