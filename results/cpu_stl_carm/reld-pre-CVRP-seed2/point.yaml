@@ -1,0 +1,6 @@
+status: done
+fingerprint: c397463d97d38eb2dd841dc81a9135fe35b798b8cc56812b498db705d8b3cc0b
+parameters: 199232
+train_seconds: 153.202050187
+eval_seconds: 32.908343438
+weights_sha256: f82682d2b42b170d332eec95c2c3e9171fbde0ffcbe8fae5912b75796fc59b26

@@ -1,0 +1,6 @@
+status: done
+fingerprint: cdee0a6243888474700f60431082c68f9bc3e19be03cf236a97e33b92aeb1a12
+parameters: 199232
+train_seconds: 3086.486575535
+eval_seconds: 171.97106973
+weights_sha256: d90d39ece34a2985a6d9ec389f6a3cd0d88b58c433972908d9e82c254c8f43db
