@@ -1,0 +1,6 @@
+status: done
+fingerprint: 76bbf7ffed7894c4d38d89b136065958986073d290e98e03079669e1a41e5ed6
+parameters: 199232
+train_seconds: 3645.46438867
+eval_seconds: 75.594416459
+weights_sha256: ec8fdbd1f7e738cf83c1c63ba79f744c0a630d5b3ef225a0bea86cab2b674584
