@@ -1,0 +1,6 @@
+status: done
+fingerprint: 877bdb47a0c65cfb4cc9d12a5e568466ca054e418a4408def0a8dde15d6dcfff
+parameters: 199232
+train_seconds: 2570.504776156
+eval_seconds: 46.046175055
+weights_sha256: b0c8f18932d49c768c20b5b33f5883a8f3fe63ca7829c3042324fef9a46c2e3e

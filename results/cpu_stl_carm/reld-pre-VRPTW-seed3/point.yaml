@@ -1,0 +1,6 @@
+status: done
+fingerprint: 44bfe3bd5a06e695466de79926ed09eca1459958b2ff78d92e098457eafcaa2d
+parameters: 199232
+train_seconds: 2970.071711444
+eval_seconds: 69.613141562
+weights_sha256: 91f8795e7c7c6f3ebd8513c939932815339a403b36c70bff00b37223a7096bc4
