@@ -430,8 +430,14 @@ void HgsLocalSearch::best_insertions(int from, int into) {
     removal_[static_cast<std::size_t>(c)] = d(at(from, i - 1), at(from, i + 1)) - d(at(from, i - 1), c) - d(c, at(from, i + 1));
     ThreeBest& best = insertion_[static_cast<std::size_t>(c)];
     best = ThreeBest{};
-    for (int p = -1; p < size_into; ++p) {
-      if (!fits_order(into, c, p, -2)) continue;
+    // Under B the positions that keep the order are one stretch: a delivery goes at most after
+    // the last delivery, a pickup at least after it (fits_order without a customer leaving).
+    int first = -1, last = size_into - 1;
+    if (data_.ordered) {
+      const int last_delivery = routes_[static_cast<std::size_t>(into)].first_pickup - 1;
+      (data_.is_pickup(c) ? first : last) = last_delivery;
+    }
+    for (int p = first; p <= last; ++p) {
       const int a = at(into, p), b = at(into, p + 1);
       best.offer(d(a, c) + d(c, b) - d(a, b), p);
     }
