@@ -1,0 +1,6 @@
+status: done
+fingerprint: 492ea3cf12ce9083cd0c93567f0cf711f17f39646bfccf19f85acccd4d9deddf
+parameters: 204032
+train_seconds: 2196.237007397
+eval_seconds: 32.6235435
+weights_sha256: bfbffd0ad22be4a32e0afc7d676c88c7ead99b9448383ea31a748c6ba7257b27
