@@ -71,7 +71,7 @@ SearchResult hybrid_genetic_search(const Problem& problem, const SearchOptions& 
   if (!HgsData::applies(problem)) {
     throw ConfigError(problem.label + ": the hybrid genetic search does not serve " + problem.variant.name() + " under " +
                       protocol_name(problem.protocol) +
-                      "'s rules (time windows, mixed backhauls or MVMoE's backhauls); use the SISR method");
+                      "'s rules (mixed backhauls or MVMoE's backhauls); use the SISR method");
   }
   Stopwatch stopwatch(options.clock);
   auto out_of_time = [&] { return options.time_limit > 0 && stopwatch.seconds() >= options.time_limit; };
@@ -87,7 +87,7 @@ SearchResult hybrid_genetic_search(const Problem& problem, const SearchOptions& 
     local_search.run(individual, population.penalty(), population.penalty());
     bool best = population.add(individual, true);
     if (!individual.feasible && random.below(2) == 0) {
-      local_search.run(individual, 10.0 * population.penalty(), population.penalty());
+      local_search.run(individual, population.penalty() * 10.0, population.penalty());
       if (individual.feasible) best = population.add(individual, false) || best;
     }
     return best;

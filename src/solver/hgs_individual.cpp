@@ -13,7 +13,16 @@ HgsData::HgsData(const Problem& p, const HgsParameters& params)
       open(p.variant.open),
       ordered(p.variant.backhaul && p.protocol == Protocol::RouteFinder),
       has_limit(p.variant.limit),
-      limit(p.variant.limit ? static_cast<double>(p.route_limit) : std::numeric_limits<double>::infinity()) {
+      limit(p.variant.limit ? static_cast<double>(p.route_limit) : std::numeric_limits<double>::infinity()),
+      has_tw(p.variant.tw),
+      horizon(p.variant.tw ? std::max(1e-9, static_cast<double>(p.tw_end[0])) : 1.0) {
+  if (has_tw) {
+    for (int i = 0; i <= p.n; ++i) {
+      window_start.push_back(p.tw_start[static_cast<std::size_t>(i)]);
+      window_end.push_back(p.tw_end[static_cast<std::size_t>(i)]);
+      service.push_back(p.service[static_cast<std::size_t>(i)]);
+    }
+  }
   const int n = p.n;
   stride_ = static_cast<std::size_t>(n) + 1;
   cost_.resize(stride_ * stride_);
@@ -41,7 +50,17 @@ HgsData::HgsData(const Problem& p, const HgsParameters& params)
     for (int j = 0; j <= n; ++j) max_leg = std::max(max_leg, leg(i, j));
   }
   // Each customer's `granular` nearest, made symmetric: if j is among i's nearest, i is j's
-  // neighbour too (Vidal's correlated vertices).
+  // neighbour too (Vidal's correlated vertices). With time windows "nearest" also weighs the least
+  // waiting and time warp of going from one to the other directly (Vidal et al. 2013: 0.2 per unit
+  // of waiting, 1 per unit of warp), the nearer of the two directions: customers close by whose
+  // windows do not fit each other are poor partners for a move.
+  auto directed = [&](int a, int b) {
+    const auto i = static_cast<std::size_t>(a), j = static_cast<std::size_t>(b);
+    const double t = travel(a, b), leave_earliest = window_start[i] + service[i] + t;
+    return leg(a, b) + 0.2 * std::max(window_start[j] - (window_end[i] + service[i] + t), 0.0) +
+           1.0 * std::max(leave_earliest - window_end[j], 0.0);
+  };
+  auto proximity = [&](int a, int b) { return has_tw ? std::min(directed(a, b), directed(b, a)) : leg(a, b); };
   std::vector<std::vector<char>> related(static_cast<std::size_t>(n) + 1, std::vector<char>(static_cast<std::size_t>(n) + 1, 0));
   std::vector<int> order;
   for (int i = 1; i <= n; ++i) {
@@ -49,7 +68,7 @@ HgsData::HgsData(const Problem& p, const HgsParameters& params)
     for (int j = 1; j <= n; ++j) {
       if (j != i) order.push_back(j);
     }
-    std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return leg(i, a) < leg(i, b); });
+    std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return proximity(i, a) < proximity(i, b); });
     const int keep = std::min<int>(params.granular, static_cast<int>(order.size()));
     for (int k = 0; k < keep; ++k) {
       related[static_cast<std::size_t>(i)][static_cast<std::size_t>(order[static_cast<std::size_t>(k)])] = 1;
@@ -74,15 +93,17 @@ RouteLoad HgsData::measure(const std::vector<int>& route) const {
     previous = c;
   }
   if (!route.empty()) r.length += leg(previous, 0);
+  if (has_tw) r.warp = warp_of(route);
   return r;
 }
 
 double HgsData::route_excess(const std::vector<int>& route, const RouteLoad& load) const {
   const double over = excess(load);
   // Well inside every bound the judge agrees (float32 sums stay within ~1e-5 of these doubles).
+  // Windows are compared strictly in float32 by RouteFinder's rules: no margin is clear there.
   const bool clear = load.linehaul <= 1.0 - 1e-4 && load.backhaul <= 1.0 - 1e-4 &&
-                     (!has_limit || load.length <= limit - 1e-4 * std::max(1.0, limit));
-  if (over > 0.0 || clear) return over;
+                     (!has_limit || load.length <= limit - 1e-4 * std::max(1.0, limit)) && !has_tw;
+  if (over > 0.0 || clear || load.warp > 0.0) return over;  // late somewhere: the warp says so
   return rules.route_feasible(route.data(), static_cast<int>(route.size())) ? 0.0 : min_demand;
 }
 
@@ -98,7 +119,7 @@ bool HgsData::keeps_order(const std::vector<int>& route) const {
 
 bool HgsData::applies(const Problem& p) {
   const Variant& v = p.variant;
-  if (v.mixed || v.tw) return false;
+  if (v.mixed) return false;
   if (v.backhaul) {
     if (p.protocol != Protocol::RouteFinder) return false;  // MVMoE's pickups mix freely with deliveries
     for (int c = 1; c <= p.n; ++c) {
@@ -115,13 +136,14 @@ bool HgsData::applies(const Problem& p) {
   return true;
 }
 
-void HgsIndividual::evaluate(const HgsData& data, double penalty) {
+void HgsIndividual::evaluate(const HgsData& data, Penalty penalty) {
   const int n = data.problem.n;
   routes.erase(std::remove_if(routes.begin(), routes.end(), [](const auto& r) { return r.empty(); }), routes.end());
   successor.assign(static_cast<std::size_t>(n) + 1, 0);
   predecessor.assign(static_cast<std::size_t>(n) + 1, 0);
   distance = 0.0;
   excess = 0.0;
+  warp = 0.0;
   for (const auto& route : routes) {
     int previous = 0;
     for (const int c : route) {
@@ -131,9 +153,11 @@ void HgsIndividual::evaluate(const HgsData& data, double penalty) {
       previous = c;
     }
     distance += data.leg(previous, 0);
-    excess += data.route_excess(route, data.measure(route));
+    const RouteLoad load = data.measure(route);
+    excess += data.route_excess(route, load);
+    warp += data.warp_excess(load.warp);
   }
-  feasible = excess == 0.0;
+  feasible = excess == 0.0 && warp == 0.0;
   reprice(penalty);
 }
 

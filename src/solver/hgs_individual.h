@@ -1,14 +1,16 @@
-// What the hybrid genetic search (hgs.h) works on: the instance with soft capacities and a soft
-// length limit (a route's excess is paid for at a penalty per unit), the order of deliveries
-// before pickups kept hard, and one individual — a giant tour, its routes, their cost and excess,
+// What the hybrid genetic search (hgs.h) works on: the instance with soft capacities, a soft
+// length limit and soft time windows (a route's excess and time warp are paid for at a penalty
+// per unit), the order of deliveries before pickups kept hard, and one individual — a giant tour, its routes, their cost and excess,
 // and its place among the others (the broken-pairs distances behind the population's diversity).
 #pragma once
 
+#include <algorithm>
 #include <utility>
 #include <vector>
 
 #include "solver/problem.h"
 #include "solver/route_rules.h"
+#include "solver/time_warp_segment.h"
 
 namespace nco::solver {
 
@@ -24,22 +26,35 @@ struct HgsParameters {
   int penalty_every = 100;       ///< iterations between penalty updates
 };
 
+/// The prices of excess: per unit of excess load or length (`load`) and per unit of time warp
+/// (`warp`), each adapted to its own share of feasible outputs. A single number sets both.
+struct Penalty {
+  double load = 1.0, warp = 1.0;
+  Penalty() = default;
+  Penalty(double both) : load(both), warp(both) {}  // NOLINT: a number prices both
+  Penalty(double load_price, double warp_price) : load(load_price), warp(warp_price) {}
+  Penalty operator*(double k) const { return {load * k, warp * k}; }
+};
+
 /// What a route carries and travels, in double: the delivered and collected totals (fractions of
 /// the capacity) and its length (what HgsData::leg sums: no return leg when routes are open).
 struct RouteLoad {
   double linehaul = 0.0, backhaul = 0.0;
   double length = 0.0;
+  double warp = 0.0;  ///< time warp: the lateness the route's windows were forgiven (0 without TW)
 };
 
 /// The instance as HGS sees it: loads in double (fractions of the capacity), the legs the env
 /// charges, each customer's granular neighbours, polar angles around the depot, and the judge.
 ///
-/// Beyond the CVRP it serves, under either protocol, open routes (the leg home costs nothing)
-/// and a route length limit and, under RouteFinder's rules, backhauls (B: a second capacity for
-/// the collected load and no delivery after a pickup). The length excess is paid per unit of the
-/// limit, so one penalty prices both excesses in fractions of what is allowed. The B order is
-/// not priced: every route HGS builds keeps it (Split orders each route's deliveries first; the
-/// local search refuses moves that break it).
+/// Beyond the CVRP it serves, under either protocol, open routes (the leg home costs nothing),
+/// a route length limit and time windows and, under RouteFinder's rules, backhauls (B: a second
+/// capacity for the collected load and no delivery after a pickup). The length excess is paid
+/// per unit of the limit, so the load's price covers it in fractions of what is allowed; time warp
+/// (Vidal et al. 2013) is paid per unit of time at a price of its own (Penalty), since a price
+/// that suits the load does not suit the windows. The B order is not priced: every route HGS
+/// builds keeps it (Split orders each route's deliveries first; the local search refuses moves
+/// that break it). With windows, granular neighbours also weigh the windows' fit.
 class HgsData {
  public:
   HgsData(const Problem& problem, const HgsParameters& parameters);
@@ -57,6 +72,8 @@ class HgsData {
   const bool ordered;       ///< B under RouteFinder's rules: a route's deliveries before its pickups
   const bool has_limit;
   const double limit;       ///< the route length limit (+inf without L)
+  const bool has_tw;
+  const double horizon;     ///< the depot's closing time (1 without TW)
 
   /// What a leg costs (the env's cost in double); nothing for the leg home of an open route.
   double leg(int a, int b) const { return cost_[static_cast<std::size_t>(a) * stride_ + static_cast<std::size_t>(b)]; }
@@ -66,8 +83,50 @@ class HgsData {
   static double excess(double load) { return load > 1.0 + 1e-6 ? load - 1.0 : 0.0; }
   /// A route's length beyond the limit, in units of the limit (the same relative slack).
   double length_excess(double length) const { return length > limit * (1.0 + 1e-6) ? (length - limit) / limit : 0.0; }
-  /// Both capacities' excess and the length's, as the local search prices a changed route.
+  /// Time warp as priced: in units of time.
+  double warp_excess(double warp) const { return warp; }
+  /// Both capacities' excess and the length's (the time warp is priced apart).
   double excess(const RouteLoad& r) const { return excess(r.linehaul) + excess(r.backhaul) + length_excess(r.length); }
+  /// The time warp of customers in order from the depot (Vidal et al. 2013): arriving after a
+  /// window's end, the vehicle is taken back to that end and the lateness counted; it waits for a
+  /// window's start, serves, and returns (unless open) by the depot's end, or counts that lateness.
+  /// `next` gives the customers one at a time (0 when done).
+  template <typename Next>
+  double warp_along(Next next) const {
+    double time = 0.0, warp = 0.0;
+    int previous = 0;
+    for (int c = next(); c != 0; c = next()) {
+      const auto k = static_cast<std::size_t>(c);
+      double arrival = time + travel(previous, c);
+      if (arrival > window_end[k]) {
+        warp += arrival - window_end[k];
+        arrival = window_end[k];
+      }
+      time = std::max(arrival, window_start[k]) + service[k];
+      previous = c;
+    }
+    if (!open && previous != 0) warp += std::max(0.0, time + travel(previous, 0) - horizon);
+    return warp;
+  }
+  double warp_of(const std::vector<int>& route) const {
+    std::size_t k = 0;
+    return warp_along([&] { return k < route.size() ? route[k++] : 0; });
+  }
+  /// The time-window summary of visiting c alone (c = 0: the depot, open until the horizon).
+  TimeWarpSegment visit(int c) const {
+    const auto k = static_cast<std::size_t>(c);
+    return TimeWarpSegment::visit(c, window_start[k], window_end[k], service[k]);
+  }
+  /// `customers` (a summary of one or more visits) from the depot and, unless routes are open,
+  /// back: the time warp of that route, the same as warp_along's walk.
+  double warp_from_depot(const TimeWarpSegment& customers) const {
+    TimeWarpSegment route = TimeWarpSegment::join(visit(0), customers, travel(0, customers.first));
+    if (!open) route = TimeWarpSegment::join(route, visit(0), travel(customers.last, 0));
+    return route.warp;
+  }
+  /// Travel time of a leg: its length (the env's float32 distance).
+  double travel(int a, int b) const { return static_cast<double>(problem.d(a, b)); }
+  std::vector<double> window_start, window_end, service;  ///< [n+1], empty without TW
   /// A route's totals and length, summed in route order.
   RouteLoad measure(const std::vector<int>& route) const;
   /// A route's excess for HGS: excess(load) or, for a route within its slack that the judge
@@ -76,11 +135,15 @@ class HgsData {
   double route_excess(const std::vector<int>& route, const RouteLoad& load) const;
   /// Whether every pickup of a route comes after its last delivery.
   bool keeps_order(const std::vector<int>& route) const;
-  /// Whether HGS serves this instance: no time windows, no mixed backhauls, backhauls only under
+  /// Whether HGS serves this instance: no mixed backhauls, backhauls only under
   /// RouteFinder's rules with every customer a delivery or a pickup, not both, legs that cost
   /// their length where a limit applies, and symmetric legs (its 2-opt moves reverse paths between
   /// customers for free).
   static bool applies(const Problem& problem);
+  /// Whether `--method auto` picks HGS: where it applies and the routes have no time windows.
+  /// With windows SISR stays the default: at 5 s per instance on RouteFinder's VRPBTW100 HGS is
+  /// behind it (docs/SOLVER.md), though level at N = 50.
+  static bool preferred(const Problem& problem) { return applies(problem) && !problem.variant.tw; }
 
  private:
   // Every leg's cost, row-major: the local search reads little else, so one dense lookup.
@@ -93,7 +156,8 @@ struct HgsIndividual {
   std::vector<std::vector<int>> routes;     ///< non-empty routes
   double distance = 0.0;                    ///< what the env charges
   double excess = 0.0;                      ///< sum of the routes' excesses (HgsData::route_excess)
-  double penalised = 0.0;                   ///< distance + penalty x excess
+  double warp = 0.0;                        ///< sum of the routes' time warp
+  double penalised = 0.0;                   ///< distance + penalties x (excess, warp)
   bool feasible = false;                    ///< no excess: the judge allows every route
   std::vector<int> successor, predecessor;  ///< [n+1] per customer, 0 = the depot
 
@@ -102,9 +166,9 @@ struct HgsIndividual {
   double biased_fitness = 0.0;
 
   /// Sets cost, excess, feasibility and neighbours from `routes` (empty routes dropped).
-  void evaluate(const HgsData& data, double penalty);
+  void evaluate(const HgsData& data, Penalty penalty);
   /// Re-prices the excess at another penalty.
-  void reprice(double penalty) { penalised = distance + penalty * excess; }
+  void reprice(Penalty penalty) { penalised = distance + penalty.load * excess + penalty.warp * warp; }
   /// The giant tour from the routes, taken in order of their barycentres' polar angles (so a
   /// crossover's slice of it keeps geographically close routes together).
   void giant_from_routes(const HgsData& data);

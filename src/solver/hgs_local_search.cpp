@@ -77,7 +77,13 @@ void HgsLocalSearch::refresh(int r) {
   if (size > 0) length += d(route.nodes.back(), 0);
   route.load = load;
   route.length = length;
-  route.penalty = penalty_ * data_.route_excess(route.nodes, RouteLoad{load.linehaul, load.backhaul, length});
+  double warp = 0.0;
+  if (data_.has_tw) {
+    summarise(route);
+    if (size > 0) warp = data_.warp_from_depot(route.head.back());
+  }
+  route.penalty = penalty_.load * data_.route_excess(route.nodes, RouteLoad{load.linehaul, load.backhaul, length, warp}) +
+                  (data_.has_tw ? penalty_.warp * data_.warp_excess(warp) : 0.0);
   route.modified = moves_;
   // The smallest arc of the circle holding every customer's polar angle (grown one customer at a
   // time towards the nearer side, as Vidal's CircleSector).
@@ -123,7 +129,7 @@ bool HgsLocalSearch::inter_delta(int ru, int rv, double distance, double change_
 }
 
 double HgsLocalSearch::intra_delta(int r, double distance) const {
-  if (!data_.has_limit) return distance;  // the loads do not change, nor does the penalty
+  if (!data_.has_limit && !data_.has_tw) return distance;  // the loads do not change, nor does the penalty
   const Route& route = routes_[static_cast<std::size_t>(r)];
   return distance + penalty_of(route.load, route.length + distance) - route.penalty;
 }
@@ -141,6 +147,89 @@ bool HgsLocalSearch::ordered(std::initializer_list<Piece> pieces) const {
     collecting = collecting || pickups;
   }
   return true;
+}
+
+void HgsLocalSearch::summarise(Route& route) const {
+  const auto& nodes = route.nodes;
+  const std::size_t size = nodes.size();
+  for (auto* cache : {&route.head, &route.tail, &route.reversed_head, &route.reversed_tail}) cache->resize(size);
+  for (std::size_t k = 0; k < size; ++k) {
+    const TimeWarpSegment one = data_.visit(nodes[k]);
+    route.head[k] = k == 0 ? one : TimeWarpSegment::join(route.head[k - 1], one, data_.travel(nodes[k - 1], nodes[k]));
+    route.reversed_head[k] =
+        k == 0 ? one : TimeWarpSegment::join(one, route.reversed_head[k - 1], data_.travel(nodes[k], nodes[k - 1]));
+  }
+  for (std::size_t k = size; k-- > 0;) {
+    const TimeWarpSegment one = data_.visit(nodes[k]);
+    route.tail[k] = k + 1 == size ? one : TimeWarpSegment::join(one, route.tail[k + 1], data_.travel(nodes[k], nodes[k + 1]));
+    route.reversed_tail[k] =
+        k + 1 == size ? one : TimeWarpSegment::join(route.reversed_tail[k + 1], one, data_.travel(nodes[k + 1], nodes[k]));
+  }
+}
+
+TimeWarpSegment HgsLocalSearch::segment_of(const Piece& piece) const {
+  const Route& route = routes_[static_cast<std::size_t>(piece.route)];
+  const int end = static_cast<int>(route.nodes.size()) - 1;
+  const auto first = static_cast<std::size_t>(piece.first), last = static_cast<std::size_t>(piece.last);
+  if (piece.first == 0) return piece.reversed ? route.reversed_head[last] : route.head[last];
+  if (piece.last == end) return piece.reversed ? route.reversed_tail[first] : route.tail[first];
+  const int step = piece.reversed ? -1 : 1;
+  int k = piece.reversed ? piece.last : piece.first;
+  const int stop = (piece.reversed ? piece.first : piece.last) + step;
+  TimeWarpSegment out = data_.visit(route.nodes[static_cast<std::size_t>(k)]);
+  for (k += step; k != stop; k += step) {
+    const int c = route.nodes[static_cast<std::size_t>(k)];
+    out = TimeWarpSegment::join(out, data_.visit(c), data_.travel(out.last, c));
+  }
+  return out;
+}
+
+double HgsLocalSearch::warp_of(std::initializer_list<Piece> pieces) const {
+  TimeWarpSegment route;
+  bool any = false;
+  for (const Piece& piece : pieces) {
+    if (piece.last < piece.first) continue;
+    const TimeWarpSegment next = segment_of(piece);
+    route = any ? TimeWarpSegment::join(route, next, data_.travel(route.last, next.first)) : next;
+    any = true;
+  }
+  return any ? data_.warp_from_depot(route) : 0.0;
+}
+
+double HgsLocalSearch::rebuilt_warp(int r, int leaving, int arriving, int after) const {
+  const int end = size_of(r) - 1;
+  if (arriving == 0) return warp_of({{r, 0, leaving - 1}, {r, leaving + 1, end}});
+  const Piece one{route_of_[static_cast<std::size_t>(arriving)], position_of_[static_cast<std::size_t>(arriving)],
+                  position_of_[static_cast<std::size_t>(arriving)]};
+  if (leaving < 0) return warp_of({{r, 0, after}, one, {r, after + 1, end}});
+  if (after < leaving) return warp_of({{r, 0, after}, one, {r, after + 1, leaving - 1}, {r, leaving + 1, end}});
+  return warp_of({{r, 0, leaving - 1}, {r, leaving + 1, after}, one, {r, after + 1, end}});
+}
+
+bool HgsLocalSearch::add_warp(double& delta, std::initializer_list<Piece> new_u, std::initializer_list<Piece> new_v) const {
+  if (!data_.has_tw) return true;
+  delta += penalty_.warp * (data_.warp_excess(warp_of(new_u)) + (new_v.size() > 0 ? data_.warp_excess(warp_of(new_v)) : 0.0));
+  return delta <= -kGain;
+}
+
+bool HgsLocalSearch::swap_adds_warp(double& delta, int ru, int iu, int length_u, int rv, int iv, int length_v) const {
+  if (!data_.has_tw) return true;
+  if (ru != rv) {
+    return add_warp(delta, {{ru, 0, iu - 1}, {rv, iv, iv + length_v - 1}, {ru, iu + length_u, size_of(ru) - 1}},
+                    {{rv, 0, iv - 1}, {ru, iu, iu + length_u - 1}, {rv, iv + length_v, size_of(rv) - 1}});
+  }
+  int first = iu, first_length = length_u, second = iv, second_length = length_v;
+  if (first > second) {
+    std::swap(first, second);
+    std::swap(first_length, second_length);
+  }
+  return add_warp(delta,
+                  {{ru, 0, first - 1},
+                   {ru, second, second + second_length - 1},
+                   {ru, first + first_length, second - 1},
+                   {ru, first, first + first_length - 1},
+                   {ru, second + second_length, size_of(ru) - 1}},
+                  {});
 }
 
 bool HgsLocalSearch::fits_order(int r, int c, int after, int skip) const {
@@ -234,6 +323,12 @@ bool HgsLocalSearch::relocate(int ru, int iu, int rv, int iv, int length, bool r
                      : iv < iu ? ordered({{ru, 0, iv}, segment, {ru, iv + 1, iu - 1}, {ru, iu + length, end_u}})
                                : ordered({{ru, 0, iu - 1}, {ru, iu + length, iv}, segment, {ru, iv + 1, end_u}});
   if (!keeps) return false;
+  if (data_.has_tw) {
+    const bool gains = ru != rv ? add_warp(delta, {{ru, 0, iu - 1}, {ru, iu + length, end_u}}, {{rv, 0, iv}, segment, {rv, iv + 1, end_v}})
+                       : iv < iu ? add_warp(delta, {{ru, 0, iv}, segment, {ru, iv + 1, iu - 1}, {ru, iu + length, end_u}}, {})
+                                 : add_warp(delta, {{ru, 0, iu - 1}, {ru, iu + length, iv}, segment, {ru, iv + 1, end_u}}, {});
+    if (!gains) return false;
+  }
   return apply_relocate(ru, iu, length, reversed, rv, iv);
 }
 
@@ -249,7 +344,7 @@ bool HgsLocalSearch::swap_one(int ru, int iu, int rv, int iv) {
                                routes_[static_cast<std::size_t>(rv)].load - q(v) + q(u), delta)) {
     return false;
   }
-  if (delta > -kGain || !swap_keeps_order(ru, iu, 1, rv, iv, 1)) return false;
+  if (delta > -kGain || !swap_keeps_order(ru, iu, 1, rv, iv, 1) || !swap_adds_warp(delta, ru, iu, 1, rv, iv, 1)) return false;
   return apply_swap(ru, iu, 1, rv, iv, 1);
 }
 
@@ -267,7 +362,7 @@ bool HgsLocalSearch::swap_pair_with_one(int ru, int iu, int rv, int iv) {
                    routes_[static_cast<std::size_t>(rv)].load + q(u) + q(x) - q(v), delta)) {
     return false;
   }
-  if (delta > -kGain || !swap_keeps_order(ru, iu, 2, rv, iv, 1)) return false;
+  if (delta > -kGain || !swap_keeps_order(ru, iu, 2, rv, iv, 1) || !swap_adds_warp(delta, ru, iu, 2, rv, iv, 1)) return false;
   return apply_swap(ru, iu, 2, rv, iv, 1);
 }
 
@@ -285,7 +380,7 @@ bool HgsLocalSearch::swap_pairs(int ru, int iu, int rv, int iv) {
                    routes_[static_cast<std::size_t>(rv)].load + q(u) + q(x) - q(v) - q(y), delta)) {
     return false;
   }
-  if (delta > -kGain || !swap_keeps_order(ru, iu, 2, rv, iv, 2)) return false;
+  if (delta > -kGain || !swap_keeps_order(ru, iu, 2, rv, iv, 2) || !swap_adds_warp(delta, ru, iu, 2, rv, iv, 2)) return false;
   return apply_swap(ru, iu, 2, rv, iv, 2);
 }
 
@@ -293,20 +388,25 @@ bool HgsLocalSearch::swap_pairs(int ru, int iu, int rv, int iv) {
 bool HgsLocalSearch::two_opt(int ru, int iu, int rv, int iv) {
   if (ru != rv || iv < iu + 2) return false;
   const int u = at(ru, iu), x = at(ru, iu + 1), v = at(rv, iv), y = at(rv, iv + 1);
-  if (intra_delta(ru, d(u, v) + d(x, y) - d(u, x) - d(v, y)) > -kGain) return false;
+  double delta = intra_delta(ru, d(u, v) + d(x, y) - d(u, x) - d(v, y));
+  if (delta > -kGain) return false;
   if (!ordered({{ru, 0, iu}, {ru, iu + 1, iv, true}, {ru, iv + 1, size_of(ru) - 1}})) return false;
+  if (!add_warp(delta, {{ru, 0, iu}, {ru, iu + 1, iv, true}, {ru, iv + 1, size_of(ru) - 1}}, {})) return false;
   save(ru, ru);
   auto& nodes = routes_[static_cast<std::size_t>(ru)].nodes;
   std::reverse(nodes.begin() + iu + 1, nodes.begin() + iv + 1);
   return commit(ru, ru);
 }
 
-// Open routes: reverses the route's customers up to u, so the route starts with u.
+// Open routes or time windows: reverses the route's customers up to u, so the route starts with u
+// (where the leg home is free or the windows care, a route and its reverse differ).
 bool HgsLocalSearch::reverse_head(int ru, int iu) {
   if (iu < 1) return false;
   const int first = at(ru, 0), u = at(ru, iu), x = at(ru, iu + 1);
-  if (intra_delta(ru, d(0, u) + d(first, x) - d(0, first) - d(u, x)) > -kGain) return false;
+  double delta = intra_delta(ru, d(0, u) + d(first, x) - d(0, first) - d(u, x));
+  if (delta > -kGain) return false;
   if (!ordered({{ru, 0, iu, true}, {ru, iu + 1, size_of(ru) - 1}})) return false;
+  if (!add_warp(delta, {{ru, 0, iu, true}, {ru, iu + 1, size_of(ru) - 1}}, {})) return false;
   save(ru, ru);
   auto& nodes = routes_[static_cast<std::size_t>(ru)].nodes;
   std::reverse(nodes.begin(), nodes.begin() + iu + 1);
@@ -338,7 +438,8 @@ bool HgsLocalSearch::two_opt_star_reversing(int ru, int iu, int rv, int iv) {
       delta > -kGain) {
     return false;
   }
-  if (!ordered({{ru, 0, iu}, {rv, 0, iv, true}}) || !ordered({{ru, iu + 1, size_of(ru) - 1, true}, {rv, iv + 1, size_of(rv) - 1}})) {
+  if (!ordered({{ru, 0, iu}, {rv, 0, iv, true}}) || !ordered({{ru, iu + 1, size_of(ru) - 1, true}, {rv, iv + 1, size_of(rv) - 1}}) ||
+      !add_warp(delta, {{ru, 0, iu}, {rv, 0, iv, true}}, {{ru, iu + 1, size_of(ru) - 1, true}, {rv, iv + 1, size_of(rv) - 1}})) {
     return false;
   }
   std::vector<int> new_u(a.nodes.begin(), a.nodes.begin() + iu + 1);
@@ -362,7 +463,10 @@ bool HgsLocalSearch::two_opt_star(int ru, int iu, int rv, int iv) {
       delta > -kGain) {
     return false;
   }
-  if (!ordered({{ru, 0, iu}, {rv, iv + 1, size_of(rv) - 1}}) || !ordered({{rv, 0, iv}, {ru, iu + 1, size_of(ru) - 1}})) return false;
+  if (!ordered({{ru, 0, iu}, {rv, iv + 1, size_of(rv) - 1}}) || !ordered({{rv, 0, iv}, {ru, iu + 1, size_of(ru) - 1}}) ||
+      !add_warp(delta, {{ru, 0, iu}, {rv, iv + 1, size_of(rv) - 1}}, {{rv, 0, iv}, {ru, iu + 1, size_of(ru) - 1}})) {
+    return false;
+  }
   std::vector<int> new_u(a.nodes.begin(), a.nodes.begin() + iu + 1);
   new_u.insert(new_u.end(), b.nodes.begin() + iv + 1, b.nodes.end());
   std::vector<int> new_v(b.nodes.begin(), b.nodes.begin() + iv + 1);
@@ -491,7 +595,10 @@ bool HgsLocalSearch::swap_star(int ru, int rv) {
         penalties = penalty_of(load_a, a.length + removal_u + insert_v) - a.penalty +
                     penalty_of(load_b, b.length + removal_v + insert_u) - b.penalty;
       }
-      const double delta = penalties + removals + insert_u + insert_v;
+      double delta = penalties + removals + insert_u + insert_v;
+      if (data_.has_tw && delta < best_delta) {
+        delta += penalty_.warp * (data_.warp_excess(rebuilt_warp(ru, iu, v, pv)) + data_.warp_excess(rebuilt_warp(rv, iv, u, pu)));
+      }
       if (delta < best_delta) {
         best_delta = delta;
         best_u = iu;
@@ -504,8 +611,12 @@ bool HgsLocalSearch::swap_star(int ru, int rv) {
   for (int iu = 0; iu < size_of(ru); ++iu) {
     const int u = at(ru, iu);
     const double removal = removal_[static_cast<std::size_t>(u)], insertion = insertion_[static_cast<std::size_t>(u)].cost[0];
-    const double delta = removal + insertion + penalty_of(a.load - q(u), a.length + removal) - a.penalty +
-                         penalty_of(b.load + q(u), b.length + insertion) - b.penalty;
+    double delta = removal + insertion + penalty_of(a.load - q(u), a.length + removal) - a.penalty +
+                   penalty_of(b.load + q(u), b.length + insertion) - b.penalty;
+    if (data_.has_tw && delta < best_delta) {
+      delta += penalty_.warp * (data_.warp_excess(rebuilt_warp(ru, iu, 0, -2)) +
+                                data_.warp_excess(rebuilt_warp(rv, -1, u, insertion_[static_cast<std::size_t>(u)].position[0])));
+    }
     if (delta < best_delta) {
       best_delta = delta;
       best_u = iu;
@@ -516,8 +627,12 @@ bool HgsLocalSearch::swap_star(int ru, int rv) {
   for (int iv = 0; iv < size_of(rv); ++iv) {
     const int v = at(rv, iv);
     const double removal = removal_[static_cast<std::size_t>(v)], insertion = insertion_[static_cast<std::size_t>(v)].cost[0];
-    const double delta = removal + insertion + penalty_of(b.load - q(v), b.length + removal) - b.penalty +
-                         penalty_of(a.load + q(v), a.length + insertion) - a.penalty;
+    double delta = removal + insertion + penalty_of(b.load - q(v), b.length + removal) - b.penalty +
+                   penalty_of(a.load + q(v), a.length + insertion) - a.penalty;
+    if (data_.has_tw && delta < best_delta) {
+      delta += penalty_.warp * (data_.warp_excess(rebuilt_warp(rv, iv, 0, -2)) +
+                                data_.warp_excess(rebuilt_warp(ru, -1, v, insertion_[static_cast<std::size_t>(v)].position[0])));
+    }
     if (delta < best_delta) {
       best_delta = delta;
       best_u = -1;
@@ -546,7 +661,7 @@ bool HgsLocalSearch::try_after_depot(int ru, int iu, int rv) {
          two_opt_star_reversing(ru, iu, rv, -1) || two_opt_star(ru, iu, rv, -1);
 }
 
-void HgsLocalSearch::run(HgsIndividual& individual, double penalty, double evaluation_penalty) {
+void HgsLocalSearch::run(HgsIndividual& individual, Penalty penalty, Penalty evaluation_penalty) {
   penalty_ = penalty;
   load(individual);
   random_.shuffle(order_);
@@ -564,7 +679,7 @@ void HgsLocalSearch::run(HgsIndividual& individual, double penalty, double evalu
     for (const int u : order_) {
       const int64_t last = tested_[static_cast<std::size_t>(u)];
       tested_[static_cast<std::size_t>(u)] = moves_;
-      if (data_.open) reverse_head(route_of_[static_cast<std::size_t>(u)], position_of_[static_cast<std::size_t>(u)]);
+      if (data_.open || data_.has_tw) reverse_head(route_of_[static_cast<std::size_t>(u)], position_of_[static_cast<std::size_t>(u)]);
       for (const int v : neighbours_[static_cast<std::size_t>(u)]) {
         const int ru = route_of_[static_cast<std::size_t>(u)], rv = route_of_[static_cast<std::size_t>(v)];
         if (pass > 0 && std::max(routes_[static_cast<std::size_t>(ru)].modified, routes_[static_cast<std::size_t>(rv)].modified) <= last) {

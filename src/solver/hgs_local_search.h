@@ -3,8 +3,8 @@
 // swapping u or (u, x) with v or (v, y), 2-opt within a route and the two 2-opt* between routes
 // (x, y: the customers after u, v), also with v the start of v's route and, after the first
 // pass, of an empty route; then SWAP* between routes whose polar sectors overlap. With open routes
-// also the reversal of a route's first customers up to u (the leg home is free, so a route and
-// its reverse differ). Moves are priced with the soft capacities and length (HgsData); under B a
+// or time windows also the reversal of a route's first customers up to u (a route and its reverse
+// then differ). Moves are priced with the soft capacities, length and time warp (HgsData); under B a
 // move that would put a delivery after a pickup is not made. The search stops when a whole pass
 // finds nothing.
 #pragma once
@@ -24,7 +24,7 @@ class HgsLocalSearch {
 
   /// Improves `individual.routes`, pricing moves at `penalty` per unit of excess load, then
   /// evaluates it at `evaluation_penalty` (the population's) and rebuilds its giant tour.
-  void run(HgsIndividual& individual, double penalty, double evaluation_penalty);
+  void run(HgsIndividual& individual, Penalty penalty, Penalty evaluation_penalty);
 
  private:
   /// Delivered and collected amounts (the second is 0 without B).
@@ -50,13 +50,19 @@ class HgsLocalSearch {
     int64_t modified = -1;           ///< move counter when last changed
     int64_t swap_star_tested = -1;
     int sector_start = 0, sector_end = 0;  ///< polar sector of its customers, in 1/65536 turns
+    /// With time windows, the summaries (time_warp_segment.h) of the pieces most moves keep
+    /// whole: nodes[0..k], nodes[k..], and reversed, nodes[k] down to nodes[0] and the last
+    /// down to nodes[k].
+    std::vector<TimeWarpSegment> head, tail, reversed_head, reversed_tail;
   };
 
   double d(int a, int b) const { return data_.leg(a, b); }
   double penalty_of(const Load& load, double length) const {
-    return penalty_ * data_.excess(RouteLoad{load.linehaul, load.backhaul, length});
+    return penalty_.load * data_.excess(RouteLoad{load.linehaul, load.backhaul, length});
   }
-  int at(int r, int i) const {
+  // Forced inline: the moves call it in their hottest lines, and GCC's unit-growth limit
+  // otherwise leaves it out of line (12 % of a CVRP run, measured).
+  [[gnu::always_inline]] int at(int r, int i) const {
     const auto& nodes = routes_[static_cast<std::size_t>(r)].nodes;
     return i < 0 || i >= static_cast<int>(nodes.size()) ? 0 : nodes[static_cast<std::size_t>(i)];
   }
@@ -71,6 +77,8 @@ class HgsLocalSearch {
 
   void load(const HgsIndividual& individual);
   void refresh(int r);
+  /// With time windows, fills a route's cached summaries from its nodes.
+  void summarise(Route& route) const;
   int empty_route();
   /// Prices a move between two routes: `distance` the change in total, `change_u`, `change_v`
   /// each route's share (for the length limit), and the new loads; false if the distance change
@@ -85,6 +93,19 @@ class HgsLocalSearch {
   /// Under B, whether customer c may go after index `after` of route r (-1: first), the
   /// customer at index `skip` having left it (-2: none).
   bool fits_order(int r, int c, int after, int skip) const;
+  /// With time windows, the summary of a non-empty piece: cached if it starts or ends its
+  /// route, else joined visit by visit.
+  TimeWarpSegment segment_of(const Piece& piece) const;
+  /// With time windows, the time warp of the route made of `pieces` in order (O(1) per cached piece).
+  double warp_of(std::initializer_list<Piece> pieces) const;
+  /// With time windows, the time warp of route r without its customer at index `leaving` (-1:
+  /// none) and with customer `arriving` (0: none) after index `after` (SWAP*'s rebuilt routes).
+  double rebuilt_warp(int r, int leaving, int arriving, int after) const;
+  /// With time windows, adds to a move's `delta` (priced as if its new routes had no time warp,
+  /// which bounds it from below) the penalty of the new routes' warp; false if it then cannot gain.
+  bool add_warp(double& delta, std::initializer_list<Piece> new_u, std::initializer_list<Piece> new_v) const;
+  /// With time windows, add_warp for exchanging u's `length_u` customers with v's `length_v`.
+  bool swap_adds_warp(double& delta, int ru, int iu, int length_u, int rv, int iv, int length_v) const;
   /// The B-order test of exchanging u's `length_u` customers with v's `length_v` (as apply_swap).
   bool swap_keeps_order(int ru, int iu, int length_u, int rv, int iv, int length_v) const;
 
@@ -113,7 +134,7 @@ class HgsLocalSearch {
 
   const HgsData& data_;
   Random& random_;
-  double penalty_ = 0.0;
+  Penalty penalty_;
   std::vector<Route> routes_;
   std::vector<int> saved_u_, saved_v_;
   std::vector<int> route_of_, position_of_;

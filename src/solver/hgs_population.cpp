@@ -17,13 +17,16 @@ HgsPopulation::HgsPopulation(const HgsData& data, Random& random)
     : data_(data),
       random_(random),
       // Vidal's start: about what a unit of excess load is worth in distance.
-      penalty_(std::clamp(data.max_leg / std::max(1e-12, data.max_demand), kPenaltyMin, 1000.0)),
+      // Time warp starts at one unit of distance per unit of time (Vidal et al. 2013).
+      penalty_(std::clamp(data.max_leg / std::max(1e-12, data.max_demand), kPenaltyMin, 1000.0), 1.0),
       best_since_restart_(std::numeric_limits<double>::infinity()) {}
 
 bool HgsPopulation::add(const HgsIndividual& individual, bool counts) {
   if (counts) {
     recent_feasible_.push_back(individual.excess == 0.0);
     if (recent_feasible_.size() > kFeasibilityWindow) recent_feasible_.pop_front();
+    recent_punctual_.push_back(individual.warp == 0.0);
+    if (recent_punctual_.size() > kFeasibilityWindow) recent_punctual_.pop_front();
   }
   Subpopulation& group = individual.feasible ? feasible_ : infeasible_;
   auto member = std::make_unique<HgsIndividual>(individual);
@@ -115,14 +118,19 @@ const HgsIndividual& HgsPopulation::tournament() {
 
 void HgsPopulation::adapt_penalty() {
   if (recent_feasible_.empty()) return;
-  const double share = static_cast<double>(std::count(recent_feasible_.begin(), recent_feasible_.end(), true)) /
-                       static_cast<double>(recent_feasible_.size());
+  // Each price towards its own target share: excess load or length, and time warp.
   const double target = data_.parameters.target_feasible;
-  if (share < target - 0.05) {
-    penalty_ = std::min(penalty_ * 1.2, kPenaltyMax);
-  } else if (share > target + 0.05) {
-    penalty_ = std::max(penalty_ * 0.85, kPenaltyMin);
-  }
+  auto adapt = [&](double& price, const std::deque<bool>& recent) {
+    const double share =
+        static_cast<double>(std::count(recent.begin(), recent.end(), true)) / static_cast<double>(recent.size());
+    if (share < target - 0.05) {
+      price = std::min(price * 1.2, kPenaltyMax);
+    } else if (share > target + 0.05) {
+      price = std::max(price * 0.85, kPenaltyMin);
+    }
+  };
+  adapt(penalty_.load, recent_feasible_);
+  if (data_.has_tw) adapt(penalty_.warp, recent_punctual_);
   for (auto& member : infeasible_) member->reprice(penalty_);
   std::stable_sort(infeasible_.begin(), infeasible_.end(),
                    [](const auto& a, const auto& b) { return a->penalised < b->penalised; });

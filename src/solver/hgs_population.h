@@ -31,7 +31,7 @@ class HgsPopulation {
   /// Empties both subpopulations (the best found so far is kept).
   void restart();
 
-  double penalty() const { return penalty_; }
+  Penalty penalty() const { return penalty_; }
   std::size_t size() const { return feasible_.size() + infeasible_.size(); }
   /// The best feasible individual ever added, if any.
   const std::optional<HgsIndividual>& best() const { return best_; }
@@ -43,9 +43,9 @@ class HgsPopulation {
 
   const HgsData& data_;
   Random& random_;
-  double penalty_;
+  Penalty penalty_;
   Subpopulation feasible_, infeasible_;
-  std::deque<bool> recent_feasible_;
+  std::deque<bool> recent_feasible_, recent_punctual_;  ///< no excess load or length; no time warp
   std::optional<HgsIndividual> best_;
   double best_since_restart_;
 };

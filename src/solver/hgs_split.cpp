@@ -5,7 +5,7 @@
 
 namespace nco::solver {
 
-void split(const HgsData& data, HgsIndividual& individual, double penalty) {
+void split(const HgsData& data, HgsIndividual& individual, Penalty penalty) {
   const std::vector<int>& giant = individual.giant;
   const int n = static_cast<int>(giant.size());
   // best[j]: cheapest cutting of the first j customers; cut[j]: where its last route starts.
@@ -18,11 +18,18 @@ void split(const HgsData& data, HgsIndividual& individual, double penalty) {
     // deliveries, `tail` from the first pickup to the last.
     double linehaul = 0.0, backhaul = 0.0, head = 0.0, tail = 0.0;
     int last_delivery = 0, first_pickup = 0, last_pickup = 0;  // 0: none yet
+    // With time windows, the summaries (time_warp_segment.h) of its deliveries and its pickups.
+    TimeWarpSegment delivering, collecting;
     for (int j = i; j < n; ++j) {
       const int c = giant[static_cast<std::size_t>(j)];
       linehaul += data.demand[static_cast<std::size_t>(c)];
       backhaul += data.pickup[static_cast<std::size_t>(c)];
       if ((linehaul > 1.5 || backhaul > 1.5) && j > i) break;
+      if (data.has_tw) {
+        TimeWarpSegment& side = data.is_pickup(c) ? collecting : delivering;
+        const int last = data.is_pickup(c) ? last_pickup : last_delivery;
+        side = last == 0 ? data.visit(c) : TimeWarpSegment::join(side, data.visit(c), data.travel(last, c));
+      }
       if (data.is_pickup(c)) {
         if (first_pickup == 0) {
           first_pickup = c;
@@ -37,7 +44,15 @@ void split(const HgsData& data, HgsIndividual& individual, double penalty) {
       const double closing = first_pickup == 0 ? data.leg(last_delivery, 0)
                                                : data.leg(last_delivery, first_pickup) + tail + data.leg(last_pickup, 0);
       const double excess = HgsData::excess(linehaul) + HgsData::excess(backhaul) + data.length_excess(head + closing);
-      const double cost = best[static_cast<std::size_t>(i)] + head + closing + penalty * excess;
+      double warp = 0.0;
+      if (data.has_tw) {  // its pickups follow all of its deliveries
+        const TimeWarpSegment route = last_delivery == 0 ? collecting
+                                      : first_pickup == 0
+                                          ? delivering
+                                          : TimeWarpSegment::join(delivering, collecting, data.travel(last_delivery, first_pickup));
+        warp = data.warp_excess(data.warp_from_depot(route));
+      }
+      const double cost = best[static_cast<std::size_t>(i)] + head + closing + penalty.load * excess + penalty.warp * warp;
       if (cost < best[static_cast<std::size_t>(j) + 1]) {
         best[static_cast<std::size_t>(j) + 1] = cost;
         cut[static_cast<std::size_t>(j) + 1] = i;

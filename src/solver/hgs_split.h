@@ -11,6 +11,6 @@
 namespace nco::solver {
 
 /// Sets `individual.routes` from `individual.giant` and evaluates it at `penalty`.
-void split(const HgsData& data, HgsIndividual& individual, double penalty);
+void split(const HgsData& data, HgsIndividual& individual, Penalty penalty);
 
 }  // namespace nco::solver

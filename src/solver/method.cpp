@@ -7,9 +7,9 @@ namespace nco::solver {
 
 const std::vector<MethodEntry>& method_registry() {
   static const std::vector<MethodEntry> methods = {
-      {Method::Auto, "auto", "hgs where it applies (no time windows, no mixed backhauls, backhauls only under RouteFinder's rules), else sisr"},
+      {Method::Auto, "auto", "hgs where it applies and has no time windows, else sisr"},
       {Method::Sisr, "sisr", "string removals and greedy re-insertion under simulated annealing; every variant"},
-      {Method::Hgs, "hgs", "hybrid genetic search with SWAP* (Vidal 2022), capacities and length limit as penalised excess; CVRP, open routes, L, and B under RouteFinder's rules"},
+      {Method::Hgs, "hgs", "hybrid genetic search with SWAP* (Vidal 2022), capacities, length limit and time warp (Vidal 2013) as penalised excess; every variant but mixed backhauls, B only under RouteFinder's rules"},
   };
   return methods;
 }

@@ -864,12 +864,24 @@ TEST_CASE("nco-solve --initial never returns worse tours than it was given") {
     CHECK(gap <= 1e-4);  // the env's float32 cost of the same tour may differ from the stored one in the last bits
   }
   CHECK(rows == 6);
-  // CVRP: auto chose the genetic search, which refuses time windows by name.
+  // CVRP: auto chose the genetic search, which refuses MVMoE's backhauls (they mix with the
+  // deliveries under one signed load) by name.
   const auto meta = parse_json_line(read_file(dir.file("x.pkl.meta.json")), "meta");
   CHECK(std::get<std::string>(meta.at("methods_used")) == "hgs");
-  const std::string tw = std::string(NCO_TEST_DATA_DIR) + "/mvmoe/VRPTW/vrptw50_uniform.pkl";
-  check_error(run(bin("nco-solve") + " --data " + tw + " --num 1 --iterations 10 --method hgs --out " + dir.file("y.pkl")), 2,
+  const std::string vrpb = std::string(NCO_TEST_DATA_DIR) + "/mvmoe/VRPB/vrpb50_uniform.pkl";
+  check_error(run(bin("nco-solve") + " --data " + vrpb + " --num 1 --iterations 10 --method hgs --out " + dir.file("y.pkl")), 2,
               "use the SISR method");
+  // Time windows: HGS serves them when asked; auto keeps SISR there.
+  const std::string tw = std::string(NCO_TEST_DATA_DIR) + "/mvmoe/VRPTW/vrptw50_uniform.pkl";
+  for (const char* method : {"hgs", "auto"}) {
+    const Result solved = run(bin("nco-solve") + " --data " + tw + " --num 1 --iterations 20 --method " + method + " --out " +
+                              dir.file("tw.pkl"));
+    INFO(solved.output);
+    REQUIRE(solved.code == 0);
+    CHECK(solved.output.find("all feasible in the env") != std::string::npos);
+    const auto used = parse_json_line(read_file(dir.file("tw.pkl.meta.json")), "meta");
+    CHECK(std::get<std::string>(used.at("methods_used")) == (std::string(method) == "hgs" ? "hgs" : "sisr"));
+  }
 }
 
 TEST_CASE("nco-solve refuses bad input with one line") {

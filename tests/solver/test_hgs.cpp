@@ -40,7 +40,8 @@ double penalised_cost(const HgsData& data, const std::vector<std::vector<int>>& 
       previous = c;
     }
     load.length += data.leg(previous, 0);
-    total += load.length + penalty * data.route_excess(route, load);
+    load.warp = data.has_tw ? data.warp_of(route) : 0.0;
+    total += load.length + penalty * data.route_excess(route, load) + penalty * data.warp_excess(load.warp);
   }
   return total;
 }
@@ -53,7 +54,9 @@ bool keeps_order(const HgsData& data, const std::vector<std::vector<int>>& route
 const std::vector<std::pair<Protocol, const char*>>& extended_variants() {
   static const std::vector<std::pair<Protocol, const char*>> variants = {
       {Protocol::RouteFinder, "VRPB"}, {Protocol::RouteFinder, "OVRPBL"}, {Protocol::RouteFinder, "VRPBL"},
-      {Protocol::RouteFinder, "OVRP"}, {Protocol::Mvmoe, "VRPL"},         {Protocol::Mvmoe, "OVRPL"}};
+      {Protocol::RouteFinder, "OVRP"}, {Protocol::Mvmoe, "VRPL"},         {Protocol::Mvmoe, "OVRPL"},
+      {Protocol::RouteFinder, "VRPTW"}, {Protocol::RouteFinder, "VRPBTW"}, {Protocol::RouteFinder, "OVRPBLTW"},
+      {Protocol::Mvmoe, "VRPLTW"}};
   return variants;
 }
 
@@ -310,10 +313,16 @@ TEST_CASE("the method registry: auto picks HGS where it applies, HGS refuses the
   CHECK(search(Problem::from_set(cvrp.set, 0), options).method == Method::Hgs);
   for (const auto& [protocol, name] : extended_variants()) {
     const auto g = generate_set(protocol, Variant::parse(name), 15, 1, 19, 30);
+    INFO(protocol_name(protocol) << " " << name);
+    // With time windows auto keeps SISR; HGS serves them when asked.
+    const bool windows = Variant::parse(name).tw;
+    options.method = Method::Auto;
+    CHECK(search(Problem::from_set(g.set, 0), options).method == (windows ? Method::Sisr : Method::Hgs));
+    options.method = Method::Hgs;
     CHECK(search(Problem::from_set(g.set, 0), options).method == Method::Hgs);
   }
   const std::vector<std::pair<Protocol, const char*>> refused = {
-      {Protocol::Mvmoe, "VRPB"}, {Protocol::Mvmoe, "VRPTW"}, {Protocol::RouteFinder, "VRPMB"}, {Protocol::RouteFinder, "OVRPBLTW"}};
+      {Protocol::Mvmoe, "VRPB"}, {Protocol::Mvmoe, "OVRPBTW"}, {Protocol::RouteFinder, "VRPMB"}, {Protocol::RouteFinder, "OVRPMBLTW"}};
   for (const auto& [protocol, name] : refused) {
     const auto g = generate_set(protocol, Variant::parse(name), 15, 1, 19, 30);
     INFO(protocol_name(protocol) << " " << name);
@@ -360,3 +369,85 @@ TEST_CASE("HGS is deterministic for a seed and an iteration budget, and never wo
   }
 }
 
+
+
+TEST_CASE("HGS's time warp: the lateness forgiven at each window and at the depot, waiting where early") {
+  const auto g = generate_set(Protocol::RouteFinder, Variant::parse("VRPTW"), 3, 1, 29, 30);
+  Problem problem = Problem::from_set(g.set, 0);
+  // Customer 1 opens late (the vehicle waits), customer 2 closes before the vehicle can get there,
+  // and the depot closes before the vehicle is back.
+  const double d01 = problem.d(0, 1), d12 = problem.d(1, 2), d20 = problem.d(2, 0);
+  problem.tw_start[1] = static_cast<float>(d01 + 0.5);
+  problem.tw_end[1] = 10.0f;
+  problem.service[1] = 0.25f;
+  problem.tw_start[2] = 0.0f;
+  problem.tw_end[2] = 0.5f;
+  problem.service[2] = 0.125f;
+  problem.tw_end[0] = 1.0f;
+  const HgsData data(problem, HgsParameters{});
+  const double at_2 = static_cast<double>(problem.tw_start[1]) + 0.25 + d12;  // after waiting and serving at 1
+  const double warp_2 = at_2 - 0.5;                                            // taken back to 2's end
+  const double back = 0.5 + 0.125 + d20;
+  REQUIRE(warp_2 > 0.0);
+  REQUIRE(back > 1.0);
+  CHECK(data.warp_of({1, 2}) == Approx(warp_2 + (back - 1.0)).epsilon(1e-12));
+  // On time everywhere: no warp; the judge agrees that the route keeps its windows.
+  problem.tw_end[2] = 100.0f;
+  problem.tw_end[0] = 100.0f;
+  const HgsData relaxed(problem, HgsParameters{});
+  CHECK(relaxed.warp_of({1, 2}) == 0.0);
+  CHECK(relaxed.rules.route_feasible(std::vector<int>{1, 2}.data(), 2) == (relaxed.measure({1, 2}).linehaul <= 1.0));
+}
+
+TEST_CASE("time-warp summaries: any grouping of a route's visits into joined pieces gives its walked time warp") {
+  std::mt19937_64 rng(11);
+  for (const char* name : {"VRPTW", "OVRPTW"}) {
+    const auto g = generate_set(Protocol::RouteFinder, Variant::parse(name), 12, 4, 13, 30);
+    for (int64_t i = 0; i < g.set.num; ++i) {
+      Problem problem = Problem::from_set(g.set, i);
+      // Narrow every window about a random time so that visits both wait and warp.
+      std::uniform_real_distribution<float> unit(0.0f, 1.0f);
+      for (int c = 1; c <= problem.n; ++c) {
+        const float centre = unit(rng) * problem.tw_end[0];
+        problem.tw_start[static_cast<std::size_t>(c)] = std::max(0.0f, centre - 0.05f);
+        problem.tw_end[static_cast<std::size_t>(c)] = centre + 0.05f;
+      }
+      const HgsData data(problem, HgsParameters{});
+      int warped = 0;
+      for (int trial = 0; trial < 50; ++trial) {
+        std::vector<int> route = shuffled_customers(problem.n, rng);
+        route.resize(1 + rng() % route.size());
+        const double walked = data.warp_of(route);
+        warped += walked > 0.0;
+        // Random cuts, each piece summarised visit by visit, then the pieces joined left to right
+        // or right to left (the join is associative).
+        std::vector<TimeWarpSegment> pieces;
+        for (std::size_t k = 0; k < route.size(); ++k) {
+          const TimeWarpSegment one = data.visit(route[k]);
+          if (k == 0 || rng() % 3 == 0) {
+            pieces.push_back(one);
+          } else {
+            pieces.back() = TimeWarpSegment::join(pieces.back(), one, data.travel(route[k - 1], route[k]));
+          }
+        }
+        TimeWarpSegment left = pieces.front(), right = pieces.back();
+        for (std::size_t k = 1; k < pieces.size(); ++k) {
+          left = TimeWarpSegment::join(left, pieces[k], data.travel(left.last, pieces[k].first));
+          const TimeWarpSegment& before = pieces[pieces.size() - 1 - k];
+          right = TimeWarpSegment::join(before, right, data.travel(before.last, right.first));
+        }
+        INFO(name << " instance " << i << " trial " << trial);
+        // Every quantity is at most `scale` (the horizon plus all travel and service); each of the
+        // walk's and the joins' few roundings per visit costs half an ulp of it.
+        double scale = data.horizon + data.travel(route.back(), 0);
+        for (std::size_t k = 0; k < route.size(); ++k) {
+          scale += data.travel(k == 0 ? 0 : route[k - 1], route[k]) + data.service[static_cast<std::size_t>(route[k])];
+        }
+        const double tolerance = 16 * std::numeric_limits<double>::epsilon() * scale * static_cast<double>(route.size());
+        CHECK(std::abs(data.warp_from_depot(left) - walked) <= tolerance);
+        CHECK(std::abs(data.warp_from_depot(right) - walked) <= tolerance);
+      }
+      CHECK(warped > 10);  // the narrowed windows bind
+    }
+  }
+}
