@@ -208,7 +208,10 @@ double HgsLocalSearch::rebuilt_warp(int r, int leaving, int arriving, int after)
 
 bool HgsLocalSearch::add_warp(double& delta, std::initializer_list<Piece> new_u, std::initializer_list<Piece> new_v) const {
   if (!data_.has_tw) return true;
-  delta += penalty_.warp * (data_.warp_excess(warp_of(new_u)) + (new_v.size() > 0 ? data_.warp_excess(warp_of(new_v)) : 0.0));
+  // Warp is never negative: when u's new route alone spends the gain, v's need not be joined.
+  const double warp_u = data_.warp_excess(warp_of(new_u));
+  if (delta + penalty_.warp * warp_u > -kGain) return false;
+  delta += penalty_.warp * (warp_u + (new_v.size() > 0 ? data_.warp_excess(warp_of(new_v)) : 0.0));
   return delta <= -kGain;
 }
 
@@ -597,7 +600,10 @@ bool HgsLocalSearch::swap_star(int ru, int rv) {
       }
       double delta = penalties + removals + insert_u + insert_v;
       if (data_.has_tw && delta < best_delta) {
-        delta += penalty_.warp * (data_.warp_excess(rebuilt_warp(ru, iu, v, pv)) + data_.warp_excess(rebuilt_warp(rv, iv, u, pu)));
+        const double warp_a = data_.warp_excess(rebuilt_warp(ru, iu, v, pv));  // never negative, as above
+        delta = delta + penalty_.warp * warp_a >= best_delta
+                    ? std::numeric_limits<double>::infinity()
+                    : delta + penalty_.warp * (warp_a + data_.warp_excess(rebuilt_warp(rv, iv, u, pu)));
       }
       if (delta < best_delta) {
         best_delta = delta;

@@ -26,12 +26,12 @@ struct TimeWarpSegment {
   double duration = 0.0, warp = 0.0, earliest = 0.0, latest = 0.0;
 
   /// One visit: its window [start, end] and its service time.
-  static TimeWarpSegment visit(int node, double window_start, double window_end, double service) {
+  [[gnu::always_inline]] static TimeWarpSegment visit(int node, double window_start, double window_end, double service) {
     return {node, node, service, 0.0, window_start, window_end};
   }
 
   /// A then B, with `travel` from A's last visit to B's first.
-  static TimeWarpSegment join(const TimeWarpSegment& a, const TimeWarpSegment& b, double travel) {
+  [[gnu::always_inline]] static TimeWarpSegment join(const TimeWarpSegment& a, const TimeWarpSegment& b, double travel) {
     const double reach = a.duration - a.warp + travel;  // from A's start to B's first arrival
     const double wait = std::max(b.earliest - reach - a.latest, 0.0);
     const double late = std::max(a.earliest + reach - b.latest, 0.0);
