@@ -1,0 +1,6 @@
+status: done
+fingerprint: ba76b1d8ae6da694856e02ff09391897bdde48ac6240d4822f3052f555aac431
+parameters: 204032
+train_seconds: 261.75671579
+eval_seconds: 47.572669345
+weights_sha256: f6725574d6ad70592352d135e249e68e855aab276f02abebd66d2e226b539344

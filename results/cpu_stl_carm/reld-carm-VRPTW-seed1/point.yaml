@@ -1,0 +1,6 @@
+status: done
+fingerprint: e91d4d986e88a12b3aa750cd9b6a872fd9608f090e5648165f4bb1b400c1669e
+parameters: 204032
+train_seconds: 1352.48429655
+eval_seconds: 58.910256963
+weights_sha256: 8a996210d0022af04aefdabc6c5d6765d59a9aea3c793efff4ad92986be5c25a

@@ -1,0 +1,6 @@
+status: done
+fingerprint: 130d194b3b156a081b1cf7d4b9de75b33e2bc5ce9ed07c433f94293124fd27eb
+parameters: 204032
+train_seconds: 2595.938584774
+eval_seconds: 44.557096316
+weights_sha256: 8460935f45df325a625950a96c5ce25b4daf8cfe5f371b787ca95a026e86911c

@@ -1,0 +1,6 @@
+status: done
+fingerprint: 6c35e4fe141655f2f5edad09573229e7ef5b4d181e56c8ef4f2ef7352ea44ccd
+parameters: 204032
+train_seconds: 2556.890415151
+eval_seconds: 36.242194944
+weights_sha256: d3ff3731d4787188e60687f2643a219570e22e6d37393eefac7bfd5973d33586
