@@ -3,6 +3,7 @@
 #include <numeric>
 
 #include "core/error.h"
+#include "solver/hgs_crossover.h"
 #include "solver/hgs_individual.h"
 #include "solver/hgs_local_search.h"
 #include "solver/hgs_population.h"
@@ -10,33 +11,6 @@
 #include "solver/random.h"
 
 namespace nco::solver {
-
-namespace {
-
-/// Ordered crossover (OX) on giant tours: a random circular slice of the first parent in place,
-/// the other customers in the second parent's order from the slice's end on.
-void ordered_crossover(const std::vector<int>& first, const std::vector<int>& second, std::vector<int>& child, Random& random) {
-  const int n = static_cast<int>(first.size());
-  child = first;
-  if (n < 2) return;
-  const int start = random.below(n);
-  int end = random.below(n);
-  while (end == start) end = random.below(n);
-  std::vector<char> taken(static_cast<std::size_t>(n) + 1, 0);
-  int j = start;
-  for (; j % n != (end + 1) % n; ++j) {
-    child[static_cast<std::size_t>(j % n)] = first[static_cast<std::size_t>(j % n)];
-    taken[static_cast<std::size_t>(child[static_cast<std::size_t>(j % n)])] = 1;
-  }
-  for (int i = 1; i <= n; ++i) {
-    const int c = second[static_cast<std::size_t>((end + i) % n)];
-    if (taken[static_cast<std::size_t>(c)]) continue;
-    child[static_cast<std::size_t>(j % n)] = c;
-    ++j;
-  }
-}
-
-}  // namespace
 
 namespace {
 
@@ -126,8 +100,14 @@ SearchResult hybrid_genetic_search(const Problem& problem, const SearchOptions& 
     if (population.size() == 0) break;  // only if the time ran out while seeding
     const HgsIndividual& first = population.tournament();
     const HgsIndividual& second = population.tournament();
-    ordered_crossover(first.giant, second.giant, child.giant, random);
-    split(data, child, population.penalty());
+    // With time windows, routes are exchanged whole (SREX): measured on RouteFinder's VRPBTW100, a
+    // giant-tour crossover leaves HGS a route more than it needs, which it cannot shed.
+    if (data.has_tw) {
+      selective_route_exchange(data, first, second, child, random, population.penalty());
+    } else {
+      ordered_crossover(first.giant, second.giant, child.giant, random);
+      split(data, child, population.penalty());
+    }
     idle = educate_and_add(child) ? 0 : idle + 1;
     result.iterations = it + 1;
     if (it % parameters.penalty_every == 0) population.adapt_penalty();

@@ -5,7 +5,8 @@
 // survivors chosen by cost and diversity, restarts when it stalls. Beyond the CVRP it serves open
 // routes, the length limit (a second penalised excess) and RouteFinder's backhauls (a second
 // capacity; deliveries before pickups kept by every move) and time windows (time warp, Vidal et
-// al. 2013, at a price of its own): HgsData::applies says where. SISR (search.h) serves every
+// al. 2013, at a price of its own; routes exchanged whole by the crossover, SREX, there):
+// HgsData::applies says where. SISR (search.h) serves every
 // variant, mixed backhauls included.
 #pragma once
 

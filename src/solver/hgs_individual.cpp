@@ -161,16 +161,18 @@ void HgsIndividual::evaluate(const HgsData& data, Penalty penalty) {
   reprice(penalty);
 }
 
+double route_angle(const HgsData& data, const std::vector<int>& route) {
+  double sx = 0.0, sy = 0.0;
+  for (const int c : route) {
+    sx += std::cos(data.angle[static_cast<std::size_t>(c)]);
+    sy += std::sin(data.angle[static_cast<std::size_t>(c)]);
+  }
+  return std::atan2(sy, sx);
+}
+
 void HgsIndividual::giant_from_routes(const HgsData& data) {
   std::vector<std::pair<double, std::size_t>> by_angle;
-  for (std::size_t r = 0; r < routes.size(); ++r) {
-    double sx = 0.0, sy = 0.0;
-    for (const int c : routes[r]) {
-      sx += std::cos(data.angle[static_cast<std::size_t>(c)]);
-      sy += std::sin(data.angle[static_cast<std::size_t>(c)]);
-    }
-    by_angle.emplace_back(std::atan2(sy, sx), r);
-  }
+  for (std::size_t r = 0; r < routes.size(); ++r) by_angle.emplace_back(route_angle(data, routes[r]), r);
   std::sort(by_angle.begin(), by_angle.end());
   giant.clear();
   for (const auto& [a, r] : by_angle) giant.insert(giant.end(), routes[r].begin(), routes[r].end());

@@ -141,8 +141,8 @@ class HgsData {
   /// customers for free).
   static bool applies(const Problem& problem);
   /// Whether `--method auto` picks HGS: where it applies and the routes have no time windows.
-  /// With windows SISR stays the default: at 5 s per instance on RouteFinder's VRPBTW100 HGS is
-  /// behind it (docs/SOLVER.md), though level at N = 50.
+  /// With windows SISR stays the default: at 5 s per instance HGS is level with it, ahead on some
+  /// variants and behind on others (docs/SOLVER.md), not better.
   static bool preferred(const Problem& problem) { return applies(problem) && !problem.variant.tw; }
 
  private:
@@ -175,6 +175,10 @@ struct HgsIndividual {
   /// Mean distance to the `count` nearest members of its subpopulation.
   double mean_distance_to_closest(int count) const;
 };
+
+/// The polar angle of a route's customers' mean direction from the depot (the order in which
+/// giant tours and SREX take routes).
+double route_angle(const HgsData& data, const std::vector<int>& route);
 
 /// Broken-pairs distance (Prins 2009, as Vidal's HGS uses it): the fraction of customers whose
 /// neighbours in one solution are not their neighbours in the other.

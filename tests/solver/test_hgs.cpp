@@ -13,6 +13,7 @@
 
 #include "core/error.h"
 #include "solver/hgs.h"
+#include "solver/hgs_crossover.h"
 #include "solver/hgs_individual.h"
 #include "solver/hgs_local_search.h"
 #include "solver/hgs_split.h"
@@ -448,6 +449,54 @@ TEST_CASE("time-warp summaries: any grouping of a route's visits into joined pie
         CHECK(std::abs(data.warp_from_depot(right) - walked) <= tolerance);
       }
       CHECK(warped > 10);  // the narrowed windows bind
+    }
+  }
+}
+
+TEST_CASE("SREX: every customer once, the B order kept, a parent crossed with itself unchanged, whole routes of the second") {
+  std::mt19937_64 rng(17);
+  Random random(3);
+  for (const auto& [protocol, name] : {std::pair{Protocol::RouteFinder, "VRPBTW"}, std::pair{Protocol::RouteFinder, "OVRPBLTW"},
+                                       std::pair{Protocol::Mvmoe, "VRPTW"}}) {
+    const auto g = generate_set(protocol, Variant::parse(name), 30, 2, 31, 30);
+    for (int64_t i = 0; i < g.set.num; ++i) {
+      const Problem problem = Problem::from_set(g.set, i);
+      const HgsData data(problem, HgsParameters{});
+      auto parent = [&] {
+        HgsIndividual p;
+        p.giant = shuffled_customers(problem.n, rng);
+        split(data, p, 1.0);
+        return p;
+      };
+      int inherited = 0;
+      for (int trial = 0; trial < 40; ++trial) {
+        const HgsIndividual first = parent(), second = parent();
+        HgsIndividual child;
+        selective_route_exchange(data, first, second, child, random, 1.0);
+        INFO(protocol_name(protocol) << " " << name << " instance " << i << " trial " << trial);
+        std::vector<int> seen(static_cast<std::size_t>(problem.n) + 1, 0);
+        for (const auto& route : child.routes) {
+          for (const int c : route) ++seen[static_cast<std::size_t>(c)];
+        }
+        CHECK(std::count(seen.begin() + 1, seen.end(), 1) == problem.n);
+        CHECK(keeps_order(data, child.routes));
+        CHECK(child.penalised == Approx(penalised_cost(data, child.routes, 1.0)).epsilon(1e-12));
+        // Some route of the second parent, not in the first, arrives whole.
+        for (const auto& route : second.routes) {
+          const bool in_child = std::find(child.routes.begin(), child.routes.end(), route) != child.routes.end();
+          const bool in_first = std::find(first.routes.begin(), first.routes.end(), route) != first.routes.end();
+          inherited += in_child && !in_first;
+        }
+        // Crossed with itself, a parent comes back as the same routes.
+        HgsIndividual same;
+        selective_route_exchange(data, first, first, same, random, 1.0);
+        auto sorted = [](std::vector<std::vector<int>> routes) {
+          std::sort(routes.begin(), routes.end());
+          return routes;
+        };
+        CHECK(sorted(same.routes) == sorted(first.routes));
+      }
+      CHECK(inherited > 0);
     }
   }
 }

@@ -1,0 +1,29 @@
+// The crossovers of the hybrid genetic search (hgs.h). Ordered crossover (OX) on giant tours, which
+// HGS-CVRP uses (Split then cuts the child into routes), and the selective route exchange (SREX,
+// Nagata & Kobayashi 2010), which hands whole routes of one parent to the other, so that a child can
+// inherit a good set of routes (and their count) rather than an order of customers: the crossover
+// PyVRP's HGS uses, chosen here where routes have time windows.
+#pragma once
+
+#include <vector>
+
+#include "solver/hgs_individual.h"
+#include "solver/random.h"
+
+namespace nco::solver {
+
+/// OX: a random circular slice of `first` in place, the other customers in `second`'s order from
+/// the slice's end on.
+void ordered_crossover(const std::vector<int>& first, const std::vector<int>& second, std::vector<int>& child, Random& random);
+
+/// SREX: with both parents' routes in order of their polar angle around the depot, a random run
+/// of k consecutive routes of `first` (k at random, 1 to the smaller route count) and the run of k
+/// consecutive routes of `second` that shares the most customers with it. Two children: `second`'s
+/// run whole with `first`'s other routes less those customers, and `first`'s other routes whole with
+/// `second`'s run less theirs; in both, the customers left out (in `first`'s run, not in `second`'s)
+/// go to their cheapest places by distance where the B order holds. `child` gets the one cheaper at
+/// `penalty`, evaluated.
+void selective_route_exchange(const HgsData& data, const HgsIndividual& first, const HgsIndividual& second,
+                              HgsIndividual& child, Random& random, Penalty penalty);
+
+}  // namespace nco::solver
