@@ -1,0 +1,6 @@
+status: done
+fingerprint: 094aa2a12e6cdbbf3791090267c78d678b7e17329d0215ac2299e60cad599591
+parameters: 223360
+train_seconds: 1935.478188288
+eval_seconds: 1093.569029963
+weights_sha256: 471dfd299ef69037b0f402bdb4cfa0f82502d876af6b6fb6b41f20083aba4a86
