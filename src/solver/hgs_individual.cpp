@@ -14,8 +14,7 @@ HgsData::HgsData(const Problem& p, const HgsParameters& params)
       ordered(p.variant.backhaul && p.protocol == Protocol::RouteFinder),
       has_limit(p.variant.limit),
       limit(p.variant.limit ? static_cast<double>(p.route_limit) : std::numeric_limits<double>::infinity()),
-      has_tw(p.variant.tw),
-      horizon(p.variant.tw ? std::max(1e-9, static_cast<double>(p.tw_end[0])) : 1.0) {
+      has_tw(p.variant.tw) {
   if (has_tw) {
     for (int i = 0; i <= p.n; ++i) {
       window_start.push_back(p.tw_start[static_cast<std::size_t>(i)]);
@@ -97,6 +96,13 @@ RouteLoad HgsData::measure(const std::vector<int>& route) const {
   return r;
 }
 
+double HgsData::warp_of(const std::vector<int>& route) const {
+  if (route.empty()) return 0.0;
+  TimeWarpSegment visits = visit(route[0]);
+  for (std::size_t k = 1; k < route.size(); ++k) visits = TimeWarpSegment::join(visits, visit(route[k]), travel(route[k - 1], route[k]));
+  return warp_from_depot(visits);
+}
+
 double HgsData::route_excess(const std::vector<int>& route, const RouteLoad& load) const {
   const double over = excess(load);
   // Well inside every bound the judge agrees (float32 sums stay within ~1e-5 of these doubles).
@@ -155,7 +161,7 @@ void HgsIndividual::evaluate(const HgsData& data, Penalty penalty) {
     distance += data.leg(previous, 0);
     const RouteLoad load = data.measure(route);
     excess += data.route_excess(route, load);
-    warp += data.warp_excess(load.warp);
+    warp += load.warp;
   }
   feasible = excess == 0.0 && warp == 0.0;
   reprice(penalty);

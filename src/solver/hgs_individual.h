@@ -73,7 +73,6 @@ class HgsData {
   const bool has_limit;
   const double limit;       ///< the route length limit (+inf without L)
   const bool has_tw;
-  const double horizon;     ///< the depot's closing time (1 without TW)
 
   /// What a leg costs (the env's cost in double); nothing for the leg home of an open route.
   double leg(int a, int b) const { return cost_[static_cast<std::size_t>(a) * stride_ + static_cast<std::size_t>(b)]; }
@@ -83,47 +82,24 @@ class HgsData {
   static double excess(double load) { return load > 1.0 + 1e-6 ? load - 1.0 : 0.0; }
   /// A route's length beyond the limit, in units of the limit (the same relative slack).
   double length_excess(double length) const { return length > limit * (1.0 + 1e-6) ? (length - limit) / limit : 0.0; }
-  /// Time warp as priced: in units of time.
-  double warp_excess(double warp) const { return warp; }
   /// Both capacities' excess and the length's (the time warp is priced apart).
   double excess(const RouteLoad& r) const { return excess(r.linehaul) + excess(r.backhaul) + length_excess(r.length); }
-  /// The time warp of customers in order from the depot (Vidal et al. 2013): arriving after a
-  /// window's end, the vehicle is taken back to that end and the lateness counted; it waits for a
-  /// window's start, serves, and returns (unless open) by the depot's end, or counts that lateness.
-  /// `next` gives the customers one at a time (0 when done).
-  template <typename Next>
-  double warp_along(Next next) const {
-    double time = 0.0, warp = 0.0;
-    int previous = 0;
-    for (int c = next(); c != 0; c = next()) {
-      const auto k = static_cast<std::size_t>(c);
-      double arrival = time + travel(previous, c);
-      if (arrival > window_end[k]) {
-        warp += arrival - window_end[k];
-        arrival = window_end[k];
-      }
-      time = std::max(arrival, window_start[k]) + service[k];
-      previous = c;
-    }
-    if (!open && previous != 0) warp += std::max(0.0, time + travel(previous, 0) - horizon);
-    return warp;
-  }
-  double warp_of(const std::vector<int>& route) const {
-    std::size_t k = 0;
-    return warp_along([&] { return k < route.size() ? route[k++] : 0; });
-  }
   /// The time-window summary of visiting c alone (c = 0: the depot, open until the horizon).
   TimeWarpSegment visit(int c) const {
     const auto k = static_cast<std::size_t>(c);
     return TimeWarpSegment::visit(c, window_start[k], window_end[k], service[k]);
   }
   /// `customers` (a summary of one or more visits) from the depot and, unless routes are open,
-  /// back: the time warp of that route, the same as warp_along's walk.
+  /// back: the time warp of that route (Vidal et al. 2013: arriving after a window's end, the
+  /// vehicle is taken back to that end and the lateness counted; it waits for a window's start,
+  /// serves, and returns by the depot's end, or counts that lateness too).
   double warp_from_depot(const TimeWarpSegment& customers) const {
     TimeWarpSegment route = TimeWarpSegment::join(visit(0), customers, travel(0, customers.first));
     if (!open) route = TimeWarpSegment::join(route, visit(0), travel(customers.last, 0));
     return route.warp;
   }
+  /// A route's time warp, its visits joined in order (0 for no customers).
+  double warp_of(const std::vector<int>& route) const;
   /// Travel time of a leg: its length (the env's float32 distance).
   double travel(int a, int b) const { return static_cast<double>(problem.d(a, b)); }
   std::vector<double> window_start, window_end, service;  ///< [n+1], empty without TW

@@ -83,7 +83,7 @@ void HgsLocalSearch::refresh(int r) {
     if (size > 0) warp = data_.warp_from_depot(route.head.back());
   }
   route.penalty = penalty_.load * data_.route_excess(route.nodes, RouteLoad{load.linehaul, load.backhaul, length, warp}) +
-                  (data_.has_tw ? penalty_.warp * data_.warp_excess(warp) : 0.0);
+                  penalty_.warp * warp;
   route.modified = moves_;
   // The smallest arc of the circle holding every customer's polar angle (grown one customer at a
   // time towards the nearer side, as Vidal's CircleSector).
@@ -209,9 +209,9 @@ double HgsLocalSearch::rebuilt_warp(int r, int leaving, int arriving, int after)
 bool HgsLocalSearch::add_warp(double& delta, std::initializer_list<Piece> new_u, std::initializer_list<Piece> new_v) const {
   if (!data_.has_tw) return true;
   // Warp is never negative: when u's new route alone spends the gain, v's need not be joined.
-  const double warp_u = data_.warp_excess(warp_of(new_u));
+  const double warp_u = warp_of(new_u);
   if (delta + penalty_.warp * warp_u > -kGain) return false;
-  delta += penalty_.warp * (warp_u + (new_v.size() > 0 ? data_.warp_excess(warp_of(new_v)) : 0.0));
+  delta += penalty_.warp * (warp_u + (new_v.size() > 0 ? warp_of(new_v) : 0.0));
   return delta <= -kGain;
 }
 
@@ -600,10 +600,10 @@ bool HgsLocalSearch::swap_star(int ru, int rv) {
       }
       double delta = penalties + removals + insert_u + insert_v;
       if (data_.has_tw && delta < best_delta) {
-        const double warp_a = data_.warp_excess(rebuilt_warp(ru, iu, v, pv));  // never negative, as above
+        const double warp_a = rebuilt_warp(ru, iu, v, pv);  // never negative, as above
         delta = delta + penalty_.warp * warp_a >= best_delta
                     ? std::numeric_limits<double>::infinity()
-                    : delta + penalty_.warp * (warp_a + data_.warp_excess(rebuilt_warp(rv, iv, u, pu)));
+                    : delta + penalty_.warp * (warp_a + rebuilt_warp(rv, iv, u, pu));
       }
       if (delta < best_delta) {
         best_delta = delta;
@@ -620,8 +620,8 @@ bool HgsLocalSearch::swap_star(int ru, int rv) {
     double delta = removal + insertion + penalty_of(a.load - q(u), a.length + removal) - a.penalty +
                    penalty_of(b.load + q(u), b.length + insertion) - b.penalty;
     if (data_.has_tw && delta < best_delta) {
-      delta += penalty_.warp * (data_.warp_excess(rebuilt_warp(ru, iu, 0, -2)) +
-                                data_.warp_excess(rebuilt_warp(rv, -1, u, insertion_[static_cast<std::size_t>(u)].position[0])));
+      delta += penalty_.warp * (rebuilt_warp(ru, iu, 0, -2) +
+                                rebuilt_warp(rv, -1, u, insertion_[static_cast<std::size_t>(u)].position[0]));
     }
     if (delta < best_delta) {
       best_delta = delta;
@@ -636,8 +636,8 @@ bool HgsLocalSearch::swap_star(int ru, int rv) {
     double delta = removal + insertion + penalty_of(b.load - q(v), b.length + removal) - b.penalty +
                    penalty_of(a.load + q(v), a.length + insertion) - a.penalty;
     if (data_.has_tw && delta < best_delta) {
-      delta += penalty_.warp * (data_.warp_excess(rebuilt_warp(rv, iv, 0, -2)) +
-                                data_.warp_excess(rebuilt_warp(ru, -1, v, insertion_[static_cast<std::size_t>(v)].position[0])));
+      delta += penalty_.warp * (rebuilt_warp(rv, iv, 0, -2) +
+                                rebuilt_warp(ru, -1, v, insertion_[static_cast<std::size_t>(v)].position[0]));
     }
     if (delta < best_delta) {
       best_delta = delta;

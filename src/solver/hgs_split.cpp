@@ -50,7 +50,7 @@ void split(const HgsData& data, HgsIndividual& individual, Penalty penalty) {
                                       : first_pickup == 0
                                           ? delivering
                                           : TimeWarpSegment::join(delivering, collecting, data.travel(last_delivery, first_pickup));
-        warp = data.warp_excess(data.warp_from_depot(route));
+        warp = data.warp_from_depot(route);
       }
       const double cost = best[static_cast<std::size_t>(i)] + head + closing + penalty.load * excess + penalty.warp * warp;
       if (cost < best[static_cast<std::size_t>(j) + 1]) {

@@ -26,6 +26,27 @@ using namespace nco::test;
 
 namespace {
 
+/// The reference time warp of a route, walked visit by visit (independent of HGS's joined
+/// summaries): arriving after a window's end, the vehicle is taken back to that end and the
+/// lateness counted; it waits for a window's start, serves, and returns (unless open) by the
+/// depot's end, or counts that lateness.
+double walked_warp(const HgsData& data, const std::vector<int>& route) {
+  double time = 0.0, warp = 0.0;
+  int previous = 0;
+  for (const int c : route) {
+    const auto k = static_cast<std::size_t>(c);
+    double arrival = time + data.travel(previous, c);
+    if (arrival > data.window_end[k]) {
+      warp += arrival - data.window_end[k];
+      arrival = data.window_end[k];
+    }
+    time = std::max(arrival, data.window_start[k]) + data.service[k];
+    previous = c;
+  }
+  if (!data.open && previous != 0) warp += std::max(0.0, time + data.travel(previous, 0) - data.window_end[0]);
+  return warp;
+}
+
 /// A solution's cost at a penalty, from scratch (a route the judge refuses within HGS's slack
 /// counts as HgsData::route_excess says).
 double penalised_cost(const HgsData& data, const std::vector<std::vector<int>>& routes, double penalty) {
@@ -41,8 +62,8 @@ double penalised_cost(const HgsData& data, const std::vector<std::vector<int>>& 
       previous = c;
     }
     load.length += data.leg(previous, 0);
-    load.warp = data.has_tw ? data.warp_of(route) : 0.0;
-    total += load.length + penalty * data.route_excess(route, load) + penalty * data.warp_excess(load.warp);
+    load.warp = data.has_tw ? walked_warp(data, route) : 0.0;
+    total += load.length + penalty * data.route_excess(route, load) + penalty * load.warp;
   }
   return total;
 }
@@ -392,6 +413,7 @@ TEST_CASE("HGS's time warp: the lateness forgiven at each window and at the depo
   REQUIRE(warp_2 > 0.0);
   REQUIRE(back > 1.0);
   CHECK(data.warp_of({1, 2}) == Approx(warp_2 + (back - 1.0)).epsilon(1e-12));
+  CHECK(walked_warp(data, {1, 2}) == Approx(warp_2 + (back - 1.0)).epsilon(1e-12));
   // On time everywhere: no warp; the judge agrees that the route keeps its windows.
   problem.tw_end[2] = 100.0f;
   problem.tw_end[0] = 100.0f;
@@ -418,7 +440,7 @@ TEST_CASE("time-warp summaries: any grouping of a route's visits into joined pie
       for (int trial = 0; trial < 50; ++trial) {
         std::vector<int> route = shuffled_customers(problem.n, rng);
         route.resize(1 + rng() % route.size());
-        const double walked = data.warp_of(route);
+        const double walked = walked_warp(data, route);
         warped += walked > 0.0;
         // Random cuts, each piece summarised visit by visit, then the pieces joined left to right
         // or right to left (the join is associative).
@@ -440,7 +462,7 @@ TEST_CASE("time-warp summaries: any grouping of a route's visits into joined pie
         INFO(name << " instance " << i << " trial " << trial);
         // Every quantity is at most `scale` (the horizon plus all travel and service); each of the
         // walk's and the joins' few roundings per visit costs half an ulp of it.
-        double scale = data.horizon + data.travel(route.back(), 0);
+        double scale = data.window_end[0] + data.travel(route.back(), 0);
         for (std::size_t k = 0; k < route.size(); ++k) {
           scale += data.travel(k == 0 ? 0 : route[k - 1], route[k]) + data.service[static_cast<std::size_t>(route[k])];
         }
