@@ -2,7 +2,7 @@
 """The table of nco-solve against PyVRP on the RouteFinder test sets (docs/SOLVER.md), from the
 files scripts/solver_vs_pyvrp.sh writes and nothing else:
 
-    scripts/solver_summary.py results/solver_pyvrp [--targets 5:0.1,20:0.0]
+    scripts/solver_summary.py results/solver_pyvrp [--targets 5:0.1,20:0.0] [--plot gaps.png]
 
 One row per dataset (variant and N): the method that solved it and the commit of its binaries (from
 the solution's metadata and the build's provenance note), then per time limit T three cells: the mean per-instance gap to
@@ -14,7 +14,8 @@ these files 0.01 % or so above the same tour's float32 length); the second compa
 nco's env cost against the env's cost of the PyVRP tour.
 A dataset not yet run at a time limit shows "-". --targets marks each cell against the issue's
 target at that time limit (at most +0.1 % at 5 s, at most 0.0 % at 20 s): the closing lines count
-the cells that meet it.
+the cells that meet it. --plot draws the same cells as bars, one panel per N (needs matplotlib,
+Debian: python3-matplotlib; the table is printed without it).
 """
 import argparse
 import csv
@@ -93,10 +94,43 @@ def target_of(targets, t):
     return next((v for k, v in targets.items() if float(k) == float(t)), None)
 
 
+def plot(path, times, names, cells, targets):
+    """Bars of both gaps per dataset and time limit, one panel per N, the targets as lines."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    sizes = sorted({dataset_key(n)[0] for n in names})
+    fig, axes = plt.subplots(len(sizes), 1, figsize=(14, 4.2 * len(sizes)), squeeze=False)
+    series = [(t, k, f"{t} s, {'all' if k == 0 else 'accepted refs'}") for t in times for k in (0, 1)]
+    width = 0.8 / len(series)
+    for ax, size in zip(axes[:, 0], sizes):
+        row = [n for n in names if dataset_key(n)[0] == size]
+        for s, (t, k, label) in enumerate(series):
+            xs = [i + (s - (len(series) - 1) / 2) * width for i in range(len(row))]
+            ys = [cells[(t, n)][k] if cells[(t, n)] else float("nan") for n in row]
+            ax.bar(xs, ys, width, label=label, hatch="" if k == 0 else "//", color=f"C{times.index(t)}",
+                   alpha=1.0 if k == 0 else 0.55)
+        for t in times:
+            limit = target_of(targets, t)
+            if limit is not None:
+                ax.axhline(limit, color=f"C{times.index(t)}", linestyle="--", linewidth=1)
+        ax.axhline(0.0, color="black", linewidth=0.6)
+        ax.set_xticks(range(len(row)))
+        ax.set_xticklabels([re.sub(r"\d+$", "", n) for n in row], rotation=60, ha="right", fontsize=8)
+        ax.set_ylabel("gap to PyVRP, %")
+        ax.set_title(f"nco-solve against PyVRP, N = {size} (dashed: the target at each time limit)")
+        ax.legend(fontsize=8, ncol=len(series))
+    fig.tight_layout()
+    tmp = path + ".tmp.png"
+    fig.savefig(tmp, dpi=110)
+    os.replace(tmp, path)
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("root")
     parser.add_argument("--targets", default="5:0.1,20:0.0", help="T:gap pairs, the largest mean gap allowed at T s")
+    parser.add_argument("--plot", help="also draw the gaps as bars into this PNG")
     args = parser.parse_args()
     targets = {t: float(g) for t, g in (pair.split(":") for pair in args.targets.split(",") if pair)}
     times = sorted((d[1:] for d in os.listdir(args.root) if re.fullmatch(r"t[0-9.]+", d)), key=float)
@@ -134,6 +168,8 @@ def main():
             met = sum(worst(c) <= limit for c in run)
             line += f"; target at most {limit:+.1f} % on both gaps: met on {met} of {len(run)}"
         print(line + ".")
+    if args.plot:
+        plot(args.plot, times, names, cells, targets)
 
 
 if __name__ == "__main__":
