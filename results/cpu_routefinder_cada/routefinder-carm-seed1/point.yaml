@@ -1,0 +1,6 @@
+status: done
+fingerprint: 8305346a4aebd733aa58029dcad4fd1c7376179310d4274b3665b0e5c156cb37
+parameters: 228032
+train_seconds: 0.000166996
+eval_seconds: 1651.787664289
+weights_sha256: b8354d62659b679adb79264aef2cb3ff1693ccbbc16bb659545e97980f9f12b4

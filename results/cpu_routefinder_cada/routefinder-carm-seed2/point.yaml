@@ -1,0 +1,6 @@
+status: done
+fingerprint: 7d2a350730367e1c65c6d8d63a487c7df53ff7f60d74b7f8f78f5294a89bdad6
+parameters: 228032
+train_seconds: 1589.574292836
+eval_seconds: 1415.07509448
+weights_sha256: d3b11ec42648ae2de1e72d2dcd6b1199dd0be10780be4da1bac4229452fe2347

@@ -1,0 +1,6 @@
+status: done
+fingerprint: ab985095f979f1f0cacfda46f8c9bcdd042dda4707f2ac7d158fcfcd37d517bc
+parameters: 223360
+train_seconds: 1653.033550016
+eval_seconds: 1268.563323685
+weights_sha256: 17f9f66362297e3d89e4f10a28c9f4d0c5fe6d8b06e2a50c58dac4e27202c63f
