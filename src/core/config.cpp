@@ -148,6 +148,7 @@ std::string list_keys(const ConfigSchema& schema) {
   for (const auto& k : schema.keys()) {
     out += k.path + "  (" + type_name(k.type) + (k.nullable ? ", or null" : "") + ")  default: " + k.default_yaml;
     if (!k.choices.empty()) out += "  choices: " + join(k.choices, ", ");
+    if (!k.earlier_default.empty()) out += "  (default until it changed: " + k.earlier_default + ")";
     out += "\n    " + (k.help.empty() ? std::string("(no help)") : k.help) + "\n";
   }
   return out;
@@ -171,6 +172,11 @@ ConfigSchema& ConfigSchema::add(KeySpec spec) {
   YAML::Node converted;
   if (auto err = normalise(spec, YAML::Load(spec.default_yaml), converted)) {
     throw std::logic_error("config schema: default of " + spec.path + ": " + *err);
+  }
+  if (!spec.earlier_default.empty()) {
+    if (auto err = normalise(spec, YAML::Load(spec.earlier_default), converted)) {
+      throw std::logic_error("config schema: earlier default of " + spec.path + ": " + *err);
+    }
   }
   index_[spec.path] = keys_.size();
   keys_.push_back(std::move(spec));
@@ -410,6 +416,13 @@ std::string Config::text(const std::string& path) const {
   return flow_text(values_.at(path));
 }
 
+std::string Config::baseline_text(const std::string& path) const {
+  const KeySpec& k = spec(path);
+  YAML::Node value;
+  normalise(k, YAML::Load(k.earlier_default.empty() ? k.default_yaml : k.earlier_default), value);  // checked by add()
+  return flow_text(value);
+}
+
 std::vector<std::string> Config::differences(const Config& other) const {
   std::vector<std::string> out;
   for (const auto& k : schema_->keys()) {
@@ -421,6 +434,11 @@ std::vector<std::string> Config::differences(const Config& other) const {
 
 Config Config::from_yaml(const ConfigSchema& schema, const std::string& text, const std::string& origin) {
   Config config(schema);
+  // A stored record (a resolved config, a checkpoint's) written before a key's default changed
+  // and without the key ran at the earlier default.
+  for (const auto& k : schema.keys()) {
+    if (!k.earlier_default.empty()) config.set(k.path, k.earlier_default, origin + " (without the key: its earlier default)");
+  }
   YAML::Node root;
   try {
     root = YAML::Load(text);

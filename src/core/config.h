@@ -23,6 +23,10 @@ struct KeySpec {
   std::string help;
   std::vector<std::string> choices;  ///< allowed values for String / StringList; empty = any
   bool nullable = false;             ///< whether null ("~") is a valid value
+  /// The default before it last changed (YAML text; empty: never changed). A record written
+  /// before the change (a sweep point's fingerprint) that leaves the key out meant this value,
+  /// so fingerprints keep naming the key whenever its value differs from this one.
+  std::string earlier_default;
 };
 
 class ConfigSchema {
@@ -87,6 +91,9 @@ class Config {
 
   /// The current value of `path` as flow-style YAML text ("pre", "[CVRP, VRPTW]", "~").
   std::string text(const std::string& path) const;
+  /// What a record that leaves `path` out meant, as text(): the key's earlier default where its
+  /// default changed, else its default.
+  std::string baseline_text(const std::string& path) const;
 
   /// Where the current value of `path` came from: "file.yaml:12", "command line" or "default".
   std::string origin(const std::string& path) const;
@@ -98,6 +105,8 @@ class Config {
   std::vector<std::string> differences(const Config& other) const;
 
   /// A configuration from YAML text (e.g. a run's stored config.resolved.yaml); `origin` names it.
+  /// A key the text leaves out takes its earlier default where its default changed (the record
+  /// was written before the change, so it ran at that value), else its default.
   static Config from_yaml(const ConfigSchema& schema, const std::string& text, const std::string& origin);
 
   const ConfigSchema& schema() const { return *schema_; }

@@ -294,7 +294,10 @@ std::string AnalyzeStage::fingerprint_text() const {
 std::string SweepPoint::fingerprint_text(const EvalStage& eval, bool train) const {
   // One "key: value" line per setting, so a change can be reported key by key. Keys at their
   // schema default are left out: a later version that adds a key (at a default that keeps the
-  // old behaviour) does not make every finished point stale.
+  // old behaviour) does not make every finished point stale. Where a key's default changed, the
+  // earlier default is what a missing line meant, so the line is written whenever the value
+  // differs from that one: a point at the old value keeps its fingerprint, one at the new
+  // default does not pass for the old behaviour.
   std::string text = "stages.train: " + std::string(train ? "true" : "false") + "\n";
   text += "stages.eval: " + std::string(eval.enabled ? "true" : "false") + "\n";
   if (eval.enabled) {
@@ -304,11 +307,10 @@ std::string SweepPoint::fingerprint_text(const EvalStage& eval, bool train) cons
     if (eval.seen_only) text += "stages.eval.seen_only: true\n";
   }
   for (const Config* c : {&point, &config}) {
-    const Config defaults(c->schema());
     for (const auto& k : c->schema().keys()) {
       if (std::find(kExecutionKeys.begin(), kExecutionKeys.end(), k.path) != kExecutionKeys.end()) continue;
       const std::string value = c->text(k.path);
-      if (value != defaults.text(k.path)) text += k.path + ": " + value + "\n";
+      if (value != c->baseline_text(k.path)) text += k.path + ": " + value + "\n";
     }
   }
   return text;

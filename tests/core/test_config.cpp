@@ -155,3 +155,24 @@ TEST_CASE("a copy of a configuration is independent of the original") {
   CHECK(b.get_int("train.batch_size") == 16);
   CHECK(a.differences(b).size() == 2);
 }
+
+TEST_CASE("a key whose default changed: stored records without it ran at the earlier default") {
+  ConfigSchema schema = demo_schema();
+  schema.add({"train.fused", ValueType::Bool, "true", "a switch that became the default", {}, false, "false"});
+  const Config fresh(schema);
+  CHECK(fresh.get_bool("train.fused"));                 // new runs get the new default
+  CHECK(fresh.baseline_text("train.fused") == "false");  // what leaving it out used to mean
+  CHECK(fresh.baseline_text("train.batch_size") == "64");
+  // A record written before the change has no line for the key: it ran at the earlier default.
+  const Config old_record = Config::from_yaml(schema, "train: {batch_size: 32}", "old/config.resolved.yaml");
+  CHECK_FALSE(old_record.get_bool("train.fused"));
+  CHECK(old_record.get_int("train.batch_size") == 32);
+  CHECK(old_record.differences(fresh) == std::vector<std::string>{"train.batch_size: 32 -> 64", "train.fused: false -> true"});
+  // A record that names the key keeps its value, and a dump reads back unchanged.
+  CHECK(Config::from_yaml(schema, "train: {fused: true}", "new").get_bool("train.fused"));
+  CHECK(fresh.differences(Config::from_yaml(schema, fresh.dump(), "stored")).empty());
+  CHECK_THAT(list_keys(schema), Catch::Contains("default: true  (default until it changed: false)"));
+  ConfigSchema bad = demo_schema();
+  CHECK_THROWS_WITH(bad.add({"train.flag", ValueType::Bool, "true", "h", {}, false, "maybe"}),
+                    Catch::Contains("earlier default of train.flag"));
+}

@@ -260,6 +260,22 @@ TEST_CASE("fingerprints: non-default settings only, thread counts excluded, chan
   CHECK(fingerprint_changes(fa + "extra.key: 1\n", fa) == std::vector<std::string>{"extra.key: 1 -> (default)"});
 }
 
+TEST_CASE("fingerprints: a point at a key's earlier default keeps the fingerprint it had before the default changed") {
+  // train.fast_attention became the default on 2026-12-24: points finished before then trained
+  // with the official arithmetic and have no line for it.
+  TempDir dir;
+  const std::string body = "dir: " + dir.file("out") + "\naxes:\n  - seed: [1]\nstages: {train: true}\n";
+  const Sweep official = load_sweep(sweep_file(dir, body), {"train.fast_attention=false"});
+  const Sweep fused = load_sweep(sweep_file(dir, body), {"train.fast_attention=true"});
+  const Sweep unset = load_sweep(sweep_file(dir, body));
+  const std::string fo = official.points[0].fingerprint_text(official.eval, official.train);
+  const std::string ff = fused.points[0].fingerprint_text(fused.eval, fused.train);
+  CHECK(fo.find("train.fast_attention") == std::string::npos);
+  CHECK(ff.find("train.fast_attention: true\n") != std::string::npos);
+  CHECK(unset.points[0].fingerprint_text(unset.eval, unset.train) == ff);
+  CHECK(fingerprint_changes(fo, ff) == std::vector<std::string>{"train.fast_attention: (default) -> true"});
+}
+
 TEST_CASE("point states: new, partial, done, failed, changed") {
   TempDir dir;
   const std::string p = dir.file("p");
