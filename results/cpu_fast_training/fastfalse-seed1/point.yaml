@@ -1,0 +1,6 @@
+status: done
+fingerprint: ab9422721e456b1b4391f4366812dbc6ba0a13e1d6fad9aad92c745dd41970a2
+parameters: 166656
+train_seconds: 1383.026950167
+eval_seconds: 661.769409563
+weights_sha256: b3965430da32e2f21c53a4888932018bb78931a68cd5b4eb0e93b25ca0e9b287

@@ -1,0 +1,6 @@
+status: done
+fingerprint: cb7cb8c3aeed4862576f8dd8822fd985e67b301e35c78ce7ce599928cdc00f17
+parameters: 166656
+train_seconds: 1385.337782952
+eval_seconds: 654.854653974
+weights_sha256: d0a11190719b8cdc09f92ba185ac16fb84535bbcaea2996ada0feeab132771b6

@@ -1,0 +1,6 @@
+status: done
+fingerprint: 3b1214c69371947c53f5f5ad21b89be20800cc3c9e63550cf7be92b331e1de17
+parameters: 166656
+train_seconds: 1445.248121586
+eval_seconds: 531.368606981
+weights_sha256: 6d83a2c98dbf295189e6698cb67af5950a3b332af5fa4705cf0bcb71fb9982fd

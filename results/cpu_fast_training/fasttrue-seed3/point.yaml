@@ -1,0 +1,6 @@
+status: done
+fingerprint: e4ad2a94848f003714616f175a10b8b0a1ec633272ffb39936e9c726e2574fd3
+parameters: 166656
+train_seconds: 1333.106506722
+eval_seconds: 474.358934576
+weights_sha256: 90954ff6fa1ea3e5aab2a8bb5f0944e862ce03960438a03a866b161fe8f8522e
