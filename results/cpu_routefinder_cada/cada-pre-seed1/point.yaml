@@ -1,0 +1,6 @@
+status: done
+fingerprint: c0f98539b67cbd48bef3844f38b881f813e5847c56f1dc70891ae305e75da128
+parameters: 439472
+train_seconds: 2447.732118398
+eval_seconds: 1257.13678142
+weights_sha256: 80188e96475b9e8abf7b7264a237cdbbc66e5e810a94ad1c23751c82bcdc9907

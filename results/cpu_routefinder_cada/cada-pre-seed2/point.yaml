@@ -1,0 +1,6 @@
+status: done
+fingerprint: 4f36a3b0186d636f512d10061c904b9a5a2ddfb7196fbe3dd4e3e326743a5fe9
+parameters: 439472
+train_seconds: 1985.468079484
+eval_seconds: 903.640564114
+weights_sha256: a998020dc68607dc243a7c074af19d8fb9e47f526a1b98b765ae3fb8bc5ad45e
