@@ -416,13 +416,6 @@ std::string Config::text(const std::string& path) const {
   return flow_text(values_.at(path));
 }
 
-std::string Config::baseline_text(const std::string& path) const {
-  const KeySpec& k = spec(path);
-  YAML::Node value;
-  normalise(k, YAML::Load(k.earlier_default.empty() ? k.default_yaml : k.earlier_default), value);  // checked by add()
-  return flow_text(value);
-}
-
 std::vector<std::string> Config::differences(const Config& other) const {
   std::vector<std::string> out;
   for (const auto& k : schema_->keys()) {
@@ -432,13 +425,18 @@ std::vector<std::string> Config::differences(const Config& other) const {
   return out;
 }
 
-Config Config::from_yaml(const ConfigSchema& schema, const std::string& text, const std::string& origin) {
+Config Config::baseline(const ConfigSchema& schema) {
   Config config(schema);
+  for (const auto& k : schema.keys()) {
+    if (!k.earlier_default.empty()) config.set(k.path, k.earlier_default, "earlier default");
+  }
+  return config;
+}
+
+Config Config::from_yaml(const ConfigSchema& schema, const std::string& text, const std::string& origin) {
   // A stored record (a resolved config, a checkpoint's) written before a key's default changed
   // and without the key ran at the earlier default.
-  for (const auto& k : schema.keys()) {
-    if (!k.earlier_default.empty()) config.set(k.path, k.earlier_default, origin + " (without the key: its earlier default)");
-  }
+  Config config = baseline(schema);
   YAML::Node root;
   try {
     root = YAML::Load(text);

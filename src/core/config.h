@@ -91,9 +91,6 @@ class Config {
 
   /// The current value of `path` as flow-style YAML text ("pre", "[CVRP, VRPTW]", "~").
   std::string text(const std::string& path) const;
-  /// What a record that leaves `path` out meant, as text(): the key's earlier default where its
-  /// default changed, else its default.
-  std::string baseline_text(const std::string& path) const;
 
   /// Where the current value of `path` came from: "file.yaml:12", "command line" or "default".
   std::string origin(const std::string& path) const;
@@ -108,6 +105,10 @@ class Config {
   /// A key the text leaves out takes its earlier default where its default changed (the record
   /// was written before the change, so it ran at that value), else its default.
   static Config from_yaml(const ConfigSchema& schema, const std::string& text, const std::string& origin);
+  /// What a record that leaves keys out meant: every key at its default, or at its earlier
+  /// default where the default changed. from_yaml starts from it, and sweep fingerprints list
+  /// the keys away from it.
+  static Config baseline(const ConfigSchema& schema);
 
   const ConfigSchema& schema() const { return *schema_; }
 

@@ -307,10 +307,11 @@ std::string SweepPoint::fingerprint_text(const EvalStage& eval, bool train) cons
     if (eval.seen_only) text += "stages.eval.seen_only: true\n";
   }
   for (const Config* c : {&point, &config}) {
+    const Config baseline = Config::baseline(c->schema());
     for (const auto& k : c->schema().keys()) {
       if (std::find(kExecutionKeys.begin(), kExecutionKeys.end(), k.path) != kExecutionKeys.end()) continue;
       const std::string value = c->text(k.path);
-      if (value != c->baseline_text(k.path)) text += k.path + ": " + value + "\n";
+      if (value != baseline.text(k.path)) text += k.path + ": " + value + "\n";
     }
   }
   return text;

@@ -161,8 +161,9 @@ TEST_CASE("a key whose default changed: stored records without it ran at the ear
   schema.add({"train.fused", ValueType::Bool, "true", "a switch that became the default", {}, false, "false"});
   const Config fresh(schema);
   CHECK(fresh.get_bool("train.fused"));                 // new runs get the new default
-  CHECK(fresh.baseline_text("train.fused") == "false");  // what leaving it out used to mean
-  CHECK(fresh.baseline_text("train.batch_size") == "64");
+  const Config baseline = Config::baseline(schema);     // what leaving a key out means
+  CHECK(baseline.text("train.fused") == "false");
+  CHECK(baseline.text("train.batch_size") == "64");
   // A record written before the change has no line for the key: it ran at the earlier default.
   const Config old_record = Config::from_yaml(schema, "train: {batch_size: 32}", "old/config.resolved.yaml");
   CHECK_FALSE(old_record.get_bool("train.fused"));
