@@ -1,0 +1,6 @@
+status: done
+fingerprint: 2354a27639824dae1449f230380942b0008446d85cdebe21f0e064b2b5cfa199
+parameters: 439472
+train_seconds: 1855.80107528
+eval_seconds: 1377.898012894
+weights_sha256: 8f525bc4bae5f0b9ef15fdbd5967cf3771cd3a2f9b85c58de2a4ac29c42f26da
