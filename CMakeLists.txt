@@ -140,6 +140,22 @@ if(NCO_HAVE_AVX512_FLAGS AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
 else()
   set_source_files_properties(src/models/kernels/fast_attention.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON SKIP_UNITY_BUILD_INCLUSION ON)
 endif()
+# The sampler's first pass (models/kernels/sampler_scan.h), vectorised by the compiler for each
+# instruction set (-O3 -fno-trapping-math: without them GCC keeps the loop scalar, as it may not
+# compute both sides of a select whose division could trap); chosen at run time likewise.
+if(NCO_HAVE_AVX512_FLAGS AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
+  set_source_files_properties(src/models/kernels/sampler_scan_avx512.cpp PROPERTIES
+    SKIP_PRECOMPILE_HEADERS ON SKIP_UNITY_BUILD_INCLUSION ON COMPILE_OPTIONS "-O3;-fno-trapping-math;-mavx512f;-mavx512dq;-mfma")
+else()
+  set_source_files_properties(src/models/kernels/sampler_scan_avx512.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON SKIP_UNITY_BUILD_INCLUSION ON)
+endif()
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
+  set_source_files_properties(src/models/kernels/sampler_scan_avx2.cpp PROPERTIES
+    SKIP_PRECOMPILE_HEADERS ON SKIP_UNITY_BUILD_INCLUSION ON COMPILE_OPTIONS "-O3;-fno-trapping-math;-mavx2;-mfma")
+else()
+  set_source_files_properties(src/models/kernels/sampler_scan_avx2.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON SKIP_UNITY_BUILD_INCLUSION ON)
+endif()
+set_source_files_properties(src/models/kernels/sampler_scan.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON SKIP_UNITY_BUILD_INCLUSION ON COMPILE_OPTIONS "-O3;-fno-trapping-math")
 # The same kernels for AVX2 + FMA CPUs (the instruction set is checked at run time likewise).
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
   set_source_files_properties(src/models/kernels/fast_attention_avx2.cpp PROPERTIES

@@ -21,7 +21,7 @@ std::string op_category(const std::string& name) {
   if (name.rfind("autograd::", 0) == 0) return "autograd";
   if (contains(name, "softmax") || contains(name, "_norm")) return "softmax_norm";
   if (named_in(name, {"aten::exponential_", "aten::multinomial", "aten::argmax", "aten::max", "aten::topk", "aten::sort",
-                      "aten::uniform_", "aten::random_"})) {
+                      "aten::uniform_", "aten::random_", "nco::sample_rows"})) {
     return "sampling";
   }
   if (named_in(name, {"aten::copy_", "aten::clone", "aten::contiguous", "aten::cat", "aten::stack", "aten::index",

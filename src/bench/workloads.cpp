@@ -253,7 +253,11 @@ JsonLine run_bench(const BenchWorkload& w, double mm_gflops) {
   JsonLine line;
   line.add("workload", w.key()).add("mode", w.mode).add("backbone", w.backbone).add("strategy", w.strategy);
   line.add("n", w.size).add("batch", w.batch).add("workers", m.workers).add("intra_op_threads", at::get_num_threads());
-  if (w.mode == "train") line.add("shards", m.shards);
+  if (w.mode == "train") {
+    line.add("shards", m.shards)
+        .add("fast_encoder", config.get_bool("train.fast_attention") && config.get_bool("train.fast_encoder") &&
+                                 model::fast_attention_available());
+  }
   line.add("parameters", m.parameters).add("fused_softmax", model::glimpse_uses_fused_softmax())
       .add("blocked_glimpse", model::glimpse_uses_blocked_forward())
       .add("fused_pointer", model::pointer_uses_fused_forward())

@@ -42,6 +42,12 @@ void add_train_keys(ConfigSchema& s) {
          "not the official bits; where the CPU lacks the instruction set the official path runs. false: the official "
          "code's operations (the default until 2026-12-24; stored runs without this key ran so)",
          {}, false, "false"});
+  s.add({"train.fast_encoder", ValueType::Bool, "false",
+         "with train.fast_attention: the encoders' self-attention in the same fused kernels during training too, "
+         "forward and backward (models/fast_encoder.h; heads 16 wide, AVX-512), as evaluation's fast path runs it "
+         "forward. The same gradients to float round-off (tests/models/test_fast_training.cpp), not the official "
+         "bits; off by default until a same-seed training comparison (configs/sweeps/cpu/fast_encoder.yaml) shows "
+         "models as good"});
   s.add({"train.nproc", ValueType::Int, "1",
          "data-parallel processes on this machine (what nco-train --nproc sets; a sweep point's training then runs "
          "nco-train with as many workers)"});
@@ -97,6 +103,7 @@ TrainConfig read_train_config(const Config& config, Protocol protocol) {
   t.saved_activations_mib = non_negative("train.saved_activations_mib");
   t.factored_decoding = config.get_bool("train.factored_decoding");
   t.fast_attention = config.get_bool("train.fast_attention");
+  t.fast_encoder = config.get_bool("train.fast_encoder");
   if (t.saved_activations_mib > (int64_t{1} << 20)) {
     throw ConfigError(config.origin("train.saved_activations_mib") + ": key 'train.saved_activations_mib': at most 1048576 (1 TiB)");
   }

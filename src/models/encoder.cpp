@@ -29,10 +29,15 @@ at::Tensor EncoderLayerImpl::forward(const at::Tensor& x, at::Tensor& aux, c10::
   const auto k = reshape_by_heads(Wk(x), heads_);
   const auto v = reshape_by_heads(Wv(x), heads_);
   const int64_t topk = sparse_topk_ < 0 ? x.size(1) / 2 : sparse_topk_;
-  const auto attention = topk > 0 ? sparse_topk_attention(q, k, v, topk) : self_attention(q, k, v, attention_arithmetic());
-  const auto out1 = norm1_(x + multi_head_combine(attention));
+  const auto attention = topk > 0 ? sparse_topk_attention(q, k, v, topk) : self_attention(q, k, v, attention_arithmetic(), attention_fused_under_autograd());
+  // Instance norm hands its output back transposed, so the official code's linear maps of it run
+  // as one product per instance (torch's matmul does not fold that layout into one product). In
+  // nco's training arithmetic (train.fast_encoder) it is laid out once, and every map of it is a
+  // single product over the batch's nodes: the same function, other bits.
+  const bool lay_out = attention_arithmetic() == DecoderArithmetic::Fast && attention_fused_under_autograd();
+  const auto out1 = lay_out ? norm1_(x + multi_head_combine(attention)).contiguous() : norm1_(x + multi_head_combine(attention));
   const auto out2 = moe_ ? moe_(out1, aux, gen) : swiglu_ ? swiglu_(out1) : dense_(out1);
-  return norm2_(out1 + out2);
+  return lay_out ? norm2_(out1 + out2).contiguous() : norm2_(out1 + out2);
 }
 
 EncoderImpl::EncoderImpl(const EncoderOptions& o) {

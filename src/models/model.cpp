@@ -74,9 +74,9 @@ std::shared_ptr<RoutingModelImpl> replicate(const RoutingModelImpl& model) {
   return copy;
 }
 
-void RoutingModelImpl::set_arithmetic(DecoderArithmetic arithmetic) {
+void RoutingModelImpl::set_arithmetic(DecoderArithmetic arithmetic, bool fused_encoder_under_autograd) {
   light_decoder().set_arithmetic(arithmetic);
-  set_attention_arithmetic(*this, arithmetic);
+  set_attention_arithmetic(*this, arithmetic, fused_encoder_under_autograd);
 }
 
 int64_t parameter_count(const torch::nn::Module& model) {

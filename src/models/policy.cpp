@@ -5,19 +5,21 @@
 #include "core/error.h"
 #include "models/decoder.h"
 #include "models/row_argmax.h"
+#include "models/row_sampler.h"
 
 namespace nco::model {
 
 namespace {
 
-// The official sampler: draw from every row; if any drawn probability is exactly 0 (an old CUDA
-// multinomial bug), draw the whole batch again.
+// The official sampler: torch's multinomial draw from every row (row_sampler.h: its draws, in
+// one pass); if any drawn probability is exactly 0 (an old CUDA multinomial bug), draw the whole
+// batch again.
 at::Tensor sample(const at::Tensor& probs, c10::optional<at::Generator> gen) {
   const int64_t b = probs.size(0), p = probs.size(1);
   const auto flat = probs.reshape({b * p, -1});
   for (int attempt = 0; attempt < 100; ++attempt) {
-    const auto choice = torch::multinomial(flat, 1, false, gen).view({b, p});
-    if (!(probs.gather(2, choice.unsqueeze(2)) == 0).any().item<bool>()) return choice;
+    const auto draw = sample_rows(flat, gen);
+    if (!draw.drew_zero) return draw.index.view({b, p});
   }
   throw Error("sampling kept drawing zero-probability nodes");
 }
@@ -54,7 +56,7 @@ RolloutRun::RolloutRun(RoutingModelImpl& model, const Instance& instance, const 
     : state_(std::make_unique<State>(model, instance, options, env_options_of(options))) {
   State& s = *state_;
   model.light_decoder().set_factored(options.factored);
-  model.set_arithmetic(options.arithmetic);
+  model.set_arithmetic(options.arithmetic, options.fast_encoder);
   model.begin(instance, options.gen);
   const int64_t b = s.env.batch(), p = s.env.pomo();
   s.probs_of_chosen.push_back(torch::ones({b, p}));  // the initial depot

@@ -34,6 +34,9 @@ struct RolloutOptions {
   bool factored = false;
   /// The glimpse's and pointer's arithmetic (DecoderImpl::set_arithmetic).
   DecoderArithmetic arithmetic = DecoderArithmetic::Official;
+  /// With Fast: the encoders' self-attention in the fused kernels under autograd too
+  /// (train.fast_encoder; RoutingModelImpl::set_arithmetic).
+  bool fast_encoder = false;
   /// Called at every decoding step with the state the model saw, its probabilities (B, P, N+1)
   /// and the chosen action (B, P), before the env moves: what analyses of the decoder read.
   std::function<void(const Env& env, const at::Tensor& probs, const at::Tensor& action)> observe;

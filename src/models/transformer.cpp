@@ -17,7 +17,7 @@ PackedAttentionImpl::PackedAttentionImpl(int64_t dim, int64_t heads) : heads_(he
 at::Tensor PackedAttentionImpl::forward(const at::Tensor& x) {
   const auto qkv = Wqkv(x).chunk(3, -1);
   const auto q = reshape_by_heads(qkv[0], heads_), k = reshape_by_heads(qkv[1], heads_), v = reshape_by_heads(qkv[2], heads_);
-  return out_proj(self_attention(q, k, v, attention_arithmetic()));
+  return out_proj(self_attention(q, k, v, attention_arithmetic(), attention_fused_under_autograd()));
 }
 
 LinsMlpImpl::LinsMlpImpl(int64_t dim, int64_t hidden) {

@@ -64,6 +64,7 @@ model::RolloutOptions sampling(const EnvConfig& env, const TrainConfig& train, a
   o.gen = std::move(gen);
   o.factored = train.factored_decoding;
   o.arithmetic = train.fast_attention ? model::DecoderArithmetic::Fast : model::DecoderArithmetic::Official;
+  o.fast_encoder = train.fast_attention && train.fast_encoder;
   return o;
 }
 

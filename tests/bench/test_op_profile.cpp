@@ -30,6 +30,7 @@ TEST_CASE("op_category: the products are exactly what the FLOP counter counts, a
       {"aten::native_batch_norm_backward", "softmax_norm"},
       {"aten::exponential_", "sampling"},
       {"aten::argmax", "sampling"},
+      {"nco::sample_rows", "sampling"},
       {"aten::copy_", "memory"},
       {"aten::gather", "memory"},
       {"aten::select", "views"},

@@ -11,7 +11,7 @@ command -v nm > /dev/null || { echo "SKIPPED: nm (binutils) is not installed"; e
 checked=0 bad=0
 for object in "$@"; do
   case $object in
-    */kernels/fast_attention.cpp.o|*/kernels/fast_attention_avx2.cpp.o|*/kernels/masked_softmax.cpp.o) ;;
+    */kernels/fast_attention.cpp.o|*/kernels/fast_attention_avx2.cpp.o|*/kernels/masked_softmax.cpp.o|*/kernels/sampler_scan_avx512.cpp.o|*/kernels/sampler_scan_avx2.cpp.o) ;;
     *) continue ;;
   esac
   checked=$((checked + 1))

@@ -105,8 +105,53 @@ TEST_CASE("a model's arithmetic reaches every encoder layer's self-attention", "
       CHECK(layers >= config.encoder_layers);
       CHECK(fast == layers);
       CHECK(m->light_decoder().arithmetic() == DecoderArithmetic::Fast);
+      auto fused_under_autograd = [&] {
+        int64_t fused = 0;
+        for (const auto& module : m->modules()) {
+          if (const auto* a = dynamic_cast<const AttentionArithmetic*>(module.get())) fused += a->attention_fused_under_autograd();
+        }
+        return fused;
+      };
+      CHECK(fused_under_autograd() == 0);
+      m->set_arithmetic(DecoderArithmetic::Fast, /*fused_encoder_under_autograd=*/true);  // train.fast_encoder
+      CHECK(fused_under_autograd() == layers);
       m->set_arithmetic(DecoderArithmetic::Official);
       CHECK(count(DecoderArithmetic::Official).second == layers);
+      CHECK(fused_under_autograd() == 0);
     }
   }
+}
+
+TEST_CASE("an encoder trained in nco's arithmetic runs only where asked, and lays out its norms' outputs", "[models][fast]") {
+  // The wiring only: that the path computes the official function is the attention's derived
+  // bound (test_fast_training.cpp) and the golden training steps with train.fast_encoder
+  // (tests/train/test_train_step_golden.cpp, whose tolerances are derived from the step's sums).
+  if (!fast_attention_available()) NCO_SKIP(Missing::Tool, "no fast kernels at this instruction set (AVX2 or AVX-512 needed)");
+  torch::manual_seed(8);
+  auto config = test::small("mtpomo", "pre");  // instance norm: the layout the switch lays out
+  config.embedding = 64;                       // heads 16 wide, as the kernels need
+  config.ff_hidden = 128;
+  auto m = build_model(config);
+  m->train();
+  const Instance batch = test::bundled("CVRP", 3);
+  const auto encode = [&](DecoderArithmetic arithmetic, bool fused) {
+    m->set_arithmetic(arithmetic, fused);
+    m->zero_grad();
+    m->begin(batch, c10::nullopt);
+    const auto h = m->node_embeddings();
+    h.pow(2).sum().backward();
+    return std::make_pair(h.detach(), m->parameters().front().grad().clone());
+  };
+  const auto [official, official_grad] = encode(DecoderArithmetic::Official, false);
+  const auto [fast_only, fast_only_grad] = encode(DecoderArithmetic::Fast, false);
+  const auto [switch_only, switch_only_grad] = encode(DecoderArithmetic::Official, true);
+  CHECK(torch::equal(fast_only, official));  // under autograd, Fast alone leaves the encoder official
+  CHECK(torch::equal(switch_only, official));
+  CHECK(torch::equal(fast_only_grad, official_grad));
+  CHECK(torch::equal(switch_only_grad, official_grad));
+  CHECK_FALSE(official.is_contiguous());  // instance norm's transposed output, as the official code has it
+  const auto [fused, fused_grad] = encode(DecoderArithmetic::Fast, true);
+  CHECK(fused.is_contiguous());
+  CHECK_FALSE(torch::equal(fused, official));  // the fused path ran
+  CHECK_FALSE(torch::equal(fused_grad, official_grad));
 }

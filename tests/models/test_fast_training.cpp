@@ -14,6 +14,7 @@
 
 #include "models/blocks.h"
 #include "models/fast_decoder.h"
+#include "models/fast_encoder.h"
 #include "models/glimpse.h"
 #include "models/saved_activations.h"
 #include "support/skip.h"
@@ -175,5 +176,52 @@ TEST_CASE("the decoder's glimpse takes the fused backward only under DecoderArit
     CHECK(torch::equal(kept.q, direct[0]));
     CHECK(torch::equal(kept.keys_t, direct[1]));
     CHECK(torch::equal(kept.values, direct[2]));
+  }
+}
+
+TEST_CASE("the encoders' self-attention under autograd takes the fused kernels only with train.fast_encoder", "[models][fast]") {
+  const auto* active = kernels::active_fast_attention();
+  if (active == nullptr || active->glimpse_backward == nullptr) {
+    NCO_SKIP(Missing::Tool, "no fused glimpse backward at this instruction set (AVX-512 only)");
+  }
+  torch::manual_seed(29);
+  // Encoder shapes: every node is a query and a key; N + 1 around the kernels' 16-node registers.
+  for (const int64_t n : {1, 17, 51, 101}) {
+    DYNAMIC_SECTION("N + 1 = " << n) {
+      const int64_t b = 3, h = 4, d = 16;
+      // Leaves in the projection's layout (B, N, H, 16); the attention sees reshape_by_heads' view.
+      const auto q_leaf = (torch::randn({b, n, h, d}) * 2).requires_grad_();
+      const auto k_leaf = (torch::randn({b, n, h, d}) * 2).requires_grad_();
+      const auto v_leaf = torch::randn({b, n, h, d}).requires_grad_();
+      const auto g = torch::randn({b, n, h * d});
+      const auto run = [&](DecoderArithmetic arithmetic, bool fused) {
+        const auto out = self_attention(q_leaf.transpose(1, 2), k_leaf.transpose(1, 2), v_leaf.transpose(1, 2), arithmetic, fused);
+        auto grads = torch::autograd::grad({out}, {q_leaf, k_leaf, v_leaf}, {g});
+        return std::make_pair(out.detach(), grads);
+      };
+      const auto [official_out, official] = run(DecoderArithmetic::Official, false);
+      // Fast without the switch, or the switch without Fast: the official bits under autograd.
+      const auto [fast_only_out, fast_only] = run(DecoderArithmetic::Fast, false);
+      const auto [switch_only_out, switch_only] = run(DecoderArithmetic::Official, true);
+      CHECK(torch::equal(fast_only_out, official_out));
+      CHECK(torch::equal(switch_only_out, official_out));
+      for (int i = 0; i < 3; ++i) {
+        CHECK(torch::equal(fast_only[i], official[i]));
+        CHECK(torch::equal(switch_only[i], official[i]));
+      }
+      // Both: the fused forward (the glimpse's forward bound, 2e-6 of the largest value) and the
+      // fused backward (the glimpse's gradient bound, in the glimpse's layouts: keys transposed).
+      const auto [fused_out, fused] = run(DecoderArithmetic::Fast, true);
+      CHECK((fused_out - official_out).abs().max().item<double>() <= 2e-6 * std::max(1.0, v_leaf.abs().max().item<double>()));
+      const torch::NoGradGuard no_grad;
+      const auto q = q_leaf.detach().transpose(1, 2), keys_t = k_leaf.detach().permute({0, 2, 3, 1}).contiguous();
+      const auto values = v_leaf.detach().transpose(1, 2).contiguous();
+      const auto weights = torch::softmax(torch::matmul(q, keys_t) / 4, 3).contiguous();
+      const Gradients bound = round_off_bound(q, keys_t, values, weights, g);
+      check_within("dq", fused[0].transpose(1, 2), official[0].transpose(1, 2), bound.q);
+      check_within("dk", fused[1].permute({0, 2, 3, 1}), official[1].permute({0, 2, 3, 1}), bound.keys_t);
+      check_within("dv", fused[2].transpose(1, 2), official[2].transpose(1, 2), bound.values);
+      if (n > 1) CHECK_FALSE(torch::equal(fused[0], official[0]));  // the fused path did run
+    }
   }
 }

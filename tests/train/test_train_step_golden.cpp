@@ -330,10 +330,14 @@ TEST_CASE("one training step equals the official Trainer._train_one_batch", "[tr
           // outside a step's activation scope no weights are kept, so both its forward and its
           // backward run; the same derived tolerances hold (its sums are per head and row, far
           // shorter than the gradient's).
-          for (const bool fast : {false, true}) {
+          // And with the encoders' self-attention fused too (train.fast_encoder), where heads are
+          // 16 wide; the same tolerances again (its sums are per head and row as well).
+          enum class Fused { None, Decoder, DecoderAndEncoder };
+          for (const Fused fused : {Fused::None, Fused::Decoder, Fused::DecoderAndEncoder}) {
+            const bool fast = fused != Fused::None;
             if (fast && !model::fast_attention_available()) continue;
-            DYNAMIC_SECTION(case_name << label << (fast ? " (fast attention)" : "")
-                                      << ": teacher-forcing the official tours gives the official update") {
+            const char* mode = fused == Fused::None ? "" : fused == Fused::Decoder ? " (fast attention)" : " (fast attention and encoder)";
+            DYNAMIC_SECTION(case_name << label << mode << ": teacher-forcing the official tours gives the official update") {
               const auto m = model::load_official(shared_golden() + sm.dir + "/weights.pt", sm.backbone);
               auto optimizer = train::make_optimizer(tc, *m.model);
               m.model->train();
@@ -341,6 +345,7 @@ TEST_CASE("one training step equals the official Trainer._train_one_batch", "[tr
               o.forced_actions = tours;
               o.factored = factored;
               if (fast) o.arithmetic = model::DecoderArithmetic::Fast;
+              o.fast_encoder = fused == Fused::DecoderAndEncoder;
               const model::Rollout r = model::rollout(*m.model, batch, o);
               const auto before = snapshot(*m.model);
               const auto stats = train::reinforce_update(*m.model, *optimizer, nullptr, tc, batch, r);
