@@ -70,7 +70,8 @@ at::Tensor blocked_glimpse(const at::Tensor& q, const at::Tensor& keys_t, const 
   return out;
 }
 
-at::Tensor fused_pointer(const at::Tensor& state, const at::Tensor& keys, const at::Tensor& mask, double clip) {
+FusedPointer fused_pointer_saving(const at::Tensor& state, const at::Tensor& keys, const at::Tensor& node_bias,
+                                  const at::Tensor& mask, double clip, bool keep_tanh) {
   if (!kernels::masked_softmax_supported() || state.dim() != 3 || keys.dim() != 3 || mask.dim() != 3) return {};
   const int64_t b = state.size(0), p = state.size(1), d = state.size(2), m = keys.size(2);
   const bool types = state.scalar_type() == at::kFloat && keys.scalar_type() == at::kFloat && mask.scalar_type() == at::kFloat;
@@ -80,16 +81,21 @@ at::Tensor fused_pointer(const at::Tensor& state, const at::Tensor& keys, const 
   const bool keys_transposed = keys.stride(1) == 1 && keys.stride(2) == d && keys.stride(0) == m * d;
   const bool layouts = state.is_contiguous() && keys.size(0) == b && keys.size(1) == d && (keys_rows || keys_transposed) &&
                        mask.is_contiguous() && mask.size(0) == b && mask.size(1) == p && mask.size(2) == m;
-  if (!types || !layouts || !product_goes_to_blas(p, d, m)) return {};
+  const bool bias_ok = !node_bias.defined() || (node_bias.scalar_type() == at::kFloat && node_bias.is_contiguous() &&
+                                                node_bias.dim() == 3 && node_bias.size(0) == b && node_bias.size(1) == 1 &&
+                                                node_bias.size(2) == m);
+  if (!types || !layouts || !bias_ok || !product_goes_to_blas(p, d, m)) return {};
   RECORD_FUNCTION("nco::fused_pointer", std::vector<c10::IValue>({state, keys}));
 
-  auto out = at::empty({b, p, m}, state.options());
+  FusedPointer out;
+  out.probs = at::empty({b, p, m}, state.options());
+  if (keep_tanh) out.tanh = at::empty({b, p, m}, state.options());
   // The unblocked path divides by the double sqrt(d), which torch rounds to float for a float tensor.
   const float scale = static_cast<float>(std::sqrt(static_cast<double>(d)));
   const float clip_f = static_cast<float>(clip);
   const float* state_data = state.data_ptr<float>();
   const float* keys_data = keys.data_ptr<float>();
-  float* out_data = out.data_ptr<float>();
+  float* out_data = out.probs.data_ptr<float>();
   const int64_t keys_ld = keys_rows ? m : d;
   const OperandB keys_layout = keys_rows ? OperandB::Rows : OperandB::TransposedRows;
   for (int64_t i = 0; i < b; ++i) {
@@ -100,7 +106,34 @@ at::Tensor fused_pointer(const at::Tensor& state, const at::Tensor& keys, const 
       return {};
     }
   }
-  kernels::pointer_softmax(out_data, mask.data_ptr<float>(), b * p, m, scale, clip_f);
+  kernels::pointer_softmax_saving(out_data, keep_tanh ? out.tanh.data_ptr<float>() : nullptr, mask.data_ptr<float>(),
+                                  node_bias.defined() ? node_bias.data_ptr<float>() : nullptr, b, p, m, scale, clip_f);
+  return out;
+}
+
+at::Tensor fused_pointer(const at::Tensor& state, const at::Tensor& keys, const at::Tensor& mask, double clip) {
+  return fused_pointer_saving(state, keys, at::Tensor(), mask, clip, false).probs;
+}
+
+at::Tensor fused_pointer_score_gradient(const at::Tensor& tanh, const at::Tensor& kept, const at::Tensor& grad, double clip,
+                                        int64_t d, bool contracted_sum) {
+  if (!kernels::masked_softmax_supported() || tanh.dim() != 3) return {};
+  const bool boolean = kept.scalar_type() == at::kBool;
+  const bool types = tanh.scalar_type() == at::kFloat && grad.scalar_type() == at::kFloat &&
+                     (boolean || kept.scalar_type() == at::kFloat);
+  if (!types || !tanh.is_contiguous() || !grad.is_contiguous() || !kept.is_contiguous() || grad.sizes() != tanh.sizes() ||
+      kept.sizes() != tanh.sizes()) {
+    return {};
+  }
+  RECORD_FUNCTION("nco::fused_pointer_backward", std::vector<c10::IValue>({tanh, grad}));
+  const int64_t m = tanh.size(2), rows = tanh.numel() / std::max<int64_t>(1, m);
+  auto out = at::empty_like(tanh);
+  std::vector<float> scratch(static_cast<std::size_t>(m));
+  static_assert(sizeof(bool) == sizeof(uint8_t), "a bool tensor's bytes are read as uint8_t");
+  kernels::pointer_softmax_backward(tanh.data_ptr<float>(), boolean ? reinterpret_cast<const uint8_t*>(kept.data_ptr<bool>()) : nullptr,
+                                    boolean ? nullptr : kept.data_ptr<float>(), grad.data_ptr<float>(), out.data_ptr<float>(),
+                                    scratch.data(), rows, m, static_cast<float>(std::sqrt(static_cast<double>(d))),
+                                    static_cast<float>(clip), contracted_sum);
   return out;
 }
 

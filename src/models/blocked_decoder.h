@@ -38,6 +38,27 @@ at::Tensor blocked_glimpse(const at::Tensor& q, const at::Tensor& keys_t, const 
 /// tensor where this path does not apply (as above). The products are the plain path's, whole.
 at::Tensor fused_pointer(const at::Tensor& state, const at::Tensor& keys, const at::Tensor& mask, double clip);
 
+/// The pointer's forward in training: the same, with a node bias (B, 1, M) contiguous added to the
+/// products before the scale where given (a folded head combine's, decoder.h), and the tanh of the
+/// scaled scores (B, P, M) returned too where `keep_tanh` (what the backward needs). The bits of
+/// softmax(clip * tanh((state keys + bias) / sqrt(d)) + mask) as torch's separate operations give
+/// them; undefined tensors where the path does not apply.
+struct FusedPointer {
+  at::Tensor probs, tanh;
+};
+FusedPointer fused_pointer_saving(const at::Tensor& state, const at::Tensor& keys, const at::Tensor& node_bias,
+                                  const at::Tensor& mask, double clip, bool keep_tanh);
+
+/// The pointer's backward up to its products: from the kept tanh t (B, P, M), the step's mask
+/// (`kept`: bool, true where allowed, or the additive float mask; (B, P, M) contiguous) and the
+/// probabilities' gradient, the gradient of the raw scores, softmax's backward and the chain
+/// through clip * tanh(. / sqrt(d)), as torch's separate operations give it (one pass per row
+/// instead of nine). Undefined where the path does not apply. `contracted_sum`: how torch's softmax
+/// backward sums g p in this build (kernels/masked_softmax.h); pointer_softmax_sum_contracted()
+/// (glimpse.h) says which one matched.
+at::Tensor fused_pointer_score_gradient(const at::Tensor& tanh, const at::Tensor& kept, const at::Tensor& grad, double clip,
+                                        int64_t d, bool contracted_sum);
+
 /// The rows per block for P query rows over M nodes: a multiple of 48 rows within `block_floats`
 /// (at least 48), or all P rows where they are fewer. The last block holds what is left.
 int64_t decoder_block_rows(int64_t rows, int64_t width, int64_t block_floats);

@@ -245,6 +245,76 @@ bool use_fused_pointer() {
   return matches;
 }
 
+// The backward's chain from the probabilities' gradient to the raw scores' (softmax backward,
+// then through clip * tanh(. / scale)), as torch's separate operations compute it.
+at::Tensor plain_pointer_score_gradient(const at::Tensor& t, const at::Tensor& kept, const at::Tensor& grad, double clip,
+                                        double scale) {
+  // The forward's logits: + 0 where allowed (exact) and -inf elsewhere, so a kept boolean mask
+  // fills in place instead of building its float form again.
+  auto logits = clip * t;
+  if (kept.scalar_type() == at::kBool) {
+    logits.masked_fill_(kept.logical_not(), -INFINITY);
+  } else {
+    logits.add_(kept);
+  }
+  const auto probs = torch::softmax(logits, 2);
+  const auto grad_logits = torch::_softmax_backward_data(grad, probs, 2, probs.scalar_type());
+  return grad_logits * clip * (1 - t * t) / scale;
+}
+
+// Whether the training pointer's one-pass forward (with a node bias, keeping the tanh) and its
+// one-pass backward give the plain expressions' bits in this process, and with which sum of the
+// softmax backward (kernels/masked_softmax.h: a LibTorch compiled with floating-point contraction
+// fuses its products into the sum): checked once on probes at the decoder's width, both key
+// layouts, both mask kinds.
+struct TrainingPointer {
+  bool usable = false;
+  bool contracted_sum = false;
+};
+
+TrainingPointer probe_training_pointer() {
+  if (!use_fused_pointer()) return {};
+  const at::NoGradGuard no_grad;
+  bool forward = true, plain_sum = true, contracted_sum = true;
+  auto gen = at::make_generator<at::CPUGeneratorImpl>(1357);
+  for (const int64_t n : {3, 20, 50, 101}) {
+    const int64_t b = 2, d = 128, m = n + 1;
+    const auto state = torch::randn({b, n, d}, gen) * 3;
+    const auto allowed = probe_allowed(gen, b, n, m);
+    const auto mask = additive_mask(allowed);
+    const auto bias = torch::randn({b, 1, m}, gen);
+    const auto grad = torch::randn({b, n, m}, gen);
+    const double scale = std::sqrt(static_cast<double>(d));
+    for (const bool transposed : {false, true}) {
+      const auto keys = transposed ? torch::randn({b, m, d}, gen).transpose(1, 2) : torch::randn({b, d, m}, gen);
+      for (const bool biased : {false, true}) {
+        const auto node_bias = biased ? bias : at::Tensor();
+        const auto fused = fused_pointer_saving(state, keys, node_bias, mask, 10.0, true);
+        forward = forward && fused.probs.defined() && torch::equal(fused.probs, plain_pointer(state, keys, mask, 10.0, node_bias)) &&
+                  torch::equal(fused.tanh, pointer_tanh(state, keys, node_bias));
+        if (!forward) return {};
+        for (const auto& kept : {allowed, mask}) {
+          const auto expected = plain_pointer_score_gradient(fused.tanh, kept, grad, 10.0, scale);
+          for (const bool contracted : {false, true}) {
+            bool& still = contracted ? contracted_sum : plain_sum;
+            const auto got = fused_pointer_score_gradient(fused.tanh, kept, grad, 10.0, d, contracted);
+            still = still && got.defined() && torch::equal(got, expected);
+          }
+        }
+      }
+    }
+  }
+  if (!plain_sum && !contracted_sum) return {};
+  return {true, !plain_sum};
+}
+
+const TrainingPointer& training_pointer() {
+  static const TrainingPointer probed = probe_training_pointer();
+  return probed;
+}
+
+bool use_fused_training_pointer() { return training_pointer().usable; }
+
 // Keeps its inputs, the mask and, while the step's budget lasts, the tanh of the scores: the
 // expensive half (a product over the embedding). The cheap half, the probabilities from the tanh,
 // is recomputed in the backward either way.
@@ -253,15 +323,19 @@ bool use_fused_pointer() {
 // takes no undefined inputs, and the bias has a gradient of its own.
 at::Tensor pointer_forward_saving(torch::autograd::AutogradContext* ctx, const at::Tensor& state, const at::Tensor& keys,
                                   const at::Tensor& node_bias, const at::Tensor& additive, const at::Tensor& kept, double clip) {
-  const auto t = pointer_tanh(state, keys, node_bias);
-  const bool keep = SavedActivationBudget::reserve(t.numel() * static_cast<int64_t>(sizeof(float)));
+  const int64_t tanh_bytes = state.size(0) * state.size(1) * keys.size(2) * static_cast<int64_t>(sizeof(float));
+  const bool keep = SavedActivationBudget::reserve(tanh_bytes);
   ctx->saved_data["clip"] = clip;
   ctx->saved_data["kept_tanh"] = keep;
   std::vector<at::Tensor> saved{state, keys, kept};
+  // One pass per row where it gives the plain bits (probed), else the tensor operations.
+  FusedPointer fused;
+  if (use_fused_training_pointer()) fused = fused_pointer_saving(state, keys, node_bias, additive, clip, keep);
+  const auto t = fused.probs.defined() ? fused.tanh : pointer_tanh(state, keys, node_bias);
   if (keep) saved.push_back(t);
   if (node_bias.defined()) saved.push_back(node_bias);
   ctx->save_for_backward(saved);
-  return pointer_from_tanh(t, additive, clip);
+  return fused.probs.defined() ? fused.probs : pointer_from_tanh(t, additive, clip);
 }
 
 // The gradients of the state, the keys and (where given) the node bias.
@@ -273,17 +347,11 @@ torch::autograd::tensor_list pointer_backward(torch::autograd::AutogradContext* 
   const double clip = ctx->saved_data["clip"].toDouble();
   const double scale = std::sqrt(static_cast<double>(state.size(2)));
   const auto t = kept_tanh ? saved[3] : pointer_tanh(state, keys, node_bias);
-  // The forward's logits: + 0 where allowed (exact) and -inf elsewhere, so a kept boolean mask
-  // fills in place instead of building its float form again.
-  auto logits = clip * t;
-  if (kept.scalar_type() == at::kBool) {
-    logits.masked_fill_(kept.logical_not(), -INFINITY);
-  } else {
-    logits.add_(kept);
+  at::Tensor grad_scores;
+  if (use_fused_training_pointer()) {
+    grad_scores = fused_pointer_score_gradient(t, kept, grad.contiguous(), clip, state.size(2), training_pointer().contracted_sum);
   }
-  const auto probs = torch::softmax(logits, 2);
-  const auto grad_logits = torch::_softmax_backward_data(grad, probs, 2, probs.scalar_type());
-  const auto grad_scores = grad_logits * clip * (1 - t * t) / scale;
+  if (!grad_scores.defined()) grad_scores = plain_pointer_score_gradient(t, kept, grad, clip, scale);
   const auto grad_state = batched_matmul_any(grad_scores, keys.transpose(1, 2));
   const auto grad_keys = batched_matmul_any(state.transpose(1, 2), grad_scores);
   return {grad_state, grad_keys, biased ? grad_scores.sum(1, true) : at::Tensor()};
@@ -372,5 +440,9 @@ bool glimpse_uses_fused_softmax() { return use_fused_softmax(); }
 bool glimpse_uses_blocked_forward() { return use_blocked(); }
 
 bool pointer_uses_fused_forward() { return use_fused_pointer(); }
+
+bool pointer_uses_fused_training() { return use_fused_training_pointer(); }
+
+bool pointer_softmax_sum_contracted() { return training_pointer().contracted_sum; }
 
 }  // namespace nco::model

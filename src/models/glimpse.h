@@ -74,4 +74,10 @@ bool glimpse_uses_blocked_forward();
 /// (blocked_decoder.h): where its bits proved equal to the plain expression's.
 bool pointer_uses_fused_forward();
 
+/// Whether the pointer under autograd takes its one-pass forward (node bias, kept tanh) and
+/// backward (blocked_decoder.h): where a probe showed they give the plain bits.
+bool pointer_uses_fused_training();
+/// Which sum of the softmax backward matched torch's on that probe (kernels/masked_softmax.h).
+bool pointer_softmax_sum_contracted();
+
 }  // namespace nco::model

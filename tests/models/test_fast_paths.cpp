@@ -166,6 +166,52 @@ TEST_CASE("the one-pass pointer gives the plain pointer's bits") {
   CHECK_FALSE(model::fused_pointer(state, torch::randn({2, 51, 384}).narrow(2, 256, 128).transpose(1, 2), mask, 10.0).defined());
 }
 
+TEST_CASE("the training pointer's one-pass forward and backward give the plain operations' bits") {
+  train::use_single_threaded_kernels();
+  CHECK(model::pointer_uses_fused_training());  // the probe passed with this BLAS and torch
+  torch::NoGradGuard no_grad;
+  torch::manual_seed(4);
+  struct Shape {
+    int64_t b, p, m;
+  };
+  for (const Shape s : {Shape{3, 20, 21}, Shape{4, 50, 51}, Shape{1, 97, 98}, Shape{2, 100, 101}, Shape{1, 1000, 1001}}) {
+    const int64_t d = 128;
+    const auto state = torch::randn({s.b, s.p, d}) * 3;
+    const auto keys = torch::randn({s.b, s.m, d}).transpose(1, 2);
+    const auto bias = torch::randn({s.b, 1, s.m});
+    auto allowed = torch::rand({s.b, s.p, s.m}) > 0.4;
+    allowed.select(2, 0).fill_(true);
+    allowed[0][0].fill_(false);
+    allowed[0][0][s.m - 1] = true;  // a row with a single allowed node
+    const auto mask = model::additive_mask(allowed);
+    INFO(s.b << "x" << s.p << "x" << s.m);
+    for (const bool biased : {false, true}) {
+      // The plain training forward: (state keys [+ bias]) / sqrt(d), tanh, clip, mask, softmax.
+      const auto products = torch::bmm(state, keys);
+      const auto t = torch::tanh((biased ? products + bias : products) / std::sqrt(static_cast<double>(d)));
+      const auto probs = torch::softmax(10.0 * t + mask, 2);
+      const auto fused = model::fused_pointer_saving(state, keys, biased ? bias : at::Tensor(), mask, 10.0, true);
+      REQUIRE(fused.probs.defined());
+      CHECK(torch::equal(fused.probs, probs));
+      CHECK(torch::equal(fused.tanh, t));
+      CHECK_FALSE(model::fused_pointer_saving(state, keys, bias, mask, 10.0, false).tanh.defined());
+      // The plain backward chain from the probabilities' gradient to the raw scores'.
+      const auto grad = torch::randn({s.b, s.p, s.m});
+      const auto grad_logits = torch::_softmax_backward_data(grad, probs, 2, probs.scalar_type());
+      const auto expected = grad_logits * 10.0 * (1 - t * t) / std::sqrt(static_cast<double>(d));
+      const bool contracted = model::pointer_softmax_sum_contracted();
+      CHECK(torch::equal(model::fused_pointer_score_gradient(t, allowed, grad, 10.0, d, contracted), expected));
+      CHECK(torch::equal(model::fused_pointer_score_gradient(t, mask, grad, 10.0, d, contracted), expected));
+    }
+  }
+  // Inputs it does not take: a bias of another shape, a non-contiguous gradient, float64.
+  const auto state = torch::randn({2, 50, 128}), keys = torch::randn({2, 128, 51}), mask = torch::zeros({2, 50, 51});
+  CHECK_FALSE(model::fused_pointer_saving(state, keys, torch::randn({2, 50, 51}), mask, 10.0, true).probs.defined());
+  const auto t = torch::rand({2, 50, 51});
+  CHECK_FALSE(model::fused_pointer_score_gradient(t, mask, torch::randn({2, 51, 50}).transpose(1, 2), 10.0, 128, false).defined());
+  CHECK_FALSE(model::fused_pointer_score_gradient(t.to(torch::kFloat64), mask, t, 10.0, 128, false).defined());
+}
+
 TEST_CASE("the recomputing glimpse has the plain attention's forward and gradients") {
   // Where the one-pass softmax is built it must have passed its probe on this machine (AVX2
   // CPUs with Debian's torch); the forward checks below then hold it to torch's bits.

@@ -18,9 +18,22 @@ bool masked_softmax_supported();
 /// every row becomes softmax(row / scale + mask row).
 void masked_softmax(float* scores, const float* mask, int64_t batch, int64_t heads, int64_t rows, int64_t width, float scale);
 
-/// The pointer's probabilities from its raw products, in place, row by row: every row x (and its
-/// mask row) becomes softmax(clip * tanh(x / scale) + mask), each operation rounded as torch's
-/// separate `/`, `tanh` (SLEEF's, as ATen's vectorised kernel), `*` and `+` round it.
-void pointer_softmax(float* scores, const float* mask, int64_t rows, int64_t width, float scale, float clip);
+/// The pointer's probabilities from its raw products, in place over `instances` x `rows` rows:
+/// x <- x + the instance's bias row (where `bias`, instances x width, is given), t = tanh(x / scale)
+/// (copied to `tanh_out` where given: what the backward keeps), then softmax(clip * t + mask), each
+/// operation rounded as torch's separate `+`, `/`, `tanh`, `*`, `+` and softmax round it.
+void pointer_softmax_saving(float* scores, float* tanh_out, const float* mask, const float* bias, int64_t instances,
+                            int64_t rows, int64_t width, float scale, float clip);
+
+/// The pointer's backward from its kept tanh t and the probabilities' gradient g, row by row:
+/// p = softmax(clip * t masked), torch's softmax backward p * ... as (g - sum(g p)) * p, then
+/// ((. * clip) * (1 - t t)) / scale, each rounded as torch's separate operations round it, into
+/// grad_scores. The mask is `allowed` (bytes, nonzero where allowed, -inf elsewhere) or, where that
+/// is null, `additive` (0 / -inf, added). `scratch`: `width` floats. `contracted_sum`: the sum of
+/// g p with its products fused into the running sum (fused multiply-adds), as a LibTorch compiled
+/// with floating-point contraction computes it; which one this process's torch does is probed.
+void pointer_softmax_backward(const float* tanh, const uint8_t* allowed, const float* additive, const float* grad,
+                              float* grad_scores, float* scratch, int64_t rows, int64_t width, float scale, float clip,
+                              bool contracted_sum);
 
 }  // namespace nco::model::kernels
