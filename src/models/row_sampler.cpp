@@ -20,7 +20,6 @@ namespace {
 // LibTorch's Exp(1) draw on the CPU, step by step: a 64-bit word from two engine outputs (the
 // first the high half), its low 53 bits as a double u in [0, 1), then -1 / lambda * log(1 - u) in
 // double, rounded to the tensor's float.
-constexpr uint64_t kMantissaMask = (uint64_t{1} << std::numeric_limits<double>::digits) - 1;
 constexpr double kMantissaScale = 1.0 / static_cast<double>(uint64_t{1} << std::numeric_limits<double>::digits);
 
 inline float exponential_draw(uint64_t mantissa_bits) {
@@ -33,12 +32,13 @@ inline float exponential_draw(uint64_t mantissa_bits) {
 // engine would return, and afterwards the engine's state as those calls would leave it. The
 // engine decrements its count of outputs left on every call and refills its 624 words (the
 // standard MT19937 recurrence, in place and in order) when the count reaches 0, so a block of
-// outputs is a tempering loop over the stored words, without a test per output.
+// outputs is the stored words (tempered by the caller), without a test per output.
 class EngineStream {
  public:
   explicit EngineStream(const at::mt19937& engine) : data_(engine.data()) {}
 
-  void take(uint32_t* out, int64_t n) {
+  // The state words behind the next n outputs, untempered (the scan tempers them, vectorised).
+  void take_words(uint32_t* out, int64_t n) {
     while (n > 0) {
       int64_t available = data_.left_ - 1;
       if (available <= 0) {
@@ -46,8 +46,7 @@ class EngineStream {
         available = kWords;
       }
       const int64_t k = n < available ? n : available;
-      const uint32_t* words = data_.state_.data() + data_.next_;
-      for (int64_t i = 0; i < k; ++i) out[i] = temper(words[i]);
+      std::memcpy(out, data_.state_.data() + data_.next_, static_cast<std::size_t>(k) * sizeof(uint32_t));
       data_.next_ += static_cast<uint32_t>(k);
       data_.left_ -= static_cast<int>(k);
       out += k;
@@ -63,14 +62,6 @@ class EngineStream {
 
  private:
   static constexpr int kWords = 624, kShift = 397;
-
-  static uint32_t temper(uint32_t y) {
-    y ^= y >> 11;
-    y ^= (y << 7) & 0x9d2c5680u;
-    y ^= (y << 15) & 0xefc60000u;
-    y ^= y >> 18;
-    return y;
-  }
 
   // The next 624 words; the call that triggers a refill returns word 0, so the count stands at
   // 625 before it (624 after, as the engine leaves it).
@@ -124,9 +115,9 @@ int64_t draw_row_exact(const float* p, const uint64_t* bits, int64_t m) {
 // One row from its draws' bits. Approximate quotients first (kernels::ScanRow); only those within
 // the margin of the largest can be the exact argmax (every exact maximum is among them), and only
 // those get the exact quotient, usually one or two per row.
-RowOutcome draw_row(kernels::ScanRow scan_row, const float* p, const uint64_t* bits, double* approx, int64_t m,
-                    int64_t& index) {
-  const kernels::RowScan scan = scan_row(p, bits, approx, m);
+RowOutcome draw_row(kernels::ScanRow scan_row, const float* p, const uint32_t* words, uint64_t* bits, double* approx,
+                    int64_t m, int64_t& index) {
+  const kernels::RowScan scan = scan_row(p, words, bits, approx, m);
   if (!scan.valid || !scan.positive) return RowOutcome::Invalid;
   if (scan.zero_draw || scan.largest < kSmallestFilteredMax || scan.largest > kLargestFilteredMax) {
     index = draw_row_exact(p, bits, m);
@@ -163,7 +154,7 @@ RowDraw own_draw(const at::Tensor& probs, c10::optional<at::Generator> gen, kern
   draw.index = at::empty({rows, 1}, probs.options().dtype(at::kLong));
   int64_t* index = draw.index.data_ptr<int64_t>();
   const float* data = probs.data_ptr<float>();
-  std::vector<uint32_t> outputs(2 * m);
+  std::vector<uint32_t> words(2 * m);
   std::vector<uint64_t> bits(m);
   std::vector<double> approx(m);
   {
@@ -173,12 +164,9 @@ RowDraw own_draw(const at::Tensor& probs, c10::optional<at::Generator> gen, kern
     EngineStream stream(generator->engine());
     bool valid = true;
     for (int64_t r = 0; r < rows && valid; ++r) {
-      stream.take(outputs.data(), 2 * m);
-      for (int64_t j = 0; j < m; ++j) {
-        bits[j] = ((static_cast<uint64_t>(outputs[2 * j]) << 32) | outputs[2 * j + 1]) & kMantissaMask;
-      }
+      stream.take_words(words.data(), 2 * m);
       const float* row = data + r * m;
-      valid = draw_row(scan, row, bits.data(), approx.data(), m, index[r]) == RowOutcome::Drawn;
+      valid = draw_row(scan, row, words.data(), bits.data(), approx.data(), m, index[r]) == RowOutcome::Drawn;
       if (valid) draw.drew_zero |= row[index[r]] == 0.0f;
     }
     if (valid) {

@@ -88,11 +88,13 @@ TEST_CASE("every instruction set's first pass gives torch's draws", "[models][fa
       const int64_t m = 203;  // not a multiple of any vector width
       const auto p = masked_probs(1, m, 0.3, 6).contiguous();
       auto gen = generator(12);
-      const auto words = torch::randint(1, int64_t{1} << 53, {m}, gen, torch::kLong);
+      // Random state words; the scan tempers them into the draws' bits.
+      const auto raw = torch::randint(0, int64_t{1} << 32, {2 * m}, gen, torch::kLong);
+      std::vector<uint32_t> words(2 * m);
       std::vector<uint64_t> bits(m);
       std::vector<double> approx(m);
-      for (int64_t j = 0; j < m; ++j) bits[j] = static_cast<uint64_t>(words[j].item<int64_t>());
-      const auto row = scan(p.data_ptr<float>(), bits.data(), approx.data(), m);
+      for (int64_t j = 0; j < 2 * m; ++j) words[j] = static_cast<uint32_t>(raw[j].item<int64_t>());
+      const auto row = scan(p.data_ptr<float>(), words.data(), bits.data(), approx.data(), m);
       CHECK(row.valid);
       CHECK(row.positive);
       CHECK_FALSE(row.zero_draw);

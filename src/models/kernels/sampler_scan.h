@@ -1,5 +1,6 @@
-// The first pass of the one-pass sampler (models/row_sampler.h) over one row: an approximate
-// quotient p / q for every draw and the row's largest, plus the checks torch's multinomial makes.
+// The first pass of the one-pass sampler (models/row_sampler.h) over one row: the draws from the
+// engine's state words, an approximate quotient p / q for every draw and the row's largest, plus
+// the checks torch's multinomial makes.
 // Vector code without torch headers, one unit per instruction set (cpu_isa.h), all computing the
 // same formula (sampler_scan_impl.h); the approximation only decides which quotients the sampler
 // computes exactly, so the instruction set never changes a draw.
@@ -18,8 +19,10 @@ struct RowScan {
   bool zero_draw = false;  ///< some draw's bits are 0 (an exact q of -0: handled element by element)
 };
 
+/// From a row's 2 m untempered Mersenne-twister state words (the engine's next outputs before
+/// its output function): bits[j], the low 53 bits of draw j's 64-bit word (torch's double), and
 /// approx[j] = p[j] / approximate_exponential(bits[j]) where p[j] > 0 and bits[j] != 0, else 0.
-using ScanRow = RowScan (*)(const float* p, const uint64_t* bits, double* approx, int64_t m);
+using ScanRow = RowScan (*)(const float* p, const uint32_t* words, uint64_t* bits, double* approx, int64_t m);
 
 /// The scan for active_isa(): AVX-512 or AVX2; nullptr where neither is built or allowed (the
 /// sampler then leaves the draw to torch).

@@ -10,7 +10,9 @@ namespace nco::model::kernels {
 
 #if defined(__AVX2__) && defined(__FMA__)
 namespace {
-RowScan scan_row(const float* p, const uint64_t* bits, double* approx, int64_t m) { return scan_row_impl(p, bits, approx, m); }
+RowScan scan_row(const float* p, const uint32_t* words, uint64_t* bits, double* approx, int64_t m) {
+  return scan_row_impl(p, words, bits, approx, m);
+}
 }  // namespace
 
 ScanRow avx2_sampler_scan() { return &scan_row; }

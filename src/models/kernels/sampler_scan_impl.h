@@ -50,11 +50,23 @@ inline double approx_exponential(uint64_t bits) {
   return small ? atanh2 : -(exponent * kLn2) - atanh2;
 }
 
-inline RowScan scan_row_impl(const float* p, const uint64_t* bits, double* approx, int64_t m) {
+// The Mersenne twister's output function (MT19937's tempering of a state word).
+inline uint32_t temper(uint32_t y) {
+  y ^= y >> 11;
+  y ^= (y << 7) & 0x9d2c5680u;
+  y ^= (y << 15) & 0xefc60000u;
+  y ^= y >> 18;
+  return y;
+}
+
+inline RowScan scan_row_impl(const float* p, const uint32_t* words, uint64_t* bits, double* approx, int64_t m) {
   int invalid = 0, positive = 0, zero_draw = 0;
   for (int64_t j = 0; j < m; ++j) {
     const float v = p[j];
-    const uint64_t b = bits[j];
+    // torch's 64-bit draw: the first output the high half; the low 53 bits make the double.
+    const uint64_t b = ((static_cast<uint64_t>(temper(words[2 * j])) << 32) | temper(words[2 * j + 1])) &
+                       ((uint64_t{1} << 53) - 1);
+    bits[j] = b;
     invalid |= !(v >= 0.0f && v <= 3.4028234663852886e38f);  // NaN fails both
     positive |= v > 0.0f;
     zero_draw |= b == 0;
