@@ -185,10 +185,18 @@ class RecomputingGlimpse : public torch::autograd::Function<RecomputingGlimpse> 
     const auto& q = saved[0];
     const GlimpseKeys keys{saved[1], saved[2]};
     const int64_t b = q.size(0), h = q.size(1), n = q.size(2), d = q.size(3), m = keys.keys_t.size(3);
-    // The forward's weights, kept or recomputed from its inputs: the same bits either way.
-    const auto forward_weights =
-        ctx->saved_data["kept_weights"].toBool() ? saved[3] : attention_weights(q, keys, as_additive_mask(saved[3]));
-    if (ctx->saved_data["fast"].toBool()) {
+    // The forward's weights, kept or recomputed from its inputs: the same bits either way (in the
+    // fast arithmetic by the fused forward that made the kept ones), so which steps the budget
+    // keeps, which may differ between runs when shards race for it, changes no number.
+    const bool fast = ctx->saved_data["fast"].toBool();
+    at::Tensor forward_weights;
+    if (ctx->saved_data["kept_weights"].toBool()) {
+      forward_weights = saved[3];
+    } else if (fast) {
+      forward_weights = fast_glimpse_with_weights(q, keys.keys_t, keys.values, as_additive_mask(saved[3])).second;
+    }
+    if (!forward_weights.defined()) forward_weights = attention_weights(q, keys, as_additive_mask(saved[3]));
+    if (fast) {
       const auto g = fast_glimpse_backward(q, keys.keys_t, keys.values, forward_weights, grads[0].contiguous());
       if (!g.empty()) return {g[0], g[1], g[2], at::Tensor(), at::Tensor(), at::Tensor()};
     }

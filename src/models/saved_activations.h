@@ -4,9 +4,11 @@
 // to keep than to recompute, but at N = 100 and batch 64 keeping all of
 // them costs gigabytes. So the recomputing glimpse and pointer (glimpse.h) keep them while a
 // process-wide byte budget lasts and recompute the rest in their backward. The two paths give the
-// same bits (the recomputation runs the forward's operations on the forward's inputs), so the
-// budget changes time and memory only, never a number; which steps are kept may differ from run
-// to run when shards race for the budget, and that is why it may.
+// same bits (the recomputation runs the forward's operations on the forward's inputs: the official
+// ones, or under DecoderArithmetic::Fast the fused forward that writes the kept weights out), so
+// the budget changes time and memory only, never a number; which steps are kept may differ from
+// run to run when shards race for the budget, and that is why it may
+// (tests/models/test_fast_training.cpp checks the two paths bit for bit in both arithmetics).
 //
 // The trainer opens one scope per training step, around every rollout of the step and their
 // backward passes (a step's graphs are alive together); outside a scope nothing is kept.

@@ -145,18 +145,30 @@ TEST_CASE("the decoder's glimpse takes the fused backward only under DecoderArit
   const auto allowed = allowed_for_backward(b, p, m);
   const auto g = torch::randn({b, p, h * d});
   const Gradients official = official_gradients(q_leaf, keys_t, values, allowed, g);
-  // Outside a training step's activation scope nothing is kept: the fast forward and the
-  // backward from recomputed weights, as in a step whose budget is spent.
+  // Outside a training step's activation scope nothing is kept: the fast forward, and the fused
+  // backward from the weights the fused forward recomputes, as in a step whose budget is spent.
   const Gradients fast = official_gradients(q_leaf, keys_t, values, allowed, g, DecoderArithmetic::Fast);
   const Gradients again = official_gradients(q_leaf, keys_t, values, allowed, g);
   CHECK(torch::equal(again.q, official.q));  // the official path is untouched by the other's run
   const torch::NoGradGuard no_grad;
   const auto q = q_leaf.detach().transpose(1, 2);
   const auto weights = torch::softmax(torch::matmul(q, keys_t.detach()) / 4 + additive_mask(allowed).unsqueeze(1), 3).contiguous();
-  const Gradients bound = round_off_bound(q, keys_t.detach(), values.detach(), weights, g);
-  check_within("dq", fast.q, official.q, bound.q);
-  check_within("dkeys_t", fast.keys_t, official.keys_t, bound.keys_t);
-  check_within("dvalues", fast.values, official.values, bound.values);
+  {
+    const auto recomputed = fast_glimpse_with_weights(q, keys_t.detach(), values.detach(), additive_mask(allowed)).second;
+    REQUIRE(recomputed.defined());
+    const auto direct = fast_glimpse_backward(q, keys_t.detach(), values.detach(), recomputed, g);
+    REQUIRE(direct.size() == 3);
+    CHECK(torch::equal(fast.q, direct[0]));
+    CHECK(torch::equal(fast.keys_t, direct[1]));
+    CHECK(torch::equal(fast.values, direct[2]));
+    // From the official weights instead, the fused backward is within its round-off bound of the
+    // official one (the first test case, at every width); here, once more at a decoder shape.
+    const auto from_official = fast_glimpse_backward(q, keys_t.detach(), values.detach(), weights, g);
+    const Gradients bound = round_off_bound(q, keys_t.detach(), values.detach(), weights, g);
+    check_within("dq", from_official[0], official.q, bound.q);
+    check_within("dkeys_t", from_official[1], official.keys_t, bound.keys_t);
+    check_within("dvalues", from_official[2], official.values, bound.values);
+  }
   // Not the same bits: the fused path did run.
   CHECK_FALSE(torch::equal(fast.q, official.q));
 
@@ -176,6 +188,37 @@ TEST_CASE("the decoder's glimpse takes the fused backward only under DecoderArit
     CHECK(torch::equal(kept.q, direct[0]));
     CHECK(torch::equal(kept.keys_t, direct[1]));
     CHECK(torch::equal(kept.values, direct[2]));
+  }
+}
+
+TEST_CASE("under DecoderArithmetic::Fast the glimpse's kept and recomputed weights give the same bits", "[models][fast]") {
+  // Which steps keep their weights depends on the activation budget and, with shards on two
+  // workers, on which shard reserves first: the numbers must not (determinism).
+  const auto* active = kernels::active_fast_attention();
+  if (active == nullptr || active->glimpse_backward == nullptr) {
+    NCO_SKIP(Missing::Tool, "no fused glimpse backward at this instruction set (AVX-512 only)");
+  }
+  torch::manual_seed(31);
+  for (const int64_t m : {17, 51, 101}) {
+    DYNAMIC_SECTION("M = " << m) {
+      const int64_t b = 2, p = m - 1, h = 8, d = 16;
+      const auto q_leaf = torch::randn({b, p, h, d}).requires_grad_();
+      const auto keys_t = torch::randn({b, h, d, m}).requires_grad_();
+      const auto values = torch::randn({b, h, m, d}).requires_grad_();
+      const auto allowed = allowed_for_backward(b, p, m);
+      const auto g = torch::randn({b, p, h * d});
+      const auto run = [&](int64_t budget) {
+        const SavedActivationBudget scope(budget);
+        const auto q = q_leaf.transpose(1, 2);
+        const auto out = glimpse(q, GlimpseKeys{keys_t, values}, NodeMask::of(allowed), DecoderArithmetic::Fast);
+        const auto grads = torch::autograd::grad({out}, {q_leaf, keys_t, values}, {g});
+        return std::make_pair(out.detach(), grads);
+      };
+      const auto [kept_out, kept] = run(int64_t{1} << 30);
+      const auto [recomputed_out, recomputed] = run(0);
+      CHECK(torch::equal(kept_out, recomputed_out));
+      for (int i = 0; i < 3; ++i) CHECK(torch::equal(kept[i], recomputed[i]));
+    }
   }
 }
 

@@ -91,6 +91,29 @@ TEST_CASE("the same config and seed give the same weights, and another seed does
   CHECK(digest("c", "6") != a);
 }
 
+TEST_CASE("the activation budget changes no number, in either arithmetic and with two shards on two workers") {
+  // Heads 16 wide, so that train.fast_attention's fused kernels run where the CPU has them; a
+  // budget of 0 recomputes every step's activations, the default keeps them all, 1 MiB keeps the
+  // first steps' and makes the two shards race for the rest.
+  TempDir dir;
+  int runs = 0;
+  auto digest = [&](const std::string& fast, const std::string& budget) {
+    const auto run = train::RunDirectory::create(dir.file("r" + std::to_string(runs++)));
+    return train::train(tiny("mtpomo", "pre", run.path(),
+                             {"model.embedding_dim=32", "train.batch_size=8", "train.instances_per_epoch=16", "train.shards=2",
+                              "train.threads=2", "env.size=20", "train.fast_attention=" + fast,
+                              "train.saved_activations_mib=" + budget}),
+                        run, false)
+        .digest;
+  };
+  for (const std::string fast : {"false", "true"}) {
+    INFO("train.fast_attention=" << fast);
+    const std::string kept = digest(fast, "1024");
+    CHECK(digest(fast, "0") == kept);
+    CHECK(digest(fast, "1") == kept);
+  }
+}
+
 TEST_CASE("training improves the mean tour length of a fixed validation set") {
   TempDir dir;
   const auto run = train::RunDirectory::create(dir.file("run"));
