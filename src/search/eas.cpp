@@ -16,7 +16,8 @@
 
 namespace nco::search {
 
-namespace {
+// Named, not anonymous: EasRun::State (external linkage) holds one.
+namespace eas_detail {
 
 // Every parameter of the model untrainable while it lives, each flag restored after: the
 // search's gradients then reach its own parameters alone, and no step records the model's.
@@ -37,6 +38,10 @@ class FrozenParameters {
  private:
   std::vector<std::pair<at::Tensor, bool>> flags_;
 };
+
+}  // namespace eas_detail
+
+namespace {
 
 std::vector<uint64_t> seeds_or_default(const std::vector<uint64_t>& seeds, int64_t rows) {
   if (seeds.empty()) {
@@ -75,7 +80,7 @@ void check_eas_options(const model::RoutingModelImpl& model, const EasOptions& o
 struct EasRun::State {
   model::RoutingModelImpl& model;
   EasOptions options;
-  FrozenParameters frozen;
+  eas_detail::FrozenParameters frozen;
   std::chrono::steady_clock::time_point start = std::chrono::steady_clock::now();
   SearchOutcome out;
   std::optional<BestTours> best;
