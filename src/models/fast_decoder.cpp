@@ -37,6 +37,17 @@ std::string describe_decoder_arithmetic(bool fast) {
   return "the official operations at the official code's bits, instruction set " + isa;
 }
 
+std::string describe_training_arithmetic(bool fast_attention, bool fast_encoder) {
+  const std::string isa = active_isa_name();
+  const auto* kernels = kernels::active_fast_attention();
+  if (!fast_attention) return "the official operations (train.fast_attention false), instruction set " + isa;
+  if (kernels == nullptr) return "the official operations: train.fast_attention needs avx2 or avx512, the instruction set here is " + isa;
+  const std::string passes = kernels->glimpse_backward != nullptr ? "forward and backward" : "forward (its backward the official operations: the fused one needs avx512)";
+  return "the glimpse's fused kernels, " + passes +
+         (fast_encoder ? "; the encoders' self-attention likewise (train.fast_encoder)" : "") +
+         " (heads 16 wide; other shapes run the official operations), instruction set " + isa;
+}
+
 namespace {
 
 // fast_glimpse, and where `weights` is given its attention weights (B, H, P, M) into it.

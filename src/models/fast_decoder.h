@@ -21,6 +21,9 @@ bool fast_attention_available();
 /// One line saying which arithmetic the decoder runs when `fast` (eval.fast_attention) is or is
 /// not asked for, and at which instruction set (kernels/cpu_isa.h): what nco-eval logs.
 std::string describe_decoder_arithmetic(bool fast);
+
+/// The same for a training run (train.fast_attention, train.fast_encoder): what its log says ran.
+std::string describe_training_arithmetic(bool fast_attention, bool fast_encoder);
 /// The active instruction set's name (NCO_ISA, capped by the CPU): "avx512", "avx2", "portable".
 std::string active_isa_name();
 

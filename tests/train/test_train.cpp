@@ -15,6 +15,7 @@
 #include "catalog/catalog.h"
 #include "config/run_config.h"
 #include "config/train_config.h"
+#include "models/fast_decoder.h"
 #include "train/trainer.h"
 
 using namespace nco;
@@ -99,12 +100,16 @@ TEST_CASE("the activation budget changes no number, in either arithmetic and wit
   int runs = 0;
   auto digest = [&](const std::string& fast, const std::string& budget) {
     const auto run = train::RunDirectory::create(dir.file("r" + std::to_string(runs++)));
-    return train::train(tiny("mtpomo", "pre", run.path(),
-                             {"model.embedding_dim=32", "train.batch_size=8", "train.instances_per_epoch=16", "train.shards=2",
-                              "train.threads=2", "env.size=20", "train.fast_attention=" + fast,
-                              "train.saved_activations_mib=" + budget}),
-                        run, false)
-        .digest;
+    const auto digest = train::train(tiny("mtpomo", "pre", run.path(),
+                                          {"model.embedding_dim=32", "train.batch_size=8", "train.instances_per_epoch=16",
+                                           "train.shards=2", "train.threads=2", "env.size=20", "train.fast_attention=" + fast,
+                                           "train.saved_activations_mib=" + budget}),
+                                     run, false)
+                            .digest;
+    // The log says which arithmetic ran.
+    CHECK(read_file(run.file("log.txt")).find("training arithmetic: " + model::describe_training_arithmetic(fast == "true", false)) !=
+          std::string::npos);
+    return digest;
   };
   for (const std::string fast : {"false", "true"}) {
     INFO("train.fast_attention=" << fast);
