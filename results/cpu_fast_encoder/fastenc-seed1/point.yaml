@@ -1,0 +1,6 @@
+status: done
+fingerprint: 829916f88bbe2814bc9121dd973efddcd24ee689bad9c6e35c96c5781a3573b1
+parameters: 166656
+train_seconds: 2419.775399659
+eval_seconds: 784.15786224
+weights_sha256: b4e29d0c96336c243514ab4223793b2efcb718ce49c524e368301bcb4afbed31

@@ -1,0 +1,6 @@
+status: done
+fingerprint: ec8274f7d44450d6b77e5dbe546e13e8aa607fb5dfde0d25a8413a8e668a4a02
+parameters: 166656
+train_seconds: 2426.090035729
+eval_seconds: 792.411141597
+weights_sha256: 3a53e3f7c983a19e9af1cb4a0f2fa44613d12c50b0195999917dd55c51be14ad
