@@ -42,12 +42,14 @@ void add_train_keys(ConfigSchema& s) {
          "not the official bits; where the CPU lacks the instruction set the official path runs. false: the official "
          "code's operations (the default until 2026-12-24; stored runs without this key ran so)",
          {}, false, "false"});
-  s.add({"train.fast_encoder", ValueType::Bool, "false",
+  s.add({"train.fast_encoder", ValueType::Bool, "true",
          "with train.fast_attention: the encoders' self-attention in the same fused kernels during training too, "
-         "forward and backward (models/fast_encoder.h; heads 16 wide, AVX-512), as evaluation's fast path runs it "
-         "forward. The same gradients to float round-off (tests/models/test_fast_training.cpp), not the official "
-         "bits; off by default until a same-seed training comparison (configs/sweeps/cpu/fast_encoder.yaml) shows "
-         "models as good"});
+         "forward and backward (models/fast_encoder.h; heads 16 wide, AVX-512), and instance norm's outputs laid out "
+         "once so each linear map of them is one product over the batch's nodes. The same gradients to float round-off "
+         "(tests/models/test_fast_training.cpp) and models as good at the same seeds (results/cpu_fast_encoder/), not "
+         "the official bits. false: the encoder at the official operations (the default until 2026-12-24; stored runs "
+         "without this key ran so)",
+         {}, false, "false"});
   s.add({"train.nproc", ValueType::Int, "1",
          "data-parallel processes on this machine (what nco-train --nproc sets; a sweep point's training then runs "
          "nco-train with as many workers)"});

@@ -25,7 +25,7 @@ struct TrainConfig {
   int64_t saved_activations_mib = 1024;  ///< decoder activations a step keeps instead of recomputing (per process)
   bool factored_decoding = true;        ///< decoder linears of node embeddings once per batch (DecoderImpl::set_factored)
   bool fast_attention = false;          ///< the glimpse's fused kernels in training (DecoderArithmetic::Fast under autograd)
-  bool fast_encoder = false;            ///< with fast_attention, the encoders' self-attention fused under autograd too
+  bool fast_encoder = true;             ///< with fast_attention, the encoders' self-attention fused under autograd too
   bool per_instance_variants = false;  ///< mixed batches (RouteFinder) or one variant per batch (MVMoE)
   std::string reward_normalization = "none";  ///< none | exponential (RouteFinder)
   double reward_norm_alpha = 0.25;
