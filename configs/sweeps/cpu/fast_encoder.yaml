@@ -2,7 +2,7 @@
 # encoders' self-attention through the fused kernels too (forward and backward; instance norm's
 # outputs laid out for one product per linear map; the same gradients to float round-off) train
 # models as good as the glimpse-only fused path (train.fast_attention, the default) and the official
-# arithmetic? MTPOMO PRE, configs/cpu/reproduction_mvmoe.yaml (N = 50, 20,480 training instances,
+# arithmetic? (Answer: yes, within the seed spread; it is the default since 2026-12-24.) MTPOMO PRE, configs/cpu/reproduction_mvmoe.yaml (N = 50, 20,480 training instances,
 # d = 64: four heads of 16, as the kernels need), seeds 1-3, x8 evaluation of the first 200 instances
 # of each of the 16 MVMoE N = 50 test sets. The two arms it is compared with are cpu_fast_training's
 # points (fastfalse-seed*, fasttrue-seed*), same seeds, same instances: results/cpu_fast_encoder/README.md.
@@ -19,7 +19,7 @@ set:
   model.backbone: mtpomo
   model.strategy: pre
   train.fast_attention: true   # the reproduction's base pins the official arithmetic
-  train.fast_encoder: true
+  train.fast_encoder: true     # (and this, false)
 axes:
   - seed: [1, 2, 3]
 point_name: "fastenc-seed{seed}"

@@ -1,0 +1,6 @@
+status: done
+fingerprint: 410d8fd18b923ae2aeb8f3ea6e38c19b36220243f75eb467a5fc6daf5779183d
+parameters: 166656
+train_seconds: 894.816551049
+eval_seconds: 429.371293185
+weights_sha256: 619db2d0b87a0c971842bd87c8a8403e2e633f103b5b1fc1b1f5efc53c03d019
