@@ -106,8 +106,9 @@ TEST_CASE("the activation budget changes no number, in either arithmetic and wit
                                            "train.saved_activations_mib=" + budget}),
                                      run, false)
                             .digest;
-    // The log says which arithmetic ran.
-    CHECK(read_file(run.file("log.txt")).find("training arithmetic: " + model::describe_training_arithmetic(fast == "true", false)) !=
+    // The log says which arithmetic ran (train.fast_encoder at its default, true: the encoders'
+    // attention keeps or recomputes its weights from the same budget).
+    CHECK(read_file(run.file("log.txt")).find("training arithmetic: " + model::describe_training_arithmetic(fast == "true", true)) !=
           std::string::npos);
     return digest;
   };
