@@ -7,10 +7,10 @@
 #
 #   nco-sweep --config configs/sweeps/cpu/routefinder_cada.yaml --jobs 2 data.root=data   # scripts/fetch_data.sh data fetches the published sets
 #
-# Estimated wall time on this 2-core machine with --jobs 2 (two points at a time, one thread
-# each): about 1.6 h for the 12 points: 1.4 s per training step for RF-TE and CaDA (nco-bench
-# train, 1 thread, 2026-12-19), so about 460 s of training, plus about 480 s of evaluation (24
-# test sets) per point.
+# Wall time on this 2-core machine with --jobs 2 (two points at a time, one thread each), measured
+# by the campaign (results/cpu_routefinder_cada/provenance.md, beside other work): 1,600-2,500 s of
+# training and 900-1,800 s of evaluation (24 test sets) per point, about 6 h for the 12 points.
+# (Estimated before it ran, from nco-bench's 1.4 s per step on an idle core: 1.6 h.)
 name: cpu_routefinder_cada
 dir: results/cpu_routefinder_cada
 base: ../../cpu/reproduction_routefinder.yaml

@@ -1,0 +1,6 @@
+status: done
+fingerprint: 022c4647276ee826fbed35a8e9ce7aee40a43064ffecdf858c8ecde2f2288d2e
+parameters: 444400
+train_seconds: 1847.851208556
+eval_seconds: 7917.04631523
+weights_sha256: ffbb5a79840e5d1682ccd3f9710ca9638a190737477fb8912813d2da6b29aca5

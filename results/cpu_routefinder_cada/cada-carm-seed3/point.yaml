@@ -1,0 +1,6 @@
+status: done
+fingerprint: 4a3d91bfbde185f7d92c6a0926d464e067b321193ed3ae8fe8e2c86be856fe8d
+parameters: 444400
+train_seconds: 849.255536488
+eval_seconds: 1915.945838908
+weights_sha256: 48f9b16b664b4e7f518de84b2fe1e6b3661d80c72be0b082708abe3f363f43a7
