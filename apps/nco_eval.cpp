@@ -107,8 +107,7 @@ void add_options(CLI::App& cli, Args& a) {
                           "the same with a deterministic iteration budget (sets eval.improve.iterations)"),
            [&a] { return "eval.improve.iterations=" + std::to_string(a.improve_iterations); });
   key_flag(cli.add_option("--improve-method", a.improve_method,
-                          "the classical solver's method (sets eval.improve.method; default auto: HGS for "
-                          "CVRP, SISR for every other variant)")
+                          nco::solver::method_help("the classical solver's method (sets eval.improve.method; default auto):"))
                ->check(CLI::IsMember(nco::solver::method_names())),
            [&a] { return "eval.improve.method=" + a.improve_method; });
   key_flag(cli.add_option("--search", a.search,

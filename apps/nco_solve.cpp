@@ -49,8 +49,7 @@ struct Args {
 };
 
 void add_options(CLI::App& cli, Args& a) {
-  std::string method_help = "search method:";
-  for (const auto& m : nco::solver::method_registry()) method_help += std::string("\n  ") + m.name + ": " + m.summary;
+  const std::string method_help = nco::solver::method_help("search method:");
   cli.add_option("--data", a.data, "instance file (" + nco::instance_formats() + ")")->required();
   cli.add_option("--protocol", a.protocol, "mvmoe or routefinder; default: .pkl -> mvmoe, .npz -> routefinder");
   cli.add_option("--variant", a.variant, "variant of a .pkl file; default: from its name (e.g. vrptw50_uniform.pkl)");

@@ -116,10 +116,11 @@ class HgsData {
   /// their length where a limit applies, and symmetric legs (its 2-opt moves reverse paths between
   /// customers for free).
   static bool applies(const Problem& problem);
-  /// Whether `--method auto` picks HGS: where it applies and the routes have no time windows.
-  /// With windows SISR stays the default: at 5 s per instance HGS is level with it, ahead on some
-  /// variants and behind on others (docs/SOLVER.md), not better.
-  static bool preferred(const Problem& problem) { return applies(problem) && !problem.variant.tw; }
+  /// Whether `--method auto` picks HGS: wherever it applies. With time windows too: on the
+  /// published RouteFinder sets at N = 100, over the instances whose PyVRP tour the env accepts,
+  /// it is ahead of SISR on all four variants measured at 5 s and at 20 s per instance, and level
+  /// over all instances (docs/SOLVER.md).
+  static bool preferred(const Problem& problem) { return applies(problem); }
 
  private:
   // Every leg's cost, row-major: the local search reads little else, so one dense lookup.

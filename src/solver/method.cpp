@@ -7,7 +7,7 @@ namespace nco::solver {
 
 const std::vector<MethodEntry>& method_registry() {
   static const std::vector<MethodEntry> methods = {
-      {Method::Auto, "auto", "hgs where it applies and has no time windows, else sisr"},
+      {Method::Auto, "auto", "hgs where it applies, else sisr"},
       {Method::Sisr, "sisr", "string removals and greedy re-insertion under simulated annealing; every variant"},
       {Method::Hgs, "hgs", "hybrid genetic search with SWAP* (Vidal 2022), capacities, length limit and time warp (Vidal 2013) as penalised excess; every variant but mixed backhauls, B only under RouteFinder's rules"},
   };
@@ -25,6 +25,12 @@ Method parse_method(const std::string& name) {
     if (name == entry.name) return entry.method;
   }
   throw ConfigError("unknown solver method '" + name + "' (one of: " + join(method_names(), ", ") + ")");
+}
+
+std::string method_help(const std::string& intro) {
+  std::string help = intro;
+  for (const auto& entry : method_registry()) help += std::string("\n  ") + entry.name + ": " + entry.summary;
+  return help;
 }
 
 const char* method_name(Method method) {

@@ -8,7 +8,7 @@
 namespace nco::solver {
 
 enum class Method {
-  Auto,  ///< HGS where it applies (capacity the only constraint), else SISR
+  Auto,  ///< HGS where it applies (no mixed backhauls; B only under RouteFinder's rules), else SISR
   Sisr,  ///< string removals and greedy re-insertion under simulated annealing (search.h)
   Hgs,   ///< hybrid genetic search with SWAP* (hgs.h)
 };
@@ -25,5 +25,7 @@ std::vector<std::string> method_names();
 /// Throws ConfigError naming `name` and the valid names.
 Method parse_method(const std::string& name);
 const char* method_name(Method method);
+/// `intro` and one line per method, "  name: summary", for --help.
+std::string method_help(const std::string& intro);
 
 }  // namespace nco::solver

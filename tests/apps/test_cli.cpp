@@ -783,7 +783,8 @@ TEST_CASE("nco-solve writes env-feasible references that nco-check reads, the sa
     CHECK(help.output.find(opt) != std::string::npos);
   }
   const std::string tw = std::string(NCO_TEST_DATA_DIR) + "/mvmoe/VRPTW/";
-  const std::string solve = bin("nco-solve") + " --data " + tw + "vrptw50_uniform.pkl --num 4 --iterations 3000 --reference " +
+  // SISR named (auto runs HGS here, whose 3000 offspring would take a minute per instance).
+  const std::string solve = bin("nco-solve") + " --data " + tw + "vrptw50_uniform.pkl --num 4 --iterations 3000 --method sisr --reference " +
                             tw + "hgs_vrptw50_uniform.pkl";
   const Result a = run(solve + " --jobs 2 --out " + dir.file("a.pkl") + " --csv " + dir.file("a.csv"));
   INFO(a.output);
@@ -799,8 +800,8 @@ TEST_CASE("nco-solve writes env-feasible references that nco-check reads, the sa
   CHECK(std::get<bool>(meta.at("deterministic")));
   CHECK(!std::get<bool>(meta.at("stopped_by_time_limit")));
   CHECK(json_number(meta, "iterations", 0) == 3000);
-  CHECK(std::get<std::string>(meta.at("method")) == "auto");
-  CHECK(std::get<std::string>(meta.at("methods_used")) == "sisr");  // time windows: SISR
+  CHECK(std::get<std::string>(meta.at("method")) == "sisr");
+  CHECK(std::get<std::string>(meta.at("methods_used")) == "sisr");
   const std::string csv = read_file(dir.file("a.csv"));
   CHECK(csv.rfind("index,cost,seconds,iterations,routes,reference,gap_pct\n", 0) == 0);
   CHECK(std::count(csv.begin(), csv.end(), '\n') == 5);
@@ -819,7 +820,7 @@ TEST_CASE("nco-solve writes env-feasible references that nco-check reads, the sa
   CHECK(json_number(rf_meta, "mean_seconds_per_instance", 0) >= 0.2);
   const Result rf_check = run(bin("nco-check") + " --quiet --data " + npz + " --solutions " + dir.file("refs.npz"));
   CHECK(rf_check.output.rfind("checked 3: 3 feasible, 0 infeasible", 0) == 0);
-  CHECK(std::get<std::string>(rf_meta.at("methods_used")) == "sisr");  // mixed backhauls and time windows: SISR
+  CHECK(std::get<std::string>(rf_meta.at("methods_used")) == "sisr");  // mixed backhauls: SISR
 
   // RouteFinder's backhauls with a length limit: auto runs the genetic search, whose tours the env accepts.
   const std::string vrpbl = dir.file("vrpbl.npz");
@@ -871,16 +872,16 @@ TEST_CASE("nco-solve --initial never returns worse tours than it was given") {
   const std::string vrpb = std::string(NCO_TEST_DATA_DIR) + "/mvmoe/VRPB/vrpb50_uniform.pkl";
   check_error(run(bin("nco-solve") + " --data " + vrpb + " --num 1 --iterations 10 --method hgs --out " + dir.file("y.pkl")), 2,
               "use the SISR method");
-  // Time windows: HGS serves them when asked; auto keeps SISR there.
+  // Time windows: auto runs HGS there too, and SISR when asked.
   const std::string tw = std::string(NCO_TEST_DATA_DIR) + "/mvmoe/VRPTW/vrptw50_uniform.pkl";
-  for (const char* method : {"hgs", "auto"}) {
+  for (const char* method : {"hgs", "auto", "sisr"}) {
     const Result solved = run(bin("nco-solve") + " --data " + tw + " --num 1 --iterations 20 --method " + method + " --out " +
                               dir.file("tw.pkl"));
     INFO(solved.output);
     REQUIRE(solved.code == 0);
     CHECK(solved.output.find("all feasible in the env") != std::string::npos);
     const auto used = parse_json_line(read_file(dir.file("tw.pkl.meta.json")), "meta");
-    CHECK(std::get<std::string>(used.at("methods_used")) == (std::string(method) == "hgs" ? "hgs" : "sisr"));
+    CHECK(std::get<std::string>(used.at("methods_used")) == (std::string(method) == "sisr" ? "sisr" : "hgs"));
   }
 }
 

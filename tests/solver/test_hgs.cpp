@@ -336,10 +336,8 @@ TEST_CASE("the method registry: auto picks HGS where it applies, HGS refuses the
   for (const auto& [protocol, name] : extended_variants()) {
     const auto g = generate_set(protocol, Variant::parse(name), 15, 1, 19, 30);
     INFO(protocol_name(protocol) << " " << name);
-    // With time windows auto keeps SISR; HGS serves them when asked.
-    const bool windows = Variant::parse(name).tw;
     options.method = Method::Auto;
-    CHECK(search(Problem::from_set(g.set, 0), options).method == (windows ? Method::Sisr : Method::Hgs));
+    CHECK(search(Problem::from_set(g.set, 0), options).method == Method::Hgs);
     options.method = Method::Hgs;
     CHECK(search(Problem::from_set(g.set, 0), options).method == Method::Hgs);
   }

@@ -112,8 +112,15 @@ void glimpse_backward(const float* q, int64_t q_head_stride, int64_t q_row_strid
     for (int64_t k = 0; k < d; ++k) {
       for (int64_t j = width; j < wp; ++j) values_t[k * wp + j] = 0.0f;
     }
-    for (int64_t p = 0; p < rp; ++p) {
-      for (int64_t j = 0; j < wp; ++j) w_all[p * wp + j] = p < rows && j < width ? wh[p * width + j] : 0.0f;
+    // Whole rows copied, then only the padding zeroed: a select per element here was a third of
+    // this function's time in an MTPOMO N = 50 training step (perf samples 3861 -> 2484, the
+    // whole step's about 2 % fewer).
+    for (int64_t p = 0; p < rows; ++p) {
+      __builtin_memcpy(w_all + p * wp, wh + p * width, static_cast<unsigned long>(width) * sizeof(float));
+      for (int64_t j = width; j < wp; ++j) w_all[p * wp + j] = 0.0f;
+    }
+    for (int64_t p = rows; p < rp; ++p) {
+      for (int64_t j = 0; j < wp; ++j) w_all[p * wp + j] = 0.0f;
     }
     // Row by row: dW, c, dS (0 at every padding: w is 0 there).
     for (int64_t p = 0; p < rows; ++p) {

@@ -12,20 +12,21 @@ at::Tensor NodeSplitLinear::operator()(const at::Tensor& h_last, const at::Tenso
 
 void NodeSplitLinear::prepare(const at::Tensor& encoded) {
   if (!encoded.defined()) {
-    node_rows_ = at::Tensor();
+    node_rows_ = GatheredRows();
     return;
   }
   const auto& w = layer_->weight;
   const int64_t d = encoded.size(2);
-  node_rows_ = torch::matmul(encoded, w.narrow(1, 0, d).t());
-  if (layer_->bias.defined()) node_rows_ = node_rows_ + layer_->bias;
+  auto rows = torch::matmul(encoded, w.narrow(1, 0, d).t());
+  if (layer_->bias.defined()) rows = rows + layer_->bias;
+  node_rows_ = GatheredRows(rows);
 }
 
 at::Tensor NodeSplitLinear::at(const at::Tensor& encoded, const at::Tensor& nodes, const at::Tensor& context) {
   if (!node_rows_.defined()) return (*this)(embeddings_at(encoded, nodes), context);
   const auto& w = layer_->weight;
   const int64_t d = encoded.size(2);
-  return embeddings_at(node_rows_, nodes) + torch::matmul(context, w.narrow(1, d, w.size(1) - d).t());
+  return node_rows_.at(nodes) + torch::matmul(context, w.narrow(1, d, w.size(1) - d).t());
 }
 
 }  // namespace nco::model

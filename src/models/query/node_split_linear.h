@@ -11,6 +11,8 @@
 
 #include <torch/nn/modules/linear.h>
 
+#include "models/row_gather.h"
+
 namespace nco::model {
 
 class NodeSplitLinear {
@@ -28,7 +30,7 @@ class NodeSplitLinear {
 
  private:
   torch::nn::Linear layer_;
-  at::Tensor node_rows_;  ///< (B, N+1, out) while prepared
+  GatheredRows node_rows_;  ///< W_h H + b (B, N+1, out) while prepared
 };
 
 }  // namespace nco::model
