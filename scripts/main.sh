@@ -33,8 +33,8 @@ build/nco-eval --checkpoint "$out/train/model.pt" --suite mvmoe50 data.root=test
   --out "$out/gaps.csv" --per-instance "$out/gaps_per_instance.csv"
 /usr/bin/python3 scripts/plot_gaps.py "$out/gaps.csv" --png "$out/gaps.png" --md "$out/gaps.md"
 
-echo "== nco's classical solver on the bundled VRPTW slice (20 instances, 1 s each), against HGS"
+echo "== nco's classical solver (--method auto: HGS here) on the bundled VRPTW slice (20 instances, 1 s each), against the published HGS references"
 build/nco-solve --data "$data/VRPTW/vrptw50_uniform.pkl" --time-limit 1 --jobs "$(nproc)" \
-  --reference "$data/VRPTW/hgs_vrptw50_uniform.pkl" --out "$out/sisr_vrptw50.pkl" --csv "$out/sisr_vrptw50.csv"
+  --reference "$data/VRPTW/hgs_vrptw50_uniform.pkl" --out "$out/solver_vrptw50.pkl" --csv "$out/solver_vrptw50.csv"
 echo "per-instance verdicts: $out/check_*.csv; training run: $out/train (metrics.csv, validation.csv, model.pt);"
-echo "gaps: $out/gaps.csv, $out/gaps.md, $out/gaps.png; solver: $out/sisr_vrptw50.pkl, $out/sisr_vrptw50.csv"
+echo "gaps: $out/gaps.csv, $out/gaps.md, $out/gaps.png; solver: $out/solver_vrptw50.pkl, $out/solver_vrptw50.csv"
