@@ -30,10 +30,17 @@ at::Tensor multi_head_attention(const at::Tensor& q, const at::Tensor& k, const 
   return torch::matmul(weights, v).transpose(1, 2).reshape({b, n, h * d});
 }
 
+at::Tensor flat_node_rows(const at::Tensor& nodes, int64_t nodes_per_instance) {
+  return (nodes + torch::arange(nodes.size(0), nodes.options()).mul_(nodes_per_instance).unsqueeze(1)).view(-1);
+}
+
+at::Tensor rows_at(const at::Tensor& table, const at::Tensor& flat_rows, int64_t per_instance) {
+  const int64_t b = table.size(0), d = table.size(2);
+  return table.reshape({b * table.size(1), d}).index_select(0, flat_rows).view({b, per_instance, d});
+}
+
 at::Tensor embeddings_at(const at::Tensor& encoded, const at::Tensor& nodes) {
-  const int64_t b = encoded.size(0), n1 = encoded.size(1), d = encoded.size(2), p = nodes.size(1);
-  const auto rows = (nodes + torch::arange(b, nodes.options()).mul_(n1).unsqueeze(1)).view(-1);
-  return encoded.reshape({b * n1, d}).index_select(0, rows).view({b, p, d});
+  return rows_at(encoded, flat_node_rows(nodes, encoded.size(1)), nodes.size(1));
 }
 
 at::Tensor additive_mask(const at::Tensor& allowed) {

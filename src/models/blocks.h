@@ -29,6 +29,10 @@ at::Tensor multi_head_attention(const at::Tensor& q, const at::Tensor& k, const 
 /// code's gather gives, as one row copy per trajectory (the gather with an index expanded over d
 /// was a measured 6 % of a decoding step).
 at::Tensor embeddings_at(const at::Tensor& encoded, const at::Tensor& nodes);
+/// Its two halves: the flat row of each of `nodes` (B, P) in a (B, N+1, d) table seen as
+/// (B (N+1), d), i.e. b (N+1) + node, as (B P) int64; and those rows of `table`, as (B, P, d).
+at::Tensor flat_node_rows(const at::Tensor& nodes, int64_t nodes_per_instance);
+at::Tensor rows_at(const at::Tensor& table, const at::Tensor& flat_rows, int64_t per_instance);
 
 /// 0 where `allowed`, -inf elsewhere (the official float masks).
 at::Tensor additive_mask(const at::Tensor& allowed);

@@ -71,12 +71,11 @@ class RowTableAnchor : public torch::autograd::Function<RowTableAnchor> {
 class RowGather : public torch::autograd::Function<RowGather> {
  public:
   static at::Tensor forward(AutogradContext* ctx, const at::Tensor& table, const at::Tensor& nodes, const at::Tensor& gradient) {
-    const int64_t b = table.size(0), n1 = table.size(1), d = table.size(2), p = nodes.size(1);
-    const auto rows = (nodes + torch::arange(b, nodes.options()).mul_(n1).unsqueeze(1)).view(-1);
+    const auto rows = flat_node_rows(nodes, table.size(1));
     ctx->saved_data["rows"] = rows;
     ctx->saved_data["gradient"] = gradient;
     ctx->set_materialize_grads(false);
-    return table.reshape({b * n1, d}).index_select(0, rows).view({b, p, d});
+    return rows_at(table, rows, nodes.size(1));
   }
   static tensor_list backward(AutogradContext* ctx, tensor_list grads) {
     if (grads[0].defined()) {
