@@ -1,0 +1,6 @@
+status: done
+fingerprint: c8150fad71098133d565a98750a5afad20fed7365344ae7f3b1e3602bfc3643e
+parameters: 166656
+train_seconds: 5921.277965892
+eval_seconds: 452.486857537
+weights_sha256: f89c452871b18fa34d7919cecb5be68c4374f9a87c20ea75d23cc200147d3a2b

@@ -1,0 +1,6 @@
+status: done
+fingerprint: 96e805bc9746bce62d9fbe63ccc465f66d0cc8ed1aaf4160cc1b2e0d4ce94244
+parameters: 166656
+train_seconds: 5951.247106377
+eval_seconds: 439.726169722
+weights_sha256: 092428c5452bb85dd489acb64c0bfd74d722f7d0d3360bc9da7f6ad8e9e433c8
