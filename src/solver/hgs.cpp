@@ -45,7 +45,8 @@ SearchResult hybrid_genetic_search(const Problem& problem, const SearchOptions& 
   if (!HgsData::applies(problem)) {
     throw ConfigError(problem.label + ": the hybrid genetic search does not serve " + problem.variant.name() + " under " +
                       protocol_name(problem.protocol) +
-                      "'s rules (mixed backhauls or MVMoE's backhauls); use the SISR method");
+                      "'s rules (MVMoE's backhauls, customers both delivering and collecting under B, or a length "
+                      "limit on legs whose cost is not their length); use the SISR method");
   }
   Stopwatch stopwatch(options.clock);
   auto out_of_time = [&] { return options.time_limit > 0 && stopwatch.seconds() >= options.time_limit; };

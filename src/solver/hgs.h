@@ -4,10 +4,10 @@
 // search with SWAP* as the mutation, capacity as a soft constraint at an adaptive penalty,
 // survivors chosen by cost and diversity, restarts when it stalls. Beyond the CVRP it serves open
 // routes, the length limit (a second penalised excess) and RouteFinder's backhauls (a second
-// capacity; deliveries before pickups kept by every move) and time windows (time warp, Vidal et
-// al. 2013, at a price of its own; routes exchanged whole by the crossover, SREX, there):
-// HgsData::applies says where. SISR (search.h) serves every
-// variant, mixed backhauls included.
+// capacity; deliveries before pickups kept by every move), RouteFinder's mixed backhauls (the load
+// peak a third penalised excess) and time windows (time warp, Vidal et al. 2013, at a price of
+// its own; routes exchanged whole by the crossover, SREX, there): HgsData::applies says where.
+// SISR (search.h) serves every variant, MVMoE's backhauls included.
 #pragma once
 
 #include "solver/problem.h"

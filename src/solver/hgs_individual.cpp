@@ -11,10 +11,12 @@ HgsData::HgsData(const Problem& p, const HgsParameters& params)
       parameters(params),
       rules(p),
       open(p.variant.open),
-      ordered(p.variant.backhaul && p.protocol == Protocol::RouteFinder),
+      ordered(p.variant.backhaul && !p.variant.mixed && p.protocol == Protocol::RouteFinder),
+      mixed(p.variant.mixed),
       has_limit(p.variant.limit),
       limit(p.variant.limit ? static_cast<double>(p.route_limit) : std::numeric_limits<double>::infinity()),
-      has_tw(p.variant.tw) {
+      has_tw(p.variant.tw),
+      sequenced(p.variant.tw || p.variant.mixed) {
   if (has_tw) {
     for (int i = 0; i <= p.n; ++i) {
       window_start.push_back(p.tw_start[static_cast<std::size_t>(i)]);
@@ -92,22 +94,29 @@ RouteLoad HgsData::measure(const std::vector<int>& route) const {
     previous = c;
   }
   if (!route.empty()) r.length += leg(previous, 0);
-  if (has_tw) r.warp = warp_of(route);
+  if (sequenced && !route.empty()) {
+    const RouteSegment visits = segment_of(route);
+    if (has_tw) r.warp = warp_from_depot(visits);
+    if (mixed) r.peak = std::max(0.0, visits.peak);  // 0: no delivery
+  }
   return r;
 }
 
+RouteSegment HgsData::segment_of(const std::vector<int>& route) const {
+  RouteSegment visits = visit(route[0]);
+  for (std::size_t k = 1; k < route.size(); ++k) visits = RouteSegment::join(visits, visit(route[k]), travel(route[k - 1], route[k]));
+  return visits;
+}
+
 double HgsData::warp_of(const std::vector<int>& route) const {
-  if (route.empty()) return 0.0;
-  TimeWarpSegment visits = visit(route[0]);
-  for (std::size_t k = 1; k < route.size(); ++k) visits = TimeWarpSegment::join(visits, visit(route[k]), travel(route[k - 1], route[k]));
-  return warp_from_depot(visits);
+  return route.empty() ? 0.0 : warp_from_depot(segment_of(route));
 }
 
 double HgsData::route_excess(const std::vector<int>& route, const RouteLoad& load) const {
   const double over = excess(load);
   // Well inside every bound the judge agrees (float32 sums stay within ~1e-5 of these doubles).
   // Windows are compared strictly in float32 by RouteFinder's rules: no margin is clear there.
-  const bool clear = load.linehaul <= 1.0 - 1e-4 && load.backhaul <= 1.0 - 1e-4 &&
+  const bool clear = load.linehaul <= 1.0 - 1e-4 && load.backhaul <= 1.0 - 1e-4 && load.peak <= 1.0 - 1e-4 &&
                      (!has_limit || load.length <= limit - 1e-4 * std::max(1.0, limit)) && !has_tw;
   if (over > 0.0 || clear || load.warp > 0.0) return over;  // late somewhere: the warp says so
   return rules.route_feasible(route.data(), static_cast<int>(route.size())) ? 0.0 : min_demand;
@@ -125,10 +134,9 @@ bool HgsData::keeps_order(const std::vector<int>& route) const {
 
 bool HgsData::applies(const Problem& p) {
   const Variant& v = p.variant;
-  if (v.mixed) return false;
   if (v.backhaul) {
     if (p.protocol != Protocol::RouteFinder) return false;  // MVMoE's pickups mix freely with deliveries
-    for (int c = 1; c <= p.n; ++c) {
+    for (int c = 1; c <= p.n && !v.mixed; ++c) {
       if ((p.linehaul[static_cast<std::size_t>(c)] > 0) == (p.backhaul[static_cast<std::size_t>(c)] > 0)) return false;
     }
   }

@@ -1,16 +1,18 @@
-// What the hybrid genetic search (hgs.h) works on: the instance with soft capacities, a soft
-// length limit and soft time windows (a route's excess and time warp are paid for at a penalty
-// per unit), the order of deliveries before pickups kept hard, and one individual — a giant tour, its routes, their cost and excess,
+// What the hybrid genetic search (hgs.h) works on: the instance with soft capacities (mixed
+// backhauls' load peak included), a soft length limit and soft time windows (a route's excess and
+// time warp are paid for at a penalty per unit), the order of deliveries before pickups kept hard
+// under B, and one individual — a giant tour, its routes, their cost and excess,
 // and its place among the others (the broken-pairs distances behind the population's diversity).
 #pragma once
 
 #include <algorithm>
+#include <limits>
 #include <utility>
 #include <vector>
 
 #include "solver/problem.h"
 #include "solver/route_rules.h"
-#include "solver/time_warp_segment.h"
+#include "solver/route_segment.h"
 
 namespace nco::solver {
 
@@ -42,6 +44,7 @@ struct RouteLoad {
   double linehaul = 0.0, backhaul = 0.0;
   double length = 0.0;
   double warp = 0.0;  ///< time warp: the lateness the route's windows were forgiven (0 without TW)
+  double peak = 0.0;  ///< mixed backhauls: the largest delivery plus what was collected before it (route_segment.h)
 };
 
 /// The instance as HGS sees it: loads in double (fractions of the capacity), the legs the env
@@ -49,7 +52,9 @@ struct RouteLoad {
 ///
 /// Beyond the CVRP it serves, under either protocol, open routes (the leg home costs nothing),
 /// a route length limit and time windows and, under RouteFinder's rules, backhauls (B: a second
-/// capacity for the collected load and no delivery after a pickup). The length excess is paid
+/// capacity for the collected load and no delivery after a pickup) and mixed backhauls (MB: any
+/// order, each delivery within the capacity left beside what was collected before it, an excess
+/// priced like the load's). The length excess is paid
 /// per unit of the limit, so the load's price covers it in fractions of what is allowed; time warp
 /// (Vidal et al. 2013) is paid per unit of time at a price of its own (Penalty), since a price
 /// that suits the load does not suit the windows. The B order is not priced: every route HGS
@@ -70,9 +75,13 @@ class HgsData {
   double min_demand = 1.0;  ///< smallest positive demand or pickup
   const bool open;          ///< routes end at their last customer
   const bool ordered;       ///< B under RouteFinder's rules: a route's deliveries before its pickups
+  const bool mixed;         ///< MB: deliveries and pickups in any order, the load peak priced
   const bool has_limit;
   const double limit;       ///< the route length limit (+inf without L)
   const bool has_tw;
+  /// Whether a route's excess depends on its order beyond its length (time windows, or the load
+  /// peak of mixed backhauls): the local search then keeps and joins RouteSegment summaries.
+  const bool sequenced;
 
   /// What a leg costs (the env's cost in double); nothing for the leg home of an open route.
   double leg(int a, int b) const { return cost_[static_cast<std::size_t>(a) * stride_ + static_cast<std::size_t>(b)]; }
@@ -82,22 +91,32 @@ class HgsData {
   static double excess(double load) { return load > 1.0 + 1e-6 ? load - 1.0 : 0.0; }
   /// A route's length beyond the limit, in units of the limit (the same relative slack).
   double length_excess(double length) const { return length > limit * (1.0 + 1e-6) ? (length - limit) / limit : 0.0; }
-  /// Both capacities' excess and the length's (the time warp is priced apart).
-  double excess(const RouteLoad& r) const { return excess(r.linehaul) + excess(r.backhaul) + length_excess(r.length); }
-  /// The time-window summary of visiting c alone (c = 0: the depot, open until the horizon).
-  TimeWarpSegment visit(int c) const {
+  /// Both capacities' excess, the load peak's and the length's (the time warp is priced apart).
+  double excess(const RouteLoad& r) const {
+    return excess(r.linehaul) + excess(r.backhaul) + excess(r.peak) + length_excess(r.length);
+  }
+  /// The load peak's excess of a route's customers (0 without mixed backhauls).
+  double peak_excess(const RouteSegment& customers) const { return mixed ? excess(customers.peak) : 0.0; }
+  /// The summary of visiting c alone (c = 0: the depot, open until the horizon; without windows
+  /// every visit is open from 0 on and takes no time).
+  RouteSegment visit(int c) const {
     const auto k = static_cast<std::size_t>(c);
-    return TimeWarpSegment::visit(c, window_start[k], window_end[k], service[k]);
+    constexpr double kOpen = std::numeric_limits<double>::infinity();
+    const double collect = mixed ? pickup[k] : 0.0, deliver = mixed && demand[k] > 0 ? demand[k] : -kOpen;
+    if (!has_tw) return RouteSegment::visit(c, 0.0, kOpen, 0.0, collect, deliver);
+    return RouteSegment::visit(c, window_start[k], window_end[k], service[k], collect, deliver);
   }
   /// `customers` (a summary of one or more visits) from the depot and, unless routes are open,
   /// back: the time warp of that route (Vidal et al. 2013: arriving after a window's end, the
   /// vehicle is taken back to that end and the lateness counted; it waits for a window's start,
   /// serves, and returns by the depot's end, or counts that lateness too).
-  double warp_from_depot(const TimeWarpSegment& customers) const {
-    TimeWarpSegment route = TimeWarpSegment::join(visit(0), customers, travel(0, customers.first));
-    if (!open) route = TimeWarpSegment::join(route, visit(0), travel(customers.last, 0));
+  double warp_from_depot(const RouteSegment& customers) const {
+    RouteSegment route = RouteSegment::join(visit(0), customers, travel(0, customers.first));
+    if (!open) route = RouteSegment::join(route, visit(0), travel(customers.last, 0));
     return route.warp;
   }
+  /// A route's customers joined in order into one summary (route must not be empty).
+  RouteSegment segment_of(const std::vector<int>& route) const;
   /// A route's time warp, its visits joined in order (0 for no customers).
   double warp_of(const std::vector<int>& route) const;
   /// Travel time of a leg: its length (the env's float32 distance).
@@ -111,16 +130,16 @@ class HgsData {
   double route_excess(const std::vector<int>& route, const RouteLoad& load) const;
   /// Whether every pickup of a route comes after its last delivery.
   bool keeps_order(const std::vector<int>& route) const;
-  /// Whether HGS serves this instance: no mixed backhauls, backhauls only under
-  /// RouteFinder's rules with every customer a delivery or a pickup, not both, legs that cost
+  /// Whether HGS serves this instance: backhauls only under RouteFinder's rules (B with every
+  /// customer a delivery or a pickup, not both; MB with any), legs that cost
   /// their length where a limit applies, and symmetric legs (its 2-opt moves reverse paths between
   /// customers for free).
   static bool applies(const Problem& problem);
-  /// Whether `--method auto` picks HGS: wherever it applies. With time windows too: on the
-  /// published RouteFinder sets at N = 100, over the instances whose PyVRP tour the env accepts,
-  /// it is ahead of SISR on all four variants measured at 5 s and at 20 s per instance, and level
-  /// over all instances (docs/SOLVER.md).
-  static bool preferred(const Problem& problem) { return applies(problem); }
+  /// Whether `--method auto` picks HGS: wherever it applies but mixed backhauls, until measured
+  /// there. With time windows too: on the published RouteFinder sets at N = 100, over the
+  /// instances whose PyVRP tour the env accepts, it is ahead of SISR on all four variants
+  /// measured at 5 s and at 20 s per instance, and level over all instances (docs/SOLVER.md).
+  static bool preferred(const Problem& problem) { return applies(problem) && !problem.variant.mixed; }
 
  private:
   // Every leg's cost, row-major: the local search reads little else, so one dense lookup.

@@ -77,12 +77,13 @@ void HgsLocalSearch::refresh(int r) {
   if (size > 0) length += d(route.nodes.back(), 0);
   route.load = load;
   route.length = length;
-  double warp = 0.0;
-  if (data_.has_tw) {
+  double warp = 0.0, peak = 0.0;
+  if (data_.sequenced) {
     summarise(route);
-    if (size > 0) warp = data_.warp_from_depot(route.head.back());
+    if (size > 0 && data_.has_tw) warp = data_.warp_from_depot(route.head.back());
+    if (size > 0 && data_.mixed) peak = std::max(0.0, route.head.back().peak);
   }
-  route.penalty = penalty_.load * data_.route_excess(route.nodes, RouteLoad{load.linehaul, load.backhaul, length, warp}) +
+  route.penalty = penalty_.load * data_.route_excess(route.nodes, RouteLoad{load.linehaul, load.backhaul, length, warp, peak}) +
                   penalty_.warp * warp;
   route.modified = moves_;
   // The smallest arc of the circle holding every customer's polar angle (grown one customer at a
@@ -129,7 +130,7 @@ bool HgsLocalSearch::inter_delta(int ru, int rv, double distance, double change_
 }
 
 double HgsLocalSearch::intra_delta(int r, double distance) const {
-  if (!data_.has_limit && !data_.has_tw) return distance;  // the loads do not change, nor does the penalty
+  if (!data_.has_limit && !data_.sequenced) return distance;  // the loads do not change, nor does the penalty
   const Route& route = routes_[static_cast<std::size_t>(r)];
   return distance + penalty_of(route.load, route.length + distance) - route.penalty;
 }
@@ -154,20 +155,20 @@ void HgsLocalSearch::summarise(Route& route) const {
   const std::size_t size = nodes.size();
   for (auto* cache : {&route.head, &route.tail, &route.reversed_head, &route.reversed_tail}) cache->resize(size);
   for (std::size_t k = 0; k < size; ++k) {
-    const TimeWarpSegment one = data_.visit(nodes[k]);
-    route.head[k] = k == 0 ? one : TimeWarpSegment::join(route.head[k - 1], one, data_.travel(nodes[k - 1], nodes[k]));
+    const RouteSegment one = data_.visit(nodes[k]);
+    route.head[k] = k == 0 ? one : RouteSegment::join(route.head[k - 1], one, data_.travel(nodes[k - 1], nodes[k]));
     route.reversed_head[k] =
-        k == 0 ? one : TimeWarpSegment::join(one, route.reversed_head[k - 1], data_.travel(nodes[k], nodes[k - 1]));
+        k == 0 ? one : RouteSegment::join(one, route.reversed_head[k - 1], data_.travel(nodes[k], nodes[k - 1]));
   }
   for (std::size_t k = size; k-- > 0;) {
-    const TimeWarpSegment one = data_.visit(nodes[k]);
-    route.tail[k] = k + 1 == size ? one : TimeWarpSegment::join(one, route.tail[k + 1], data_.travel(nodes[k], nodes[k + 1]));
+    const RouteSegment one = data_.visit(nodes[k]);
+    route.tail[k] = k + 1 == size ? one : RouteSegment::join(one, route.tail[k + 1], data_.travel(nodes[k], nodes[k + 1]));
     route.reversed_tail[k] =
-        k + 1 == size ? one : TimeWarpSegment::join(route.reversed_tail[k + 1], one, data_.travel(nodes[k + 1], nodes[k]));
+        k + 1 == size ? one : RouteSegment::join(route.reversed_tail[k + 1], one, data_.travel(nodes[k + 1], nodes[k]));
   }
 }
 
-TimeWarpSegment HgsLocalSearch::segment_of(const Piece& piece) const {
+RouteSegment HgsLocalSearch::segment_of(const Piece& piece) const {
   const Route& route = routes_[static_cast<std::size_t>(piece.route)];
   const int end = static_cast<int>(route.nodes.size()) - 1;
   const auto first = static_cast<std::size_t>(piece.first), last = static_cast<std::size_t>(piece.last);
@@ -176,49 +177,51 @@ TimeWarpSegment HgsLocalSearch::segment_of(const Piece& piece) const {
   const int step = piece.reversed ? -1 : 1;
   int k = piece.reversed ? piece.last : piece.first;
   const int stop = (piece.reversed ? piece.first : piece.last) + step;
-  TimeWarpSegment out = data_.visit(route.nodes[static_cast<std::size_t>(k)]);
+  RouteSegment out = data_.visit(route.nodes[static_cast<std::size_t>(k)]);
   for (k += step; k != stop; k += step) {
     const int c = route.nodes[static_cast<std::size_t>(k)];
-    out = TimeWarpSegment::join(out, data_.visit(c), data_.travel(out.last, c));
+    out = RouteSegment::join(out, data_.visit(c), data_.travel(out.last, c));
   }
   return out;
 }
 
-double HgsLocalSearch::warp_of(std::initializer_list<Piece> pieces) const {
-  TimeWarpSegment route;
+double HgsLocalSearch::sequence_penalty(std::initializer_list<Piece> pieces) const {
+  RouteSegment route;
   bool any = false;
   for (const Piece& piece : pieces) {
     if (piece.last < piece.first) continue;
-    const TimeWarpSegment next = segment_of(piece);
-    route = any ? TimeWarpSegment::join(route, next, data_.travel(route.last, next.first)) : next;
+    const RouteSegment next = segment_of(piece);
+    route = any ? RouteSegment::join(route, next, data_.travel(route.last, next.first)) : next;
     any = true;
   }
-  return any ? data_.warp_from_depot(route) : 0.0;
+  if (!any) return 0.0;
+  return (data_.has_tw ? penalty_.warp * data_.warp_from_depot(route) : 0.0) + penalty_.load * data_.peak_excess(route);
 }
 
-double HgsLocalSearch::rebuilt_warp(int r, int leaving, int arriving, int after) const {
+double HgsLocalSearch::rebuilt_penalty(int r, int leaving, int arriving, int after) const {
   const int end = size_of(r) - 1;
-  if (arriving == 0) return warp_of({{r, 0, leaving - 1}, {r, leaving + 1, end}});
+  if (arriving == 0) return sequence_penalty({{r, 0, leaving - 1}, {r, leaving + 1, end}});
   const Piece one{route_of_[static_cast<std::size_t>(arriving)], position_of_[static_cast<std::size_t>(arriving)],
                   position_of_[static_cast<std::size_t>(arriving)]};
-  if (leaving < 0) return warp_of({{r, 0, after}, one, {r, after + 1, end}});
-  if (after < leaving) return warp_of({{r, 0, after}, one, {r, after + 1, leaving - 1}, {r, leaving + 1, end}});
-  return warp_of({{r, 0, leaving - 1}, {r, leaving + 1, after}, one, {r, after + 1, end}});
+  if (leaving < 0) return sequence_penalty({{r, 0, after}, one, {r, after + 1, end}});
+  if (after < leaving) return sequence_penalty({{r, 0, after}, one, {r, after + 1, leaving - 1}, {r, leaving + 1, end}});
+  return sequence_penalty({{r, 0, leaving - 1}, {r, leaving + 1, after}, one, {r, after + 1, end}});
 }
 
-bool HgsLocalSearch::add_warp(double& delta, std::initializer_list<Piece> new_u, std::initializer_list<Piece> new_v) const {
-  if (!data_.has_tw) return true;
-  // Warp is never negative: when u's new route alone spends the gain, v's need not be joined.
-  const double warp_u = warp_of(new_u);
-  if (delta + penalty_.warp * warp_u > -kGain) return false;
-  delta += penalty_.warp * (warp_u + (new_v.size() > 0 ? warp_of(new_v) : 0.0));
+bool HgsLocalSearch::add_sequence_penalty(double& delta, std::initializer_list<Piece> new_u,
+                                          std::initializer_list<Piece> new_v) const {
+  if (!data_.sequenced) return true;
+  // The penalty is never negative: when u's new route alone spends the gain, v's need not be joined.
+  const double penalty_u = sequence_penalty(new_u);
+  if (delta + penalty_u > -kGain) return false;
+  delta += penalty_u + (new_v.size() > 0 ? sequence_penalty(new_v) : 0.0);
   return delta <= -kGain;
 }
 
-bool HgsLocalSearch::swap_adds_warp(double& delta, int ru, int iu, int length_u, int rv, int iv, int length_v) const {
-  if (!data_.has_tw) return true;
+bool HgsLocalSearch::swap_adds_penalty(double& delta, int ru, int iu, int length_u, int rv, int iv, int length_v) const {
+  if (!data_.sequenced) return true;
   if (ru != rv) {
-    return add_warp(delta, {{ru, 0, iu - 1}, {rv, iv, iv + length_v - 1}, {ru, iu + length_u, size_of(ru) - 1}},
+    return add_sequence_penalty(delta, {{ru, 0, iu - 1}, {rv, iv, iv + length_v - 1}, {ru, iu + length_u, size_of(ru) - 1}},
                     {{rv, 0, iv - 1}, {ru, iu, iu + length_u - 1}, {rv, iv + length_v, size_of(rv) - 1}});
   }
   int first = iu, first_length = length_u, second = iv, second_length = length_v;
@@ -226,13 +229,13 @@ bool HgsLocalSearch::swap_adds_warp(double& delta, int ru, int iu, int length_u,
     std::swap(first, second);
     std::swap(first_length, second_length);
   }
-  return add_warp(delta,
-                  {{ru, 0, first - 1},
-                   {ru, second, second + second_length - 1},
-                   {ru, first + first_length, second - 1},
-                   {ru, first, first + first_length - 1},
-                   {ru, second + second_length, size_of(ru) - 1}},
-                  {});
+  return add_sequence_penalty(delta,
+                              {{ru, 0, first - 1},
+                               {ru, second, second + second_length - 1},
+                               {ru, first + first_length, second - 1},
+                               {ru, first, first + first_length - 1},
+                               {ru, second + second_length, size_of(ru) - 1}},
+                              {});
 }
 
 bool HgsLocalSearch::fits_order(int r, int c, int after, int skip) const {
@@ -326,10 +329,11 @@ bool HgsLocalSearch::relocate(int ru, int iu, int rv, int iv, int length, bool r
                      : iv < iu ? ordered({{ru, 0, iv}, segment, {ru, iv + 1, iu - 1}, {ru, iu + length, end_u}})
                                : ordered({{ru, 0, iu - 1}, {ru, iu + length, iv}, segment, {ru, iv + 1, end_u}});
   if (!keeps) return false;
-  if (data_.has_tw) {
-    const bool gains = ru != rv ? add_warp(delta, {{ru, 0, iu - 1}, {ru, iu + length, end_u}}, {{rv, 0, iv}, segment, {rv, iv + 1, end_v}})
-                       : iv < iu ? add_warp(delta, {{ru, 0, iv}, segment, {ru, iv + 1, iu - 1}, {ru, iu + length, end_u}}, {})
-                                 : add_warp(delta, {{ru, 0, iu - 1}, {ru, iu + length, iv}, segment, {ru, iv + 1, end_u}}, {});
+  if (data_.sequenced) {
+    const bool gains =
+        ru != rv ? add_sequence_penalty(delta, {{ru, 0, iu - 1}, {ru, iu + length, end_u}}, {{rv, 0, iv}, segment, {rv, iv + 1, end_v}})
+        : iv < iu ? add_sequence_penalty(delta, {{ru, 0, iv}, segment, {ru, iv + 1, iu - 1}, {ru, iu + length, end_u}}, {})
+                  : add_sequence_penalty(delta, {{ru, 0, iu - 1}, {ru, iu + length, iv}, segment, {ru, iv + 1, end_u}}, {});
     if (!gains) return false;
   }
   return apply_relocate(ru, iu, length, reversed, rv, iv);
@@ -347,7 +351,7 @@ bool HgsLocalSearch::swap_one(int ru, int iu, int rv, int iv) {
                                routes_[static_cast<std::size_t>(rv)].load - q(v) + q(u), delta)) {
     return false;
   }
-  if (delta > -kGain || !swap_keeps_order(ru, iu, 1, rv, iv, 1) || !swap_adds_warp(delta, ru, iu, 1, rv, iv, 1)) return false;
+  if (delta > -kGain || !swap_keeps_order(ru, iu, 1, rv, iv, 1) || !swap_adds_penalty(delta, ru, iu, 1, rv, iv, 1)) return false;
   return apply_swap(ru, iu, 1, rv, iv, 1);
 }
 
@@ -365,7 +369,7 @@ bool HgsLocalSearch::swap_pair_with_one(int ru, int iu, int rv, int iv) {
                    routes_[static_cast<std::size_t>(rv)].load + q(u) + q(x) - q(v), delta)) {
     return false;
   }
-  if (delta > -kGain || !swap_keeps_order(ru, iu, 2, rv, iv, 1) || !swap_adds_warp(delta, ru, iu, 2, rv, iv, 1)) return false;
+  if (delta > -kGain || !swap_keeps_order(ru, iu, 2, rv, iv, 1) || !swap_adds_penalty(delta, ru, iu, 2, rv, iv, 1)) return false;
   return apply_swap(ru, iu, 2, rv, iv, 1);
 }
 
@@ -383,7 +387,7 @@ bool HgsLocalSearch::swap_pairs(int ru, int iu, int rv, int iv) {
                    routes_[static_cast<std::size_t>(rv)].load + q(u) + q(x) - q(v) - q(y), delta)) {
     return false;
   }
-  if (delta > -kGain || !swap_keeps_order(ru, iu, 2, rv, iv, 2) || !swap_adds_warp(delta, ru, iu, 2, rv, iv, 2)) return false;
+  if (delta > -kGain || !swap_keeps_order(ru, iu, 2, rv, iv, 2) || !swap_adds_penalty(delta, ru, iu, 2, rv, iv, 2)) return false;
   return apply_swap(ru, iu, 2, rv, iv, 2);
 }
 
@@ -394,22 +398,23 @@ bool HgsLocalSearch::two_opt(int ru, int iu, int rv, int iv) {
   double delta = intra_delta(ru, d(u, v) + d(x, y) - d(u, x) - d(v, y));
   if (delta > -kGain) return false;
   if (!ordered({{ru, 0, iu}, {ru, iu + 1, iv, true}, {ru, iv + 1, size_of(ru) - 1}})) return false;
-  if (!add_warp(delta, {{ru, 0, iu}, {ru, iu + 1, iv, true}, {ru, iv + 1, size_of(ru) - 1}}, {})) return false;
+  if (!add_sequence_penalty(delta, {{ru, 0, iu}, {ru, iu + 1, iv, true}, {ru, iv + 1, size_of(ru) - 1}}, {})) return false;
   save(ru, ru);
   auto& nodes = routes_[static_cast<std::size_t>(ru)].nodes;
   std::reverse(nodes.begin() + iu + 1, nodes.begin() + iv + 1);
   return commit(ru, ru);
 }
 
-// Open routes or time windows: reverses the route's customers up to u, so the route starts with u
-// (where the leg home is free or the windows care, a route and its reverse differ).
+// Open routes, time windows or mixed backhauls: reverses the route's customers up to u, so the
+// route starts with u (where the leg home is free, or the windows or the load peak care, a route
+// and its reverse differ).
 bool HgsLocalSearch::reverse_head(int ru, int iu) {
   if (iu < 1) return false;
   const int first = at(ru, 0), u = at(ru, iu), x = at(ru, iu + 1);
   double delta = intra_delta(ru, d(0, u) + d(first, x) - d(0, first) - d(u, x));
   if (delta > -kGain) return false;
   if (!ordered({{ru, 0, iu, true}, {ru, iu + 1, size_of(ru) - 1}})) return false;
-  if (!add_warp(delta, {{ru, 0, iu, true}, {ru, iu + 1, size_of(ru) - 1}}, {})) return false;
+  if (!add_sequence_penalty(delta, {{ru, 0, iu, true}, {ru, iu + 1, size_of(ru) - 1}}, {})) return false;
   save(ru, ru);
   auto& nodes = routes_[static_cast<std::size_t>(ru)].nodes;
   std::reverse(nodes.begin(), nodes.begin() + iu + 1);
@@ -442,7 +447,7 @@ bool HgsLocalSearch::two_opt_star_reversing(int ru, int iu, int rv, int iv) {
     return false;
   }
   if (!ordered({{ru, 0, iu}, {rv, 0, iv, true}}) || !ordered({{ru, iu + 1, size_of(ru) - 1, true}, {rv, iv + 1, size_of(rv) - 1}}) ||
-      !add_warp(delta, {{ru, 0, iu}, {rv, 0, iv, true}}, {{ru, iu + 1, size_of(ru) - 1, true}, {rv, iv + 1, size_of(rv) - 1}})) {
+      !add_sequence_penalty(delta, {{ru, 0, iu}, {rv, 0, iv, true}}, {{ru, iu + 1, size_of(ru) - 1, true}, {rv, iv + 1, size_of(rv) - 1}})) {
     return false;
   }
   std::vector<int> new_u(a.nodes.begin(), a.nodes.begin() + iu + 1);
@@ -467,7 +472,7 @@ bool HgsLocalSearch::two_opt_star(int ru, int iu, int rv, int iv) {
     return false;
   }
   if (!ordered({{ru, 0, iu}, {rv, iv + 1, size_of(rv) - 1}}) || !ordered({{rv, 0, iv}, {ru, iu + 1, size_of(ru) - 1}}) ||
-      !add_warp(delta, {{ru, 0, iu}, {rv, iv + 1, size_of(rv) - 1}}, {{rv, 0, iv}, {ru, iu + 1, size_of(ru) - 1}})) {
+      !add_sequence_penalty(delta, {{ru, 0, iu}, {rv, iv + 1, size_of(rv) - 1}}, {{rv, 0, iv}, {ru, iu + 1, size_of(ru) - 1}})) {
     return false;
   }
   std::vector<int> new_u(a.nodes.begin(), a.nodes.begin() + iu + 1);
@@ -599,11 +604,10 @@ bool HgsLocalSearch::swap_star(int ru, int rv) {
                     penalty_of(load_b, b.length + removal_v + insert_u) - b.penalty;
       }
       double delta = penalties + removals + insert_u + insert_v;
-      if (data_.has_tw && delta < best_delta) {
-        const double warp_a = rebuilt_warp(ru, iu, v, pv);  // never negative, as above
-        delta = delta + penalty_.warp * warp_a >= best_delta
-                    ? std::numeric_limits<double>::infinity()
-                    : delta + penalty_.warp * (warp_a + rebuilt_warp(rv, iv, u, pu));
+      if (data_.sequenced && delta < best_delta) {
+        const double penalty_a = rebuilt_penalty(ru, iu, v, pv);  // never negative, as above
+        delta = delta + penalty_a >= best_delta ? std::numeric_limits<double>::infinity()
+                                                : delta + penalty_a + rebuilt_penalty(rv, iv, u, pu);
       }
       if (delta < best_delta) {
         best_delta = delta;
@@ -619,9 +623,8 @@ bool HgsLocalSearch::swap_star(int ru, int rv) {
     const double removal = removal_[static_cast<std::size_t>(u)], insertion = insertion_[static_cast<std::size_t>(u)].cost[0];
     double delta = removal + insertion + penalty_of(a.load - q(u), a.length + removal) - a.penalty +
                    penalty_of(b.load + q(u), b.length + insertion) - b.penalty;
-    if (data_.has_tw && delta < best_delta) {
-      delta += penalty_.warp * (rebuilt_warp(ru, iu, 0, -2) +
-                                rebuilt_warp(rv, -1, u, insertion_[static_cast<std::size_t>(u)].position[0]));
+    if (data_.sequenced && delta < best_delta) {
+      delta += rebuilt_penalty(ru, iu, 0, -2) + rebuilt_penalty(rv, -1, u, insertion_[static_cast<std::size_t>(u)].position[0]);
     }
     if (delta < best_delta) {
       best_delta = delta;
@@ -635,9 +638,8 @@ bool HgsLocalSearch::swap_star(int ru, int rv) {
     const double removal = removal_[static_cast<std::size_t>(v)], insertion = insertion_[static_cast<std::size_t>(v)].cost[0];
     double delta = removal + insertion + penalty_of(b.load - q(v), b.length + removal) - b.penalty +
                    penalty_of(a.load + q(v), a.length + insertion) - a.penalty;
-    if (data_.has_tw && delta < best_delta) {
-      delta += penalty_.warp * (rebuilt_warp(rv, iv, 0, -2) +
-                                rebuilt_warp(ru, -1, v, insertion_[static_cast<std::size_t>(v)].position[0]));
+    if (data_.sequenced && delta < best_delta) {
+      delta += rebuilt_penalty(rv, iv, 0, -2) + rebuilt_penalty(ru, -1, v, insertion_[static_cast<std::size_t>(v)].position[0]);
     }
     if (delta < best_delta) {
       best_delta = delta;
@@ -685,7 +687,7 @@ void HgsLocalSearch::run(HgsIndividual& individual, Penalty penalty, Penalty eva
     for (const int u : order_) {
       const int64_t last = tested_[static_cast<std::size_t>(u)];
       tested_[static_cast<std::size_t>(u)] = moves_;
-      if (data_.open || data_.has_tw) reverse_head(route_of_[static_cast<std::size_t>(u)], position_of_[static_cast<std::size_t>(u)]);
+      if (data_.open || data_.sequenced) reverse_head(route_of_[static_cast<std::size_t>(u)], position_of_[static_cast<std::size_t>(u)]);
       for (const int v : neighbours_[static_cast<std::size_t>(u)]) {
         const int ru = route_of_[static_cast<std::size_t>(u)], rv = route_of_[static_cast<std::size_t>(v)];
         if (pass > 0 && std::max(routes_[static_cast<std::size_t>(ru)].modified, routes_[static_cast<std::size_t>(rv)].modified) <= last) {

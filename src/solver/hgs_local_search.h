@@ -2,11 +2,11 @@
 // granular neighbours v, the first improving move among relocating u, (u, x) or (x, u) after v,
 // swapping u or (u, x) with v or (v, y), 2-opt within a route and the two 2-opt* between routes
 // (x, y: the customers after u, v), also with v the start of v's route and, after the first
-// pass, of an empty route; then SWAP* between routes whose polar sectors overlap. With open routes
-// or time windows also the reversal of a route's first customers up to u (a route and its reverse
-// then differ). Moves are priced with the soft capacities, length and time warp (HgsData); under B a
-// move that would put a delivery after a pickup is not made. The search stops when a whole pass
-// finds nothing.
+// pass, of an empty route; then SWAP* between routes whose polar sectors overlap. With open
+// routes, time windows or mixed backhauls also the reversal of a route's first customers up to u
+// (a route and its reverse then differ). Moves are priced with the soft capacities, length, time
+// warp and mixed backhauls' load peak (HgsData); under B a move that would put a delivery after a
+// pickup is not made. The search stops when a whole pass finds nothing.
 #pragma once
 
 #include <cstdint>
@@ -50,10 +50,10 @@ class HgsLocalSearch {
     int64_t modified = -1;           ///< move counter when last changed
     int64_t swap_star_tested = -1;
     int sector_start = 0, sector_end = 0;  ///< polar sector of its customers, in 1/65536 turns
-    /// With time windows, the summaries (time_warp_segment.h) of the pieces most moves keep
-    /// whole: nodes[0..k], nodes[k..], and reversed, nodes[k] down to nodes[0] and the last
+    /// Where the order matters (HgsData::sequenced), the summaries (route_segment.h) of the
+    /// pieces most moves keep whole: nodes[0..k], nodes[k..], and reversed, nodes[k] down to nodes[0] and the last
     /// down to nodes[k].
-    std::vector<TimeWarpSegment> head, tail, reversed_head, reversed_tail;
+    std::vector<RouteSegment> head, tail, reversed_head, reversed_tail;
   };
 
   double d(int a, int b) const { return data_.leg(a, b); }
@@ -77,7 +77,7 @@ class HgsLocalSearch {
 
   void load(const HgsIndividual& individual);
   void refresh(int r);
-  /// With time windows, fills a route's cached summaries from its nodes.
+  /// Where the order matters, fills a route's cached summaries from its nodes.
   void summarise(Route& route) const;
   int empty_route();
   /// Prices a move between two routes: `distance` the change in total, `change_u`, `change_v`
@@ -93,19 +93,21 @@ class HgsLocalSearch {
   /// Under B, whether customer c may go after index `after` of route r (-1: first), the
   /// customer at index `skip` having left it (-2: none).
   bool fits_order(int r, int c, int after, int skip) const;
-  /// With time windows, the summary of a non-empty piece: cached if it starts or ends its
-  /// route, else joined visit by visit.
-  TimeWarpSegment segment_of(const Piece& piece) const;
-  /// With time windows, the time warp of the route made of `pieces` in order (O(1) per cached piece).
-  double warp_of(std::initializer_list<Piece> pieces) const;
-  /// With time windows, the time warp of route r without its customer at index `leaving` (-1:
-  /// none) and with customer `arriving` (0: none) after index `after` (SWAP*'s rebuilt routes).
-  double rebuilt_warp(int r, int leaving, int arriving, int after) const;
-  /// With time windows, adds to a move's `delta` (priced as if its new routes had no time warp,
-  /// which bounds it from below) the penalty of the new routes' warp; false if it then cannot gain.
-  bool add_warp(double& delta, std::initializer_list<Piece> new_u, std::initializer_list<Piece> new_v) const;
-  /// With time windows, add_warp for exchanging u's `length_u` customers with v's `length_v`.
-  bool swap_adds_warp(double& delta, int ru, int iu, int length_u, int rv, int iv, int length_v) const;
+  /// The summary of a non-empty piece: cached if it starts or ends its route, else joined visit
+  /// by visit.
+  RouteSegment segment_of(const Piece& piece) const;
+  /// The order-dependent penalty of the route made of `pieces` in order: its time warp's and its
+  /// load peak's (O(1) per cached piece).
+  double sequence_penalty(std::initializer_list<Piece> pieces) const;
+  /// sequence_penalty of route r without its customer at index `leaving` (-1: none) and with
+  /// customer `arriving` (0: none) after index `after` (SWAP*'s rebuilt routes).
+  double rebuilt_penalty(int r, int leaving, int arriving, int after) const;
+  /// Where the order matters, adds to a move's `delta` (priced as if its new routes had no time
+  /// warp and no peak excess, which bounds it from below) the new routes' sequence_penalty; false
+  /// if it then cannot gain.
+  bool add_sequence_penalty(double& delta, std::initializer_list<Piece> new_u, std::initializer_list<Piece> new_v) const;
+  /// add_sequence_penalty for exchanging u's `length_u` customers with v's `length_v`.
+  bool swap_adds_penalty(double& delta, int ru, int iu, int length_u, int rv, int iv, int length_v) const;
   /// The B-order test of exchanging u's `length_u` customers with v's `length_v` (as apply_swap).
   bool swap_keeps_order(int ru, int iu, int length_u, int rv, int iv, int length_v) const;
 

@@ -2,7 +2,8 @@
 // here with the soft capacities and length limit of HGS: a route's excess is paid for at `penalty`
 // per unit, and routes beyond 1.5 capacities are never formed (Vidal's bound, which keeps Split
 // linear in practice). Under B a route serves its slice's deliveries first, then its pickups,
-// each in the giant tour's order, so every route Split forms keeps the B order. The fleet is
+// each in the giant tour's order, so every route Split forms keeps the B order; with mixed
+// backhauls a route keeps the tour's order and its load peak is priced like the load. The fleet is
 // unlimited in both protocols.
 #pragma once
 

@@ -1,6 +1,7 @@
 // The hybrid genetic search (src/solver/hgs*.{h,cpp}): Split against every cutting of a giant
 // tour, the local search's outputs against exhaustive neighbourhoods (CVRP, and the variants with
-// open routes, a length limit and RouteFinder's backhauls), the broken-pairs distance, the judge's
+// open routes, a length limit, time windows and RouteFinder's backhauls, mixed ones included), the
+// mixed backhauls' load peak against the judge, the broken-pairs distance, the judge's
 // last word near the capacity, and the search's determinism, dispatch and guarantees.
 #include <catch2/catch.hpp>
 
@@ -47,6 +48,18 @@ double walked_warp(const HgsData& data, const std::vector<int>& route) {
   return warp;
 }
 
+/// The load peak of a route under mixed backhauls, walked visit by visit (independent of the
+/// joined summaries): each delivery's amount plus what the vehicle collected before it.
+double walked_peak(const HgsData& data, const std::vector<int>& route) {
+  double collected = 0.0, peak = 0.0;
+  for (const int c : route) {
+    const auto k = static_cast<std::size_t>(c);
+    if (data.demand[k] > 0) peak = std::max(peak, data.demand[k] + collected);
+    collected += data.pickup[k];
+  }
+  return peak;
+}
+
 /// A solution's cost at a penalty, from scratch (a route the judge refuses within HGS's slack
 /// counts as HgsData::route_excess says).
 double penalised_cost(const HgsData& data, const std::vector<std::vector<int>>& routes, double penalty) {
@@ -63,6 +76,7 @@ double penalised_cost(const HgsData& data, const std::vector<std::vector<int>>& 
     }
     load.length += data.leg(previous, 0);
     load.warp = data.has_tw ? walked_warp(data, route) : 0.0;
+    load.peak = data.mixed ? walked_peak(data, route) : 0.0;
     total += load.length + penalty * data.route_excess(route, load) + penalty * load.warp;
   }
   return total;
@@ -78,7 +92,8 @@ const std::vector<std::pair<Protocol, const char*>>& extended_variants() {
       {Protocol::RouteFinder, "VRPB"}, {Protocol::RouteFinder, "OVRPBL"}, {Protocol::RouteFinder, "VRPBL"},
       {Protocol::RouteFinder, "OVRP"}, {Protocol::Mvmoe, "VRPL"},         {Protocol::Mvmoe, "OVRPL"},
       {Protocol::RouteFinder, "VRPTW"}, {Protocol::RouteFinder, "VRPBTW"}, {Protocol::RouteFinder, "OVRPBLTW"},
-      {Protocol::Mvmoe, "VRPLTW"}};
+      {Protocol::Mvmoe, "VRPLTW"},      {Protocol::RouteFinder, "VRPMB"},  {Protocol::RouteFinder, "OVRPMBL"},
+      {Protocol::RouteFinder, "VRPMBTW"}};
   return variants;
 }
 
@@ -106,7 +121,7 @@ std::vector<int> shuffled_customers(int n, std::mt19937_64& rng) {
 
 }  // namespace
 
-TEST_CASE("HGS's Split finds the cheapest cutting of a giant tour, each route's deliveries before its pickups") {
+TEST_CASE("HGS's Split finds the cheapest cutting of a giant tour, each route's deliveries before its pickups under B") {
   std::mt19937_64 rng(3);
   auto cases = extended_variants();
   cases.insert(cases.begin(), {Protocol::Mvmoe, "CVRP"});
@@ -137,7 +152,9 @@ TEST_CASE("HGS's Split finds the cheapest cutting of a giant tour, each route's 
               backhaul += data.pickup[static_cast<std::size_t>(c)];
             }
             allowed = allowed && (route.size() == 1 || (linehaul <= 1.5 && backhaul <= 1.5));
-            // The route serves its deliveries, then its pickups, in the giant tour's order.
+            // Under B the route serves its deliveries, then its pickups, in the giant tour's
+            // order; otherwise (mixed backhauls too) every customer in the tour's order.
+            if (!data.ordered) continue;
             std::vector<int> ordered;
             for (const int c : route) if (!data.is_pickup(c)) ordered.push_back(c);
             for (const int c : route) if (data.is_pickup(c)) ordered.push_back(c);
@@ -328,7 +345,7 @@ TEST_CASE("HGS takes no route for feasible that the judge refuses, even within i
   CHECK(individual.feasible);
 }
 
-TEST_CASE("the method registry: auto picks HGS where it applies, HGS refuses the other variants, names are checked") {
+TEST_CASE("the method registry: auto picks HGS where preferred, HGS refuses the variants it does not serve, names are checked") {
   const auto cvrp = generate_set(Protocol::Mvmoe, Variant::parse("CVRP"), 15, 1, 19, 30);
   SearchOptions options;
   options.iterations = 20;
@@ -337,12 +354,14 @@ TEST_CASE("the method registry: auto picks HGS where it applies, HGS refuses the
     const auto g = generate_set(protocol, Variant::parse(name), 15, 1, 19, 30);
     INFO(protocol_name(protocol) << " " << name);
     options.method = Method::Auto;
-    CHECK(search(Problem::from_set(g.set, 0), options).method == Method::Hgs);
+    // Mixed backhauls: HGS serves them, auto keeps SISR there (HgsData::preferred).
+    const bool mixed = Variant::parse(name).mixed;
+    CHECK(search(Problem::from_set(g.set, 0), options).method == (mixed ? Method::Sisr : Method::Hgs));
     options.method = Method::Hgs;
     CHECK(search(Problem::from_set(g.set, 0), options).method == Method::Hgs);
   }
   const std::vector<std::pair<Protocol, const char*>> refused = {
-      {Protocol::Mvmoe, "VRPB"}, {Protocol::Mvmoe, "OVRPBTW"}, {Protocol::RouteFinder, "VRPMB"}, {Protocol::RouteFinder, "OVRPMBLTW"}};
+      {Protocol::Mvmoe, "VRPB"}, {Protocol::Mvmoe, "OVRPBTW"}, {Protocol::Mvmoe, "VRPBLTW"}};
   for (const auto& [protocol, name] : refused) {
     const auto g = generate_set(protocol, Variant::parse(name), 15, 1, 19, 30);
     INFO(protocol_name(protocol) << " " << name);
@@ -442,20 +461,20 @@ TEST_CASE("time-warp summaries: any grouping of a route's visits into joined pie
         warped += walked > 0.0;
         // Random cuts, each piece summarised visit by visit, then the pieces joined left to right
         // or right to left (the join is associative).
-        std::vector<TimeWarpSegment> pieces;
+        std::vector<RouteSegment> pieces;
         for (std::size_t k = 0; k < route.size(); ++k) {
-          const TimeWarpSegment one = data.visit(route[k]);
+          const RouteSegment one = data.visit(route[k]);
           if (k == 0 || rng() % 3 == 0) {
             pieces.push_back(one);
           } else {
-            pieces.back() = TimeWarpSegment::join(pieces.back(), one, data.travel(route[k - 1], route[k]));
+            pieces.back() = RouteSegment::join(pieces.back(), one, data.travel(route[k - 1], route[k]));
           }
         }
-        TimeWarpSegment left = pieces.front(), right = pieces.back();
+        RouteSegment left = pieces.front(), right = pieces.back();
         for (std::size_t k = 1; k < pieces.size(); ++k) {
-          left = TimeWarpSegment::join(left, pieces[k], data.travel(left.last, pieces[k].first));
-          const TimeWarpSegment& before = pieces[pieces.size() - 1 - k];
-          right = TimeWarpSegment::join(before, right, data.travel(before.last, right.first));
+          left = RouteSegment::join(left, pieces[k], data.travel(left.last, pieces[k].first));
+          const RouteSegment& before = pieces[pieces.size() - 1 - k];
+          right = RouteSegment::join(before, right, data.travel(before.last, right.first));
         }
         INFO(name << " instance " << i << " trial " << trial);
         // Every quantity is at most `scale` (the horizon plus all travel and service); each of the
@@ -519,4 +538,62 @@ TEST_CASE("SREX: every customer once, the B order kept, a parent crossed with it
       CHECK(inherited > 0);
     }
   }
+}
+
+TEST_CASE("mixed backhauls' load peak: joined summaries give the walked peak, and its excess is what the judge refuses") {
+  std::mt19937_64 rng(19);
+  int only_peak = 0, accepted = 0, routes = 0;
+  for (const char* name : {"VRPMB", "OVRPMB"}) {
+    // Capacity 12 against demands of 1-9: two or three customers fill a vehicle, so random
+    // routes are over the peak, over a total, or within every bound, each often.
+    const auto g = generate_set(Protocol::RouteFinder, Variant::parse(name), 30, 4, 31, 12);
+    for (int64_t i = 0; i < g.set.num; ++i) {
+      const Problem problem = Problem::from_set(g.set, i);
+      const HgsData data(problem, HgsParameters{});
+      REQUIRE(data.mixed);
+      REQUIRE(data.sequenced);
+      REQUIRE_FALSE(data.ordered);
+      for (int trial = 0; trial < 200; ++trial) {
+        std::vector<int> route = shuffled_customers(problem.n, rng);
+        route.resize(1 + rng() % 5);
+        // Every other route collects first, where the peak binds (a fifth of the customers collect).
+        if (trial % 2 == 0) std::stable_partition(route.begin(), route.end(), [&](int c) { return data.is_pickup(c); });
+        const double walked = walked_peak(data, route);
+        // Random cuts joined left to right and right to left (the join is associative).
+        std::vector<RouteSegment> pieces;
+        for (std::size_t k = 0; k < route.size(); ++k) {
+          const RouteSegment one = data.visit(route[k]);
+          if (k == 0 || rng() % 2 == 0) {
+            pieces.push_back(one);
+          } else {
+            pieces.back() = RouteSegment::join(pieces.back(), one, data.travel(route[k - 1], route[k]));
+          }
+        }
+        RouteSegment left = pieces.front(), right = pieces.back();
+        for (std::size_t k = 1; k < pieces.size(); ++k) {
+          left = RouteSegment::join(left, pieces[k], 0.0);
+          right = RouteSegment::join(pieces[pieces.size() - 1 - k], right, 0.0);
+        }
+        INFO(name << " instance " << i << " trial " << trial);
+        // Sums of at most five float32 fractions in double, grouped differently: within a few
+        // ulps of the walk's (-inf, no delivery, reads as 0).
+        CHECK(std::max(0.0, left.peak) == Approx(walked).epsilon(1e-12));
+        CHECK(std::max(0.0, right.peak) == Approx(walked).epsilon(1e-12));
+        CHECK(data.measure(route).peak == Approx(walked).epsilon(1e-12));
+        // HGS's excess against the judge (integer demands over capacity 12: every sum is a whole
+        // number of twelfths, far from HGS's 1e-6 of slack unless it is an exact fit, where the
+        // judge decides and route_excess follows it).
+        const RouteLoad load = data.measure(route);
+        const bool judge = data.rules.route_feasible(route.data(), static_cast<int>(route.size()));
+        CHECK((data.route_excess(route, load) == 0.0) == judge);
+        only_peak += !judge && HgsData::excess(load.linehaul) == 0.0 && HgsData::excess(load.backhaul) == 0.0 &&
+                     HgsData::excess(load.peak) > 0.0;
+        accepted += judge;
+        ++routes;
+      }
+    }
+  }
+  // Routes refused for the peak alone (the rule is exercised) and routes accepted.
+  CHECK(only_peak >= 10);
+  CHECK(accepted >= routes / 10);
 }
