@@ -135,11 +135,15 @@ class HgsData {
   /// their length where a limit applies, and symmetric legs (its 2-opt moves reverse paths between
   /// customers for free).
   static bool applies(const Problem& problem);
-  /// Whether `--method auto` picks HGS: wherever it applies but mixed backhauls, until measured
-  /// there. With time windows too: on the published RouteFinder sets at N = 100, over the
-  /// instances whose PyVRP tour the env accepts, it is ahead of SISR on all four variants
-  /// measured at 5 s and at 20 s per instance, and level over all instances (docs/SOLVER.md).
-  static bool preferred(const Problem& problem) { return applies(problem) && !problem.variant.mixed; }
+  /// Whether `--method auto` picks HGS: wherever it applies but mixed backhauls with time
+  /// windows. Measured on the published RouteFinder sets at N = 100, outside the benchmark's
+  /// instances (docs/SOLVER.md): with time windows it is ahead of SISR over the instances whose
+  /// PyVRP tour the env accepts on the four variants measured at 5 s and at 20 s per instance;
+  /// with mixed backhauls and no windows ahead on all four variants (52 instances cheaper, 2
+  /// dearer); with both, at 5 s it found no feasible tour at all on one instance of 20.
+  static bool preferred(const Problem& problem) {
+    return applies(problem) && !(problem.variant.mixed && problem.variant.tw);
+  }
 
  private:
   // Every leg's cost, row-major: the local search reads little else, so one dense lookup.

@@ -354,9 +354,9 @@ TEST_CASE("the method registry: auto picks HGS where preferred, HGS refuses the 
     const auto g = generate_set(protocol, Variant::parse(name), 15, 1, 19, 30);
     INFO(protocol_name(protocol) << " " << name);
     options.method = Method::Auto;
-    // Mixed backhauls: HGS serves them, auto keeps SISR there (HgsData::preferred).
-    const bool mixed = Variant::parse(name).mixed;
-    CHECK(search(Problem::from_set(g.set, 0), options).method == (mixed ? Method::Sisr : Method::Hgs));
+    // Mixed backhauls with time windows: HGS serves them, auto keeps SISR there (HgsData::preferred).
+    const Variant variant = Variant::parse(name);
+    CHECK(search(Problem::from_set(g.set, 0), options).method == (variant.mixed && variant.tw ? Method::Sisr : Method::Hgs));
     options.method = Method::Hgs;
     CHECK(search(Problem::from_set(g.set, 0), options).method == Method::Hgs);
   }
