@@ -38,16 +38,48 @@ std::vector<const std::vector<int>*> routes_by_angle(const HgsData& data, const 
   return out;
 }
 
-/// Puts each of `missing`, in turn, where it lengthens the routes least, keeping the B order (a
-/// delivery no later than a route's first pickup, a pickup no earlier than its last delivery), or
-/// on a route of its own where that is cheaper.
-void insert_cheapest(const HgsData& data, std::vector<std::vector<int>>& routes, const std::vector<int>& missing) {
+/// What a route's excess costs at `penalty`: its loads' and length's excess and, where the order
+/// matters, its time warp and load peak (`visits`: its customers joined in order).
+double route_penalty(const HgsData& data, const RouteLoad& load, const RouteSegment& visits, Penalty penalty) {
+  double over = data.excess(RouteLoad{load.linehaul, load.backhaul, load.length});
+  double warp = 0.0;
+  if (data.sequenced) {
+    over += data.peak_excess(visits);
+    if (data.has_tw) warp = data.warp_from_depot(visits);
+  }
+  return penalty.load * over + penalty.warp * warp;
+}
+
+/// Puts each of `missing`, in turn, where it adds the least to the routes' penalised cost (the
+/// distance, and at `penalty` the excess of load and length, the time warp and the load peak: the
+/// repair PyVRP's SREX offspring get), keeping the B order (a delivery no later than a route's
+/// first pickup, a pickup no earlier than its last delivery), or on a route of its own where that
+/// is cheaper. Each route's prefix and suffix summaries price its positions in O(1) each.
+void insert_cheapest(const HgsData& data, std::vector<std::vector<int>>& routes, const std::vector<int>& missing,
+                     Penalty penalty) {
+  std::vector<RouteSegment> prefix, suffix;
+  const auto q = [&](int c) { return RouteLoad{data.demand[static_cast<std::size_t>(c)], data.pickup[static_cast<std::size_t>(c)]}; };
   for (const int c : missing) {
-    double best = data.leg(0, c) + data.leg(c, 0);
+    const RouteLoad alone{q(c).linehaul, q(c).backhaul, data.leg(0, c) + data.leg(c, 0)};
+    double best = alone.length + route_penalty(data, alone, data.visit(c), penalty);
     std::size_t best_route = routes.size(), best_position = 0;
     for (std::size_t r = 0; r < routes.size(); ++r) {
       const auto& route = routes[r];
       const std::size_t size = route.size();
+      const RouteLoad load = data.measure(route);
+      if (data.sequenced) {
+        prefix.resize(size);
+        suffix.resize(size);
+        for (std::size_t k = 0; k < size; ++k) {
+          const RouteSegment one = data.visit(route[k]);
+          prefix[k] = k == 0 ? one : RouteSegment::join(prefix[k - 1], one, data.travel(route[k - 1], route[k]));
+        }
+        for (std::size_t k = size; k-- > 0;) {
+          const RouteSegment one = data.visit(route[k]);
+          suffix[k] = k + 1 == size ? one : RouteSegment::join(one, suffix[k + 1], data.travel(route[k], route[k + 1]));
+        }
+      }
+      const double old_penalty = size == 0 ? 0.0 : route_penalty(data, load, data.sequenced ? prefix.back() : RouteSegment{}, penalty);
       std::size_t lowest = 0, highest = size;  // the positions (insert before index) that keep the order
       if (data.ordered) {
         std::size_t first_pickup = size, after_last_delivery = 0;
@@ -64,11 +96,21 @@ void insert_cheapest(const HgsData& data, std::vector<std::vector<int>>& routes,
           highest = first_pickup;
         }
       }
+      const RouteLoad added{load.linehaul + q(c).linehaul, load.backhaul + q(c).backhaul, load.length};
       for (std::size_t p = lowest; p <= highest; ++p) {
         const int before = p == 0 ? 0 : route[p - 1], after = p == size ? 0 : route[p];
         const double delta = data.leg(before, c) + data.leg(c, after) - data.leg(before, after);
-        if (delta < best) {
-          best = delta;
+        RouteLoad grown = added;
+        grown.length += delta;
+        RouteSegment visits;
+        if (data.sequenced) {
+          visits = data.visit(c);
+          if (p > 0) visits = RouteSegment::join(prefix[p - 1], visits, data.travel(before, c));
+          if (p < size) visits = RouteSegment::join(visits, suffix[p], data.travel(c, after));
+        }
+        const double cost = delta + route_penalty(data, grown, visits, penalty) - old_penalty;
+        if (cost < best) {
+          best = cost;
           best_route = r;
           best_position = p;
         }
@@ -145,7 +187,7 @@ void selective_route_exchange(const HgsData& data, const HgsIndividual& first, c
   for (HgsIndividual* candidate : {&second_run_whole, &first_others_whole}) {
     auto& routes = candidate->routes;
     routes.erase(std::remove_if(routes.begin(), routes.end(), [](const auto& r) { return r.empty(); }), routes.end());
-    insert_cheapest(data, routes, missing);
+    insert_cheapest(data, routes, missing, penalty);
     candidate->evaluate(data, penalty);
   }
   child = first_others_whole.penalised < second_run_whole.penalised ? std::move(first_others_whole) : std::move(second_run_whole);

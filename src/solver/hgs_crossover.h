@@ -21,8 +21,9 @@ void ordered_crossover(const std::vector<int>& first, const std::vector<int>& se
 /// consecutive routes of `second` that shares the most customers with it. Two children: `second`'s
 /// run whole with `first`'s other routes less those customers, and `first`'s other routes whole with
 /// `second`'s run less theirs; in both, the customers left out (in `first`'s run, not in `second`'s)
-/// go to their cheapest places by distance where the B order holds. `child` gets the one cheaper at
-/// `penalty`, evaluated.
+/// go, one at a time, to their cheapest places where the B order holds, priced at `penalty` (the
+/// distance, and the excess of load and length, time warp and load peak). `child` gets the one
+/// cheaper at `penalty`, evaluated.
 void selective_route_exchange(const HgsData& data, const HgsIndividual& first, const HgsIndividual& second,
                               HgsIndividual& child, Random& random, Penalty penalty);
 
