@@ -50,11 +50,9 @@ double route_penalty(const HgsData& data, const RouteLoad& load, const RouteSegm
   return penalty.load * over + penalty.warp * warp;
 }
 
-/// Puts each of `missing`, in turn, where it adds the least to the routes' penalised cost (the
-/// distance, and at `penalty` the excess of load and length, the time warp and the load peak: the
-/// repair PyVRP's SREX offspring get), keeping the B order (a delivery no later than a route's
-/// first pickup, a pickup no earlier than its last delivery), or on a route of its own where that
-/// is cheaper. Each route's prefix and suffix summaries price its positions in O(1) each.
+}  // namespace
+
+// Each route's prefix and suffix summaries price its positions in O(1) each.
 void insert_cheapest(const HgsData& data, std::vector<std::vector<int>>& routes, const std::vector<int>& missing,
                      Penalty penalty) {
   std::vector<RouteSegment> prefix, suffix;
@@ -124,8 +122,6 @@ void insert_cheapest(const HgsData& data, std::vector<std::vector<int>>& routes,
     }
   }
 }
-
-}  // namespace
 
 void selective_route_exchange(const HgsData& data, const HgsIndividual& first, const HgsIndividual& second,
                               HgsIndividual& child, Random& random, Penalty penalty) {

@@ -16,6 +16,15 @@ namespace nco::solver {
 /// the slice's end on.
 void ordered_crossover(const std::vector<int>& first, const std::vector<int>& second, std::vector<int>& child, Random& random);
 
+/// Puts each of `missing`, in turn, where it adds the least to the routes' penalised cost: the
+/// distance and, at `penalty`, the excess of load and length, the time warp and the load peak (the
+/// repair PyVRP gives its SREX offspring), keeping the B order (a delivery no later than a route's
+/// first pickup, a pickup no earlier than its last delivery), or on a new route of its own where
+/// that is cheaper. Ties go to the first candidate: the new route, then routes and positions in
+/// order.
+void insert_cheapest(const HgsData& data, std::vector<std::vector<int>>& routes, const std::vector<int>& missing,
+                     Penalty penalty);
+
 /// SREX: with both parents' routes in order of their polar angle around the depot, a random run
 /// of k consecutive routes of `first` (k at random, 1 to the smaller route count) and the run of k
 /// consecutive routes of `second` that shares the most customers with it. Two children: `second`'s

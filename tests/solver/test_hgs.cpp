@@ -597,3 +597,77 @@ TEST_CASE("mixed backhauls' load peak: joined summaries give the walked peak, an
   CHECK(only_peak >= 10);
   CHECK(accepted >= routes / 10);
 }
+
+TEST_CASE("SREX's repair puts each missing customer where the whole solution's penalised cost grows least") {
+  // The reference prices every candidate solution from scratch: the walked time warp and load
+  // peak, the loads' and length's excess, each at its own price.
+  auto solution_cost = [](const HgsData& data, const std::vector<std::vector<int>>& routes, Penalty penalty) {
+    double total = 0.0;
+    for (const auto& route : routes) {
+      if (route.empty()) continue;
+      RouteLoad load;
+      int previous = 0;
+      for (const int c : route) {
+        load.length += data.leg(previous, c);
+        load.linehaul += data.demand[static_cast<std::size_t>(c)];
+        load.backhaul += data.pickup[static_cast<std::size_t>(c)];
+        previous = c;
+      }
+      load.length += data.leg(previous, 0);
+      const double peak = data.mixed ? HgsData::excess(walked_peak(data, route)) : 0.0;
+      total += load.length + penalty.load * (data.excess(load) + peak) + penalty.warp * (data.has_tw ? walked_warp(data, route) : 0.0);
+    }
+    return total;
+  };
+  std::mt19937_64 rng(23);
+  int with_excess = 0;
+  for (const char* name : {"VRPTW", "VRPBTW", "VRPMBTW", "OVRPBLTW", "VRPMB", "VRPL"}) {
+    const auto g = generate_set(Protocol::RouteFinder, Variant::parse(name), 14, 3, 41, 20);
+    for (int64_t i = 0; i < g.set.num; ++i) {
+      const Problem problem = tight_problem(g, i);
+      const HgsData data(problem, HgsParameters{});
+      for (const Penalty penalty : {Penalty{3.0, 0.7}, Penalty{0.1, 50.0}}) {
+        // Routes of a random half of the customers, B-ordered; the other half missing, in random order.
+        std::vector<int> customers = shuffled_customers(problem.n, rng);
+        const std::vector<int> missing(customers.begin() + problem.n / 2, customers.end());
+        std::vector<std::vector<int>> start;
+        for (int k = 0; k < problem.n / 2; ++k) {
+          if (k % 3 == 0) start.emplace_back();
+          start.back().push_back(customers[static_cast<std::size_t>(k)]);
+        }
+        if (data.ordered) {
+          for (auto& route : start) std::stable_partition(route.begin(), route.end(), [&](int c) { return !data.is_pickup(c); });
+        }
+        std::vector<std::vector<int>> repaired = start;
+        insert_cheapest(data, repaired, missing, penalty);
+        // The greedy by brute force: a route of its own first, then every route and position in order.
+        std::vector<std::vector<int>> expected = start;
+        for (const int c : missing) {
+          std::vector<std::vector<int>> best = expected;
+          best.push_back({c});
+          double best_cost = solution_cost(data, best, penalty);
+          for (std::size_t r = 0; r < expected.size(); ++r) {
+            for (std::size_t p = 0; p <= expected[r].size(); ++p) {
+              std::vector<std::vector<int>> candidate = expected;
+              candidate[r].insert(candidate[r].begin() + static_cast<std::ptrdiff_t>(p), c);
+              if (!data.keeps_order(candidate[r])) continue;
+              const double cost = solution_cost(data, candidate, penalty);
+              if (cost < best_cost - 1e-9) {
+                best_cost = cost;
+                best = std::move(candidate);
+              }
+            }
+          }
+          expected = std::move(best);
+        }
+        INFO(name << " instance " << i << ", penalty " << penalty.load << " / " << penalty.warp);
+        CHECK(repaired == expected);
+        CHECK(solution_cost(data, repaired, penalty) == Approx(solution_cost(data, expected, penalty)).epsilon(1e-12));
+        double distance_only = 0.0;
+        for (const auto& route : repaired) distance_only += solution_cost(data, {route}, Penalty{0.0, 0.0});
+        with_excess += solution_cost(data, repaired, penalty) > distance_only + 1e-9;
+      }
+    }
+  }
+  CHECK(with_excess >= 5);  // the penalties take part: some repaired solutions still pay for excess
+}
