@@ -2,7 +2,8 @@
 """SISR against HGS on the same instances: mean gap to PyVRP over all of them and over those whose
 PyVRP tour the env accepts (check_ref_*.csv, the env's own cost of that tour), and where each
 method is cheaper. Reads only this folder's files: `compare.py` for the 5 s runs, `compare.py t20`
-for the 20 s runs (their references' checks are this folder's)."""
+for the 20 s runs (their references' checks are this folder's); `compare.py ../mb_probe` for
+another folder's runs, with the references' checks found there."""
 import csv, glob, os, statistics, sys
 folder = os.path.dirname(os.path.abspath(__file__))
 here = os.path.join(folder, sys.argv[1]) if len(sys.argv) > 1 else folder
@@ -13,7 +14,9 @@ for hgs_path in sorted(glob.glob(os.path.join(here, '*_hgs.csv'))):
     name = os.path.basename(hgs_path)[:-len('_hgs.csv')]
     sisr_path = os.path.join(here, name + '_sisr.csv')
     if not os.path.exists(sisr_path): continue
-    h, s, ref = rows(hgs_path), rows(sisr_path), rows(os.path.join(folder, 'check_ref_' + name + '.csv'))
+    check = os.path.join(here, 'check_ref_' + name + '.csv')
+    if not os.path.exists(check): check = os.path.join(folder, 'check_ref_' + name + '.csv')
+    h, s, ref = rows(hgs_path), rows(sisr_path), rows(check)
     idx = sorted(h)
     assert idx == sorted(s)
     gap = lambda r, i: float(r[i]['gap_pct'])
