@@ -1,0 +1,6 @@
+status: done
+fingerprint: 0430d751d0fae5d193638ceb9a8c74b61383354bec2368cf4aa0752f8cef2c5e
+parameters: 166656
+train_seconds: 3672.763244314
+eval_seconds: 590.807181256
+weights_sha256: 83646725cbb18c0768ddb7f4413c3a70acadd505ff95be22e570b512c534ca18

@@ -1,0 +1,27 @@
+stages.train: false
+stages.eval: true
+stages.eval.data: []
+stages.eval.reference: []
+stages.eval.variant: ''
+point.checkpoint: results/cpu_mtpomo/pre-seed3/model.pt
+seed: 3
+run.name: cpu_reproduction
+run.dir: results/search_cpu/sgbs-eas-greedy-pre-seed3
+env.variants: [CVRP, OVRP, VRPB, VRPL, VRPTW, OVRPTW]
+model.embedding_dim: 64
+model.heads: 4
+model.encoder_layers: 3
+model.ff_hidden: 256
+train.epochs: 8
+train.instances_per_epoch: 2560
+train.lr: 0.001
+train.milestones: [7]
+train.variant_sampling: per_batch
+train.checkpoint_every_steps: 20
+train.validate_every: 4
+train.validation_size: 64
+eval.suite: mvmoe50
+eval.num: 100
+eval.samples: 1
+eval.search.method: sgbs-eas
+eval.search.iterations: 1
