@@ -60,23 +60,29 @@ double walked_peak(const HgsData& data, const std::vector<int>& route) {
   return peak;
 }
 
+/// A non-empty route's totals, length, time warp and load peak, walked from scratch.
+RouteLoad walked_load(const HgsData& data, const std::vector<int>& route) {
+  RouteLoad load;
+  int previous = 0;
+  for (const int c : route) {
+    load.length += data.leg(previous, c);
+    load.linehaul += data.demand[static_cast<std::size_t>(c)];
+    load.backhaul += data.pickup[static_cast<std::size_t>(c)];
+    previous = c;
+  }
+  load.length += data.leg(previous, 0);
+  load.warp = data.has_tw ? walked_warp(data, route) : 0.0;
+  load.peak = data.mixed ? walked_peak(data, route) : 0.0;
+  return load;
+}
+
 /// A solution's cost at a penalty, from scratch (a route the judge refuses within HGS's slack
 /// counts as HgsData::route_excess says).
 double penalised_cost(const HgsData& data, const std::vector<std::vector<int>>& routes, double penalty) {
   double total = 0.0;
   for (const auto& route : routes) {
     if (route.empty()) continue;
-    RouteLoad load;
-    int previous = 0;
-    for (const int c : route) {
-      load.length += data.leg(previous, c);
-      load.linehaul += data.demand[static_cast<std::size_t>(c)];
-      load.backhaul += data.pickup[static_cast<std::size_t>(c)];
-      previous = c;
-    }
-    load.length += data.leg(previous, 0);
-    load.warp = data.has_tw ? walked_warp(data, route) : 0.0;
-    load.peak = data.mixed ? walked_peak(data, route) : 0.0;
+    const RouteLoad load = walked_load(data, route);
     total += load.length + penalty * data.route_excess(route, load) + penalty * load.warp;
   }
   return total;
@@ -605,17 +611,8 @@ TEST_CASE("SREX's repair puts each missing customer where the whole solution's p
     double total = 0.0;
     for (const auto& route : routes) {
       if (route.empty()) continue;
-      RouteLoad load;
-      int previous = 0;
-      for (const int c : route) {
-        load.length += data.leg(previous, c);
-        load.linehaul += data.demand[static_cast<std::size_t>(c)];
-        load.backhaul += data.pickup[static_cast<std::size_t>(c)];
-        previous = c;
-      }
-      load.length += data.leg(previous, 0);
-      const double peak = data.mixed ? HgsData::excess(walked_peak(data, route)) : 0.0;
-      total += load.length + penalty.load * (data.excess(load) + peak) + penalty.warp * (data.has_tw ? walked_warp(data, route) : 0.0);
+      const RouteLoad load = walked_load(data, route);  // no judge's word: the repair prices excess alone
+      total += load.length + penalty.load * data.excess(load) + penalty.warp * load.warp;
     }
     return total;
   };
