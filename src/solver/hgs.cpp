@@ -14,9 +14,9 @@ namespace nco::solver {
 
 namespace {
 
-// The search's answer: the population's best, the initial solution where that is better, or, with
-// no feasible individual yet (a budget of almost nothing), every customer on its own vehicle,
-// which require_servable has proven feasible; checked against the env's rules.
+// The search's answer: the population's best or the initial solution where that is better,
+// checked against the env's rules. The population always holds a feasible individual by now (the
+// initial solution or the construction), so there is always a best.
 Solution answer(const Problem& problem, HgsPopulation& population, const Solution* initial) {
   const RouteRules rules(problem);
   Solution best;
@@ -28,20 +28,18 @@ Solution answer(const Problem& problem, HgsPopulation& population, const Solutio
     best = *initial;
     best.reprice(rules);
   }
-  if (best.routes.empty()) {
-    for (int c = 1; c <= problem.n; ++c) best.routes.push_back({c});
-    best.reprice(rules);
-  }
   std::string why;
-  if (!tour_feasible(problem, best.tour(problem), &why)) {
-    throw Error(problem.label + ": the genetic search produced an infeasible solution (" + why + "); this is a solver bug");
+  if (best.routes.empty() || !tour_feasible(problem, best.tour(problem), &why)) {
+    throw Error(problem.label + ": the genetic search produced no feasible solution (" +
+                (best.routes.empty() ? std::string("none found") : why) + "); this is a solver bug");
   }
   return best;
 }
 
 }  // namespace
 
-SearchResult hybrid_genetic_search(const Problem& problem, const SearchOptions& options, const Solution* initial) {
+SearchResult hybrid_genetic_search(const Problem& problem, const SearchOptions& options, const Solution* initial,
+                                   const Construction& construct) {
   if (!HgsData::applies(problem)) {
     throw ConfigError(problem.label + ": the hybrid genetic search does not serve " + problem.variant.name() + " under " +
                       protocol_name(problem.protocol) +
@@ -79,15 +77,24 @@ SearchResult hybrid_genetic_search(const Problem& problem, const SearchOptions& 
     }
   };
 
-  if (initial) {
+  // A feasible solution joins as it is, then once more after the local search (unless the time
+  // is up: then it is the answer as it is).
+  auto add_feasible = [&](const Solution& solution) {
     HgsIndividual start;
-    start.routes = initial->routes;
+    start.routes = solution.routes;
     start.evaluate(data, population.penalty());
     start.giant_from_routes(data);
     population.add(start, false);
-    educate_and_add(start);
-  }
+    if (!out_of_time()) educate_and_add(start);
+  };
+  if (initial) add_feasible(*initial);
   seed_population();
+  // Vidal's HGS starts from random giant tours alone, and on most instances some come out of the
+  // local search feasible. Where none does, the search can spend its whole budget without one:
+  // on RouteFinder's VRPMBTW100 (instance 905, 5 CPU s) it did, and the answer was one vehicle
+  // per customer. The greedy construction is feasible by design, so it ends that case; where
+  // seeding found a feasible individual nothing changes.
+  if (!population.best()) add_feasible(construct());
 
   SearchResult result;
   int64_t idle = 0;
@@ -98,7 +105,7 @@ SearchResult hybrid_genetic_search(const Problem& problem, const SearchOptions& 
       result.stopped_by_time = true;
       break;
     }
-    if (population.size() == 0) break;  // only if the time ran out while seeding
+    if (population.size() == 0) break;  // only if the time ran out while reseeding after a restart
     const HgsIndividual& first = population.tournament();
     const HgsIndividual& second = population.tournament();
     // With time windows, routes are exchanged whole (SREX): measured on RouteFinder's VRPBTW100, a

@@ -10,14 +10,24 @@
 // SISR (search.h) serves every variant, MVMoE's backhauls included.
 #pragma once
 
+#include <functional>
+
 #include "solver/problem.h"
 #include "solver/search.h"
 #include "solver/solution.h"
 
 namespace nco::solver {
 
+/// A feasible solution built without search (SISR's greedy construction), asked for only when
+/// the random start has given HGS no feasible individual.
+using Construction = std::function<Solution()>;
+
 /// One offspring per iteration. Deterministic for a seed and an iteration budget without time
-/// limit. From `initial` (feasible) the result is never worse. Requires HgsData::applies(problem).
-SearchResult hybrid_genetic_search(const Problem& problem, const SearchOptions& options, const Solution* initial);
+/// limit. From `initial` (feasible) the result is never worse. Where no initial is given and none
+/// of the seeded random giant tours comes out of the local search feasible (tight windows with
+/// mixed backhauls, or a budget too short to seed at all), `construct`'s solution joins the
+/// population, so the result is never worse than it either. Requires HgsData::applies(problem).
+SearchResult hybrid_genetic_search(const Problem& problem, const SearchOptions& options, const Solution* initial,
+                                   const Construction& construct);
 
 }  // namespace nco::solver

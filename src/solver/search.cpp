@@ -383,7 +383,8 @@ SearchResult search(const Problem& problem, const SearchOptions& options, const 
       options.method == Method::Auto ? (HgsData::preferred(problem) ? Method::Hgs : Method::Sisr) : options.method;
   SearchResult result;
   if (method == Method::Hgs) {
-    result = hybrid_genetic_search(problem, options, initial ? &start : nullptr);
+    const Construction construct = [&] { return Sisr(problem, options).construct(); };
+    result = hybrid_genetic_search(problem, options, initial ? &start : nullptr, construct);
   } else {
     Sisr sisr(problem, options);
     if (!initial) start = sisr.construct();

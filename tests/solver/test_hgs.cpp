@@ -416,6 +416,28 @@ TEST_CASE("HGS is deterministic for a seed and an iteration budget, and never wo
 
 
 
+TEST_CASE("HGS without a feasible individual answers with SISR's greedy construction, not a vehicle per customer") {
+  // A time limit too short to seed a single giant tour leaves the population without a feasible
+  // individual: the answer must then be the construction, exactly (no time to improve it).
+  for (const auto& [protocol, name] : extended_variants()) {
+    const auto g = generate_set(protocol, Variant::parse(name), 30, 1, 31, 30);
+    const Problem problem = tight_problem(g, 0);
+    INFO(protocol_name(protocol) << " " << name);
+    SearchOptions options;
+    options.time_limit = 1e-9;
+    options.seed = 7;
+    options.method = Method::Hgs;
+    const SearchResult hgs = search(problem, options);
+    options.method = Method::Sisr;
+    const SearchResult construction = search(problem, options);
+    CHECK(hgs.stopped_by_time);
+    CHECK(construction.iterations == 0);
+    CHECK(hgs.best.routes == construction.best.routes);
+    CHECK(hgs.best.routes.size() < static_cast<std::size_t>(problem.n));
+    CHECK(tour_feasible(problem, hgs.best.tour(problem)));
+  }
+}
+
 TEST_CASE("HGS's time warp: the lateness forgiven at each window and at the depot, waiting where early") {
   const auto g = generate_set(Protocol::RouteFinder, Variant::parse("VRPTW"), 3, 1, 29, 30);
   Problem problem = Problem::from_set(g.set, 0);
