@@ -50,12 +50,54 @@ double route_penalty(const HgsData& data, const RouteLoad& load, const RouteSegm
   return penalty.load * over + penalty.warp * warp;
 }
 
+/// What pricing an insertion into one route needs: its totals, its prefix and suffix summaries
+/// (where the order matters), its penalty as it is and the positions that keep the B order.
+struct InsertionSummary {
+  RouteLoad load;
+  std::vector<RouteSegment> prefix, suffix;
+  double penalty = 0.0;
+  std::size_t first_pickup = 0, after_last_delivery = 0;
+};
+
+InsertionSummary summarise(const HgsData& data, const std::vector<int>& route, Penalty penalty) {
+  InsertionSummary out;
+  const std::size_t size = route.size();
+  out.load = data.measure(route);
+  if (data.sequenced) {
+    out.prefix.resize(size);
+    out.suffix.resize(size);
+    for (std::size_t k = 0; k < size; ++k) {
+      const RouteSegment one = data.visit(route[k]);
+      out.prefix[k] = k == 0 ? one : RouteSegment::join(out.prefix[k - 1], one, data.travel(route[k - 1], route[k]));
+    }
+    for (std::size_t k = size; k-- > 0;) {
+      const RouteSegment one = data.visit(route[k]);
+      out.suffix[k] = k + 1 == size ? one : RouteSegment::join(one, out.suffix[k + 1], data.travel(route[k], route[k + 1]));
+    }
+  }
+  out.penalty = size == 0 ? 0.0 : route_penalty(data, out.load, data.sequenced ? out.prefix.back() : RouteSegment{}, penalty);
+  out.first_pickup = size;
+  if (data.ordered) {
+    for (std::size_t k = 0; k < size; ++k) {
+      if (data.is_pickup(route[k])) {
+        out.first_pickup = std::min(out.first_pickup, k);
+      } else {
+        out.after_last_delivery = k + 1;
+      }
+    }
+  }
+  return out;
+}
+
 }  // namespace
 
-// Each route's prefix and suffix summaries price its positions in O(1) each.
+// Each route's prefix and suffix summaries price its positions in O(1) each; only the route that
+// received the last customer is summarised again.
 void insert_cheapest(const HgsData& data, std::vector<std::vector<int>>& routes, const std::vector<int>& missing,
                      Penalty penalty) {
-  std::vector<RouteSegment> prefix, suffix;
+  std::vector<InsertionSummary> summaries;
+  summaries.reserve(routes.size() + missing.size());
+  for (const auto& route : routes) summaries.push_back(summarise(data, route, penalty));
   const auto q = [&](int c) { return RouteLoad{data.demand[static_cast<std::size_t>(c)], data.pickup[static_cast<std::size_t>(c)]}; };
   for (const int c : missing) {
     const RouteLoad alone{q(c).linehaul, q(c).backhaul, data.leg(0, c) + data.leg(c, 0)};
@@ -63,38 +105,17 @@ void insert_cheapest(const HgsData& data, std::vector<std::vector<int>>& routes,
     std::size_t best_route = routes.size(), best_position = 0;
     for (std::size_t r = 0; r < routes.size(); ++r) {
       const auto& route = routes[r];
+      const InsertionSummary& summary = summaries[r];
       const std::size_t size = route.size();
-      const RouteLoad load = data.measure(route);
-      if (data.sequenced) {
-        prefix.resize(size);
-        suffix.resize(size);
-        for (std::size_t k = 0; k < size; ++k) {
-          const RouteSegment one = data.visit(route[k]);
-          prefix[k] = k == 0 ? one : RouteSegment::join(prefix[k - 1], one, data.travel(route[k - 1], route[k]));
-        }
-        for (std::size_t k = size; k-- > 0;) {
-          const RouteSegment one = data.visit(route[k]);
-          suffix[k] = k + 1 == size ? one : RouteSegment::join(one, suffix[k + 1], data.travel(route[k], route[k + 1]));
-        }
-      }
-      const double old_penalty = size == 0 ? 0.0 : route_penalty(data, load, data.sequenced ? prefix.back() : RouteSegment{}, penalty);
       std::size_t lowest = 0, highest = size;  // the positions (insert before index) that keep the order
       if (data.ordered) {
-        std::size_t first_pickup = size, after_last_delivery = 0;
-        for (std::size_t k = 0; k < size; ++k) {
-          if (data.is_pickup(route[k])) {
-            first_pickup = std::min(first_pickup, k);
-          } else {
-            after_last_delivery = k + 1;
-          }
-        }
         if (data.is_pickup(c)) {
-          lowest = after_last_delivery;
+          lowest = summary.after_last_delivery;
         } else {
-          highest = first_pickup;
+          highest = summary.first_pickup;
         }
       }
-      const RouteLoad added{load.linehaul + q(c).linehaul, load.backhaul + q(c).backhaul, load.length};
+      const RouteLoad added{summary.load.linehaul + q(c).linehaul, summary.load.backhaul + q(c).backhaul, summary.load.length};
       for (std::size_t p = lowest; p <= highest; ++p) {
         const int before = p == 0 ? 0 : route[p - 1], after = p == size ? 0 : route[p];
         const double delta = data.leg(before, c) + data.leg(c, after) - data.leg(before, after);
@@ -103,10 +124,10 @@ void insert_cheapest(const HgsData& data, std::vector<std::vector<int>>& routes,
         RouteSegment visits;
         if (data.sequenced) {
           visits = data.visit(c);
-          if (p > 0) visits = RouteSegment::join(prefix[p - 1], visits, data.travel(before, c));
-          if (p < size) visits = RouteSegment::join(visits, suffix[p], data.travel(c, after));
+          if (p > 0) visits = RouteSegment::join(summary.prefix[p - 1], visits, data.travel(before, c));
+          if (p < size) visits = RouteSegment::join(visits, summary.suffix[p], data.travel(c, after));
         }
-        const double cost = delta + route_penalty(data, grown, visits, penalty) - old_penalty;
+        const double cost = delta + route_penalty(data, grown, visits, penalty) - summary.penalty;
         if (cost < best) {
           best = cost;
           best_route = r;
@@ -116,9 +137,11 @@ void insert_cheapest(const HgsData& data, std::vector<std::vector<int>>& routes,
     }
     if (best_route == routes.size()) {
       routes.push_back({c});
+      summaries.push_back(summarise(data, routes.back(), penalty));
     } else {
       auto& route = routes[best_route];
       route.insert(route.begin() + static_cast<std::ptrdiff_t>(best_position), c);
+      summaries[best_route] = summarise(data, route, penalty);
     }
   }
 }
