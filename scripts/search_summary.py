@@ -159,9 +159,19 @@ def main():
             print("matplotlib is not installed: no plot", file=sys.stderr)
             return
         fig, ax = plt.subplots(figsize=(6.4, 4.2))
+        # Each method a marker; the line is each strategy's frontier: the best gap any of its
+        # methods reaches within that time (a line through the methods in time order would
+        # suggest one method turning into the next).
         for s, pts in plot.items():
             pts.sort()
-            ax.plot([p[0] for p in pts], [p[1] for p in pts], marker="o", label=s.upper())
+            dots = ax.plot([p[0] for p in pts], [p[1] for p in pts], "o", label=s.upper())[0]
+            front, best = [], float("inf")
+            for x, y, _ in pts:
+                if y < best:
+                    best = y
+                    front.append((x, y))
+            ax.step([x for x, _ in front] + [pts[-1][0]], [y for _, y in front] + [front[-1][1]], where="post",
+                    color=dots.get_color(), alpha=0.6)
             for x, y, m in pts:
                 ax.annotate(m, (x, y), textcoords="offset points", xytext=(4, 4), fontsize=7)
         ax.set_xscale("log")
