@@ -135,14 +135,15 @@ class HgsData {
   /// their length where a limit applies, and symmetric legs (its 2-opt moves reverse paths between
   /// customers for free).
   static bool applies(const Problem& problem);
-  /// Whether `--method auto` picks HGS: wherever it applies but mixed backhauls with time
-  /// windows. Measured on the published RouteFinder sets at N = 100, outside the benchmark's
-  /// instances (docs/SOLVER.md): with time windows it is ahead of SISR over the instances whose
-  /// PyVRP tour the env accepts on the four variants measured at 5 s and at 20 s per instance;
-  /// with mixed backhauls and no windows ahead on all four variants (52 instances cheaper, 2
-  /// dearer); with both, at 5 s it found no feasible tour at all on one instance of 20.
+  /// Whether `--method auto` picks HGS: wherever it applies but open routes with time windows at
+  /// N <= 50. Measured against SISR on the published RouteFinder sets outside the benchmark's
+  /// instances, 5 CPU s (docs/SOLVER.md): with time windows HGS is ahead over the instances whose
+  /// PyVRP tour the env accepts at N = 100, mixed backhauls included (since SISR's construction
+  /// seeds it where no random start is feasible), and level at N = 50 on closed routes; with open
+  /// routes at N = 50 SISR is ahead (HGS loses 1-6 % on single instances where it ends with
+  /// another number of routes). Without windows HGS is ahead wherever it applies.
   static bool preferred(const Problem& problem) {
-    return applies(problem) && !(problem.variant.mixed && problem.variant.tw);
+    return applies(problem) && !(problem.variant.tw && problem.variant.open && problem.n <= 50);
   }
 
  private:

@@ -360,11 +360,20 @@ TEST_CASE("the method registry: auto picks HGS where preferred, HGS refuses the 
     const auto g = generate_set(protocol, Variant::parse(name), 15, 1, 19, 30);
     INFO(protocol_name(protocol) << " " << name);
     options.method = Method::Auto;
-    // Mixed backhauls with time windows: HGS serves them, auto keeps SISR there (HgsData::preferred).
+    // Open routes with time windows at N <= 50: HGS serves them, auto runs SISR there (HgsData::preferred).
     const Variant variant = Variant::parse(name);
-    CHECK(search(Problem::from_set(g.set, 0), options).method == (variant.mixed && variant.tw ? Method::Sisr : Method::Hgs));
+    CHECK(search(Problem::from_set(g.set, 0), options).method == (variant.open && variant.tw ? Method::Sisr : Method::Hgs));
     options.method = Method::Hgs;
     CHECK(search(Problem::from_set(g.set, 0), options).method == Method::Hgs);
+  }
+  // The size in the rule: open routes with windows go to HGS above N = 50, mixed backhauls too.
+  for (const char* name : {"OVRPTW", "OVRPBLTW", "VRPMBTW", "OVRPMBLTW", "VRPTW"}) {
+    INFO(name);
+    const Variant variant = Variant::parse(name);
+    for (const int n : {50, 51, 100}) {
+      Problem problem = Problem::from_set(generate_set(Protocol::RouteFinder, variant, n, 1, 19, 30).set, 0);
+      CHECK(HgsData::preferred(problem) == !(variant.open && n <= 50));
+    }
   }
   const std::vector<std::pair<Protocol, const char*>> refused = {
       {Protocol::Mvmoe, "VRPB"}, {Protocol::Mvmoe, "OVRPBTW"}, {Protocol::Mvmoe, "VRPBLTW"}};
