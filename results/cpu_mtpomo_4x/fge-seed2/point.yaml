@@ -1,0 +1,6 @@
+status: done
+fingerprint: d48876c00a6aca9e4b882c783db5ef719783bc3a33624ea0ec60463ba8c0a823
+parameters: 166656
+train_seconds: 452.855487633
+eval_seconds: 291.242402746
+weights_sha256: 2aa7a0257a9da87b12abd29105419819cd482c66e232edcddb42d8faef355df1

@@ -1,0 +1,6 @@
+status: done
+fingerprint: 7d8e5272dd5ba742f7aa6f2deaf67e4d00668df9129dce59801d494238c5f34b
+parameters: 166656
+train_seconds: 509.42518849
+eval_seconds: 294.636848652
+weights_sha256: 55bc4e1cbf499f71ee9fb1fafff2a8865f70908abc147a1b0fa82d5832418ffb
