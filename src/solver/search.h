@@ -5,8 +5,9 @@
 //    the removed customers greedily, each at its cheapest position the judge (route_rules.h)
 //    allows, skipping positions at random ("blinks"). It needs nothing from a variant but a route
 //    feasibility test, which is why it serves all 40 variants unchanged.
-//  * HGS, Vidal's hybrid genetic search (hgs.h), for the variants where capacity is the only
-//    constraint: stronger on CVRP, where SISR stalls about 0.1-0.2 % above the best known.
+//  * HGS, Vidal's hybrid genetic search (hgs.h), for every variant but MVMoE's backhauls: stronger
+//    on most (on CVRP SISR stalls about 0.1-0.2 % above the best known); `--method auto` picks
+//    between the two by HgsData::preferred.
 #pragma once
 
 #include <cstdint>
