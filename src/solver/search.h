@@ -5,8 +5,8 @@
 //    the removed customers greedily, each at its cheapest position the judge (route_rules.h)
 //    allows, skipping positions at random ("blinks"). It needs nothing from a variant but a route
 //    feasibility test, which is why it serves all 40 variants unchanged.
-//  * HGS, Vidal's hybrid genetic search (hgs.h), for every variant but MVMoE's backhauls: stronger
-//    on most (on CVRP SISR stalls about 0.1-0.2 % above the best known); `--method auto` picks
+//  * HGS, Vidal's hybrid genetic search (hgs.h), where HgsData::applies (all but MVMoE's backhauls
+//    and a few instance shapes it names): stronger on most (on CVRP SISR stalls about 0.1-0.2 % above the best known); `--method auto` picks
 //    between the two by HgsData::preferred.
 #pragma once
 
