@@ -54,14 +54,13 @@ SearchResult hybrid_genetic_search(const Problem& problem, const SearchOptions& 
   HgsLocalSearch local_search(data, random);
   HgsPopulation population(data, random);
 
-  // The local search is the mutation; an infeasible output is, half the time, repaired by a
-  // second search at ten times the penalty (Vidal's rule).
+  // The local search is the mutation; an infeasible output is, half the time, repaired at a
+  // raised penalty (Vidal's rule, HgsLocalSearch::repair).
   auto educate_and_add = [&](HgsIndividual& individual) {
     local_search.run(individual, population.penalty(), population.penalty());
     bool best = population.add(individual, true);
-    if (!individual.feasible && random.below(2) == 0) {
-      local_search.run(individual, population.penalty() * 10.0, population.penalty());
-      if (individual.feasible) best = population.add(individual, false) || best;
+    if (!individual.feasible && random.below(2) == 0 && local_search.repair(individual, population.penalty())) {
+      best = population.add(individual, false) || best;
     }
     return best;
   };

@@ -133,18 +133,8 @@ class HgsData {
   /// Whether HGS serves this instance: backhauls only under RouteFinder's rules (B with every
   /// customer a delivery or a pickup, not both; MB with any), legs that cost
   /// their length where a limit applies, and symmetric legs (its 2-opt moves reverse paths between
-  /// customers for free).
+  /// customers for free). `--method auto` runs HGS wherever this holds.
   static bool applies(const Problem& problem);
-  /// Whether `--method auto` picks HGS: wherever it applies but open routes with time windows at
-  /// N <= 50. Measured against SISR on the published RouteFinder sets outside the benchmark's
-  /// instances, 5 CPU s (docs/SOLVER.md): with time windows HGS is ahead over the instances whose
-  /// PyVRP tour the env accepts at N = 100, mixed backhauls included (since SISR's construction
-  /// seeds it where no random start is feasible), and level at N = 50 on closed routes; with open
-  /// routes at N = 50 SISR is ahead (HGS loses 1-6 % on single instances where it ends with
-  /// another number of routes). Without windows HGS is ahead wherever it applies.
-  static bool preferred(const Problem& problem) {
-    return applies(problem) && !(problem.variant.tw && problem.variant.open && problem.n <= 50);
-  }
 
  private:
   // Every leg's cost, row-major: the local search reads little else, so one dense lookup.

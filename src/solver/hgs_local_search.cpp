@@ -728,4 +728,12 @@ void HgsLocalSearch::run(HgsIndividual& individual, Penalty penalty, Penalty eva
   individual.giant_from_routes(data_);
 }
 
+bool HgsLocalSearch::repair(HgsIndividual& individual, Penalty penalty) {
+  for (const double boost : {10.0, 100.0}) {
+    run(individual, penalty * boost, penalty);
+    if (individual.feasible) return true;
+  }
+  return false;
+}
+
 }  // namespace nco::solver

@@ -25,6 +25,15 @@ class HgsLocalSearch {
   /// Improves `individual.routes`, pricing moves at `penalty` per unit of excess load, then
   /// evaluates it at `evaluation_penalty` (the population's) and rebuilds its giant tour.
   void run(HgsIndividual& individual, Penalty penalty, Penalty evaluation_penalty);
+  /// Repairs an infeasible local-search output as Vidal et al. (Operations Research 2012) do: the
+  /// search again at ten times the population's `penalty` and, where that still leaves excess or
+  /// time warp, once more at a hundred times. One pass at ten times is not enough where the best
+  /// tours sit a little past their windows: on RouteFinder's OVRPTW50 instance 913 (outside the
+  /// benchmark's) the search from PyVRP-quality tours at the tenfold price kept 7e-4 of time warp,
+  /// cheaper there than the distance it saved, and HGS, with its feasible individuals all from
+  /// another basin, ended 2.9 % above PyVRP on three seeds at 5 and at 20 CPU s.
+  /// Returns whether the individual came out feasible (it is evaluated at `penalty`).
+  bool repair(HgsIndividual& individual, Penalty penalty);
 
  private:
   /// Delivered and collected amounts (the second is 0 without B).

@@ -7,7 +7,7 @@ namespace nco::solver {
 
 const std::vector<MethodEntry>& method_registry() {
   static const std::vector<MethodEntry> methods = {
-      {Method::Auto, "auto", "hgs on every variant it serves but mixed backhauls with time windows, else sisr"},
+      {Method::Auto, "auto", "hgs on every variant and instance it serves, else sisr"},
       {Method::Sisr, "sisr", "string removals and greedy re-insertion under simulated annealing; every variant"},
       {Method::Hgs, "hgs", "hybrid genetic search with SWAP* (Vidal 2022), capacities, length limit and time warp (Vidal 2013) as penalised excess; every variant under RouteFinder's rules (mixed backhauls' load peak a penalised excess), MVMoE's without backhauls"},
   };

@@ -380,7 +380,7 @@ SearchResult search(const Problem& problem, const SearchOptions& options, const 
     start.reprice(RouteRules(problem));
   }
   const Method method =
-      options.method == Method::Auto ? (HgsData::preferred(problem) ? Method::Hgs : Method::Sisr) : options.method;
+      options.method == Method::Auto ? (HgsData::applies(problem) ? Method::Hgs : Method::Sisr) : options.method;
   SearchResult result;
   if (method == Method::Hgs) {
     const Construction construct = [&] { return Sisr(problem, options).construct(); };

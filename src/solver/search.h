@@ -6,8 +6,10 @@
 //    allows, skipping positions at random ("blinks"). It needs nothing from a variant but a route
 //    feasibility test, which is why it serves all 40 variants unchanged.
 //  * HGS, Vidal's hybrid genetic search (hgs.h), where HgsData::applies (all but MVMoE's backhauls
-//    and a few instance shapes it names): stronger on most (on CVRP SISR stalls about 0.1-0.2 % above the best known); `--method auto` picks
-//    between the two by HgsData::preferred.
+//    and a few instance shapes it names). `--method auto` runs it wherever it applies: measured
+//    against SISR on RouteFinder's published sets (outside the benchmark's instances, 5 CPU s) it
+//    is ahead or level on every variant (on CVRP SISR stalls about 0.1-0.2 % above the best
+//    known), and SISR serves the rest.
 #pragma once
 
 #include <cstdint>

@@ -351,7 +351,7 @@ TEST_CASE("HGS takes no route for feasible that the judge refuses, even within i
   CHECK(individual.feasible);
 }
 
-TEST_CASE("the method registry: auto picks HGS where preferred, HGS refuses the variants it does not serve, names are checked") {
+TEST_CASE("the method registry: auto picks HGS wherever it applies, HGS refuses the variants it does not serve, names are checked") {
   const auto cvrp = generate_set(Protocol::Mvmoe, Variant::parse("CVRP"), 15, 1, 19, 30);
   SearchOptions options;
   options.iterations = 20;
@@ -360,21 +360,21 @@ TEST_CASE("the method registry: auto picks HGS where preferred, HGS refuses the 
     const auto g = generate_set(protocol, Variant::parse(name), 15, 1, 19, 30);
     INFO(protocol_name(protocol) << " " << name);
     options.method = Method::Auto;
-    // Open routes with time windows at N <= 50: HGS serves them, auto runs SISR there (HgsData::preferred).
-    const Variant variant = Variant::parse(name);
-    CHECK(search(Problem::from_set(g.set, 0), options).method == (variant.open && variant.tw ? Method::Sisr : Method::Hgs));
+    CHECK(search(Problem::from_set(g.set, 0), options).method == Method::Hgs);
     options.method = Method::Hgs;
     CHECK(search(Problem::from_set(g.set, 0), options).method == Method::Hgs);
   }
-  // The size in the rule: open routes with windows go to HGS above N = 50, mixed backhauls too.
-  for (const char* name : {"OVRPTW", "OVRPBLTW", "VRPMBTW", "OVRPMBLTW", "VRPTW"}) {
+  // No size in the rule (open routes with windows at N <= 50 went to SISR before HGS's repair
+  // escalated): every time-window form at N = 50, where HGS applies, runs HGS.
+  options.iterations = 2;
+  for (const char* name : {"OVRPTW", "OVRPBLTW", "OVRPMBTW", "OVRPMBLTW", "VRPMBTW", "VRPTW"}) {
     INFO(name);
-    const Variant variant = Variant::parse(name);
-    for (const int n : {50, 51, 100}) {
-      Problem problem = Problem::from_set(generate_set(Protocol::RouteFinder, variant, n, 1, 19, 30).set, 0);
-      CHECK(HgsData::preferred(problem) == !(variant.open && n <= 50));
-    }
+    options.method = Method::Auto;
+    const Problem problem = Problem::from_set(generate_set(Protocol::RouteFinder, Variant::parse(name), 50, 1, 19, 30).set, 0);
+    CHECK(HgsData::applies(problem));
+    CHECK(search(problem, options).method == Method::Hgs);
   }
+  options.iterations = 20;
   const std::vector<std::pair<Protocol, const char*>> refused = {
       {Protocol::Mvmoe, "VRPB"}, {Protocol::Mvmoe, "OVRPBTW"}, {Protocol::Mvmoe, "VRPBLTW"}};
   for (const auto& [protocol, name] : refused) {
@@ -474,6 +474,61 @@ TEST_CASE("HGS's time warp: the lateness forgiven at each window and at the depo
   const HgsData relaxed(problem, HgsParameters{});
   CHECK(relaxed.warp_of({1, 2}) == 0.0);
   CHECK(relaxed.rules.route_feasible(std::vector<int>{1, 2}.data(), 2) == (relaxed.measure({1, 2}).linehaul <= 1.0));
+}
+
+TEST_CASE("HGS's repair raises the penalty a hundredfold where tenfold leaves a little time warp") {
+  // Two customers 0.2 apart, each 1 from the depot, both opening at 1 (RouteFinder's rules refuse
+  // an arrival at a window's end, so the windows close a little later). Customer 1 closes at 1.01
+  // and customer 2 at 1.15: after 1 the vehicle is 0.05 late at 2, after 2 it is 0.19 late at 1.
+  // One route costs 2.2 + 0.05 x the price of warp, two routes 4: at ten times a price of 1 the
+  // late route is cheaper (2.7), at a hundred times the two on-time routes are (4 against 7.2).
+  const auto g = generate_set(Protocol::RouteFinder, Variant::parse("VRPTW"), 2, 1, 31, 30);
+  Problem problem = Problem::from_set(g.set, 0);
+  const float legs[3][3] = {{0.0f, 1.0f, 1.0f}, {1.0f, 0.0f, 0.2f}, {1.0f, 0.2f, 0.0f}};
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j) problem.dist[static_cast<std::size_t>(3 * i + j)] = legs[i][j];
+  }
+  problem.tw_start = {0.0f, 1.0f, 1.0f};
+  problem.tw_end = {100.0f, 1.01f, 1.15f};
+  problem.service = {0.0f, 0.0f, 0.0f};
+  problem.linehaul[1] = problem.linehaul[2] = 0.25f;
+  const HgsData data(problem, HgsParameters{});
+  const Penalty price(1.0);
+  HgsIndividual late;
+  late.routes = {{1, 2}};
+  late.evaluate(data, price);
+  REQUIRE_FALSE(late.feasible);
+  REQUIRE(late.warp == Approx(0.05).margin(1e-6));
+
+  Random random(3);
+  HgsLocalSearch search(data, random);
+  HgsIndividual once = late;  // the repair before: one search at ten times the price
+  search.run(once, price * 10.0, price);
+  CHECK_FALSE(once.feasible);
+  CHECK(once.routes.size() == 1);
+
+  HgsIndividual repaired = late;
+  CHECK(search.repair(repaired, price));
+  CHECK(repaired.feasible);
+  CHECK(repaired.routes.size() == 2);
+  CHECK(repaired.distance == Approx(4.0).margin(1e-6));
+  CHECK(repaired.penalised == repaired.distance);
+
+  // Where tenfold is enough, the repair stops there: with customer 2 closing at 1.005 the shared
+  // route is at least 0.19 late either way round, which costs 1.9 at ten times the price: 4.1
+  // against the two routes' 4.
+  problem.tw_end[2] = 1.005f;
+  const HgsData tight(problem, HgsParameters{});
+  HgsLocalSearch tight_search(tight, random);
+  HgsIndividual very_late;
+  very_late.routes = {{1, 2}};
+  very_late.evaluate(tight, price);
+  REQUIRE_FALSE(very_late.feasible);
+  HgsIndividual tenfold = very_late;
+  tight_search.run(tenfold, price * 10.0, price);
+  CHECK(tenfold.feasible);
+  CHECK(tight_search.repair(very_late, price));
+  CHECK(very_late.routes.size() == 2);
 }
 
 TEST_CASE("time-warp summaries: any grouping of a route's visits into joined pieces gives its walked time warp") {
