@@ -820,7 +820,7 @@ TEST_CASE("nco-solve writes env-feasible references that nco-check reads, the sa
   CHECK(json_number(rf_meta, "mean_seconds_per_instance", 0) >= 0.2);
   const Result rf_check = run(bin("nco-check") + " --quiet --data " + npz + " --solutions " + dir.file("refs.npz"));
   CHECK(rf_check.output.rfind("checked 3: 3 feasible, 0 infeasible", 0) == 0);
-  CHECK(std::get<std::string>(rf_meta.at("methods_used")) == "sisr");  // mixed backhauls with time windows: SISR
+  CHECK(std::get<std::string>(rf_meta.at("methods_used")) == "hgs");  // mixed backhauls with time windows, open, N = 20: HGS applies
 
   // RouteFinder's backhauls with a length limit: auto runs the genetic search, whose tours the env accepts.
   const std::string vrpbl = dir.file("vrpbl.npz");
