@@ -1,0 +1,6 @@
+status: done
+fingerprint: e8b66a4ad21c9f9e58733de573c6d5e25a7512ef2c6116fc9e3ff1d939a93444
+parameters: 171456
+train_seconds: 2639.494986892
+eval_seconds: 1117.71184319
+weights_sha256: 12e700b020ebc458bcc72a5bbda8ed0023e0b9156e185c659136122ebb7ede59

@@ -1,0 +1,6 @@
+status: done
+fingerprint: 81905bdc99b5663624e59077e02f6c8c1474c4e7bf9922605a000911edb59357
+parameters: 171456
+train_seconds: 2988.390954637
+eval_seconds: 1024.230584445
+weights_sha256: bedf0bd6ba3e4d1e1cb542e6cd00f6b763ce2ea5180a835af7a2b602e5f014f4
