@@ -8,6 +8,9 @@ import csv, glob, os
 
 here = os.path.dirname(os.path.abspath(__file__))
 configs = ["base", "escalate", "target43"]
+# Run afterwards, in another hour: a column where every dataset has it.
+if all(os.path.exists(p.replace("_base.csv", "_escalate_t43.csv")) for p in glob.glob(os.path.join(here, "*_base.csv"))):
+    configs.append("escalate_t43")
 
 def rows(path):
     return {int(r["index"]): r for r in csv.DictReader(open(path))}
