@@ -1,0 +1,6 @@
+status: done
+fingerprint: f258045d87aaa13ff156fa71acf8c2c32e32cc88e6fd07749d4f16bc7d096774
+parameters: 171456
+train_seconds: 3970.714923437
+eval_seconds: 369.561019481
+weights_sha256: a453933cbabb4e386dbff31b1756f5478d68003e21b26f10a2626079e0c7afee
