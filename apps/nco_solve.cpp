@@ -1,7 +1,8 @@
 // nco-solve: solves every instance of a dataset file with the native classical solver
-// (src/solver: HGS without time windows or mixed backhauls, SISR elsewhere) and writes the solutions as a reference file of that dataset family, so
-// nco-eval --reference and nco-check read it unchanged. Every tour is replayed through the
-// environment before anything is written; its cost there is the cost written.
+// (src/solver: HGS wherever it serves the variant, SISR elsewhere) and writes the solutions as a
+// reference file of that dataset family, so nco-eval --reference and nco-check read it unchanged.
+// Every tour is replayed through the environment before anything is written; its cost there is the
+// cost written.
 #include <torch/types.h>
 
 #include <algorithm>
@@ -264,12 +265,13 @@ void print_summary(const Args& a, const Tally& t, const nco::train::GapSummary& 
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App cli{"nco-solve: solve VRP instances with nco's classical solver (a hybrid genetic search with SWAP*\n"
-               "without time windows or mixed backhauls; string removals and greedy re-insertion under simulated\n"
-               "annealing for every other variant; both judged by the env's own rules) and write reference\n"
-               "solutions. Each instance gets seed = --seed + its index in the file, so the result is the same\n"
-               "for any --jobs and any --offset/--num slice. With --iterations and no --time-limit a run is\n"
-               "deterministic; a time limit makes it depend on the machine's speed (the metadata says so)."};
+  CLI::App cli{"nco-solve: solve VRP instances with nco's classical solver (by default a hybrid genetic search\n"
+               "with SWAP* wherever it serves the variant: every one under RouteFinder's rules, MVMoE's without\n"
+               "backhauls; string removals and greedy re-insertion under simulated annealing for the rest; both\n"
+               "judged by the env's own rules; see --method) and write reference solutions. Each instance gets\n"
+               "seed = --seed + its index in the file, so the result is the same for any --jobs and any\n"
+               "--offset/--num slice. With --iterations and no --time-limit a run is deterministic; a time\n"
+               "limit makes it depend on the machine's speed (the metadata says so)."};
   Args a;
   add_options(cli, a);
   return nco::app::run(cli, argc, argv, [&] {

@@ -65,7 +65,7 @@ nco_test(test_fast_paths TORCH LABEL unit SOURCES models/test_fast_paths.cpp mod
          models/test_fast_attention.cpp models/test_fast_training.cpp models/test_step_bookkeeping.cpp models/test_row_sampler.cpp models/test_row_gather.cpp
          bench/test_op_profile.cpp
          LIBS nco_bench)
-nco_test(test_solver TORCH LABEL unit SOURCES solver/test_solver.cpp solver/test_hgs.cpp solver/test_budget_clock.cpp LIBS nco_envs nco_solver)
+nco_test(test_solver TORCH LABEL unit SOURCES solver/test_solver.cpp solver/test_hgs.cpp solver/test_hgs_population.cpp solver/test_budget_clock.cpp LIBS nco_envs nco_solver)
 nco_test(test_search TORCH LABEL unit SOURCES search/test_sgbs.cpp search/test_eas.cpp LIBS nco_search nco_runtime)
 nco_test(test_search_golden TORCH LABEL golden SOURCES search/test_sgbs_golden.cpp LIBS nco_search nlohmann_json::nlohmann_json)
 nco_test(test_analysis TORCH LABEL unit SOURCES analysis/test_analysis.cpp LIBS nco_analysis nco_train)

@@ -23,7 +23,8 @@ struct HgsParameters {
   int generation = 40;           ///< lambda: offspring added before a selection
   int elite = 4;                 ///< individuals whose fitness counts cost only
   int close = 5;                 ///< neighbours whose mean distance is an individual's diversity
-  double target_feasible = 0.2;  ///< fraction of local-search outputs the penalty aims to keep feasible
+  double target_feasible = 0.2;  ///< share of local-search outputs without excess load or length the load price aims at
+  double target_punctual = 0.65; ///< share of local-search outputs without time warp the warp price aims at (hgs_population.cpp)
   int restart_after = 20000;     ///< iterations without a new best before the population restarts
   int penalty_every = 100;       ///< iterations between penalty updates
 };

@@ -118,9 +118,17 @@ const HgsIndividual& HgsPopulation::tournament() {
 
 void HgsPopulation::adapt_penalty() {
   if (recent_feasible_.empty()) return;
-  // Each price towards its own target share: excess load or length, and time warp.
-  const double target = data_.parameters.target_feasible;
-  auto adapt = [&](double& price, const std::deque<bool>& recent) {
+  // Each price towards its own target share: excess load or length towards Vidal's fifth, time
+  // warp towards 65 % (PyVRP has aimed every price at 43 %, 65 % and lately 90 % of its outputs).
+  // Why the warp price aims higher: where the best tours sit at a window's edge, a fifth of punctual
+  // outputs is met at a warp price of 2-9, and at that price HGS settled in a dearer basin. On
+  // RouteFinder's OVRPBTW50 instance 955 it ended 3.1 % above SISR on six seeds of six, on VRPTW50
+  // instance 974 4.5 % above on three of six; aimed at 43 % or 65 % it found SISR's tours in all
+  // 24 runs. On 30 other instances of each of eight time-window files (5 CPU s) 65 % left the
+  // N = 50 ones unchanged and made 28 of the 120 at N = 100 cheaper and one dearer (43 %: 19 and
+  // 7); results/solver_pyvrp/warp_target_probe/.
+  const HgsParameters& params = data_.parameters;
+  auto adapt = [&](double& price, const std::deque<bool>& recent, double target) {
     const double share =
         static_cast<double>(std::count(recent.begin(), recent.end(), true)) / static_cast<double>(recent.size());
     if (share < target - 0.05) {
@@ -129,8 +137,8 @@ void HgsPopulation::adapt_penalty() {
       price = std::max(price * 0.85, kPenaltyMin);
     }
   };
-  adapt(penalty_.load, recent_feasible_);
-  if (data_.has_tw) adapt(penalty_.warp, recent_punctual_);
+  adapt(penalty_.load, recent_feasible_, params.target_feasible);
+  if (data_.has_tw) adapt(penalty_.warp, recent_punctual_, params.target_punctual);
   for (auto& member : infeasible_) member->reprice(penalty_);
   std::stable_sort(infeasible_.begin(), infeasible_.end(),
                    [](const auto& a, const auto& b) { return a->penalised < b->penalised; });

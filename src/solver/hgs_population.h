@@ -2,8 +2,9 @@
 // each kept sorted by penalised cost and, when it outgrows mu + lambda, cut back to mu by
 // removing clones first, then the worst "biased fitness" (rank by cost plus rank by diversity, so
 // a good but redundant solution can go before a worse but different one). Parents are drawn by
-// binary tournament on that fitness. The capacity penalty adapts so that about a fifth of the
-// local search's outputs stay feasible.
+// binary tournament on that fitness. Two prices adapt, each to its own share of the local
+// search's first outputs: excess load or length so that about a fifth carry none, time warp so
+// that about 65 % carry none.
 #pragma once
 
 #include <deque>
@@ -25,8 +26,9 @@ class HgsPopulation {
   bool add(const HgsIndividual& individual, bool counts);
   /// A parent: the fitter of two members drawn at random from both subpopulations.
   const HgsIndividual& tournament();
-  /// Raises or lowers the penalty towards the target share of feasible outputs and re-sorts the
-  /// infeasible subpopulation at the new price.
+  /// Raises (x1.2) or lowers (x0.85) each price where its share of the last 100 first outputs is
+  /// more than 0.05 off its target (HgsParameters), and re-sorts the infeasible subpopulation at
+  /// the new prices.
   void adapt_penalty();
   /// Empties both subpopulations (the best found so far is kept).
   void restart();

@@ -482,16 +482,7 @@ TEST_CASE("HGS's repair raises the penalty a hundredfold where tenfold leaves a 
   // and customer 2 at 1.15: after 1 the vehicle is 0.05 late at 2, after 2 it is 0.19 late at 1.
   // One route costs 2.2 + 0.05 x the price of warp, two routes 4: at ten times a price of 1 the
   // late route is cheaper (2.7), at a hundred times the two on-time routes are (4 against 7.2).
-  const auto g = generate_set(Protocol::RouteFinder, Variant::parse("VRPTW"), 2, 1, 31, 30);
-  Problem problem = Problem::from_set(g.set, 0);
-  const float legs[3][3] = {{0.0f, 1.0f, 1.0f}, {1.0f, 0.0f, 0.2f}, {1.0f, 0.2f, 0.0f}};
-  for (int i = 0; i < 3; ++i) {
-    for (int j = 0; j < 3; ++j) problem.dist[static_cast<std::size_t>(3 * i + j)] = legs[i][j];
-  }
-  problem.tw_start = {0.0f, 1.0f, 1.0f};
-  problem.tw_end = {100.0f, 1.01f, 1.15f};
-  problem.service = {0.0f, 0.0f, 0.0f};
-  problem.linehaul[1] = problem.linehaul[2] = 0.25f;
+  Problem problem = two_windowed_customers(1.01f, 1.15f, 0.25f);
   const HgsData data(problem, HgsParameters{});
   const Penalty price(1.0);
   HgsIndividual late;

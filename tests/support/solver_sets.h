@@ -11,6 +11,7 @@
 #include "envs/checker.h"
 #include "envs/env.h"
 #include "envs/generator.h"
+#include "solver/problem.h"
 
 namespace nco::test {
 
@@ -43,6 +44,24 @@ inline Generated generate_set(Protocol p, const Variant& v, int64_t size, int64_
   g.set = g.batch.to_set(Instance::DemandUnits::Normalised);
   g.set.source = "generated " + label(p, v);
   return g;
+}
+
+/// RouteFinder VRPTW with two customers 0.2 apart, each 1 from the depot (open till 100), both
+/// opening at 1 and closing at `end_1` / `end_2`, no service, each delivering `demand`: the
+/// smallest instance on which one shared route is late (after 1 the vehicle reaches 2 at 1.2),
+/// so that the search's price of time warp decides between one route and two.
+inline solver::Problem two_windowed_customers(float end_1, float end_2, float demand) {
+  const auto g = generate_set(Protocol::RouteFinder, Variant::parse("VRPTW"), 2, 1, 31, 30);
+  solver::Problem problem = solver::Problem::from_set(g.set, 0);
+  const float legs[3][3] = {{0.0f, 1.0f, 1.0f}, {1.0f, 0.0f, 0.2f}, {1.0f, 0.2f, 0.0f}};
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j) problem.dist[static_cast<std::size_t>(3 * i + j)] = legs[i][j];
+  }
+  problem.tw_start = {0.0f, 1.0f, 1.0f};
+  problem.tw_end = {100.0f, end_1, end_2};
+  problem.service = {0.0f, 0.0f, 0.0f};
+  problem.linehaul[1] = problem.linehaul[2] = demand;
+  return problem;
 }
 
 inline std::vector<CheckRecord> replay(const Instance& batch, const std::vector<std::vector<int>>& tours) {
