@@ -6,7 +6,10 @@
 # an idle core, only later.
 #
 #   scripts/solver_vs_pyvrp.sh [--root DATA] [--out DIR] [--num 50] [--times "5 20"] [--sizes "50 100"]
-#                              [--jobs 1] [--bin build]
+#                              [--jobs 1] [--bin build] [--only "VRPLTW100 VRPTW100"]
+#
+# --only runs just the named datasets (in the suite's order; the rest of the loop is unchanged), so that the cells a
+# question hinges on can go first; a later run without it fills in the others.
 #
 # Writes, per time limit T and dataset D (e.g. VRPTW50):
 #   DIR/t<T>/D.csv        nco-solve's per-instance results (index, cost, seconds, iterations, routes,
@@ -22,12 +25,12 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 root=data out=results/solver_pyvrp num=50 times="5 20" sizes="50 100" jobs=1
-bin=build
+bin=build only=""
 while [ $# -gt 0 ]; do
   case "$1" in
     --root) root=$2 ;; --out) out=$2 ;; --num) num=$2 ;; --times) times=$2 ;; --sizes) sizes=$2 ;;
-    --jobs) jobs=$2 ;; --bin) bin=$2 ;;
-    -h|--help) sed -n '2,20p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    --jobs) jobs=$2 ;; --bin) bin=$2 ;; --only) only=$2 ;;
+    -h|--help) sed -n '2,24p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) echo "solver_vs_pyvrp.sh: unknown option $1" >&2; exit 2 ;;
   esac
   shift 2
@@ -38,6 +41,7 @@ for t in $times; do
   mkdir -p "$out/t$t"
   for size in $sizes; do
     "$bin/nco-eval" --list-datasets "routefinder$size" data.root="$root" | while IFS=$'\t' read -r name variant _ _ data reference; do
+      if [ -n "$only" ] && ! [[ " $only " == *" $name "* ]]; then continue; fi
       [ -f "$data" ] && [ -f "$reference" ] || { echo "skipped $name: $data or its reference is not in $root"; continue; }
       check_ref="$out/references/check_$name.csv" per_instance="$out/t$t/$name.csv"
       if complete "$check_ref" "$num" && complete "$per_instance" "$num"; then continue; fi

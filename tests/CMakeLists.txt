@@ -93,6 +93,13 @@ add_test(NAME sweep_slurm_single_node_cluster
 set_tests_properties(sweep_slurm_single_node_cluster
                      PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300 LABELS cli)
 
+# The solver benchmark's script (scripts/solver_vs_pyvrp.sh) on the bundled RouteFinder slices:
+# --only, the per-instance and check files, resuming, and the summary table made from them.
+add_test(NAME solver_benchmark_script
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/solver/solver_vs_pyvrp.sh $<TARGET_FILE_DIR:nco-solve> ${CMAKE_SOURCE_DIR}
+                 ${NCO_TEST_DATA_DIR})
+set_tests_properties(solver_benchmark_script PROPERTIES TIMEOUT 300 LABELS cli)
+
 # Every committed results/ directory regenerates its report byte for byte from its committed
 # files alone, and its tables recompute from the per-instance files (tests/results/).
 add_test(NAME committed_results_reproduce
