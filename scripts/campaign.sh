@@ -159,8 +159,10 @@ provenance() {
     echo
     sed "s/^built: .*/built: $builds/; s/^/    /" "$home/provenance.txt"
     echo
-    echo "Seconds per point from its \`point.yaml\` (one thread each, two points at a time; other work shared"
-    echo "the machine at times, so these are upper bounds):"
+    echo "Seconds per point: training, the trainer's clock at its last logged step, over every sitting of a"
+    echo "point that was stopped and resumed (its \`metrics.csv\`'s last \`elapsed_s\`; the validation after"
+    echo "the last epoch is not in it); evaluation, its \`point.yaml\`'s. One thread each, two points at a"
+    echo "time; other work shared the machine at times, so these are upper bounds of what idle cores take:"
     echo
     echo "| point | status | train s | eval s | parameters |"
     echo "|---|---|---:|---:|---:|"
@@ -169,6 +171,10 @@ provenance() {
       [ -f "$p/point.yaml" ] || continue
       local st tr ev pa
       st=$(sed -n 's/^status: *//p' "$p/point.yaml"); tr=$(sed -n 's/^train_seconds: *//p' "$p/point.yaml")
+      # Records before 2026-12-24 kept only the last sitting's seconds; the metrics have them all.
+      local logged=""
+      [ -f "$p/metrics.csv" ] && logged=$(awk -F, 'NR == 1 { for (i = 1; i <= NF; ++i) if ($i == "elapsed_s") c = i } NR > 1 && c { v = $c } END { print v }' "$p/metrics.csv")
+      [ -n "$logged" ] && tr=$logged
       ev=$(sed -n 's/^eval_seconds: *//p' "$p/point.yaml"); pa=$(sed -n 's/^parameters: *//p' "$p/point.yaml")
       printf '| %s | %s | %.0f | %.0f | %s |\n' "$(basename "$p")" "$st" "${tr:-0}" "${ev:-0}" "$pa"
       total_train=$(awk -v a="$total_train" -v b="${tr:-0}" 'BEGIN { print a + b }')

@@ -15,6 +15,7 @@
 #include <unistd.h>
 
 #include "core/atomic_file.h"
+#include "core/csv.h"
 #include "core/error.h"
 #include "core/strings.h"
 #include "problem/env_config.h"
@@ -39,6 +40,21 @@ namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 
 double seconds_since(Clock::time_point start) { return std::chrono::duration<double>(Clock::now() - start).count(); }
+
+// A point's training seconds over every sitting: the trainer's clock, which its checkpoints carry
+// across a resume, at the last step metrics.csv logged (so the validation after the last epoch is
+// not in it; this process's own seconds would leave out the sittings before an interruption).
+// `this_sitting` where the run logged no row.
+double training_seconds(const std::string& dir, double this_sitting) {
+  const std::string path = dir + "/metrics.csv";
+  if (!file_exists(path)) return this_sitting;
+  const CsvTable metrics = read_csv(path);
+  if (metrics.rows() == 0 || !metrics.has_column("elapsed_s")) return this_sitting;
+  const std::string& last = metrics.row(metrics.rows() - 1)[metrics.column("elapsed_s")];
+  const auto seconds = parse_double(last);
+  if (!seconds) throw DataError(path + ": last row's elapsed_s '" + last + "' is not a number");
+  return *seconds;
+}
 
 // One process at a time works on a point: a sweep re-run while an orphaned point process is
 // still saving its checkpoint waits for it instead of writing the same files.
@@ -236,7 +252,7 @@ int run_point(const Sweep& sweep, const SweepPoint& point, const PointRunOptions
       const auto digest = train_stage(point, options.threads, stopped);
       if (!digest) return 128 + stopped;
       record.weights_sha256 = *digest;
-      record.train_seconds = seconds_since(start);
+      record.train_seconds = training_seconds(point.dir, seconds_since(start));
     }
     const model::LoadedModel m = point_model(sweep, point);
     record.parameters = model::parameter_count(*m.model);

@@ -23,6 +23,9 @@ struct PointRecord {
   std::string status;       ///< "done" or "failed"
   std::string fingerprint;  ///< SHA-256 of the fingerprint text it ran with
   int64_t parameters = 0;
+  /// train_seconds: the training's over every sitting (metrics.csv's last elapsed_s: the
+  /// trainer's clock, carried across resumes, at its last logged step); eval_seconds: the
+  /// evaluation stage's.
   double train_seconds = 0.0, eval_seconds = 0.0;
   std::string weights_sha256;
   std::string error;        ///< failed: what went wrong

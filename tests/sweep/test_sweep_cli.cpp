@@ -248,6 +248,15 @@ TEST_CASE("nco-sweep: killed with SIGKILL mid-point, a re-run ends with the resu
     CHECK(slurp(killed.file("out/" + p + "/weights.sha256")) == slurp(whole.file("out/" + p + "/weights.sha256")));
   }
   CHECK(slurp(killed.file("out/pre-s1/log.txt")).find("resumed") != std::string::npos);
+  // Its record counts the training's seconds over both sittings, as the trainer's clock (carried
+  // by the checkpoint) logged them last, not the second sitting's alone.
+  const CsvTable metrics = read_csv(killed.file("out/pre-s1/metrics.csv"));
+  const auto logged = parse_double(metrics.row(metrics.rows() - 1)[metrics.column("elapsed_s")]);
+  std::smatch recorded;
+  const std::string record = slurp(killed.file("out/pre-s1/point.yaml"));
+  REQUIRE(std::regex_search(record, recorded, std::regex("train_seconds: ([0-9.e+-]+)")));
+  REQUIRE(logged);
+  CHECK(parse_double(recorded[1].str()) == *logged);
 }
 
 TEST_CASE("nco-sweep: a failing point does not stop the others, and the report marks it, the exit code is 1, a re-run retries it") {

@@ -1,0 +1,6 @@
+status: done
+fingerprint: 5ea81d9c58d563119c1e7e4e202cda8ab94ff34e4f2cfd064039549126e8eaf2
+parameters: 166656
+train_seconds: 2282.378317079
+eval_seconds: 410.588767009
+weights_sha256: bec21cf6b38b2e53d8cb8725497f95ca98a3f7692eb8858f714fb8ba1024e6fd
