@@ -12,7 +12,9 @@ every tour itself, so anything but all of them is a bug). The first gap is nco's
 the published cost, which PyVRP computed on distances scaled by 1000 and rounded to integers (on
 these files 0.01 % or so above the same tour's float32 length); the second compares like with like:
 nco's env cost against the env's cost of the PyVRP tour.
-A dataset not yet run at a time limit shows "-". --targets marks each cell against the issue's
+A dataset not yet run at a time limit shows "-", and so does one that DIR/datasets.txt (the suites'
+datasets, as the benchmark script lists them) names but nothing has run yet: the closing lines
+count every listed dataset. --targets marks each cell against the issue's
 target at that time limit (at most +0.1 % at 5 s, at most 0.0 % at 20 s): the closing lines count
 the cells that meet it. --plot draws the same cells as bars, one panel per N (needs matplotlib,
 Debian: python3-matplotlib; the table is printed without it).
@@ -135,9 +137,16 @@ def main():
     targets = {t: float(g) for t, g in (pair.split(":") for pair in args.targets.split(",") if pair)}
     times = sorted((d[1:] for d in os.listdir(args.root) if re.fullmatch(r"t[0-9.]+", d)), key=float)
     refs_dir = os.path.join(args.root, "references")
-    names = sorted((f[len("check_"):-len(".csv")] for f in os.listdir(refs_dir) if f.startswith("check_")), key=dataset_key)
+    checked = {f[len("check_"):-len(".csv")] for f in os.listdir(refs_dir) if f.startswith("check_")}
+    # The suites' datasets as the benchmark script listed them, so that those not run yet count.
+    listed_path = os.path.join(args.root, "datasets.txt")
+    listed = set()
+    if os.path.exists(listed_path):
+        with open(listed_path) as f:
+            listed = {line.strip() for line in f if line.strip()}
+    names = sorted(checked | listed, key=dataset_key)
     refs = {n: {int(r["index"]): (r["feasible"] == "1", float(r["cost"]))
-                for r in read_rows(os.path.join(refs_dir, f"check_{n}.csv"))} for n in names}
+                for r in read_rows(os.path.join(refs_dir, f"check_{n}.csv"))} if n in checked else {} for n in names}
     cells = {(t, n): cell(args.root, t, n, refs[n]) for t in times for n in names}
 
     header = ["dataset", "method (commit)", "PyVRP tours the env accepts"]
@@ -147,7 +156,8 @@ def main():
     print("|" + "---|" * len(header))
     for n in names:
         made = [m for m in (made_by(args.root, t, n) for t in times) if m]
-        row = [n, "; ".join(dict.fromkeys(made)) or "-", f"{sum(ok for ok, _ in refs[n].values())} / {len(refs[n])}"]
+        accepted_refs = f"{sum(ok for ok, _ in refs[n].values())} / {len(refs[n])}" if refs[n] else "-"
+        row = [n, "; ".join(dict.fromkeys(made)) or "-", accepted_refs]
         for t in times:
             c = cells[(t, n)]
             if c is None:
@@ -162,7 +172,8 @@ def main():
     print()
     for t in times:
         run = [c for (tt, _), c in cells.items() if tt == t and c]
-        line = f"{t} s per instance (CPU clock; measured {mean([c[4] for c in run]):.2f} s): {len(run)} of {len(names)} datasets run"
+        measured = f"{mean([c[4] for c in run]):.2f} s" if run else "-"
+        line = f"{t} s per instance (CPU clock; measured {measured}): {len(run)} of {len(names)} datasets run"
         limit = target_of(targets, t)
         if limit is not None:
             met = sum(worst(c) <= limit for c in run)

@@ -19,6 +19,7 @@
 #   DIR/t<T>/check_D.csv  nco-check of those tours through the env (every one must be feasible)
 #   DIR/references/check_D.csv  nco-check of the PyVRP tours of the same instances (which ones the
 #                         env accepts)
+#   DIR/datasets.txt      the suites' datasets, run or not (what the summary counts against)
 # A dataset whose per-instance file is complete is skipped, so the script resumes where it stopped;
 # each file is written atomically by the tool that makes it. scripts/solver_summary.py makes the
 # table from these files alone.
@@ -30,13 +31,21 @@ while [ $# -gt 0 ]; do
   case "$1" in
     --root) root=$2 ;; --out) out=$2 ;; --num) num=$2 ;; --times) times=$2 ;; --sizes) sizes=$2 ;;
     --jobs) jobs=$2 ;; --bin) bin=$2 ;; --only) only=$2 ;;
-    -h|--help) sed -n '2,24p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) sed -n '2,25p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) echo "solver_vs_pyvrp.sh: unknown option $1" >&2; exit 2 ;;
   esac
   shift 2
 done
 complete() { [ -f "$1" ] && [ "$(tail -n +2 "$1" | grep -c .)" -eq "$2" ]; }
 mkdir -p "$out/references"
+# Every dataset of the suites asked for (with those listed by earlier runs), so that the summary
+# counts the ones not run yet, whatever --only chose.
+listed=$out/datasets.txt
+{
+  for size in $sizes; do "$bin/nco-eval" --list-datasets "routefinder$size" data.root="$root" | cut -f1; done
+  if [ -f "$listed" ]; then cat "$listed"; fi
+} | sort -u > "$listed.tmp"
+mv "$listed.tmp" "$listed"
 for t in $times; do
   mkdir -p "$out/t$t"
   for size in $sizes; do

@@ -4,8 +4,9 @@
 #   * only the named datasets run, each with its per-instance file, its tours' nco-check (every
 #     tour feasible) and the nco-check of the PyVRP references of the same instances;
 #   * a second run finds them complete and solves nothing again (the benchmark resumes);
-#   * scripts/solver_summary.py makes a table row of each from those files alone (where python3
-#     is installed; the script needs nothing beyond it).
+#   * the suite's datasets are listed (datasets.txt), and scripts/solver_summary.py makes a table
+#     row of each from those files alone, the ones not run with dashes, counted in its totals
+#     (where python3 is installed; the script needs nothing beyond it).
 #
 #   tests/solver/solver_vs_pyvrp.sh BIN_DIR SOURCE_DIR DATA_DIR
 set -euo pipefail
@@ -32,6 +33,9 @@ for name in VRPTW50 CVRP50; do
   # The slices hold 20 instances; the benchmark takes the last --num of a file.
   [ "$(tail -n +2 "$out/t1/$name.csv" | cut -d, -f1 | tr '\n' ' ')" = "18 19 " ] || fail "$name did not solve instances 18-19"
 done
+# The whole suite is listed for the summary's totals, run or not.
+[ "$(grep -c . "$out/datasets.txt")" -eq "$("$bin/nco-eval" --list-datasets routefinder50 data.root="$data" | grep -c .)" ] ||
+  fail "datasets.txt does not list the routefinder50 suite"
 others=$(find "$out/t1" -name '*.csv' ! -name 'VRPTW50.csv' ! -name 'CVRP50.csv' ! -name 'check_VRPTW50.csv' ! -name 'check_CVRP50.csv')
 [ -z "$others" ] || fail "--only ran other datasets: $others"
 
@@ -44,6 +48,8 @@ if command -v python3 > /dev/null; then
   for name in VRPTW50 CVRP50; do
     echo "$table" | grep -q "^| $name |" || fail "the summary has no row for $name"
   done
+  echo "$table" | grep -q "^| VRPL50 | - | - |" || fail "the summary does not list VRPL50, not run, with dashes"
+  echo "$table" | grep -q ": 2 of 24 datasets run" || fail "the summary does not count the 22 datasets not run"
 else
   echo "python3 not installed: the summary table was not checked"
 fi
