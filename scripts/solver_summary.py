@@ -178,6 +178,11 @@ def main():
         if limit is not None:
             met = sum(worst(c) <= limit for c in run)
             line += f"; target at most {limit:+.1f} % on both gaps: met on {met} of {len(run)}"
+            # Where the env refuses published tours the gap over all instances has a floor above
+            # zero (nco returns only tours the env accepts), so the accepted references' gap alone
+            # is counted too.
+            met_accepted = sum(not math.isnan(c[1]) and c[1] <= limit for c in run)
+            line += f", on the accepted references' gap on {met_accepted} of {len(run)}"
         print(line + ".")
     if args.plot:
         plot(args.plot, times, names, cells, targets)
