@@ -8,8 +8,8 @@
 #   scripts/solver_vs_pyvrp.sh [--root DATA] [--out DIR] [--num 50] [--times "5 20"] [--sizes "50 100"]
 #                              [--jobs 1] [--bin build] [--only "VRPLTW100 VRPTW100"]
 #
-# --only runs just the named datasets (in the suite's order; the rest of the loop is unchanged), so that the cells a
-# question hinges on can go first; a later run without it fills in the others.
+# --only runs just the named datasets (in the suite's order), so that the cells a question hinges
+# on can go first; a later run without it fills in the others.
 #
 # Writes, per time limit T and dataset D (e.g. VRPTW50):
 #   DIR/t<T>/D.csv        nco-solve's per-instance results (index, cost, seconds, iterations, routes,
@@ -40,34 +40,33 @@ complete() { [ -f "$1" ] && [ "$(tail -n +2 "$1" | grep -c .)" -eq "$2" ]; }
 mkdir -p "$out/references"
 # Every dataset of the suites asked for (with those listed by earlier runs), so that the summary
 # counts the ones not run yet, whatever --only chose.
+suites=$(for size in $sizes; do "$bin/nco-eval" --list-datasets "routefinder$size" data.root="$root"; done)
 listed=$out/datasets.txt
 {
-  for size in $sizes; do "$bin/nco-eval" --list-datasets "routefinder$size" data.root="$root" | cut -f1; done
+  printf '%s\n' "$suites" | cut -f1
   if [ -f "$listed" ]; then cat "$listed"; fi
 } | sort -u > "$listed.tmp"
 mv "$listed.tmp" "$listed"
 for t in $times; do
   mkdir -p "$out/t$t"
-  for size in $sizes; do
-    "$bin/nco-eval" --list-datasets "routefinder$size" data.root="$root" | while IFS=$'\t' read -r name variant _ _ data reference; do
-      if [ -n "$only" ] && ! [[ " $only " == *" $name "* ]]; then continue; fi
-      [ -f "$data" ] && [ -f "$reference" ] || { echo "skipped $name: $data or its reference is not in $root"; continue; }
-      check_ref="$out/references/check_$name.csv" per_instance="$out/t$t/$name.csv"
-      if complete "$check_ref" "$num" && complete "$per_instance" "$num"; then continue; fi
-      # The file's instance count, from nco-check's summary line ("checked N: ...") over all of it.
-      total=$("$bin/nco-check" --quiet --data "$data" --solutions "$reference" | sed -n 's/^checked \([0-9]*\):.*/\1/p')
-      offset=$((total - num))
-      complete "$check_ref" "$num" ||
-        "$bin/nco-check" --quiet --data "$data" --solutions "$reference" --offset "$offset" --num "$num" --csv "$check_ref" > /dev/null
-      if complete "$per_instance" "$num"; then continue; fi
-      echo "[$(date -u +%H:%M:%S)] $name: instances $offset-$((total - 1)), $t CPU s each, $jobs job(s)"
-      "$bin/nco-solve" --data "$data" --offset "$offset" --num "$num" --time-limit "$t" --clock cpu --jobs "$jobs" \
-        --reference "$reference" --out "$out/t$t/$name.npz" --csv "$per_instance.tmp" 2>/dev/null | head -1
-      "$bin/nco-check" --quiet --data "$data" --solutions "$out/t$t/$name.npz" --offset "$offset" --num "$num" \
-        --solutions-start "$offset" --csv "$out/t$t/check_$name.csv"
-      # Which binaries made it: the provenance note of the build folder, where it has one.
-      if [ -f "$bin/../provenance.txt" ]; then cp "$bin/../provenance.txt" "$out/t$t/$name.provenance.txt"; fi
-      mv "$per_instance.tmp" "$per_instance"   # last: a complete per-instance file means the dataset is done
-    done
+  printf '%s\n' "$suites" | while IFS=$'\t' read -r name variant _ _ data reference; do
+    if [ -n "$only" ] && ! [[ " $only " == *" $name "* ]]; then continue; fi
+    [ -f "$data" ] && [ -f "$reference" ] || { echo "skipped $name: $data or its reference is not in $root"; continue; }
+    check_ref="$out/references/check_$name.csv" per_instance="$out/t$t/$name.csv"
+    if complete "$check_ref" "$num" && complete "$per_instance" "$num"; then continue; fi
+    # The file's instance count, from nco-check's summary line ("checked N: ...") over all of it.
+    total=$("$bin/nco-check" --quiet --data "$data" --solutions "$reference" | sed -n 's/^checked \([0-9]*\):.*/\1/p')
+    offset=$((total - num))
+    complete "$check_ref" "$num" ||
+      "$bin/nco-check" --quiet --data "$data" --solutions "$reference" --offset "$offset" --num "$num" --csv "$check_ref" > /dev/null
+    if complete "$per_instance" "$num"; then continue; fi
+    echo "[$(date -u +%H:%M:%S)] $name: instances $offset-$((total - 1)), $t CPU s each, $jobs job(s)"
+    "$bin/nco-solve" --data "$data" --offset "$offset" --num "$num" --time-limit "$t" --clock cpu --jobs "$jobs" \
+      --reference "$reference" --out "$out/t$t/$name.npz" --csv "$per_instance.tmp" 2>/dev/null | head -1
+    "$bin/nco-check" --quiet --data "$data" --solutions "$out/t$t/$name.npz" --offset "$offset" --num "$num" \
+      --solutions-start "$offset" --csv "$out/t$t/check_$name.csv"
+    # Which binaries made it: the provenance note of the build folder, where it has one.
+    if [ -f "$bin/../provenance.txt" ]; then cp "$bin/../provenance.txt" "$out/t$t/$name.provenance.txt"; fi
+    mv "$per_instance.tmp" "$per_instance"   # last: a complete per-instance file means the dataset is done
   done
 done
