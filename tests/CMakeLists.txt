@@ -63,6 +63,7 @@ nco_test(test_models TORCH LABEL unit SOURCES models/test_blocks.cpp models/test
 nco_test(test_routefinder_models TORCH LABEL unit SOURCES models/test_routefinder_models.cpp LIBS nco_train)
 nco_test(test_fast_paths TORCH LABEL unit SOURCES models/test_fast_paths.cpp models/test_fast_encoder.cpp models/test_factored_decoding.cpp
          models/test_fast_attention.cpp models/test_fast_training.cpp models/test_step_bookkeeping.cpp models/test_row_sampler.cpp models/test_row_gather.cpp
+         models/test_mixture_pointer.cpp
          bench/test_op_profile.cpp
          LIBS nco_bench)
 nco_test(test_solver TORCH LABEL unit SOURCES solver/test_solver.cpp solver/test_hgs.cpp solver/test_hgs_population.cpp solver/test_budget_clock.cpp LIBS nco_envs nco_solver)

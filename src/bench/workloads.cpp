@@ -15,6 +15,7 @@
 #include "models/checkpoint.h"
 #include "models/fast_decoder.h"
 #include "models/glimpse.h"
+#include "models/mixture_pointer.h"
 #include "catalog/model_config.h"
 #include "bench/flop_counter.h"
 #include "bench/op_categories.h"
@@ -261,6 +262,7 @@ JsonLine run_bench(const BenchWorkload& w, double mm_gflops) {
   line.add("parameters", m.parameters).add("fused_softmax", model::glimpse_uses_fused_softmax())
       .add("blocked_glimpse", model::glimpse_uses_blocked_forward())
       .add("fused_pointer", model::pointer_uses_fused_forward())
+      .add("fused_mixture_pointer", model::mixture_pointer_uses_fused())
       .add("factored_decoding", config.get_bool(w.mode == "train" ? "train.factored_decoding" : "eval.factored_decoding"))
       .add("fast_attention", config.get_bool(w.mode == "train" ? "train.fast_attention" : "eval.fast_attention") &&
                                  model::fast_attention_available())

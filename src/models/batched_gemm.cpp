@@ -4,6 +4,8 @@
 #include <dlfcn.h>
 #include <torch/types.h>
 #include <torch/utils.h>
+#include <torch/autograd.h>
+#include <c10/core/InferenceMode.h>
 
 #include <limits>
 
@@ -94,5 +96,64 @@ bool row_major_sgemm(int64_t rows, int64_t inner, int64_t cols, const float* a, 
 at::Tensor batched_matmul(const at::Tensor& a, const at::Tensor& b) { return product(a, b, false); }
 
 at::Tensor batched_matmul_any(const at::Tensor& a, const at::Tensor& b) { return product(a, b, true); }
+
+namespace {
+
+// bmm's backward as autograd computes it (BmmBackward0: grad @ b^T, a^T @ grad), each product
+// through BLAS directly.
+class TrackedProduct : public torch::autograd::Function<TrackedProduct> {
+ public:
+  static at::Tensor forward(torch::autograd::AutogradContext* ctx, const at::Tensor& a, const at::Tensor& b) {
+    ctx->save_for_backward({a, b});
+    const at::AutoGradMode untracked(false);
+    return product(a, b, false);
+  }
+  static torch::autograd::tensor_list backward(torch::autograd::AutogradContext* ctx, torch::autograd::tensor_list grads) {
+    const auto saved = ctx->get_saved_variables();
+    const auto &a = saved[0], &b = saved[1];
+    const auto& grad = grads[0];
+    return {ctx->needs_input_grad(0) ? product(grad, b.transpose(1, 2), true) : at::Tensor(),
+            ctx->needs_input_grad(1) ? product(a.transpose(1, 2), grad, true) : at::Tensor()};
+  }
+};
+
+bool applies(const at::Tensor& a, const at::Tensor& b) {
+  return blas_sgemm() != nullptr && a.dim() == 3 && b.dim() == 3 && a.scalar_type() == at::kFloat &&
+         b.scalar_type() == at::kFloat && a.is_contiguous() && b.is_contiguous() && a.size(0) == b.size(0) &&
+         a.size(2) == b.size(1) && product_goes_to_blas(a.size(1), a.size(2), b.size(2)) &&
+         product_goes_to_blas(a.size(1), b.size(2), a.size(2)) && product_goes_to_blas(a.size(2), a.size(1), b.size(2));
+}
+
+// The forward and both gradients against torch::bmm's, on the decoder's shapes (MVMoE's mixture
+// pointer: P rows of d = 128 against four experts' keys of N + 1 nodes; d = 64 for CPU sizes).
+bool tracked_product_matches_torch() {
+  // The probe differentiates: it may run first inside an evaluation's inference mode or no-grad scope.
+  const c10::InferenceMode not_inference(false);
+  const at::AutoGradMode grad_mode(true);
+  auto gen = at::make_generator<at::CPUGeneratorImpl>(97531);
+  for (const int64_t n : {20, 50, 100}) {
+    for (const int64_t d : {64, 128}) {
+      const auto a = torch::randn({3, n, d}, gen).requires_grad_(true);
+      const auto b = torch::randn({3, d, 4 * (n + 1)}, gen).requires_grad_(true);
+      const auto grad = torch::randn({3, n, 4 * (n + 1)}, gen);
+      const auto expected = torch::bmm(a, b);
+      const auto got = TrackedProduct::apply(a, b);
+      if (!torch::equal(got, expected)) return false;
+      const auto ge = torch::autograd::grad({expected}, {a, b}, {grad});
+      const auto gg = torch::autograd::grad({got}, {a, b}, {grad});
+      if (!torch::equal(ge[0], gg[0]) || !torch::equal(ge[1], gg[1])) return false;
+    }
+  }
+  return true;
+}
+
+}  // namespace
+
+at::Tensor tracked_batched_matmul(const at::Tensor& a, const at::Tensor& b) {
+  const bool recording = at::GradMode::is_enabled() && (a.requires_grad() || b.requires_grad());
+  if (!recording || !applies(a, b)) return batched_matmul(a, b);
+  static const bool matches = tracked_product_matches_torch();
+  return matches ? TrackedProduct::apply(a, b) : torch::bmm(a, b);
+}
 
 }  // namespace nco::model

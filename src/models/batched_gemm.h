@@ -20,6 +20,12 @@ at::Tensor batched_matmul(const at::Tensor& a, const at::Tensor& b);
 /// gradients: not guaranteed to give torch's bits (BLAS kernels differ by transposition).
 at::Tensor batched_matmul_any(const at::Tensor& a, const at::Tensor& b);
 
+/// a (n, r, k) @ b (n, k, c) under autograd too: forward and backward the bits of torch::bmm and
+/// of its backward (grad @ b^T and a^T @ grad, the transposes handed to BLAS as ATen hands them),
+/// through BLAS directly. A probe compares both with torch's once per process; where they differ,
+/// or the operands are not contiguous float32, it is torch::bmm.
+at::Tensor tracked_batched_matmul(const at::Tensor& a, const at::Tensor& b);
+
 /// How B lies in memory for row_major_sgemm: rows of B (inner x cols), or rows of B's transpose.
 enum class OperandB { Rows, TransposedRows };
 

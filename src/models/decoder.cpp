@@ -7,7 +7,9 @@
 #include <cmath>
 
 #include "core/error.h"
+#include "models/batched_gemm.h"
 #include "models/glimpse.h"
+#include "models/mixture_pointer.h"
 
 namespace nco::model {
 
@@ -122,13 +124,12 @@ void DecoderImpl::fold_combine_into_pointer_keys() {
 
 at::Tensor DecoderImpl::mixture_pointer(const at::Tensor& heads, const NodeMask& mask, at::Tensor& aux) {
   const int64_t b = heads.size(0), p = heads.size(1), d = heads.size(2);
-  const int64_t experts = moe_combine_->experts_count(), m = pointer_keys_.size(2);
+  const int64_t experts = moe_combine_->experts_count();
   // The gates the MoE combine would weight its experts' outputs with, its balance terms recorded.
-  const auto gates = moe_combine_->route(heads.reshape({b * p, d}), aux, gen_).view({b, p, experts, 1});
-  auto per_expert = torch::matmul(heads, folded_keys_);
+  const auto gates = moe_combine_->route(heads.reshape({b * p, d}), aux, gen_).view({b, p, experts});
+  auto per_expert = tracked_batched_matmul(heads, folded_keys_);
   if (folded_bias_.defined()) per_expert = per_expert + folded_bias_;
-  const auto scores = (per_expert.view({b, p, experts, m}) * gates).sum(2);
-  return torch::softmax(options_.logit_clipping * torch::tanh(scores / std::sqrt(static_cast<double>(d))) + mask.additive, 2);
+  return mixture_pointer_probs(per_expert, gates, mask, options_.logit_clipping, d, options_.topk);
 }
 
 void DecoderImpl::begin_rollout(c10::optional<at::Generator> gen) {

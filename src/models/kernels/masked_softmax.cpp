@@ -44,6 +44,15 @@ float dot_contracted(const float* a, const float* b, int64_t size) {
   return at::vec::vec_reduce_all<float>([](Vec x, Vec y) { return x + y; }, acc);
 }
 
+// One pointer row from its raw scores, in place: t = tanh(x / scale) (copied to `tanh_row` where
+// given), then softmax(clip * t + mask row), each step rounded as torch's separate operation.
+void pointer_row(float* row, float* tanh_row, const float* mask_row, int64_t width, float scale, float clip) {
+  at::vec::map([scale](Vec x) { return (x / Vec(scale)).tanh(); }, row, row, width);
+  if (tanh_row != nullptr) std::memcpy(tanh_row, row, static_cast<std::size_t>(width) * sizeof(float));
+  at::vec::map2([clip](Vec t, Vec m) { return Vec(clip) * t + m; }, row, row, mask_row, width);
+  softmax_row(row, width);
+}
+
 }  // namespace
 
 void masked_softmax(float* scores, const float* mask, int64_t batch, int64_t heads, int64_t rows, int64_t width, float scale) {
@@ -67,11 +76,29 @@ void pointer_softmax_saving(float* scores, float* tanh_out, const float* mask, c
       const int64_t offset = (i * rows + p) * width;
       float* row = scores + offset;
       if (bias != nullptr) at::vec::map2([](Vec x, Vec b) { return x + b; }, row, row, bias + i * width, width);
-      at::vec::map([scale](Vec x) { return (x / Vec(scale)).tanh(); }, row, row, width);
-      if (tanh_out != nullptr) std::memcpy(tanh_out + offset, row, static_cast<std::size_t>(width) * sizeof(float));
-      at::vec::map2([clip](Vec t, Vec m) { return Vec(clip) * t + m; }, row, row, mask + offset, width);
-      softmax_row(row, width);
+      pointer_row(row, tanh_out != nullptr ? tanh_out + offset : nullptr, mask + offset, width, scale, clip);
     }
+  }
+}
+
+void mixture_pointer_softmax_saving(const float* per_expert, const float* gates, int64_t experts, float* probs,
+                                    float* tanh_out, const float* mask, int64_t rows, int64_t width, float scale,
+                                    float clip) {
+  for (int64_t r = 0; r < rows; ++r) {
+    const int64_t offset = r * width;
+    float* row = probs + offset;
+    const float* g = gates + r * experts;
+    const float* x = per_expert + r * experts * width;
+    // The gated sum from zero, the experts with a zero gate left out: their products are +-0,
+    // which change no sum, so with at most two nonzero gates this is fl(a + b) in whatever order
+    // torch's reduction adds the experts (the caller holds it to top k <= 2).
+    std::memset(row, 0, static_cast<std::size_t>(width) * sizeof(float));
+    for (int64_t e = 0; e < experts; ++e) {
+      const float gate = g[e];
+      if (gate == 0.0f) continue;
+      at::vec::map2([gate](Vec acc, Vec v) { return acc + v * Vec(gate); }, row, row, x + e * width, width);
+    }
+    pointer_row(row, tanh_out != nullptr ? tanh_out + offset : nullptr, mask + offset, width, scale, clip);
   }
 }
 
@@ -109,6 +136,9 @@ bool masked_softmax_supported() { return false; }
 void masked_softmax(float*, const float*, int64_t, int64_t, int64_t, int64_t, float) {}
 
 void pointer_softmax_saving(float*, float*, const float*, const float*, int64_t, int64_t, int64_t, float, float) {}
+
+void mixture_pointer_softmax_saving(const float*, const float*, int64_t, float*, float*, const float*, int64_t, int64_t, float,
+                                    float) {}
 
 void pointer_softmax_backward(const float*, const uint8_t*, const float*, const float*, float*, float*, int64_t, int64_t, float,
                               float, bool) {}

@@ -25,6 +25,16 @@ void masked_softmax(float* scores, const float* mask, int64_t batch, int64_t hea
 void pointer_softmax_saving(float* scores, float* tanh_out, const float* mask, const float* bias, int64_t instances,
                             int64_t rows, int64_t width, float scale, float clip);
 
+/// The pointer of a mixture of expert combines folded into the keys (decoder.h), over `rows` rows:
+/// x = sum over the experts e of per_expert[e] * gates[e] (per_expert rows x experts x width,
+/// gates rows x experts, each row's gates zero but for at most two), then as
+/// pointer_softmax_saving without a bias, into probs (rows x width) and, where given, tanh_out.
+/// The bits of torch's (per_expert * gates).sum over the experts followed by the pointer's
+/// operations, as long as no row has more than two nonzero gates.
+void mixture_pointer_softmax_saving(const float* per_expert, const float* gates, int64_t experts, float* probs,
+                                    float* tanh_out, const float* mask, int64_t rows, int64_t width, float scale,
+                                    float clip);
+
 /// The pointer's backward from its kept tanh t and the probabilities' gradient g, row by row:
 /// p = softmax(clip * t masked), torch's softmax backward p * ... as (g - sum(g p)) * p, then
 /// ((. * clip) * (1 - t t)) / scale, each rounded as torch's separate operations round it, into
