@@ -1,0 +1,6 @@
+status: done
+fingerprint: 6d05dbf30f9e19d3050705476ffc50d0bee8395130fc6bbb47ee3348c022b400
+parameters: 166656
+train_seconds: 3596.752188624
+eval_seconds: 305.529365483
+weights_sha256: ce3325ec79c2afe2238e099d5daa09331e8d6051f12da4aefe8859221b8dff76

@@ -1,0 +1,6 @@
+status: done
+fingerprint: 3fbc660dd13fba49df9ae82f59275b5bff48bc969e40e5f2bf2d1332c849ffe8
+parameters: 166656
+train_seconds: 3643.858386996
+eval_seconds: 313.461721439
+weights_sha256: f5d29d0ada4c1f442de9594b10f7ef1680ed143397ad98378bd95efc0395cb7e
