@@ -80,8 +80,12 @@ class FusedMixturePointer : public torch::autograd::Function<FusedMixturePointer
 bool fused_applies(const at::Tensor& per_expert, const at::Tensor& gates, const NodeMask& mask) {
   const bool floats = per_expert.scalar_type() == at::kFloat && gates.scalar_type() == at::kFloat &&
                       mask.additive.scalar_type() == at::kFloat;
-  return floats && gates.dim() == 3 && per_expert.dim() == 3 && mask.additive.dim() == 3 &&
-         per_expert.size(2) == gates.size(2) * mask.additive.size(2);
+  // Shapes the kernel relies on (elsewhere the tensor operations run, and report a mismatch).
+  if (!floats || gates.dim() != 3 || per_expert.dim() != 3 || mask.additive.dim() != 3) return false;
+  for (const int64_t dim : {0, 1}) {
+    if (per_expert.size(dim) != gates.size(dim) || mask.additive.size(dim) != gates.size(dim)) return false;
+  }
+  return per_expert.size(2) == gates.size(2) * mask.additive.size(2);
 }
 
 at::Tensor fused_probs(const at::Tensor& per_expert, const at::Tensor& gates, const NodeMask& mask, double clip, int64_t d) {

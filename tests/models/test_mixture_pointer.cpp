@@ -65,7 +65,7 @@ TEST_CASE("the one-pass mixture pointer gives the tensor operations' bits, forwa
   }
 }
 
-TEST_CASE("the mixture pointer without autograd, and with more than two experts per row") {
+TEST_CASE("the mixture pointer without autograd, with operands that do not fit, and with more than two experts per row") {
   const auto in = mixture_inputs(5, 2, 20, 21, 4, 2);
   const auto mask = mask_of(in.allowed, true);
   {
@@ -74,6 +74,9 @@ TEST_CASE("the mixture pointer without autograd, and with more than two experts 
     CHECK(got.grad_fn() == nullptr);
     CHECK(torch::equal(got, model::plain_mixture_pointer_probs(in.per_expert, in.gates, mask.additive, 10.0, 128)));
   }
+  // Operands that do not fit together: the tensor operations' own error, not the kernel's reads.
+  CHECK_THROWS(model::mixture_pointer_probs(in.per_expert, in.gates.narrow(1, 0, 19), mask, 10.0, 128, 2));
+  CHECK_THROWS(model::mixture_pointer_probs(in.per_expert.narrow(2, 0, 80), in.gates, mask, 10.0, 128, 2));
   // Three nonzero gates: the sum's order matters, so the tensor operations run (their graph shows it).
   const auto three = mixture_inputs(6, 2, 20, 21, 4, 3);
   const auto got = model::mixture_pointer_probs(three.per_expert, three.gates, mask, 10.0, 128, 3);
