@@ -64,6 +64,32 @@ while IFS= read -r sweep; do
   checked=$((checked + 1))
 done < <(find configs/sweeps -name '*.yaml' | sort)
 
+# The learning curve (results/curve*.csv) is computed from the results.csv of the directories its
+# sources file lists; those committed files alone must give the committed curve byte for byte.
+if git cat-file -e HEAD:results/curve.sources 2> /dev/null; then
+  if command -v python3 > /dev/null; then
+    work=$tmp/curve
+    mkdir -p "$work"
+    git archive HEAD results/curve.sources $(git show HEAD:results/curve.sources | sed 's/#.*//; s/:[0-9]*$//; /^ *$/d; s|$|/results.csv|') \
+      results/curve.csv results/curve_variants.csv | tar -x -C "$work"
+    if (cd "$work" && python3 "$src/scripts/plot_curve.py" --sources results/curve.sources --out regenerated > curve.log 2>&1); then
+      for name in curve.csv curve_variants.csv; do
+        if cmp -s "$work/results/$name" "$work/regenerated${name#curve}"; then
+          echo "ok   results/$name: regenerates byte for byte"
+        else
+          echo "FAIL results/$name: differs from what results/curve.sources' results.csv files give:"
+          diff "$work/results/$name" "$work/regenerated${name#curve}" | head -20 || true
+          failed=$((failed + 1))
+        fi
+      done
+    else
+      echo "FAIL results/curve.csv: plot_curve.py failed"; cat "$work/curve.log"; failed=$((failed + 1))
+    fi
+  else
+    echo "note: python3 missing, results/curve.csv not regenerated"
+  fi
+fi
+
 if [ "$checked" = 0 ]; then echo "SKIPPED: no committed results directory"; exit 77; fi
 echo "$checked results directories checked, $failed failures"
 [ "$failed" = 0 ]
