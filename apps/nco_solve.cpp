@@ -89,6 +89,11 @@ void add_options(CLI::App& cli, Args& a) {
                  "annealing start temperature, as a fraction of the mean pairwise distance")
       ->default_val(0.2);
   cli.add_option("--end-temperature", a.search.end_temperature, "annealing end temperature, likewise")->default_val(0.002);
+  cli.add_option("--restart-after", a.search.restart_after,
+                 "HGS: offspring in a row without a new best before the population restarts from fresh random giant "
+                 "tours, the best so far kept (Vidal's default)")
+      ->default_val(a.search.restart_after)
+      ->check(CLI::PositiveNumber);
 }
 
 /// The instances to solve, their references and the solver's starting tours.
@@ -178,6 +183,7 @@ struct Tally {
   bool stopped_by_time = false;
   double seconds = 0.0;
   int64_t iterations = 0;
+  int64_t restarts = 0;
   std::vector<std::string> methods_used;
 };
 
@@ -190,6 +196,7 @@ Tally tally(const Args& a, const Input& in, const std::vector<nco::solver::Searc
     t.stopped_by_time |= r.stopped_by_time;
     t.seconds += r.seconds;
     t.iterations += r.iterations;
+    t.restarts += r.restarts;
     const std::string used = nco::solver::method_name(r.method);
     if (std::find(t.methods_used.begin(), t.methods_used.end(), used) == t.methods_used.end()) t.methods_used.push_back(used);
     nco::train::InstanceScore score;
@@ -240,9 +247,11 @@ void write_metadata(const Args& a, const Input& in, const Tally& t, double mean_
       .add("stopped_by_time_limit", t.stopped_by_time)
       .add("deterministic", a.time_limit <= 0)
       .add("initial", a.initial)
+      .add("restart_after", a.search.restart_after)
       .add("mean_cost", mean_cost)
       .add("mean_seconds_per_instance", t.seconds / n)
       .add("mean_iterations_per_instance", static_cast<double>(t.iterations) / n)
+      .add("mean_restarts_per_instance", static_cast<double>(t.restarts) / n)
       .add("jobs", a.jobs)
       .add("wall_seconds", wall)
       .add("checked_by_env", true);

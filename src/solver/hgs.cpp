@@ -1,6 +1,7 @@
 #include "solver/hgs.h"
 
 #include <numeric>
+#include <string>
 
 #include "core/error.h"
 #include "solver/hgs_crossover.h"
@@ -48,7 +49,11 @@ SearchResult hybrid_genetic_search(const Problem& problem, const SearchOptions& 
   }
   Stopwatch stopwatch(options.clock);
   auto out_of_time = [&] { return options.time_limit > 0 && stopwatch.seconds() >= options.time_limit; };
-  const HgsParameters parameters;
+  HgsParameters parameters;
+  if (options.restart_after <= 0) {
+    throw ConfigError("the genetic search's restart_after must be positive (" + std::to_string(options.restart_after) + ")");
+  }
+  parameters.restart_after = options.restart_after;
   const HgsData data(problem, parameters);
   Random random(options.seed);
   HgsLocalSearch local_search(data, random);
@@ -122,6 +127,7 @@ SearchResult hybrid_genetic_search(const Problem& problem, const SearchOptions& 
       population.restart();
       seed_population();
       idle = 0;
+      ++result.restarts;
     }
   }
 

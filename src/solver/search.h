@@ -40,12 +40,16 @@ struct SearchOptions {
   /// temperature falls geometrically from start to end over the budget.
   double start_temperature = 0.2;
   double end_temperature = 0.002;
+  /// HGS: offspring in a row without a new best since the last restart before the population
+  /// starts again from fresh random giant tours, the best found so far kept (Vidal's 20,000).
+  int restart_after = 20000;
 };
 
 struct SearchResult {
   Solution best;
   Method method = Method::Sisr;   ///< the method that ran (never Auto)
   int64_t iterations = 0;
+  int64_t restarts = 0;           ///< HGS: times the population started again (SearchOptions::restart_after)
   double seconds = 0.0;
   bool stopped_by_time = false;   ///< the time limit, not the iteration budget, ended the search
 };

@@ -425,6 +425,33 @@ TEST_CASE("HGS is deterministic for a seed and an iteration budget, and never wo
 
 
 
+TEST_CASE("HGS's restarts: restart_after is the offspring without a new best, the best so far is kept") {
+  const auto g = generate_set(Protocol::RouteFinder, Variant::parse("VRPTW"), 40, 1, 29, 40);
+  const Problem problem = tight_problem(g, 0);
+  SearchOptions options;
+  options.method = Method::Hgs;
+  options.iterations = 200;
+  options.seed = 3;
+  const SearchResult plain = search(problem, options);
+  // A restart needs restart_after idle offspring in a row: within 200 iterations none of these can
+  // restart, so they are the default search.
+  CHECK(plain.restarts == 0);
+  options.restart_after = 200;
+  CHECK(search(problem, options).best.routes == plain.best.routes);
+  // Restarting after every 5 idle offspring reseeds the population many times over the budget,
+  // still deterministically, and the answer is the best of all the populations (a feasible
+  // solution whatever the last one holds).
+  options.restart_after = 5;
+  const SearchResult restarting = search(problem, options);
+  CHECK(restarting.iterations == 200);
+  CHECK(restarting.restarts >= 3);
+  CHECK(restarting.restarts <= 200 / 5);
+  CHECK(search(problem, options).best.routes == restarting.best.routes);
+  CHECK(tour_feasible(problem, restarting.best.tour(problem)));
+  options.restart_after = 0;
+  CHECK_THROWS_AS(search(problem, options), ConfigError);
+}
+
 TEST_CASE("HGS without a feasible individual answers with SISR's greedy construction, not a vehicle per customer") {
   // A time limit too short to seed a single giant tour leaves the population without a feasible
   // individual: the answer must then be the construction, exactly (no time to improve it).

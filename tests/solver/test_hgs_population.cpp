@@ -62,3 +62,32 @@ TEST_CASE("HGS's prices: excess load aims at a fifth of outputs without it, time
   CHECK(load == Approx(0.85));
   CHECK(warp == Approx(0.85));
 }
+
+TEST_CASE("HGS's restart empties the population and keeps the best found; the next best is counted afresh") {
+  // Loose windows and small demands: both one shared route and two single-customer routes are
+  // feasible, the shared route the shorter (legs 1 + 0.2 + 1 against 4).
+  const Problem problem = two_windowed_customers(10.0f, 10.0f, 0.3f);
+  const HgsParameters params;
+  const HgsData data(problem, params);
+  HgsIndividual shared, apart;
+  shared.routes = {{1, 2}};
+  shared.evaluate(data, Penalty(1.0));
+  apart.routes = {{1}, {2}};
+  apart.evaluate(data, Penalty(1.0));
+  REQUIRE(shared.feasible);
+  REQUIRE(apart.feasible);
+  REQUIRE(shared.distance < apart.distance);
+
+  Random random(7);
+  HgsPopulation population(data, random);
+  CHECK(population.add(shared, true));
+  CHECK_FALSE(population.add(apart, true));  // not better than what this population has
+  population.restart();
+  CHECK(population.size() == 0);
+  REQUIRE(population.best());
+  CHECK(population.best()->routes == shared.routes);
+  // After the restart the worse solution is the new population's best (what resets the idle count
+  // of the search), but not the answer's.
+  CHECK(population.add(apart, true));
+  CHECK(population.best()->routes == shared.routes);
+}
