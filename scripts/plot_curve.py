@@ -6,13 +6,15 @@ strategy, every seed a dot and the mean a line, from the committed results direc
                     PRE, absolute and as a share of PRE's gap;
   OUT_variants.csv  the same per dataset (the seeds' mean gap and its difference to PRE's), so the
                     variants an average hides can be followed across budgets;
-and, where matplotlib is installed, OUT.png (the curve) and OUT_variants.png (each strategy's
+and, where matplotlib is installed, OUT.png (the curve, and beside it each strategy's difference to
+PRE as a share of PRE's gap, with the paper's where --paper gives it) and OUT_variants.png (each strategy's
 difference to PRE per dataset and budget, a heatmap). The CSVs depend on the results.csv files
 alone, so tests/results/check_committed.sh regenerates the committed ones byte for byte.
 
     scripts/plot_curve.py results/cpu_mtpomo:20480 results/cpu_mtpomo_4x:81920 \\
         results/cpu_mtpomo_16x:327680 --strategies pre fge carm --out results/curve
-    scripts/plot_curve.py --sources results/curve.sources --out results/curve   # the same, listed
+    scripts/plot_curve.py --sources results/curve.sources --out results/curve \\
+        --paper pre=4.97 fge=5.11 carm=4.37    # the same, listed; the paper's MTPOMO Avg gaps drawn too
 
 A sources file holds one RESULTS_DIR:TRAINING_INSTANCES per line (# comments), paths relative to
 the working directory.
@@ -56,6 +58,9 @@ def main():
     ap.add_argument("--strategies", nargs="+", default=["pre", "fge", "carm"])
     ap.add_argument("--baseline", default="pre")
     ap.add_argument("--out", required=True, help="prefix of OUT.csv and OUT.png")
+    ap.add_argument("--paper", nargs="*", default=[], metavar="STRATEGY=GAP",
+                    help="the paper's Avg gap per strategy (baseline included), drawn as dashed lines in the "
+                         "right panel: each strategy's difference to the baseline as a share of the baseline's gap")
     args = ap.parse_args()
 
     if args.sources:
@@ -105,7 +110,14 @@ def main():
     except ImportError:
         print("plot_curve.py: matplotlib is not installed (Debian: python3-matplotlib); curve.png not drawn", file=sys.stderr)
         return 0
-    fig, ax = plt.subplots(figsize=(6.5, 4.5))
+    paper = {}
+    for item in args.paper:
+        name, _, value = item.partition("=")
+        try:
+            paper[name] = float(value)
+        except ValueError:
+            ap.error(f"--paper {item}: expected STRATEGY=GAP")
+    fig, (ax, rel_ax) = plt.subplots(1, 2, figsize=(11.5, 4.5))
     for i, strategy in enumerate(args.strategies):
         pts = [(n, s) for n, st, s in curve if st == strategy]
         if not pts:
@@ -116,12 +128,26 @@ def main():
         ax.errorbar(xs, [m for m, _ in ms], yerr=[sd for _, sd in ms], color=color, marker="o", capsize=3, label=strategy.upper())
         for n, s in pts:
             ax.scatter([n] * len(s), list(s.values()), color=color, s=10, alpha=0.5)
+        if strategy != args.baseline:
+            rel = [(n, 100.0 * (m - base[n]) / base[n]) for n, (m, _) in zip(xs, ms) if n in base]
+            rel_ax.plot([n for n, _ in rel], [r for _, r in rel], color=color, marker="o", label=strategy.upper())
+            if strategy in paper and args.baseline in paper:
+                share = 100.0 * (paper[strategy] - paper[args.baseline]) / paper[args.baseline]
+                rel_ax.axhline(share, color=color, linestyle="--", linewidth=1, label=f"{strategy.upper()}, the paper ({share:+.1f} %)")
     ax.set_xscale("log")
     ax.set_xlabel("training instances (N = 50)")
     ax.set_ylabel("Avg gap over 16 variants (%)")
-    ax.set_title("MTPOMO learning curve: mean ± std over seeds (dots: seeds)")
+    ax.set_title("mean ± std over seeds (dots: seeds)")
     ax.grid(alpha=0.3)
     ax.legend()
+    rel_ax.axhline(0.0, color="black", linewidth=0.8)
+    rel_ax.set_xscale("log")
+    rel_ax.set_xlabel("training instances (N = 50)")
+    rel_ax.set_ylabel(f"difference to {args.baseline.upper()}, % of its gap")
+    rel_ax.set_title(f"each strategy's mean against {args.baseline.upper()}'s, relative")
+    rel_ax.grid(alpha=0.3)
+    rel_ax.legend(fontsize=8)
+    fig.suptitle("MTPOMO learning curve")
     fig.tight_layout()
     fig.savefig(args.out + ".png", dpi=120)
     print(f"wrote {args.out}.png")
