@@ -38,10 +38,19 @@ ROWS = [
     ("", "cpu_routefinder_cada", "routefinder-carm", (2.68, 11.62, 5.66)),
     ("", "cpu_routefinder_cada", "cada-pre", (2.88, 11.96, 5.91)),
     ("", "cpu_routefinder_cada", "cada-carm", (2.52, 11.32, 5.46)),
+    # Not a paper table: the first rows' strategies at 4x and 16x the budget, beside the paper's
+    # rows at its (full) budget.
+    ("Learning curve, 4x the budget (MTPOMO; not in the paper)", "cpu_mtpomo_4x", "pre", (2.86, 6.23, 4.97)),
+    ("", "cpu_mtpomo_4x", "fge", (2.70, 6.55, (6 * 2.70 + 10 * 6.55) / 16)),
+    ("", "cpu_mtpomo_4x", "carm", (2.24, 5.65, 4.37)),
+    ("Learning curve, 16x the budget (MTPOMO; not in the paper)", "cpu_mtpomo_16x", "pre", (2.86, 6.23, 4.97)),
+    ("", "cpu_mtpomo_16x", "fge", (2.70, 6.55, (6 * 2.70 + 10 * 6.55) / 16)),
+    ("", "cpu_mtpomo_16x", "carm", (2.24, 5.65, 4.37)),
 ]
 SWEEP_FILES = {
     "cpu_mtpomo": "cpu/mtpomo.yaml", "cpu_mvmoe": "cpu/mvmoe.yaml", "cpu_reld": "cpu/reld.yaml",
     "cpu_stl_carm": "cpu/stl_carm.yaml", "cpu_routefinder_cada": "cpu/routefinder_cada.yaml",
+    "cpu_mtpomo_4x": "cpu/curve_4x.yaml", "cpu_mtpomo_16x": "cpu/curve_16x.yaml",
 }
 
 
