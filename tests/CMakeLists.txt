@@ -3,11 +3,12 @@ find_package(nlohmann_json REQUIRED)  # reads the golden JSON fixtures
 include(Catch)
 
 # One Catch2 main, compiled once; torch tests take the one that first fills the model catalog
-# with the built-in backbones and strategies (models/builtins), as every app does.
+# with the built-in backbones and strategies (models/builtins) and makes the kernels
+# single-threaded (runtime/thread_layout.h), as every app does.
 add_library(nco_test_main OBJECT support/catch_main.cpp)
 target_link_libraries(nco_test_main PUBLIC Catch2::Catch2)
 add_library(nco_test_main_models OBJECT support/catch_main_models.cpp)
-target_link_libraries(nco_test_main_models PUBLIC Catch2::Catch2 nco_models)
+target_link_libraries(nco_test_main_models PUBLIC Catch2::Catch2 nco_models nco_runtime)
 
 set(NCO_TEST_DATA_DIR ${CMAKE_CURRENT_SOURCE_DIR}/data)
 # The published data and golden outputs, when this checkout sits next to them (tests that need
@@ -33,7 +34,7 @@ function(nco_test name)
     NCO_BIN_DIR="$<TARGET_FILE_DIR:nco-gen>")
   if(T_TORCH)
     nco_torch_target(${name})
-    target_link_libraries(${name} PRIVATE nco_models ${NCO_MALLOC_LIBS})
+    target_link_libraries(${name} PRIVATE nco_models nco_runtime ${NCO_MALLOC_LIBS})
   else()
     target_compile_options(${name} PRIVATE ${NCO_WARNINGS})
   endif()

@@ -63,7 +63,7 @@ TEST_CASE("HGS's prices: excess load aims at a fifth of outputs without it, time
   CHECK(warp == Approx(0.85));
 }
 
-TEST_CASE("HGS's restart empties the population and keeps the best found; the next best is counted afresh") {
+TEST_CASE("HGS's restart empties the population, keeps the best found and counts the next best afresh") {
   // Loose windows and small demands: both one shared route and two single-customer routes are
   // feasible, the shared route the shorter (legs 1 + 0.2 + 1 against 4).
   const Problem problem = two_windowed_customers(10.0f, 10.0f, 0.3f);
