@@ -1,0 +1,6 @@
+status: done
+fingerprint: e26731f09741d3a2f4f649a73ac31d8db09d260c1a4e619d22f229af9250696f
+parameters: 171456
+train_seconds: 7172.473126294
+eval_seconds: 193.981514531
+weights_sha256: 925ccc513b24966ca7bbd6778d31dd5f3fd932617ce666bb4ec4946d671504af
