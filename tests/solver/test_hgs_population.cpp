@@ -6,6 +6,7 @@
 
 #include <tuple>
 #include <utility>
+#include <vector>
 
 #include "solver/hgs_individual.h"
 #include "solver/hgs_population.h"
@@ -14,6 +15,18 @@
 using namespace nco;
 using namespace nco::solver;
 using namespace nco::test;
+
+namespace {
+
+// The two customers' routes, priced at penalty 1.
+HgsIndividual evaluated(const HgsData& data, std::vector<std::vector<int>> routes) {
+  HgsIndividual individual;
+  individual.routes = std::move(routes);
+  individual.evaluate(data, Penalty(1.0));
+  return individual;
+}
+
+}  // namespace
 
 TEST_CASE("HGS's prices: excess load aims at a fifth of outputs without it, time warp at 65 % punctual") {
   // Two customers of 0.6 each (together 0.2 over the capacity) whose windows make the shared route
@@ -26,11 +39,7 @@ TEST_CASE("HGS's prices: excess load aims at a fifth of outputs without it, time
   REQUIRE(params.target_punctual == 0.65);
   const HgsData data(problem, params);
 
-  HgsIndividual shared, apart;
-  shared.routes = {{1, 2}};
-  shared.evaluate(data, Penalty(1.0));
-  apart.routes = {{1}, {2}};
-  apart.evaluate(data, Penalty(1.0));
+  const HgsIndividual shared = evaluated(data, {{1, 2}}), apart = evaluated(data, {{1}, {2}});
   REQUIRE(shared.excess > 0.0);
   REQUIRE(shared.warp == Approx(0.05).margin(1e-6));
   REQUIRE(apart.feasible);
@@ -69,11 +78,7 @@ TEST_CASE("HGS's restart empties the population, keeps the best found and counts
   const Problem problem = two_windowed_customers(10.0f, 10.0f, 0.3f);
   const HgsParameters params;
   const HgsData data(problem, params);
-  HgsIndividual shared, apart;
-  shared.routes = {{1, 2}};
-  shared.evaluate(data, Penalty(1.0));
-  apart.routes = {{1}, {2}};
-  apart.evaluate(data, Penalty(1.0));
+  const HgsIndividual shared = evaluated(data, {{1, 2}}), apart = evaluated(data, {{1}, {2}});
   REQUIRE(shared.feasible);
   REQUIRE(apart.feasible);
   REQUIRE(shared.distance < apart.distance);
