@@ -163,8 +163,14 @@ def dataset_means(seeds, dataset):
 def write_variants(path, variants, datasets, baseline):
     """Per budget, strategy and dataset: the seeds' mean gap and its difference to the baseline's.
     Returns {(instances, strategy): {dataset: delta}} for the strategies other than the baseline."""
-    base = {(n, d): dataset_means(s, d)[0] for n, st, s in variants if st == baseline for d in datasets
-            if dataset_means(s, d)}
+    base = {}
+    for n, strategy, seeds in variants:
+        if strategy != baseline:
+            continue
+        for d in datasets:
+            stats = dataset_means(seeds, d)
+            if stats:
+                base[(n, d)] = stats[0]
     deltas = defaultdict(dict)
     with open(path + ".tmp", "w", newline="") as f:
         w = csv.writer(f, lineterminator="\n")
