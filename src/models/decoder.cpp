@@ -58,12 +58,17 @@ void DecoderImpl::set_kv(const at::Tensor& encoded) {
   adapter_ = nullptr;
   adapted_keys_ = false;
   original_keys_ = at::Tensor();
+  // A training rollout under the fast arithmetic runs the fused glimpse backward at every step:
+  // its operands laid out once here.
+  const bool fused_backward = arithmetic_ == DecoderArithmetic::Fast && at::GradMode::is_enabled();
   if (options_.rl4co_layout) {
     const auto parts = project_node_embeddings(encoded).chunk(3, -1);
-    keys_ = prepare_glimpse_keys(reshape_by_heads(parts[0], options_.heads), reshape_by_heads(parts[1], options_.heads));
+    keys_ = prepare_glimpse_keys(reshape_by_heads(parts[0], options_.heads), reshape_by_heads(parts[1], options_.heads),
+                                 fused_backward);
     pointer_keys_ = parts[2].transpose(1, 2);
   } else {
-    keys_ = prepare_glimpse_keys(reshape_by_heads(Wk(encoded), options_.heads), reshape_by_heads(Wv(encoded), options_.heads));
+    keys_ = prepare_glimpse_keys(reshape_by_heads(Wk(encoded), options_.heads), reshape_by_heads(Wv(encoded), options_.heads),
+                                 fused_backward);
     pointer_keys_ = encoded.transpose(1, 2);
   }
   // The fast pointer reads its keys along the nodes: laid out so once per batch, not per step.

@@ -25,6 +25,11 @@ bool floats(std::initializer_list<const at::Tensor*> tensors) {
 
 bool fast_attention_available() { return kernels::active_fast_attention() != nullptr; }
 
+bool fused_backward_available() {
+  const auto* k = kernels::active_fast_attention();
+  return k != nullptr && k->glimpse_backward != nullptr;
+}
+
 std::string active_isa_name() { return kernels::isa_name(kernels::active_isa()); }
 
 std::string describe_decoder_arithmetic(bool fast) {
@@ -101,43 +106,59 @@ std::pair<at::Tensor, at::Tensor> fast_glimpse_with_weights(const at::Tensor& q,
   return {out, weights};
 }
 
-std::vector<at::Tensor> fast_glimpse_backward(const at::Tensor& q, const at::Tensor& keys_t, const at::Tensor& values,
+GlimpseBackwardOperands glimpse_backward_operands(const at::Tensor& keys_t, const at::Tensor& values) {
+  return {keys_t.detach().transpose(2, 3).contiguous(), values.transpose(2, 3).contiguous()};
+}
+
+std::vector<at::Tensor> fast_glimpse_backward(const at::Tensor& q, const GlimpseBackwardOperands& operands,
                                               const at::Tensor& weights, const at::Tensor& grad_out,
                                               const kernels::FastAttentionKernels* with) {
   const kernels::FastAttentionKernels* k = with != nullptr ? with : kernels::active_fast_attention();
-  if (k == nullptr || k->glimpse_backward == nullptr || q.dim() != 4 || keys_t.dim() != 4 || values.dim() != 4 ||
-      weights.dim() != 4 || grad_out.dim() != 3) {
+  const at::Tensor& keys = operands.keys;
+  const at::Tensor& values_t = operands.values_t;
+  if (k == nullptr || k->glimpse_backward == nullptr || !keys.defined() || !values_t.defined() || q.dim() != 4 ||
+      keys.dim() != 4 || values_t.dim() != 4 || weights.dim() != 4 || grad_out.dim() != 3) {
     return {};
   }
-  const int64_t b = q.size(0), h = q.size(1), p = q.size(2), d = q.size(3), m = keys_t.size(3);
-  const bool shapes = d == kHeadWidth && keys_t.size(0) == b && keys_t.size(1) == h && keys_t.size(2) == d &&
-                      values.size(0) == b && values.size(1) == h && values.size(2) == m && values.size(3) == d &&
+  const int64_t b = q.size(0), h = q.size(1), p = q.size(2), d = q.size(3), m = keys.size(2);
+  const bool shapes = d == kHeadWidth && keys.size(0) == b && keys.size(1) == h && keys.size(3) == d &&
+                      values_t.size(0) == b && values_t.size(1) == h && values_t.size(2) == d && values_t.size(3) == m &&
                       weights.size(0) == b && weights.size(1) == h && weights.size(2) == p && weights.size(3) == m &&
                       grad_out.size(0) == b && grad_out.size(1) == p && grad_out.size(2) == h * d && m > 0 && p > 0;
-  const bool layouts = q.stride(3) == 1 && keys_t.is_contiguous() && values.is_contiguous() && weights.is_contiguous() &&
+  const bool layouts = q.stride(3) == 1 && keys.is_contiguous() && values_t.is_contiguous() && weights.is_contiguous() &&
                        grad_out.is_contiguous();
-  if (!shapes || !layouts || !floats({&q, &keys_t, &values, &weights, &grad_out})) return {};
-  RECORD_FUNCTION("nco::fast_glimpse_backward", std::vector<c10::IValue>({q, keys_t, values}));
+  if (!shapes || !layouts || !floats({&q, &keys, &values_t, &weights, &grad_out})) return {};
+  // values_t (B, H, 16, M) second: the FLOP counter reads q k^T's shape from the first two.
+  RECORD_FUNCTION("nco::fast_glimpse_backward", std::vector<c10::IValue>({q, values_t, keys}));
   auto grad_q = at::empty({b, h, p, d}, q.options());
-  auto grad_keys_t = at::empty_like(keys_t);
-  auto grad_values = at::empty_like(values);
+  auto grad_keys_t = at::empty_like(values_t);
+  auto grad_values_t = at::empty_like(values_t);
   thread_local std::vector<float> workspace;
   workspace.resize(static_cast<std::size_t>(k->glimpse_backward_workspace(p, m)));
   const float* q_data = q.data_ptr<float>();
-  const float* keys_data = keys_t.data_ptr<float>();
-  const float* values_data = values.data_ptr<float>();
+  const float* keys_data = keys.data_ptr<float>();
+  const float* values_t_data = values_t.data_ptr<float>();
   const float* weights_data = weights.data_ptr<float>();
   const float* grad_out_data = grad_out.data_ptr<float>();
   float* grad_q_data = grad_q.data_ptr<float>();
   float* grad_keys_data = grad_keys_t.data_ptr<float>();
-  float* grad_values_data = grad_values.data_ptr<float>();
+  float* grad_values_data = grad_values_t.data_ptr<float>();
   for (int64_t i = 0; i < b; ++i) {
-    k->glimpse_backward(q_data + i * q.stride(0), q.stride(1), q.stride(2), keys_data + i * keys_t.stride(0),
-                        values_data + i * values.stride(0), weights_data + i * weights.stride(0),
+    k->glimpse_backward(q_data + i * q.stride(0), q.stride(1), q.stride(2), keys_data + i * keys.stride(0),
+                        values_t_data + i * values_t.stride(0), weights_data + i * weights.stride(0),
                         grad_out_data + i * grad_out.stride(0), h, p, m, workspace.data(), grad_q_data + i * grad_q.stride(0),
-                        grad_keys_data + i * grad_keys_t.stride(0), grad_values_data + i * grad_values.stride(0));
+                        grad_keys_data + i * grad_keys_t.stride(0), grad_values_data + i * grad_values_t.stride(0));
   }
-  return {grad_q, grad_keys_t, grad_values};
+  return {grad_q, grad_keys_t, grad_values_t};
+}
+
+std::vector<at::Tensor> fast_glimpse_backward(const at::Tensor& q, const at::Tensor& keys_t, const at::Tensor& values,
+                                              const at::Tensor& weights, const at::Tensor& grad_out,
+                                              const kernels::FastAttentionKernels* with) {
+  if (keys_t.dim() != 4 || values.dim() != 4) return {};
+  auto g = fast_glimpse_backward(q, glimpse_backward_operands(keys_t.detach(), values.detach()), weights, grad_out, with);
+  if (!g.empty()) g[2] = g[2].transpose(2, 3).contiguous();
+  return g;
 }
 
 at::Tensor fast_pointer(const at::Tensor& state, const at::Tensor& keys, const at::Tensor& node_bias, const at::Tensor& mask,

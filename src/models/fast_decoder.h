@@ -17,6 +17,8 @@ namespace nco::model {
 /// Whether this build and this CPU run fast kernels at the active instruction set (AVX-512 or
 /// AVX2 + FMA; NCO_ISA caps it, kernels/cpu_isa.h).
 bool fast_attention_available();
+/// Whether the active instruction set also has the fused glimpse backward (AVX-512 only).
+bool fused_backward_available();
 
 /// One line saying which arithmetic the decoder runs when `fast` (eval.fast_attention) is or is
 /// not asked for, and at which instruction set (kernels/cpu_isa.h): what nco-eval logs.
@@ -41,10 +43,26 @@ std::pair<at::Tensor, at::Tensor> fast_glimpse_with_weights(const at::Tensor& q,
                                                             const at::Tensor& values, const at::Tensor& mask,
                                                             const kernels::FastAttentionKernels* with = nullptr);
 
-/// The gradients {q, keys_t, values} of fast_glimpse's function (the official glimpse's, to float
-/// round-off) from the forward's attention weights (B, H, P, M) contiguous and the output's
-/// gradient (B, P, H*16); q, keys_t and values as for fast_glimpse. The q gradient is (B, H, P,
-/// 16) contiguous. Empty where the kernel does not apply (as fast_glimpse).
+/// fast_glimpse_backward's operands in the layouts its products read: the keys node by node
+/// (B, H, M, 16) and the values transposed (B, H, 16, M), both contiguous. A decoder lays them out
+/// once per rollout (prepare_glimpse_keys(..., true)), not the kernel at every decoding step.
+struct GlimpseBackwardOperands {
+  at::Tensor keys, values_t;
+};
+/// From keys_t (B, H, 16, M) and values (B, H, M, 16): copies, the values' tracked by autograd
+/// (a gradient in values_t's layout flows back to `values`), the keys' not (their gradient is
+/// keys_t's).
+GlimpseBackwardOperands glimpse_backward_operands(const at::Tensor& keys_t, const at::Tensor& values);
+
+/// The gradients {q, keys_t, values_t} of fast_glimpse's function (the official glimpse's, to
+/// float round-off) from the forward's attention weights (B, H, P, M) contiguous and the output's
+/// gradient (B, P, H*16); q as for fast_glimpse. The q gradient is (B, H, P, 16), the others
+/// (B, H, 16, M), all contiguous. Empty where the kernel does not apply (as fast_glimpse).
+std::vector<at::Tensor> fast_glimpse_backward(const at::Tensor& q, const GlimpseBackwardOperands& operands,
+                                              const at::Tensor& weights, const at::Tensor& grad_out,
+                                              const kernels::FastAttentionKernels* with = nullptr);
+/// The same from keys_t and values as fast_glimpse takes them, laid out for this call, and the
+/// gradients {q, keys_t, values} in those operands' layouts.
 std::vector<at::Tensor> fast_glimpse_backward(const at::Tensor& q, const at::Tensor& keys_t, const at::Tensor& values,
                                               const at::Tensor& weights, const at::Tensor& grad_out,
                                               const kernels::FastAttentionKernels* with = nullptr);

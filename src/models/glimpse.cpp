@@ -141,11 +141,20 @@ at::Tensor glimpse_forward(const at::Tensor& q, const GlimpseKeys& keys, const a
 // glimpse, which writes out the weights where they are kept, and the backward is the fused kernel
 // of fast_decoder.h from the weights (kept, or recomputed at the official bits): the same
 // gradients to float round-off.
+// The fused backward reads the keys node by node and the values transposed (keys_rows, values_t:
+// GlimpseBackwardOperands, laid out once per rollout where the decoder prepared them) and returns
+// the values' gradient in values_t's layout: autograd carries it back to the values through
+// values_t's transposing copy, once per rollout instead of once per step. Each step's gradient is
+// the same either way, and so is their sum. Without those layouts (`laid_out` false) keys_rows and
+// values_t are keys_t and values again, as placeholders (a custom function's tensor arguments
+// must be defined), and read by nothing.
 class RecomputingGlimpse : public torch::autograd::Function<RecomputingGlimpse> {
  public:
   static at::Tensor forward(torch::autograd::AutogradContext* ctx, const at::Tensor& q, const at::Tensor& keys_t,
-                            const at::Tensor& values, const at::Tensor& additive, const at::Tensor& kept, bool fast) {
-    const GlimpseKeys keys{keys_t, values};
+                            const at::Tensor& values, const at::Tensor& keys_rows, const at::Tensor& values_t,
+                            const at::Tensor& additive, const at::Tensor& kept, bool fast, bool laid_out) {
+    const GlimpseKeys keys{keys_t, values, {}, {}};
+    ctx->saved_data["laid_out"] = laid_out;
     const int64_t weight_bytes = q.size(0) * q.size(1) * q.size(2) * keys_t.size(3) * static_cast<int64_t>(sizeof(float));
     // Per byte, the weights save far less than the pointer's tanh (H times its size for about
     // the same time), so they may fill only half the budget: the pointer keeps the rest.
@@ -155,7 +164,7 @@ class RecomputingGlimpse : public torch::autograd::Function<RecomputingGlimpse> 
     if (!keep && fast) {
       auto out = fast_glimpse(q, keys_t, values, additive);
       if (out.defined()) {
-        ctx->save_for_backward({q, keys_t, values, kept});
+        ctx->save_for_backward({q, keys_t, values, kept, keys_rows, values_t});
         return out;
       }
     }
@@ -163,7 +172,7 @@ class RecomputingGlimpse : public torch::autograd::Function<RecomputingGlimpse> 
       // The fused forward writes the weights out for the fused backward.
       auto [out, weights] = fast_glimpse_with_weights(q, keys_t, values, additive);
       if (out.defined()) {
-        ctx->save_for_backward({q, keys_t, values, weights});
+        ctx->save_for_backward({q, keys_t, values, weights, keys_rows, values_t});
         return out;
       }
     }
@@ -171,19 +180,19 @@ class RecomputingGlimpse : public torch::autograd::Function<RecomputingGlimpse> 
       // Weights not kept need not be written out at all: the blocked forward, the same bits.
       auto out = blocked_glimpse(q, keys_t, values, additive);
       if (out.defined()) {
-        ctx->save_for_backward({q, keys_t, values, kept});
+        ctx->save_for_backward({q, keys_t, values, kept, keys_rows, values_t});
         return out;
       }
     }
     const auto weights = attention_weights(q, keys, additive);
-    ctx->save_for_backward({q, keys_t, values, keep ? weights : kept});
+    ctx->save_for_backward({q, keys_t, values, keep ? weights : kept, keys_rows, values_t});
     return combine_values(weights, keys);
   }
 
   static torch::autograd::tensor_list backward(torch::autograd::AutogradContext* ctx, torch::autograd::tensor_list grads) {
     const auto saved = ctx->get_saved_variables();
     const auto& q = saved[0];
-    const GlimpseKeys keys{saved[1], saved[2]};
+    const GlimpseKeys keys{saved[1], saved[2], {}, {}};
     const int64_t b = q.size(0), h = q.size(1), n = q.size(2), d = q.size(3), m = keys.keys_t.size(3);
     // The forward's weights, kept or recomputed from its inputs: the same bits either way (in the
     // fast arithmetic by the fused forward that made the kept ones), so which steps the budget
@@ -196,9 +205,14 @@ class RecomputingGlimpse : public torch::autograd::Function<RecomputingGlimpse> 
       forward_weights = fast_glimpse_with_weights(q, keys.keys_t, keys.values, as_additive_mask(saved[3])).second;
     }
     if (!forward_weights.defined()) forward_weights = attention_weights(q, keys, as_additive_mask(saved[3]));
-    if (fast) {
+    const at::Tensor none;
+    if (fast && ctx->saved_data["laid_out"].toBool()) {
+      const auto g = fast_glimpse_backward(q, GlimpseBackwardOperands{saved[4], saved[5]}, forward_weights,
+                                           grads[0].contiguous());
+      if (!g.empty()) return {g[0], g[1], none, none, g[2], none, none, none, none};
+    } else if (fast) {
       const auto g = fast_glimpse_backward(q, keys.keys_t, keys.values, forward_weights, grads[0].contiguous());
-      if (!g.empty()) return {g[0], g[1], g[2], at::Tensor(), at::Tensor(), at::Tensor()};
+      if (!g.empty()) return {g[0], g[1], g[2], none, none, none, none, none, none};
     }
     const auto weights = forward_weights.view({b * h, n, m});
     // The output was weights @ values with the heads moved back and concatenated: undo that first.
@@ -211,8 +225,8 @@ class RecomputingGlimpse : public torch::autograd::Function<RecomputingGlimpse> 
     const auto grad_scores = torch::_softmax_backward_data(grad_weights, weights, 2, weights.scalar_type()).div_(head_scale(d));
     const auto grad_q = batched_matmul_any(grad_scores, keys_t.transpose(1, 2));
     const auto grad_keys_t = batched_matmul_any(q.reshape({b * h, n, d}).transpose(1, 2), grad_scores);
-    return {grad_q.view({b, h, n, d}), grad_keys_t.view({b, h, d, m}), grad_values.view({b, h, m, d}), at::Tensor(), at::Tensor(),
-            at::Tensor()};
+    return {grad_q.view({b, h, n, d}), grad_keys_t.view({b, h, d, m}), grad_values.view({b, h, m, d}), none, none, none, none,
+            none, none};
   }
 };
 
@@ -419,8 +433,14 @@ at::Tensor pointer_probs(const at::Tensor& state, const at::Tensor& keys, const 
   return pointer_probs(state, keys, NodeMask::of(mask), clip, node_bias);
 }
 
-GlimpseKeys prepare_glimpse_keys(const at::Tensor& k, const at::Tensor& v) {
-  return {k.transpose(2, 3).contiguous(), v.contiguous()};
+GlimpseKeys prepare_glimpse_keys(const at::Tensor& k, const at::Tensor& v, bool fused_backward) {
+  GlimpseKeys keys{k.transpose(2, 3).contiguous(), v.contiguous(), {}, {}};
+  if (fused_backward && fused_backward_available()) {
+    const auto operands = glimpse_backward_operands(keys.keys_t, keys.values);
+    keys.backward_keys = operands.keys;
+    keys.backward_values_t = operands.values_t;
+  }
+  return keys;
 }
 
 at::Tensor glimpse(const at::Tensor& q, const GlimpseKeys& keys, const NodeMask& mask, DecoderArithmetic arithmetic) {
@@ -436,7 +456,18 @@ at::Tensor glimpse(const at::Tensor& q, const GlimpseKeys& keys, const NodeMask&
   }
   if (!tracked) return glimpse_forward(q, keys, mask.additive);
   const bool fast = arithmetic == DecoderArithmetic::Fast && fast_attention_available();
-  return RecomputingGlimpse::apply(q, keys.keys_t, keys.values, mask.additive, mask.kept(), fast);
+  if (fast && keys.backward_values_t.defined()) {
+    return RecomputingGlimpse::apply(q, keys.keys_t, keys.values, keys.backward_keys, keys.backward_values_t, mask.additive,
+                                     mask.kept(), fast, true);
+  }
+  if (fast && fused_backward_available()) {
+    // Keys prepared for this call only (the encoders' self-attention): laid out here.
+    const auto operands = glimpse_backward_operands(keys.keys_t, keys.values);
+    return RecomputingGlimpse::apply(q, keys.keys_t, keys.values, operands.keys, operands.values_t, mask.additive,
+                                     mask.kept(), fast, true);
+  }
+  return RecomputingGlimpse::apply(q, keys.keys_t, keys.values, keys.keys_t, keys.values, mask.additive, mask.kept(), fast,
+                                   false);
 }
 
 at::Tensor glimpse(const at::Tensor& q, const GlimpseKeys& keys, const at::Tensor& mask) {

@@ -18,12 +18,18 @@
 
 namespace nco::model {
 
-/// Keys (B, H, d, M) and values (B, H, M, d), contiguous, of one batch's nodes.
+/// Keys (B, H, d, M) and values (B, H, M, d), contiguous, of one batch's nodes; and, where
+/// prepared, the fused glimpse backward's layouts of them (train.fast_attention, fast_decoder.h:
+/// GlimpseBackwardOperands): the keys node by node (B, H, M, d), untracked, and the values
+/// transposed (B, H, d, M), through which the values' gradient then flows.
 struct GlimpseKeys {
   at::Tensor keys_t, values;
+  at::Tensor backward_keys, backward_values_t;
 };
 /// From the per-head keys and values (B, H, M, d) of reshape_by_heads (any strides).
-GlimpseKeys prepare_glimpse_keys(const at::Tensor& k, const at::Tensor& v);
+/// `fused_backward`: also lay out the fused backward's operands, once for every decoding step
+/// that reads them (where this CPU runs that backward; ignored elsewhere).
+GlimpseKeys prepare_glimpse_keys(const at::Tensor& k, const at::Tensor& v, bool fused_backward = false);
 
 /// The mask of one step's glimpse or pointer over the nodes: its 0 / -inf (or CaDA's 0 / 1 bias)
 /// float form, built once per step for both, and, for a 0 / -inf mask, the boolean it came from:

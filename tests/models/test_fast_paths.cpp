@@ -604,7 +604,7 @@ TEST_CASE("the FLOP counter counts 2 m k n per product, forward and backward") {
   const double before_pointer = counter.flops();
   REQUIRE(model::fused_pointer(torch::rand({2, 30, 128}), torch::rand({2, 128, 31}), torch::zeros({2, 30, 31}), 10.0).defined());
   CHECK(counter.flops() - before_pointer == 2.0 * 2 * 30 * 128 * 31);
-  if (model::fast_attention_available()) {  // the fused glimpse backward: four products of q k^T's size
+  if (model::fused_backward_available()) {  // the fused glimpse backward (AVX-512): four products of q k^T's size
     const double before_backward_kernel = counter.flops();
     const auto weights = torch::softmax(torch::rand({2, 8, 30, 31}), 3);
     REQUIRE(model::fast_glimpse_backward(heads_q, keys.keys_t, keys.values, weights, torch::rand({2, 30, 128})).size() == 3);

@@ -268,3 +268,47 @@ TEST_CASE("the encoders' self-attention under autograd takes the fused kernels o
     }
   }
 }
+
+TEST_CASE("keys laid out once per rollout for the fused backward give the per-call layouts' bits", "[models][fast]") {
+  // The decoder prepares the fused backward's operands once per rollout (prepare_glimpse_keys(...,
+  // true)); the encoders' self-attention lays them out per call. Several decoding steps read the
+  // same prepared keys, as in a rollout: every output and gradient must be the same bits either way.
+  if (!fused_backward_available()) NCO_SKIP(Missing::Tool, "no fused glimpse backward at this instruction set (AVX-512 only)");
+  torch::manual_seed(37);
+  const int64_t b = 2, p = 20, h = 8, d = 16, m = 51, steps = 3;
+  const auto k_leaf = torch::randn({b, m, h, d}).requires_grad_();
+  const auto v_leaf = torch::randn({b, m, h, d}).requires_grad_();
+  std::vector<at::Tensor> queries, masks, grads;
+  for (int64_t s = 0; s < steps; ++s) {
+    queries.push_back(torch::randn({b, p, h, d}).requires_grad_());
+    masks.push_back(allowed_for_backward(b, p, m));
+    grads.push_back(torch::randn({b, p, h * d}));
+  }
+  const auto run = [&](bool once_per_rollout) {
+    const auto keys = prepare_glimpse_keys(k_leaf.transpose(1, 2), v_leaf.transpose(1, 2), once_per_rollout);
+    CHECK(keys.backward_values_t.defined() == once_per_rollout);
+    std::vector<at::Tensor> outs;
+    for (int64_t s = 0; s < steps; ++s) {
+      outs.push_back(glimpse(queries[s].transpose(1, 2), keys, NodeMask::of(masks[s]), DecoderArithmetic::Fast));
+    }
+    std::vector<at::Tensor> inputs{k_leaf, v_leaf};
+    inputs.insert(inputs.end(), queries.begin(), queries.end());
+    auto g = torch::autograd::grad(outs, inputs, grads);
+    for (const auto& out : outs) g.push_back(out.detach());
+    return g;
+  };
+  const auto per_call = run(false), once = run(true);
+  REQUIRE(per_call.size() == once.size());
+  for (std::size_t i = 0; i < once.size(); ++i) {
+    INFO("tensor " << i << " (k, v, then the steps' queries, then the outputs)");
+    CHECK(torch::equal(per_call[i], once[i]));
+  }
+  // Not only the same bits as each other: the fused kernels ran (not the official backward).
+  const auto official = [&] {
+    const auto keys = prepare_glimpse_keys(k_leaf.transpose(1, 2), v_leaf.transpose(1, 2));
+    std::vector<at::Tensor> outs;
+    for (int64_t s = 0; s < steps; ++s) outs.push_back(glimpse(queries[s].transpose(1, 2), keys, NodeMask::of(masks[s])));
+    return torch::autograd::grad(outs, {v_leaf}, grads)[0];
+  }();
+  CHECK_FALSE(torch::equal(official, once[1]));
+}

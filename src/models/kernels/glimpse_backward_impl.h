@@ -30,12 +30,17 @@ constexpr int64_t kBackwardHead = 16;
 // Register tiles (AVX-512 has 32 registers; the tile loops are unrolled so that the accumulators
 // stay in registers, which -O2 alone does not do): the outer products dkeys^T = q^T dS and dvalues^T =
 // g^T W accumulate 8 coordinates x 2 registers of 16 nodes (16 accumulators; 2 vector loads and 8
-// broadcasts per 16 FMAs), dq 4 rows at a time (one load of a node's key per 4 FMAs), dW 4
-// registers at a time (independent chains of FMAs over the 16 coordinates).
+// broadcasts per 16 FMAs), dq 8 rows at a time (one load of a node's key per 8 FMAs), dW 2 rows by
+// 4 registers at a time (each load of the values feeds both rows). Eight independent chains of
+// FMAs, not four: a core with two FMA units of 4 cycles' latency keeps both busy only with 8 in
+// flight. A row's sums run in the same order whatever the tile, so the tiles do not change bits.
 constexpr int kTileCoordinates = 8;
 constexpr int kTileBlocks = 2;
-constexpr int kDqRows = 4;
+constexpr int kDqRows = 8;
+constexpr int kDwRows = 2;
 constexpr int kDwBlocks = 4;
+constexpr int kCRows = 8;
+static_assert(kDqRows % kCRows == 0, "the rows of c are summed in groups within the padded rows");
 
 inline Vec16 load16(const float* p) {
   Vec16 v;
@@ -43,7 +48,11 @@ inline Vec16 load16(const float* p) {
   return v;
 }
 inline void store16(float* p, Vec16 v) { __builtin_memcpy(p, &v, sizeof v); }
-inline Vec16 splat16(float x) { return Vec16{} + x; }
+// Every lane x: one broadcast from memory. (Vec16{} + x adds +0 to x first, which the compiler
+// must keep, since it turns -0 into +0: an addition and a register broadcast per splat, and half
+// of the tiles' operands are splats. The results are the same: the sign of a zero factor cannot
+// reach a sum of products that starts at +0.)
+inline Vec16 splat16(float x) { return Vec16{x, x, x, x, x, x, x, x, x, x, x, x, x, x, x, x}; }
 // Nodes padded to whole tiles of kTileBlocks registers; rows to whole groups of kDqRows.
 inline int64_t padded_width(int64_t n) {
   const int64_t tile = kTileBlocks * kBackwardHead;
@@ -51,11 +60,21 @@ inline int64_t padded_width(int64_t n) {
 }
 inline int64_t padded_rows(int64_t n) { return (n + kDqRows - 1) / kDqRows * kDqRows; }
 
-// Floats of workspace: the keys node by node (width x 16); padded, the values transposed (16 x W),
-// the weights and dS of every row (R x W each), one outer product (16 x W) and one row of dW (W).
+// dst[0:wp] = src[0:width] then zeros, in registers: a library memcpy per row (some 400 calls of
+// 200 bytes per instance at N = 50) cost a tenth of this function's time, and a select per
+// element before that a third.
+inline void copy_padded_row(const float* src, int64_t width, int64_t wp, float* dst) {
+  int64_t j = 0;
+  for (; j + kBackwardHead <= width; j += kBackwardHead) store16(dst + j, load16(src + j));
+  for (; j < width; ++j) dst[j] = src[j];
+  for (; j < wp; ++j) dst[j] = 0.0f;
+}
+
+// Floats of workspace, padded: the values transposed (16 x W), the weights and dS of every row
+// (R x W each), one outer product (16 x W) and every row's 16 partial sums of c (R x 16).
 int64_t glimpse_backward_workspace(int64_t rows, int64_t width) {
   const int64_t w = padded_width(width), r = padded_rows(rows);
-  return kBackwardHead * width + kBackwardHead * w + 2 * r * w + kBackwardHead * w + w;
+  return kBackwardHead * w + 2 * r * w + kBackwardHead * w + r * kBackwardHead;
 }
 
 // out (16 x W) = sum over the rows p of a[p] (16 floats at a + p * a_stride) times b[p] (W floats
@@ -86,71 +105,87 @@ void outer_product_rows(const float* a, int64_t a_stride, const float* b, int64_
   }
 }
 
-void glimpse_backward(const float* q, int64_t q_head_stride, int64_t q_row_stride, const float* keys_t, const float* values,
+void glimpse_backward(const float* q, int64_t q_head_stride, int64_t q_row_stride, const float* keys, const float* values_t,
                       const float* weights, const float* grad_out, int64_t heads, int64_t rows, int64_t width, float* workspace,
-                      float* grad_q, float* grad_keys_t, float* grad_values) {
+                      float* grad_q, float* grad_keys_t, float* grad_values_t) {
   constexpr int64_t d = kBackwardHead;
   const int64_t wp = padded_width(width), blocks = wp / d, rp = padded_rows(rows);
-  float* keys = workspace;               // (width, 16)
-  float* values_t = keys + d * width;    // (16, wp)
-  float* w_all = values_t + d * wp;      // (rp, wp)
+  float* values_tp = workspace;          // (16, wp)
+  float* w_all = values_tp + d * wp;     // (rp, wp)
   float* ds_all = w_all + rp * wp;       // (rp, wp)
   float* outer = ds_all + rp * wp;       // (16, wp)
-  float* dw = outer + d * wp;            // (wp)
+  float* partial_c = outer + d * wp;     // (rp, 16)
   for (int64_t h = 0; h < heads; ++h) {
-    const float* kt = keys_t + h * d * width;
-    const float* v = values + h * width * d;
+    const float* kh = keys + h * width * d;
+    const float* vt = values_t + h * d * width;
     const float* wh = weights + h * rows * width;
     const float* qh = q + h * q_head_stride;
     const float* gh = grad_out + h * d;  // row p at gh + p * heads * d
-    for (int64_t j = 0; j < width; ++j) {
-      for (int64_t k = 0; k < d; ++k) {
-        keys[j * d + k] = kt[k * width + j];
-        values_t[k * wp + j] = v[j * d + k];
-      }
-    }
-    for (int64_t k = 0; k < d; ++k) {
-      for (int64_t j = width; j < wp; ++j) values_t[k * wp + j] = 0.0f;
-    }
-    // Whole rows copied, then only the padding zeroed: a select per element here was a third of
-    // this function's time in an MTPOMO N = 50 training step (perf samples 3861 -> 2484, the
-    // whole step's about 2 % fewer).
-    for (int64_t p = 0; p < rows; ++p) {
-      __builtin_memcpy(w_all + p * wp, wh + p * width, static_cast<unsigned long>(width) * sizeof(float));
-      for (int64_t j = width; j < wp; ++j) w_all[p * wp + j] = 0.0f;
-    }
+    // The operands come in the layouts the products read (node by node for the keys, coordinate
+    // by coordinate for the values), laid out once per rollout by the caller: a transposition
+    // here, at every decoding step, was a sixth of this function's time at N = 50.
+    for (int64_t k = 0; k < d; ++k) copy_padded_row(vt + k * width, width, wp, values_tp + k * wp);
+    for (int64_t p = 0; p < rows; ++p) copy_padded_row(wh + p * width, width, wp, w_all + p * wp);
     for (int64_t p = rows; p < rp; ++p) {
       for (int64_t j = 0; j < wp; ++j) w_all[p * wp + j] = 0.0f;
     }
-    // Row by row: dW, c, dS (0 at every padding: w is 0 there).
-    for (int64_t p = 0; p < rows; ++p) {
-      const float* g = gh + p * heads * d;
-      const float* w = w_all + p * wp;
-      Vec16 c_lanes{};
+    // dW, kDwRows rows at a time, into dS's rows, and each row's 16 partial sums of w dW
+    // (0 at every padding: w is 0 there). A last odd row is computed twice (its gradient row read
+    // for both) and stored once.
+    for (int64_t p0 = 0; p0 < rows; p0 += kDwRows) {
+      const float* g[kDwRows];
+      const float* w[kDwRows];
+      #pragma GCC unroll 4
+      for (int r = 0; r < kDwRows; ++r) {
+        const int64_t p = p0 + r < rows ? p0 + r : rows - 1;
+        g[r] = gh + p * heads * d;
+        w[r] = w_all + p * wp;
+      }
+      Vec16 c_lanes[kDwRows] = {};
       for (int64_t b0 = 0; b0 < blocks; b0 += kDwBlocks) {
-        Vec16 acc[kDwBlocks] = {};
+        Vec16 acc[kDwRows][kDwBlocks] = {};
         const int64_t nb = blocks - b0 < kDwBlocks ? blocks - b0 : kDwBlocks;
         #pragma GCC unroll 16
         for (int64_t k = 0; k < d; ++k) {
-          const Vec16 gk = splat16(g[k]);
-          const float* row = values_t + k * wp + b0 * d;
+          Vec16 gk[kDwRows];
+          #pragma GCC unroll 4
+          for (int r = 0; r < kDwRows; ++r) gk[r] = splat16(g[r][k]);
+          const float* row = values_tp + k * wp + b0 * d;
           #pragma GCC unroll 16
           for (int t = 0; t < kDwBlocks; ++t) {
-            if (t < nb) acc[t] += gk * load16(row + t * d);
+            if (t >= nb) continue;
+            const Vec16 x = load16(row + t * d);
+            #pragma GCC unroll 4
+            for (int r = 0; r < kDwRows; ++r) acc[r][t] += gk[r] * x;
           }
         }
         #pragma GCC unroll 16
         for (int t = 0; t < kDwBlocks; ++t) {
           if (t >= nb) continue;
-          store16(dw + (b0 + t) * d, acc[t]);
-          c_lanes += load16(w + (b0 + t) * d) * acc[t];
+          #pragma GCC unroll 4
+          for (int r = 0; r < kDwRows; ++r) {
+            if (p0 + r < rows) store16(ds_all + (p0 + r) * wp + (b0 + t) * d, acc[r][t]);
+            c_lanes[r] += load16(w[r] + (b0 + t) * d) * acc[r][t];
+          }
         }
       }
-      float c = 0.0f;
-      for (int64_t l = 0; l < d; ++l) c += c_lanes[l];
-      float* ds = ds_all + p * wp;
-      const Vec16 cv = splat16(c), quarter = splat16(0.25f);
-      for (int64_t b = 0; b < blocks; ++b) store16(ds + b * d, load16(w + b * d) * (load16(dw + b * d) - cv) * quarter);
+      for (int r = 0; r < kDwRows && p0 + r < rows; ++r) store16(partial_c + (p0 + r) * d, c_lanes[r]);
+    }
+    // c[p]: each row's 16 partial sums added lane by lane in lane order, kCRows rows side by side
+    // (one row's sum is a chain of 16 dependent additions; interleaved, the rows' chains overlap).
+    for (int64_t p0 = 0; p0 < rows; p0 += kCRows) {
+      float c[kCRows] = {};
+      #pragma GCC unroll 16
+      for (int64_t l = 0; l < d; ++l) {
+        #pragma GCC unroll 16
+        for (int r = 0; r < kCRows; ++r) c[r] += partial_c[(p0 + r) * d + l];
+      }
+      for (int r = 0; r < kCRows && p0 + r < rows; ++r) {
+        float* ds = ds_all + (p0 + r) * wp;
+        const float* w = w_all + (p0 + r) * wp;
+        const Vec16 cv = splat16(c[r]), quarter = splat16(0.25f);
+        for (int64_t b = 0; b < blocks; ++b) store16(ds + b * d, load16(w + b * d) * (load16(ds + b * d) - cv) * quarter);
+      }
     }
     for (int64_t p = rows; p < rp; ++p) {
       for (int64_t j = 0; j < wp; ++j) ds_all[p * wp + j] = 0.0f;
@@ -159,7 +194,7 @@ void glimpse_backward(const float* q, int64_t q_head_stride, int64_t q_row_strid
     for (int64_t p0 = 0; p0 < rp; p0 += kDqRows) {
       Vec16 dq[kDqRows] = {};
       for (int64_t j = 0; j < width; ++j) {
-        const Vec16 key = load16(keys + j * d);
+        const Vec16 key = load16(kh + j * d);
         #pragma GCC unroll 16
         for (int r = 0; r < kDqRows; ++r) dq[r] += splat16(ds_all[(p0 + r) * wp + j]) * key;
       }
@@ -171,11 +206,11 @@ void glimpse_backward(const float* q, int64_t q_head_stride, int64_t q_row_strid
     for (int64_t k = 0; k < d; ++k) {
       for (int64_t j = 0; j < width; ++j) gk[k * width + j] = outer[k * wp + j];
     }
-    // dvalues^T = g^T W, then transposed into values' layout.
+    // dvalues^T = g^T W, straight into values_t's layout.
     outer_product_rows(gh, heads * d, w_all, rows, wp, outer);
-    float* gv = grad_values + h * width * d;
-    for (int64_t j = 0; j < width; ++j) {
-      for (int64_t k = 0; k < d; ++k) gv[j * d + k] = outer[k * wp + j];
+    float* gv = grad_values_t + h * d * width;
+    for (int64_t k = 0; k < d; ++k) {
+      for (int64_t j = 0; j < width; ++j) gv[k * width + j] = outer[k * wp + j];
     }
   }
 }
