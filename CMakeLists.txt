@@ -136,7 +136,7 @@ check_cxx_compiler_flag("-mavx512f -mavx512dq" NCO_HAVE_AVX512_FLAGS)
 if(NCO_HAVE_AVX512_FLAGS AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
   set_source_files_properties(src/models/kernels/fast_attention.cpp PROPERTIES
     SKIP_PRECOMPILE_HEADERS ON SKIP_UNITY_BUILD_INCLUSION ON
-    COMPILE_OPTIONS "-mavx512f;-mavx512dq;-mfma;-Wno-maybe-uninitialized")
+    COMPILE_OPTIONS "-mavx512f;-mavx512dq;-mfma;-ffp-contract=fast;-Wno-maybe-uninitialized")
 else()
   set_source_files_properties(src/models/kernels/fast_attention.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON SKIP_UNITY_BUILD_INCLUSION ON)
 endif()
@@ -157,9 +157,11 @@ else()
 endif()
 set_source_files_properties(src/models/kernels/sampler_scan.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON SKIP_UNITY_BUILD_INCLUSION ON COMPILE_OPTIONS "-O3;-fno-trapping-math")
 # The same kernels for AVX2 + FMA CPUs (the instruction set is checked at run time likewise).
+# Both units contract a * b + c into one FMA (-ffp-contract=fast, GCC's default for C++, stated):
+# the glimpse backward they share gives the same bits in both only so.
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
   set_source_files_properties(src/models/kernels/fast_attention_avx2.cpp PROPERTIES
-    SKIP_PRECOMPILE_HEADERS ON SKIP_UNITY_BUILD_INCLUSION ON COMPILE_OPTIONS "-mavx2;-mfma")
+    SKIP_PRECOMPILE_HEADERS ON SKIP_UNITY_BUILD_INCLUSION ON COMPILE_OPTIONS "-mavx2;-mfma;-ffp-contract=fast")
 else()
   set_source_files_properties(src/models/kernels/fast_attention_avx2.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON SKIP_UNITY_BUILD_INCLUSION ON)
 endif()

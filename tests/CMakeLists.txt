@@ -120,3 +120,8 @@ set_tests_properties(lint_kernel_units_define_no_weak_symbols PROPERTIES SKIP_RE
 add_test(NAME golden_models_fast_attention_avx2 COMMAND test_golden_models "greedy multi-start*,*: MTPOMO")
 set_tests_properties(golden_models_fast_attention_avx2 PROPERTIES LABELS golden TIMEOUT 900
                      ENVIRONMENT "NCO_ISA=avx2;NCO_TEST_FAST_MODES_ONLY=1;NCO_SKIP_EXIT=77" SKIP_RETURN_CODE 77)
+# The official training steps with the glimpse's fused forward and backward at AVX2 + FMA (the
+# backward gives the AVX-512 unit's bits, tests/models/test_fast_training.cpp; the forward its own).
+add_test(NAME train_step_golden_fast_attention_avx2 COMMAND test_train_step_golden)
+set_tests_properties(train_step_golden_fast_attention_avx2 PROPERTIES LABELS golden TIMEOUT 900
+                     ENVIRONMENT "NCO_ISA=avx2;NCO_SKIP_EXIT=77" SKIP_RETURN_CODE 77)

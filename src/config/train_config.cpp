@@ -36,8 +36,8 @@ void add_train_keys(ConfigSchema& s) {
          "keys. Same math in another float order (about 1e-7 relative), fewer products per step; false: the official "
          "code's operations, bit for bit"});
   s.add({"train.fast_attention", ValueType::Bool, "true",
-         "the decoder's glimpse in nco's own fused kernels during training (models/fast_decoder.h): its backward pass "
-         "(AVX-512 only), and its forward (AVX-512, or AVX2 + FMA). The same gradients to float round-off "
+         "the decoder's glimpse in nco's own fused kernels during training (models/fast_decoder.h): its forward and "
+         "backward passes (AVX-512, or AVX2 + FMA; the backward gives the same bits on both). The same gradients to float round-off "
          "(tests/models/test_fast_training.cpp) and models as good at the same seeds (results/cpu_fast_training/), "
          "not the official bits; where the CPU lacks the instruction set the official path runs. false: the official "
          "code's operations (the default until 2026-12-24; stored runs without this key ran so)",

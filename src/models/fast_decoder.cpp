@@ -47,7 +47,7 @@ std::string describe_training_arithmetic(bool fast_attention, bool fast_encoder)
   const auto* kernels = kernels::active_fast_attention();
   if (!fast_attention) return "the official operations (train.fast_attention false), instruction set " + isa;
   if (kernels == nullptr) return "the official operations: train.fast_attention needs avx2 or avx512, the instruction set here is " + isa;
-  const std::string passes = kernels->glimpse_backward != nullptr ? "forward and backward" : "forward (its backward the official operations: the fused one needs avx512)";
+  const std::string passes = kernels->glimpse_backward != nullptr ? "forward and backward" : "forward (its backward the official operations: no fused one at this instruction set)";
   return "the glimpse's fused kernels, " + passes +
          (fast_encoder ? "; the encoders' self-attention likewise (train.fast_encoder)" : "") +
          " (heads 16 wide; other shapes run the official operations), instruction set " + isa;

@@ -17,7 +17,7 @@ namespace nco::model {
 /// Whether this build and this CPU run fast kernels at the active instruction set (AVX-512 or
 /// AVX2 + FMA; NCO_ISA caps it, kernels/cpu_isa.h).
 bool fast_attention_available();
-/// Whether the active instruction set also has the fused glimpse backward (AVX-512 only).
+/// Whether the active instruction set also has the fused glimpse backward (AVX-512 and AVX2 + FMA both do).
 bool fused_backward_available();
 
 /// One line saying which arithmetic the decoder runs when `fast` (eval.fast_attention) is or is

@@ -94,7 +94,7 @@ std::vector<std::pair<const char*, const kernels::FastAttentionKernels*>> backwa
 
 TEST_CASE("the fused glimpse backward gives the official gradients to float round-off at every width", "[models][fast]") {
   const auto isas = backward_kernel_sets();
-  if (isas.empty()) NCO_SKIP(Missing::Tool, "this CPU runs no fused glimpse backward (AVX-512 only)");
+  if (isas.empty()) NCO_SKIP(Missing::Tool, "this CPU runs no fused glimpse backward (it needs AVX2 + FMA or AVX-512)");
   torch::manual_seed(17);
   // Widths around the 16-float partial sums and rows around nothing in particular (the kernel
   // works row by row); heads of 16 as the kernels need.
@@ -135,7 +135,7 @@ TEST_CASE("the fused glimpse backward gives the official gradients to float roun
 TEST_CASE("the decoder's glimpse takes the fused backward only under DecoderArithmetic::Fast", "[models][fast]") {
   const auto* active = kernels::active_fast_attention();
   if (active == nullptr || active->glimpse_backward == nullptr) {
-    NCO_SKIP(Missing::Tool, "no fused glimpse backward at this instruction set (AVX-512 only)");
+    NCO_SKIP(Missing::Tool, "no fused glimpse backward at this instruction set (it needs AVX2 + FMA or AVX-512)");
   }
   torch::manual_seed(23);
   const int64_t b = 3, p = 50, h = 8, d = 16, m = 51;
@@ -196,7 +196,7 @@ TEST_CASE("under DecoderArithmetic::Fast the glimpse's kept and recomputed weigh
   // workers, on which shard reserves first: the numbers must not (determinism).
   const auto* active = kernels::active_fast_attention();
   if (active == nullptr || active->glimpse_backward == nullptr) {
-    NCO_SKIP(Missing::Tool, "no fused glimpse backward at this instruction set (AVX-512 only)");
+    NCO_SKIP(Missing::Tool, "no fused glimpse backward at this instruction set (it needs AVX2 + FMA or AVX-512)");
   }
   torch::manual_seed(31);
   for (const int64_t m : {17, 51, 101}) {
@@ -225,7 +225,7 @@ TEST_CASE("under DecoderArithmetic::Fast the glimpse's kept and recomputed weigh
 TEST_CASE("the encoders' self-attention under autograd takes the fused kernels only with train.fast_encoder", "[models][fast]") {
   const auto* active = kernels::active_fast_attention();
   if (active == nullptr || active->glimpse_backward == nullptr) {
-    NCO_SKIP(Missing::Tool, "no fused glimpse backward at this instruction set (AVX-512 only)");
+    NCO_SKIP(Missing::Tool, "no fused glimpse backward at this instruction set (it needs AVX2 + FMA or AVX-512)");
   }
   torch::manual_seed(29);
   // Encoder shapes: every node is a query and a key; N + 1 around the kernels' 16-node registers.
@@ -273,7 +273,7 @@ TEST_CASE("keys laid out once per rollout for the fused backward give the per-ca
   // The decoder prepares the fused backward's operands once per rollout (prepare_glimpse_keys(...,
   // true)); the encoders' self-attention lays them out per call. Several decoding steps read the
   // same prepared keys, as in a rollout: every output and gradient must be the same bits either way.
-  if (!fused_backward_available()) NCO_SKIP(Missing::Tool, "no fused glimpse backward at this instruction set (AVX-512 only)");
+  if (!fused_backward_available()) NCO_SKIP(Missing::Tool, "no fused glimpse backward at this instruction set (it needs AVX2 + FMA or AVX-512)");
   torch::manual_seed(37);
   const int64_t b = 2, p = 20, h = 8, d = 16, m = 51, steps = 3;
   const auto k_leaf = torch::randn({b, m, h, d}).requires_grad_();
@@ -311,4 +311,35 @@ TEST_CASE("keys laid out once per rollout for the fused backward give the per-ca
     return torch::autograd::grad(outs, {v_leaf}, grads)[0];
   }();
   CHECK_FALSE(torch::equal(official, once[1]));
+}
+
+TEST_CASE("the fused glimpse backward gives the same bits at AVX2 + FMA and at AVX-512", "[models][fast]") {
+  // One source compiled into both units (glimpse_backward_impl.h): each sum over the same terms in
+  // the same order with the same fused multiply-adds, whatever the register tiles and widths, so a
+  // training step's backward does not depend on which of the two the CPU has.
+  const auto* avx2 = kernels::fast_attention_kernels(kernels::Isa::Avx2);
+  const auto* avx512 = kernels::fast_attention_kernels(kernels::Isa::Avx512);
+  if (avx2 == nullptr || avx512 == nullptr || avx2->glimpse_backward == nullptr || avx512->glimpse_backward == nullptr) {
+    NCO_SKIP(Missing::Tool, "this CPU does not run both the AVX2 and the AVX-512 glimpse backward");
+  }
+  torch::manual_seed(41);
+  for (const int64_t m : {1, 5, 16, 17, 33, 51, 101}) {
+    for (const int64_t p : {1, 3, 20, 50}) {
+      DYNAMIC_SECTION("M = " << m << ", P = " << p) {
+        const int64_t b = 2, h = 4, d = 16;
+        const auto q = (torch::randn({b, p, h, d}) * 2).transpose(1, 2);  // reshape_by_heads' layout
+        const auto keys_t = torch::randn({b, h, d, m}) * 2;
+        const auto values = torch::randn({b, h, m, d});
+        const auto allowed = allowed_for_backward(b, p, m);
+        const auto weights = torch::softmax(torch::matmul(q, keys_t) / 4 + additive_mask(allowed).unsqueeze(1), 3).contiguous();
+        const auto g = torch::randn({b, p, h * d});
+        const auto operands = glimpse_backward_operands(keys_t, values);
+        const auto at_avx2 = fast_glimpse_backward(q, operands, weights, g, avx2);
+        const auto at_avx512 = fast_glimpse_backward(q, operands, weights, g, avx512);
+        REQUIRE(at_avx2.size() == 3);
+        REQUIRE(at_avx512.size() == 3);
+        for (int i = 0; i < 3; ++i) CHECK(torch::equal(at_avx2[i], at_avx512[i]));
+      }
+    }
+  }
 }

@@ -42,10 +42,11 @@ namespace nco::model::kernels {
 ///
 /// glimpse_backward: the glimpse's gradients for one instance from the forward's attention weights
 /// (heads, rows, width) contiguous and the output's gradient grad_out (rows, heads * 16)
-/// contiguous; q, keys_t and values as for glimpse. Writes grad_q (heads, rows, 16), grad_keys_t
-/// (heads, 16, width) and grad_values (heads, width, 16), all contiguous; `workspace` holds
-/// glimpse_backward_workspace(rows, width) floats. Null where the instruction set has no such
-/// kernel (AVX2: glimpse_backward_impl.h says why).
+/// contiguous; q as for glimpse, the keys node by node (heads, width, 16) and the values
+/// transposed (heads, 16, width), both contiguous: the layouts its products read. Writes grad_q
+/// (heads, rows, 16), grad_keys_t and grad_values_t (heads, 16, width), all contiguous; `workspace` holds
+/// glimpse_backward_workspace(rows, width) floats. Both units have it, from one source
+/// (glimpse_backward_impl.h), with the same bits; null only in a unit built without it.
 struct FastAttentionKernels {
   int64_t (*glimpse_workspace)(int64_t width);
   void (*glimpse)(const float* q, int64_t q_head_stride, int64_t q_row_stride, const float* keys_t, const float* values,
@@ -54,9 +55,9 @@ struct FastAttentionKernels {
   void (*pointer)(const float* state, int64_t rows, int64_t d, const float* keys, int64_t keys_stride, const float* node_bias,
                   const float* mask, int64_t width, float clip, float* probs);
   int64_t (*glimpse_backward_workspace)(int64_t rows, int64_t width);
-  void (*glimpse_backward)(const float* q, int64_t q_head_stride, int64_t q_row_stride, const float* keys_t,
-                           const float* values, const float* weights, const float* grad_out, int64_t heads, int64_t rows,
-                           int64_t width, float* workspace, float* grad_q, float* grad_keys_t, float* grad_values);
+  void (*glimpse_backward)(const float* q, int64_t q_head_stride, int64_t q_row_stride, const float* keys,
+                           const float* values_t, const float* weights, const float* grad_out, int64_t heads, int64_t rows,
+                           int64_t width, float* workspace, float* grad_q, float* grad_keys_t, float* grad_values_t);
 };
 
 /// Each instruction set's kernels (fast_attention.cpp: AVX-512 F + DQ; fast_attention_avx2.cpp:

@@ -3,7 +3,8 @@
 // the vector width (one 8-float register is half a head of d = 16), in 16 vector registers instead
 // of 32 (so smaller tiles), with the masked loads, stores and reductions AVX-512 has in hardware
 // written out. The same function to float round-off as the official path, not the same bits as
-// the AVX-512 kernels either (sums run in another order).
+// the AVX-512 kernels either (sums run in another order), except the glimpse's backward, which
+// both units share (glimpse_backward_impl.h) and which gives the same bits in both.
 //
 // Compiled for AVX2 + FMA alone, with no torch header; the same rule as the AVX-512 unit holds:
 // no inline or template code of shared headers (tests/lint/kernel_unit_symbols.sh).
@@ -245,9 +246,11 @@ void pointer(const float* state, int64_t rows, int64_t d, const float* keys, int
   }
 }
 
-// No fused glimpse backward at this width (glimpse_backward_impl.h says why): training's glimpse
-// backward stays the official one here.
-const FastAttentionKernels kAvx2{glimpse_workspace, glimpse, pointer, nullptr, nullptr};
+// The glimpse backward: the AVX-512 unit's code at this width (the same bits as there).
+#define NCO_KERNEL_UNIT
+#include "models/kernels/glimpse_backward_impl.h"
+
+const FastAttentionKernels kAvx2{glimpse_workspace, glimpse, pointer, glimpse_backward_workspace, glimpse_backward};
 
 }  // namespace
 

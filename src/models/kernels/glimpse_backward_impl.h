@@ -1,10 +1,10 @@
-// The glimpse's backward pass for one instance (fast_attention.h, glimpse_backward), written with
-// GCC's 16-float vector type (one head of d = 16: one AVX-512 register) and compiled by the
-// AVX-512 unit. (GCC lowers the 16-float vectors poorly to AVX2, where each is two registers:
-// measured 12x slower than at AVX-512 even with AVX2-sized tiles, 5x slower than the official
-// backward, so the AVX2 unit has none and runs the official backward.) Included inside the unit's anonymous namespace: every function
-// here has internal linkage (tests/lint/kernel_unit_symbols.sh); nothing from the standard
-// library is instantiated either.
+// The glimpse's backward pass for one instance (fast_attention.h, glimpse_backward), written once
+// for both vector units: a head of d = 16 is one Vec16, one AVX-512 register, or under AVX2 a pair
+// of 8-float registers (below), with smaller register tiles. Each output's sums run over the same
+// terms in the same order, with the same fused multiply-adds, at every tile size and vector width,
+// so both units give the same bits. Included inside each unit's anonymous namespace: every
+// function here has internal linkage (tests/lint/kernel_unit_symbols.sh); nothing from the
+// standard library is instantiated either.
 //
 // Given the forward's attention weights w (rows x width per head) and the output's gradient g,
 // per head and query row p (scale 1/4 = 1/sqrt(16), exact):
@@ -24,24 +24,8 @@
 #error "glimpse_backward_impl.h belongs to the kernel units compiled for one instruction set"
 #endif
 
+#if defined(__AVX512F__)
 typedef float Vec16 __attribute__((vector_size(64)));
-
-constexpr int64_t kBackwardHead = 16;
-// Register tiles (AVX-512 has 32 registers; the tile loops are unrolled so that the accumulators
-// stay in registers, which -O2 alone does not do): the outer products dkeys^T = q^T dS and dvalues^T =
-// g^T W accumulate 8 coordinates x 2 registers of 16 nodes (16 accumulators; 2 vector loads and 8
-// broadcasts per 16 FMAs), dq 8 rows at a time (one load of a node's key per 8 FMAs), dW 2 rows by
-// 4 registers at a time (each load of the values feeds both rows). Eight independent chains of
-// FMAs, not four: a core with two FMA units of 4 cycles' latency keeps both busy only with 8 in
-// flight. A row's sums run in the same order whatever the tile, so the tiles do not change bits.
-constexpr int kTileCoordinates = 8;
-constexpr int kTileBlocks = 2;
-constexpr int kDqRows = 8;
-constexpr int kDwRows = 2;
-constexpr int kDwBlocks = 4;
-constexpr int kCRows = 8;
-static_assert(kDqRows % kCRows == 0, "the rows of c are summed in groups within the padded rows");
-
 inline Vec16 load16(const float* p) {
   Vec16 v;
   __builtin_memcpy(&v, p, sizeof v);
@@ -53,6 +37,61 @@ inline void store16(float* p, Vec16 v) { __builtin_memcpy(p, &v, sizeof v); }
 // of the tiles' operands are splats. The results are the same: the sign of a zero factor cannot
 // reach a sum of products that starts at +0.)
 inline Vec16 splat16(float x) { return Vec16{x, x, x, x, x, x, x, x, x, x, x, x, x, x, x, x}; }
+#else
+// Under AVX2 GCC keeps a 64-byte vector type in memory, not in two registers (every accumulator
+// loaded and stored around each FMA: 10x slower than this pair), so a head is two native 8-float
+// vectors. The operators are lane by lane; the compiler contracts a * b + c into one FMA here as
+// it does for Vec16 (both units: -ffp-contract=fast, GCC's default).
+typedef float Vec8 __attribute__((vector_size(32)));
+struct Vec16 {
+  Vec8 lo, hi;
+};
+inline Vec16 operator+(Vec16 a, Vec16 b) { return {a.lo + b.lo, a.hi + b.hi}; }
+inline Vec16 operator-(Vec16 a, Vec16 b) { return {a.lo - b.lo, a.hi - b.hi}; }
+inline Vec16 operator*(Vec16 a, Vec16 b) { return {a.lo * b.lo, a.hi * b.hi}; }
+inline Vec16& operator+=(Vec16& a, Vec16 b) { return a = a + b; }
+inline Vec16 load16(const float* p) {
+  Vec16 v;
+  __builtin_memcpy(&v.lo, p, sizeof v.lo);
+  __builtin_memcpy(&v.hi, p + 8, sizeof v.hi);
+  return v;
+}
+inline void store16(float* p, Vec16 v) {
+  __builtin_memcpy(p, &v.lo, sizeof v.lo);
+  __builtin_memcpy(p + 8, &v.hi, sizeof v.hi);
+}
+inline Vec16 splat16(float x) {
+  const Vec8 v{x, x, x, x, x, x, x, x};
+  return {v, v};
+}
+#endif
+
+constexpr int64_t kBackwardHead = 16;
+// Register tiles (AVX-512 has 32 registers; the tile loops are unrolled so that the accumulators
+// stay in registers, which -O2 alone does not do): the outer products dkeys^T = q^T dS and dvalues^T =
+// g^T W accumulate 8 coordinates x 2 registers of 16 nodes (16 accumulators; 2 vector loads and 8
+// broadcasts per 16 FMAs), dq 8 rows at a time (one load of a node's key per 8 FMAs), dW 2 rows by
+// 4 registers at a time (each load of the values feeds both rows). Eight independent chains of
+// FMAs, not four: a core with two FMA units of 4 cycles' latency keeps both busy only with 8 in
+// flight. A row's sums run in the same order whatever the tile, so the tiles do not change bits.
+#if defined(__AVX512F__)
+constexpr int kTileCoordinates = 8;
+constexpr int kTileBlocks = 2;
+constexpr int kDqRows = 8;
+constexpr int kDwRows = 2;
+constexpr int kDwBlocks = 4;
+constexpr int kCRows = 8;
+#else
+// AVX2's 16 registers, two per Vec16: 8 accumulators in each tile.
+constexpr int kTileCoordinates = 4;
+constexpr int kTileBlocks = 1;
+constexpr int kDqRows = 4;
+constexpr int kDwRows = 2;
+constexpr int kDwBlocks = 2;
+constexpr int kCRows = 4;
+#endif
+static_assert(kDqRows % kCRows == 0, "the rows of c are summed in groups within the padded rows");
+
 // Nodes padded to whole tiles of kTileBlocks registers; rows to whole groups of kDqRows.
 inline int64_t padded_width(int64_t n) {
   const int64_t tile = kTileBlocks * kBackwardHead;
