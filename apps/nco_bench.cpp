@@ -3,6 +3,7 @@
 //   env      environment step throughput under a random feasible policy (POMO rollouts)
 //   train    REINFORCE steps of backbone x strategy workloads, one JSON line each
 //   eval     x8 greedy evaluation workloads, one JSON line each
+//   kernels  the decoder's fused kernels alone at a glimpse's shapes, every instruction set, one thread
 //   compare  BEFORE.jsonl AFTER.jsonl: the before/after table of two saved runs
 // train/eval with --compare BEFORE.jsonl also print the table against the fresh lines.
 #include <torch/types.h>
@@ -23,6 +24,7 @@
 #include "envs/env.h"
 #include "envs/generator.h"
 #include "models/model.h"
+#include "bench/kernel_bench.h"
 #include "bench/op_categories.h"
 #include "bench/workloads.h"
 #include "runtime/thread_layout.h"
@@ -130,8 +132,8 @@ void add_options(CLI::App& cli, Args& a) {
   a.backbones = {default_backbone};
   a.strategies = {original_strategy};
   nco::train::BenchWorkload& w = a.workload;
-  cli.add_option("mode", a.mode, "mm, env, train, eval or compare")
-      ->check(CLI::IsMember({"mm", "env", "train", "eval", "compare"}))
+  cli.add_option("mode", a.mode, "mm, env, train, eval, kernels or compare")
+      ->check(CLI::IsMember({"mm", "env", "train", "eval", "kernels", "compare"}))
       ->required();
   cli.add_option("files", a.files, "compare: BEFORE.jsonl AFTER.jsonl")->expected(0, 2);
   cli.add_option("--backbone", a.backbones, "train/eval: backbones (" + nco::join(nco::model::backbone_names(), ", ") + "), or 'all'")
@@ -140,12 +142,16 @@ void add_options(CLI::App& cli, Args& a) {
                  "train/eval: query strategies (" + nco::join(nco::model::QueryStrategy::preset_names(), ", ") +
                      "), or 'all' for " + nco::join(nco::model::compared_strategy_names(), ", "))
       ->default_str(original_strategy);
-  cli.add_option("--size", a.sizes, "customers N (repeatable; env uses the first)")->default_str("50");
+  cli.add_option("--size", a.sizes,
+                 "customers N (repeatable; env uses the first; kernels: N query rows over N + 1 nodes)")
+      ->default_str("50");
   cli.add_option("--batch", a.batch,
                  "instances per step (train, default 64; env, default 64) or per chunk (eval, default nco-eval's)");
   cli.add_option("--instances", w.instances, "eval: instances decoded")->default_val(40);
   cli.add_option("--aug", w.aug, "eval: 1 or 8 augmentations")->default_val(8)->check(CLI::IsMember({1, 8}));
-  cli.add_option("--repeats", w.repeats, "mm: best of; env: batches; train: timed steps after 1 warm-up")->default_val(3);
+  cli.add_option("--repeats", w.repeats,
+                 "mm: best of; env: batches; train: timed steps after 1 warm-up; kernels: best of rounds of 0.2 s")
+      ->default_val(3);
   cli.add_option("--seed", w.seed, "random seed (weights, instances, sampling)")->default_val(1234);
   cli.add_option("--variant", w.variant, "the variant of generated instances")->default_val("CVRP");
   cli.add_option("--protocol", a.protocol, "env: mvmoe or routefinder")->default_val("mvmoe");
@@ -165,7 +171,7 @@ void add_options(CLI::App& cli, Args& a) {
                  "train/eval: one more pass timing every tensor operator of the timed work; print the top K by self time, "
                  "then the time by category (" + nco::join(std::vector<std::string>(nco::train::kOpCategories.begin(), nco::train::kOpCategories.end()), ", ") +
                  ", outside every operator) as shares of the worker time, to stderr; the shares also go on the JSON line (share_*)");
-  cli.add_option("--out", a.out_path, "train/eval: also write the JSON lines to FILE (atomically)");
+  cli.add_option("--out", a.out_path, "train/eval/kernels: also write the JSON lines to FILE (atomically)");
   cli.add_option("--compare", a.compare_path, "train/eval: print the before/after table against this saved JSON Lines file");
   cli.add_option("--threads", w.threads,
                  "mm/env: intra-op threads; train/eval: cores, i.e. workers running shards or chunks (sets train.threads / "
@@ -211,6 +217,26 @@ void run_workloads(const Args& a) {
   if (!before.empty()) print_comparison(before, fresh);
 }
 
+/// kernels: one JSON line per kernel, instruction set and --size, on one thread, against the
+/// one-thread matrix-product rate.
+void run_kernels(const Args& a) {
+  at::set_num_threads(1);
+  const double mm = nco::train::measure_mm_gflops(5);
+  std::string lines;
+  for (const auto size : a.sizes) {
+    if (size < 1) throw nco::ConfigError("nco-bench kernels: --size " + std::to_string(size) + " is below 1");
+    const nco::train::KernelBenchShape shape{size, size + 1, 8};
+    const auto measured = nco::train::run_kernel_bench(shape, static_cast<int>(a.workload.repeats), mm, a.workload.seed);
+    if (measured.empty()) std::fprintf(stderr, "no instruction set here runs nco's kernels (they need AVX2 + FMA or AVX-512)\n");
+    for (const auto& line : measured) {
+      std::printf("%s\n", line.str().c_str());
+      std::fflush(stdout);
+      lines += line.str() + "\n";
+    }
+    if (!a.out_path.empty()) nco::write_file_atomic(a.out_path, lines);
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -219,6 +245,7 @@ int main(int argc, char** argv) {
                "  env      environment steps under a random policy\n"
                "  train    REINFORCE steps (1 warm-up + --repeats timed), one JSON line per workload\n"
                "  eval     x8 greedy evaluation of --instances instances, one JSON line per workload\n"
+               "  kernels  the decoder's fused kernels alone (glimpse forward, backward) at every instruction set\n"
                "  compare  BEFORE.jsonl AFTER.jsonl: the before/after table of two saved runs\n"
                "Workloads are the cross product of --backbone x --strategy x --size."};
   Args a;
@@ -244,6 +271,10 @@ int main(int argc, char** argv) {
     if (a.mode == "env") {
       bench_env(nco::parse_protocol(a.protocol), nco::Variant::parse(a.workload.variant), a.sizes.front(),
                 a.batch > 0 ? a.batch : 64, static_cast<int>(a.workload.repeats), a.workload.seed);
+      return 0;
+    }
+    if (a.mode == "kernels") {
+      run_kernels(a);
       return 0;
     }
     run_workloads(a);

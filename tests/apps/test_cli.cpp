@@ -662,6 +662,34 @@ TEST_CASE("nco-bench train and eval print one valid JSON line per workload, and 
   check_error(run(bin("nco-bench") + " compare " + dir.file("bad.jsonl") + " " + dir.file("a.jsonl")), 3, "bad.jsonl:1");
 }
 
+TEST_CASE("nco-bench kernels times the fused kernels at every instruction set, with their counted FLOPs") {
+  TempDir dir;
+  const auto out = run(bin("nco-bench") + " kernels --size 20 --size 3 --repeats 1 --out " + dir.file("k.jsonl"));
+  INFO(out.output);
+  REQUIRE(out.code == 0);
+  std::vector<JsonObject> lines;
+  for (const auto& text : split(read_file(dir.file("k.jsonl")), '\n')) {
+    if (!text.empty()) lines.push_back(parse_json_line(text, "k.jsonl"));
+  }
+  if (lines.empty()) NCO_SKIP(Missing::Tool, "this CPU runs neither the AVX2 nor the AVX-512 kernels");
+  // Three kernels per instruction set and size: the forward, the forward keeping its weights, the backward.
+  REQUIRE(lines.size() % 6 == 0);
+  for (const auto& o : lines) {
+    INFO(json_string(o, "workload"));
+    const double p = json_number(o, "rows", 0), m = json_number(o, "width", 0), h = json_number(o, "heads", 0);
+    CHECK(m == p + 1);
+    CHECK(h == 8);
+    // Products of q k^T's size, 2 P M 16 FLOPs per head each: two forward, four backward.
+    const double products = json_string(o, "kernel") == "glimpse_backward" ? 4 : 2;
+    CHECK(json_number(o, "gflop_per_call", 0) == Approx(products * 2 * h * p * m * 16 / 1e9).epsilon(1e-5));
+    CHECK(json_number(o, "us_per_call", 0) > 0);
+    CHECK(json_number(o, "gflop_per_s", 0) ==
+          Approx(json_number(o, "gflop_per_call", 0) / (json_number(o, "us_per_call", 0) * 1e-6)).epsilon(1e-4));
+    CHECK(json_number(o, "fraction_of_mm", 0) > 0);
+  }
+  check_error(run(bin("nco-bench") + " kernels --size 0"), 2, "--size 0");
+}
+
 TEST_CASE("nco-bench eval with eval.fast_attention decodes through the fast kernels and says so") {
   // Heads of 16 (the kernels' width): 64 dimensions over 4 heads.
   auto json_bool = [](const JsonObject& o, const char* key) {
@@ -698,9 +726,8 @@ TEST_CASE("nco-bench train with train.fast_attention trains through the fused gl
   const auto it = line.find("fast_attention");
   REQUIRE(it != line.end());
   if (!std::get<bool>(it->second)) NCO_SKIP(Missing::Tool, "this CPU runs neither the AVX2 nor the AVX-512 kernels");
-  // The fused backward exists for AVX-512 alone; under AVX2 the official backward runs.
-  const bool fused_backward = json_string(line, "isa") == "avx512";
-  CHECK((out.output.find("nco::fast_glimpse_backward") != std::string::npos) == fused_backward);
+  // Both instruction sets that run the fused forward run the fused backward too.
+  CHECK(out.output.find("nco::fast_glimpse_backward") != std::string::npos);
   CHECK(out.output.find("nco::fast_glimpse\n") != std::string::npos);  // the forward, as no weights are kept
 }
 
