@@ -9,6 +9,7 @@
 #include <torch/types.h>
 #include <torch/utils.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <fstream>
@@ -218,23 +219,28 @@ void run_workloads(const Args& a) {
 }
 
 /// kernels: one JSON line per kernel, instruction set and --size, on one thread, against the
-/// one-thread matrix-product rate.
+/// one-thread matrix-product rate: the better of a reading before and one after (on a shared
+/// machine noise only lowers it, and a low reading would inflate the fractions).
 void run_kernels(const Args& a) {
   at::set_num_threads(1);
-  const double mm = nco::train::measure_mm_gflops(5);
-  std::string lines;
+  const double mm_before = nco::train::measure_mm_gflops(5);
+  std::vector<std::pair<nco::train::KernelBenchShape, std::vector<nco::train::KernelTiming>>> measured;
   for (const auto size : a.sizes) {
     if (size < 1) throw nco::ConfigError("nco-bench kernels: --size " + std::to_string(size) + " is below 1");
     const nco::train::KernelBenchShape shape{size, size + 1, 8};
-    const auto measured = nco::train::run_kernel_bench(shape, static_cast<int>(a.workload.repeats), mm, a.workload.seed);
-    if (measured.empty()) std::fprintf(stderr, "no instruction set here runs nco's kernels (they need AVX2 + FMA or AVX-512)\n");
-    for (const auto& line : measured) {
-      std::printf("%s\n", line.str().c_str());
-      std::fflush(stdout);
-      lines += line.str() + "\n";
+    std::fprintf(stderr, "kernels P=%ld M=%ld ...\n", shape.rows, shape.width);
+    measured.emplace_back(shape, nco::train::time_kernels(shape, static_cast<int>(a.workload.repeats), a.workload.seed));
+    if (measured.back().second.empty()) {
+      std::fprintf(stderr, "no instruction set here runs nco's kernels (they need AVX2 + FMA or AVX-512)\n");
     }
-    if (!a.out_path.empty()) nco::write_file_atomic(a.out_path, lines);
   }
+  const double mm = std::max(mm_before, nco::train::measure_mm_gflops(5));
+  std::string lines;
+  for (const auto& [shape, timings] : measured) {
+    for (const auto& t : timings) lines += nco::train::kernel_line(shape, t, mm).str() + "\n";
+  }
+  std::printf("%s", lines.c_str());
+  if (!a.out_path.empty()) nco::write_file_atomic(a.out_path, lines);
 }
 
 }  // namespace

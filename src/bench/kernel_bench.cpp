@@ -43,7 +43,7 @@ std::vector<float> uniform(std::mt19937& gen, std::size_t n, float lo, float hi)
 
 }  // namespace
 
-std::vector<JsonLine> run_kernel_bench(const KernelBenchShape& shape, int repeats, double mm_gflops, uint64_t seed) {
+std::vector<KernelTiming> time_kernels(const KernelBenchShape& shape, int repeats, uint64_t seed) {
   const int64_t p = shape.rows, m = shape.width, h = shape.heads;
   std::mt19937 gen(static_cast<std::mt19937::result_type>(seed));
   // One instance's operands in the layouts the kernels take (fast_attention.h): q (H, P, 16),
@@ -65,8 +65,7 @@ std::vector<JsonLine> run_kernel_bench(const KernelBenchShape& shape, int repeat
   const std::vector<float> mask(static_cast<std::size_t>(p * m), 0.0f);
   // Every product of the glimpse has q k^T's multiply-adds: two forward, four backward.
   const double product_flops = 2.0 * static_cast<double>(h * p * m * kHead);
-  const std::string shape_key = "P=" + std::to_string(p) + " M=" + std::to_string(m) + " H=" + std::to_string(h);
-  std::vector<JsonLine> lines;
+  std::vector<KernelTiming> timings;
   for (const auto isa : {model::kernels::Isa::Avx512, model::kernels::Isa::Avx2}) {
     const model::kernels::FastAttentionKernels* k = model::kernels::fast_attention_kernels(isa);
     if (k == nullptr) continue;
@@ -77,12 +76,7 @@ std::vector<JsonLine> run_kernel_bench(const KernelBenchShape& shape, int repeat
                  kept);
     };
     const auto report = [&](const std::string& kernel, double seconds, double flops) {
-      JsonLine line;
-      line.add("workload", "kernel " + kernel + " " + model::kernels::isa_name(isa) + " " + shape_key).add("mode", "kernel");
-      line.add("kernel", kernel).add("isa", model::kernels::isa_name(isa)).add("rows", p).add("width", m).add("heads", h);
-      line.add("us_per_call", 1e6 * seconds).add("gflop_per_call", flops / 1e9).add("gflop_per_s", flops / seconds / 1e9);
-      line.add("mm_gflop_per_s", mm_gflops).add("fraction_of_mm", flops / seconds / 1e9 / mm_gflops);
-      lines.push_back(line);
+      timings.push_back({kernel, model::kernels::isa_name(isa), seconds, flops});
     };
     report("glimpse", seconds_per_call([&] { forward(nullptr); }, repeats), 2 * product_flops);
     report("glimpse_keeping_weights", seconds_per_call([&] { forward(weights.data()); }, repeats), 2 * product_flops);
@@ -98,7 +92,19 @@ std::vector<JsonLine> run_kernel_bench(const KernelBenchShape& shape, int repeat
         repeats);
     report("glimpse_backward", backward, 4 * product_flops);
   }
-  return lines;
+  return timings;
+}
+
+JsonLine kernel_line(const KernelBenchShape& shape, const KernelTiming& t, double mm_gflops) {
+  const std::string shape_key =
+      "P=" + std::to_string(shape.rows) + " M=" + std::to_string(shape.width) + " H=" + std::to_string(shape.heads);
+  const double gflops = t.flops_per_call / t.seconds_per_call / 1e9;
+  JsonLine line;
+  line.add("workload", "kernel " + t.kernel + " " + t.isa + " " + shape_key).add("mode", "kernel");
+  line.add("kernel", t.kernel).add("isa", t.isa).add("rows", shape.rows).add("width", shape.width).add("heads", shape.heads);
+  line.add("us_per_call", 1e6 * t.seconds_per_call).add("gflop_per_call", t.flops_per_call / 1e9).add("gflop_per_s", gflops);
+  line.add("mm_gflop_per_s", mm_gflops).add("fraction_of_mm", gflops / mm_gflops);
+  return line;
 }
 
 }  // namespace nco::train

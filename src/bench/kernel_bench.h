@@ -6,6 +6,7 @@
 #pragma once
 
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "core/json_line.h"
@@ -18,10 +19,18 @@ struct KernelBenchShape {
   int64_t heads = 8;    ///< heads of 16
 };
 
-/// One JSON line per kernel and instruction set: microseconds per call (the fastest of `repeats`
-/// rounds of about 0.2 s each), the counted multiply-add FLOPs (two products of q k^T's size
-/// forward, four backward), their rate and its fraction of `mm_gflops`. Empty where no
-/// instruction set runs the kernels.
-std::vector<JsonLine> run_kernel_bench(const KernelBenchShape& shape, int repeats, double mm_gflops, uint64_t seed);
+/// One kernel at one instruction set: the fastest of `repeats` rounds of about 0.2 s each.
+struct KernelTiming {
+  std::string kernel;  ///< glimpse, glimpse_keeping_weights, glimpse_backward
+  std::string isa;
+  double seconds_per_call = 0;
+  double flops_per_call = 0;  ///< counted multiply-add FLOPs: two products of q k^T's size forward, four backward
+};
+
+/// Every kernel at every instruction set this build and CPU run; empty where none does.
+std::vector<KernelTiming> time_kernels(const KernelBenchShape& shape, int repeats, uint64_t seed);
+
+/// Its JSON line: microseconds per call, the FLOPs' rate and its fraction of `mm_gflops`.
+JsonLine kernel_line(const KernelBenchShape& shape, const KernelTiming& t, double mm_gflops);
 
 }  // namespace nco::train
