@@ -456,18 +456,14 @@ at::Tensor glimpse(const at::Tensor& q, const GlimpseKeys& keys, const NodeMask&
   }
   if (!tracked) return glimpse_forward(q, keys, mask.additive);
   const bool fast = arithmetic == DecoderArithmetic::Fast && fast_attention_available();
-  if (fast && keys.backward_values_t.defined()) {
-    return RecomputingGlimpse::apply(q, keys.keys_t, keys.values, keys.backward_keys, keys.backward_values_t, mask.additive,
-                                     mask.kept(), fast, true);
-  }
-  if (fast && fused_backward_available()) {
+  GlimpseBackwardOperands operands{keys.backward_keys, keys.backward_values_t};
+  if (fast && !operands.values_t.defined() && fused_backward_available()) {
     // Keys prepared for this call only (the encoders' self-attention): laid out here.
-    const auto operands = glimpse_backward_operands(keys.keys_t, keys.values);
-    return RecomputingGlimpse::apply(q, keys.keys_t, keys.values, operands.keys, operands.values_t, mask.additive,
-                                     mask.kept(), fast, true);
+    operands = glimpse_backward_operands(keys.keys_t, keys.values);
   }
-  return RecomputingGlimpse::apply(q, keys.keys_t, keys.values, keys.keys_t, keys.values, mask.additive, mask.kept(), fast,
-                                   false);
+  const bool laid_out = fast && operands.values_t.defined();
+  return RecomputingGlimpse::apply(q, keys.keys_t, keys.values, laid_out ? operands.keys : keys.keys_t,
+                                   laid_out ? operands.values_t : keys.values, mask.additive, mask.kept(), fast, laid_out);
 }
 
 at::Tensor glimpse(const at::Tensor& q, const GlimpseKeys& keys, const at::Tensor& mask) {

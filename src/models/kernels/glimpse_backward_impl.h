@@ -74,22 +74,18 @@ constexpr int64_t kBackwardHead = 16;
 // 4 registers at a time (each load of the values feeds both rows). Eight independent chains of
 // FMAs, not four: a core with two FMA units of 4 cycles' latency keeps both busy only with 8 in
 // flight. A row's sums run in the same order whatever the tile, so the tiles do not change bits.
+// AVX2 has 16 registers, two per Vec16: tiles of 8 accumulators there.
 #if defined(__AVX512F__)
-constexpr int kTileCoordinates = 8;
-constexpr int kTileBlocks = 2;
-constexpr int kDqRows = 8;
-constexpr int kDwRows = 2;
-constexpr int kDwBlocks = 4;
-constexpr int kCRows = 8;
+constexpr bool kWideUnit = true;
 #else
-// AVX2's 16 registers, two per Vec16: 8 accumulators in each tile.
-constexpr int kTileCoordinates = 4;
-constexpr int kTileBlocks = 1;
-constexpr int kDqRows = 4;
-constexpr int kDwRows = 2;
-constexpr int kDwBlocks = 2;
-constexpr int kCRows = 4;
+constexpr bool kWideUnit = false;
 #endif
+constexpr int kTileCoordinates = kWideUnit ? 8 : 4;
+constexpr int kTileBlocks = kWideUnit ? 2 : 1;
+constexpr int kDqRows = kWideUnit ? 8 : 4;
+constexpr int kDwRows = 2;
+constexpr int kDwBlocks = kWideUnit ? 4 : 2;
+constexpr int kCRows = kDqRows;
 static_assert(kDqRows % kCRows == 0, "the rows of c are summed in groups within the padded rows");
 
 // Nodes padded to whole tiles of kTileBlocks registers; rows to whole groups of kDqRows.
