@@ -9,6 +9,8 @@
 #include <torch/nn/modules/batchnorm.h>
 
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 
 #include "core/error.h"
 #include "core/strings.h"
@@ -49,10 +51,22 @@ at::Tensor additive_mask(const at::Tensor& allowed) {
   }
   // One pass instead of zeros, a negation and a fill (three over B P (N+1) at every step).
   auto out = at::empty(allowed.sizes(), allowed.options().dtype(at::kFloat));
-  const bool* a = allowed.data_ptr<bool>();
+  static_assert(sizeof(bool) == 1 && sizeof(float) == sizeof(uint32_t), "bool tensors hold bytes of 0 or 1");
+  const auto* a = reinterpret_cast<const uint8_t*>(allowed.data_ptr<bool>());
   float* o = out.data_ptr<float>();
   const int64_t n = allowed.numel();
-  for (int64_t i = 0; i < n; ++i) o[i] = a[i] ? 0.0f : -INFINITY;
+  // The select as integer arithmetic, (a - 1) & bits(-inf): 0 for 1, -inf for 0. Blocks of a fixed
+  // count, so that the compiler's cheapest vectorisation (this unit's -O2) takes them; the scalar
+  // select it leaves alone was 2 % of a training step.
+  constexpr uint32_t minus_infinity = 0xff800000u;
+  constexpr int64_t block = 16;
+  uint32_t bits[block];
+  int64_t i = 0;
+  for (; i + block <= n; i += block) {
+    for (int64_t j = 0; j < block; ++j) bits[j] = (static_cast<uint32_t>(a[i + j]) - 1u) & minus_infinity;
+    std::memcpy(o + i, bits, sizeof(bits));
+  }
+  for (; i < n; ++i) o[i] = a[i] != 0 ? 0.0f : -INFINITY;
   return out;
 }
 

@@ -3,6 +3,7 @@
 #include <torch/autograd.h>
 #include <torch/types.h>
 
+#include <cstdint>
 #include <vector>
 
 #include "models/blocks.h"
@@ -10,6 +11,21 @@
 namespace nco::model {
 
 namespace detail {
+
+namespace {
+
+// out += x over d floats, in blocks of a fixed count so that this unit's -O2 vectorises them
+// (each element's addition is the same either way; the two never overlap).
+void add_into(float* __restrict out, const float* __restrict x, int64_t d) {
+  constexpr int64_t block = 16;
+  int64_t c = 0;
+  for (; c + block <= d; c += block) {
+    for (int64_t j = 0; j < block; ++j) out[c + j] += x[c + j];
+  }
+  for (; c < d; ++c) out[c] += x[c];
+}
+
+}  // namespace
 
 void add_gathered_rows(at::Tensor& gradient, const at::Tensor& rows, const at::Tensor& source) {
   const auto src = source.contiguous();
@@ -19,28 +35,30 @@ void add_gathered_rows(at::Tensor& gradient, const at::Tensor& rows, const at::T
   float* g = gradient.data_ptr<float>();
   // Each destination's contributions summed first, in index order (the dense path's (0 + a) + b
   // is a + b), then added to the buffer once per destination; the buffer starts at +0 as the
-  // first dense gradient's zeros do.
+  // first dense gradient's zeros do. A destination gathered once (most rows: only rollouts
+  // standing on the same node share one) has the sum x, so it takes x directly.
+  std::vector<int32_t> count(static_cast<std::size_t>(gradient.size(0)), 0);
+  for (int64_t i = 0; i < k; ++i) ++count[static_cast<std::size_t>(row[i])];
   std::vector<int64_t> slot(static_cast<std::size_t>(gradient.size(0)), -1);
   std::vector<int64_t> destinations;
-  destinations.reserve(static_cast<std::size_t>(k));
-  std::vector<float> sums(static_cast<std::size_t>(k * d));
+  std::vector<float> sums;
   for (int64_t i = 0; i < k; ++i) {
-    int64_t& at = slot[static_cast<std::size_t>(row[i])];
     const float* x = s + i * d;
+    if (count[static_cast<std::size_t>(row[i])] == 1) {
+      add_into(g + row[i] * d, x, d);
+      continue;
+    }
+    int64_t& at = slot[static_cast<std::size_t>(row[i])];
     if (at < 0) {
       at = static_cast<int64_t>(destinations.size());
       destinations.push_back(row[i]);
-      float* sum = sums.data() + at * d;
-      for (int64_t c = 0; c < d; ++c) sum[c] = x[c];
+      sums.insert(sums.end(), x, x + d);
     } else {
-      float* sum = sums.data() + at * d;
-      for (int64_t c = 0; c < d; ++c) sum[c] += x[c];
+      add_into(sums.data() + at * d, x, d);
     }
   }
   for (std::size_t u = 0; u < destinations.size(); ++u) {
-    float* out = g + destinations[u] * d;
-    const float* sum = sums.data() + static_cast<int64_t>(u) * d;
-    for (int64_t c = 0; c < d; ++c) out[c] += sum[c];
+    add_into(g + destinations[u] * d, sums.data() + static_cast<int64_t>(u) * d, d);
   }
 }
 

@@ -98,3 +98,18 @@ TEST_CASE("add_gathered_rows: per-destination sums in index order, then one addi
   one_by_one.index_add_(0, rows, source);
   CHECK(one_by_one[1][0].item<float>() == 1.0f);  // what adding straight into the buffer would give
 }
+
+TEST_CASE("add_gathered_rows: once-gathered and shared destinations together equal the dense gradient's addition",
+          "[row_gather]") {
+  // Rows 0 and 3 gathered several times (rollouts standing on the same node), the others once or
+  // never: each destination must end as buffer + (its contributions summed in index order), the
+  // dense path's index_add into zeros followed by one addition.
+  auto gen = at::make_generator<at::CPUGeneratorImpl>(2468);
+  const auto rows = torch::tensor({0, 3, 5, 0, 7, 3, 3, 1, 0, 6}, torch::kLong);
+  const auto source = torch::randn({rows.numel(), 37}, gen);
+  const auto start = torch::randn({9, 37}, gen);
+  auto gradient = start.clone();
+  model::detail::add_gathered_rows(gradient, rows, source);
+  const auto dense = torch::zeros({9, 37}).index_add_(0, rows, source);
+  CHECK(torch::equal(gradient, start + dense));
+}
