@@ -257,6 +257,8 @@ JsonLine run_bench(const BenchWorkload& w, double mm_gflops) {
   if (w.mode == "train") {
     line.add("shards", m.shards)
         .add("fast_encoder", config.get_bool("train.fast_attention") && config.get_bool("train.fast_encoder") &&
+                                 model::fast_attention_available())
+        .add("fast_pointer", config.get_bool("train.fast_attention") && config.get_bool("train.fast_pointer") &&
                                  model::fast_attention_available());
   }
   line.add("parameters", m.parameters).add("fused_softmax", model::glimpse_uses_fused_softmax())

@@ -50,6 +50,11 @@ void add_train_keys(ConfigSchema& s) {
          "the official bits. false: the encoder at the official operations (the default until 2026-12-24; stored runs "
          "without this key ran so)",
          {}, false, "false"});
+  s.add({"train.fast_pointer", ValueType::Bool, "false",
+         "with train.fast_attention: the decoder's pointer in nco's fused kernel during training too (models/fast_decoder.h: "
+         "the scores, tanh and softmax in one pass per block of rows, kept for the backward, whose score gradient needs no "
+         "exponential; AVX-512, or AVX2 + FMA). The same gradients to float round-off (tests/models/test_fast_training.cpp), "
+         "not the official bits; MVMoE's mixture pointer stays at the official operations. false: the official operations"});
   s.add({"train.nproc", ValueType::Int, "1",
          "data-parallel processes on this machine (what nco-train --nproc sets; a sweep point's training then runs "
          "nco-train with as many workers)"});
@@ -106,6 +111,7 @@ TrainConfig read_train_config(const Config& config, Protocol protocol) {
   t.factored_decoding = config.get_bool("train.factored_decoding");
   t.fast_attention = config.get_bool("train.fast_attention");
   t.fast_encoder = config.get_bool("train.fast_encoder");
+  t.fast_pointer = config.get_bool("train.fast_pointer");
   if (t.saved_activations_mib > (int64_t{1} << 20)) {
     throw ConfigError(config.origin("train.saved_activations_mib") + ": key 'train.saved_activations_mib': at most 1048576 (1 TiB)");
   }

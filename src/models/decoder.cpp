@@ -204,7 +204,8 @@ at::Tensor DecoderImpl::decode(const QueryParts& parts, const at::Tensor& h_last
   auto heads = glimpse(q, keys_, glimpse_mask, arithmetic_);
   if (folded_keys_.defined() && !record_state_ && !record_logits_) {
     if (options_.combine == "moe") return mixture_pointer(heads, probability_mask, aux);
-    return pointer_probs(heads, folded_keys_, probability_mask, options_.logit_clipping, folded_bias_, arithmetic_);
+    return pointer_probs(heads, folded_keys_, probability_mask, options_.logit_clipping, folded_bias_, arithmetic_,
+                         fused_pointer_under_autograd_);
   }
   const bool early = parts.residual.defined() && options_.residual_before_projection;
   if (early) heads = heads + parts.residual;
@@ -215,7 +216,8 @@ at::Tensor DecoderImpl::decode(const QueryParts& parts, const at::Tensor& h_last
   if (adapter_) state = adapter_(state);
   if (record_state_) last_state_ = state.detach();
   if (record_logits_) last_logits_ = pointer_scores(state, pointer_keys_).detach();
-  return pointer_probs(state, pointer_keys_, probability_mask, options_.logit_clipping, {}, arithmetic_);
+  return pointer_probs(state, pointer_keys_, probability_mask, options_.logit_clipping, {}, arithmetic_,
+                       fused_pointer_under_autograd_);
 }
 
 }  // namespace nco::model

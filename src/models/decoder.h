@@ -62,9 +62,14 @@ class DecoderImpl : public torch::nn::Module {
   /// (train.factored_decoding), evaluation does not (eval.factored_decoding).
   void set_factored(bool on);
   bool factored() const { return factored_; }
-  /// The glimpse's and the pointer's arithmetic where no gradient is recorded (glimpse.h): the
-  /// official bits by default; DecoderArithmetic::Fast for eval.fast_attention.
-  void set_arithmetic(DecoderArithmetic arithmetic) { arithmetic_ = arithmetic; }
+  /// The glimpse's and the pointer's arithmetic (glimpse.h): the official bits by default;
+  /// DecoderArithmetic::Fast for eval.fast_attention, and in training (train.fast_attention) the
+  /// glimpse's forward and backward. `fused_pointer_under_autograd`: with Fast, the pointer's too
+  /// (train.fast_pointer).
+  void set_arithmetic(DecoderArithmetic arithmetic, bool fused_pointer_under_autograd = false) {
+    arithmetic_ = arithmetic;
+    fused_pointer_under_autograd_ = fused_pointer_under_autograd;
+  }
   DecoderArithmetic arithmetic() const { return arithmetic_; }
   /// Whether the current batch's head combine is folded into the pointer keys (factored, a dense
   /// combine or a MoE of linear experts, and a state that is the combine's output itself).
@@ -156,6 +161,7 @@ class DecoderImpl : public torch::nn::Module {
   at::Tensor original_keys_;  ///< while the keys are adapted: set_kv's
   bool factored_ = false;
   DecoderArithmetic arithmetic_ = DecoderArithmetic::Official;
+  bool fused_pointer_under_autograd_ = false;
   /// While folded: W^T K (B, d, N+1) and b K (B, 1, N+1); for a MoE, the E experts' side by side
   /// along the last axis, (B, d, E (N+1)) and (B, 1, E (N+1)).
   at::Tensor folded_keys_, folded_bias_;

@@ -42,7 +42,7 @@ std::string describe_decoder_arithmetic(bool fast) {
   return "the official operations at the official code's bits, instruction set " + isa;
 }
 
-std::string describe_training_arithmetic(bool fast_attention, bool fast_encoder) {
+std::string describe_training_arithmetic(bool fast_attention, bool fast_encoder, bool fast_pointer) {
   const std::string isa = active_isa_name();
   const auto* kernels = kernels::active_fast_attention();
   if (!fast_attention) return "the official operations (train.fast_attention false), instruction set " + isa;
@@ -50,6 +50,7 @@ std::string describe_training_arithmetic(bool fast_attention, bool fast_encoder)
   const std::string passes = kernels->glimpse_backward != nullptr ? "forward and backward" : "forward (its backward the official operations: no fused one at this instruction set)";
   return "the glimpse's fused kernels, " + passes +
          (fast_encoder ? "; the encoders' self-attention likewise (train.fast_encoder)" : "") +
+         (fast_pointer ? "; the pointer likewise, except MVMoE's mixture pointer (train.fast_pointer)" : "") +
          " (heads 16 wide; other shapes run the official operations), instruction set " + isa;
 }
 
@@ -161,8 +162,8 @@ std::vector<at::Tensor> fast_glimpse_backward(const at::Tensor& q, const at::Ten
   return g;
 }
 
-at::Tensor fast_pointer(const at::Tensor& state, const at::Tensor& keys, const at::Tensor& node_bias, const at::Tensor& mask,
-                        double clip, const kernels::FastAttentionKernels* with) {
+FastPointer fast_pointer_saving(const at::Tensor& state, const at::Tensor& keys, const at::Tensor& node_bias,
+                                const at::Tensor& mask, double clip, bool keep_tanh, const kernels::FastAttentionKernels* with) {
   const kernels::FastAttentionKernels* kernel = with != nullptr ? with : kernels::active_fast_attention();
   if (kernel == nullptr || state.dim() != 3 || keys.dim() != 3 || mask.dim() != 3) return {};
   const int64_t b = state.size(0), p = state.size(1), d = state.size(2), m = keys.size(2);
@@ -176,7 +177,9 @@ at::Tensor fast_pointer(const at::Tensor& state, const at::Tensor& keys, const a
   const bool layouts = state.is_contiguous() && (keys_rows || keys_transposed) && mask.is_contiguous();
   if (!shapes || !layouts || !floats({&state, &keys, &mask})) return {};
   RECORD_FUNCTION("nco::fast_pointer", std::vector<c10::IValue>({state, keys}));
-  auto out = at::empty({b, p, m}, state.options());
+  FastPointer out;
+  out.probs = at::empty({b, p, m}, state.options());
+  if (keep_tanh) out.tanh = at::empty({b, p, m}, state.options());
   // The kernel reads the keys along the nodes: a transposed operand is copied once per call (d x M
   // floats per instance, against the d x M x P multiply-adds that read it).
   const at::Tensor k = keys_rows ? keys : keys.contiguous();
@@ -184,12 +187,31 @@ at::Tensor fast_pointer(const at::Tensor& state, const at::Tensor& keys, const a
   const float* keys_data = k.data_ptr<float>();
   const float* bias_data = node_bias.defined() ? node_bias.data_ptr<float>() : nullptr;
   const float* mask_data = mask.data_ptr<float>();
-  float* out_data = out.data_ptr<float>();
+  float* probs_data = out.probs.data_ptr<float>();
+  float* tanh_data = keep_tanh ? out.tanh.data_ptr<float>() : nullptr;
   for (int64_t i = 0; i < b; ++i) {
     kernel->pointer(state_data + i * state.stride(0), p, d, keys_data + i * k.stride(0), k.stride(1),
                     bias_data != nullptr ? bias_data + i * node_bias.stride(0) : nullptr, mask_data + i * mask.stride(0), m,
-                    static_cast<float>(clip), out_data + i * out.stride(0));
+                    static_cast<float>(clip), probs_data + i * p * m, tanh_data != nullptr ? tanh_data + i * p * m : nullptr);
   }
+  return out;
+}
+
+at::Tensor fast_pointer(const at::Tensor& state, const at::Tensor& keys, const at::Tensor& node_bias, const at::Tensor& mask,
+                        double clip, const kernels::FastAttentionKernels* with) {
+  return fast_pointer_saving(state, keys, node_bias, mask, clip, false, with).probs;
+}
+
+at::Tensor fast_pointer_score_gradient(const at::Tensor& probs, const at::Tensor& tanh, const at::Tensor& grad, double clip,
+                                       int64_t d, const kernels::FastAttentionKernels* with) {
+  const kernels::FastAttentionKernels* kernel = with != nullptr ? with : kernels::active_fast_attention();
+  if (kernel == nullptr || probs.dim() != 3 || tanh.sizes() != probs.sizes() || grad.sizes() != probs.sizes()) return {};
+  if (!probs.is_contiguous() || !tanh.is_contiguous() || !grad.is_contiguous() || !floats({&probs, &tanh, &grad})) return {};
+  RECORD_FUNCTION("nco::fast_pointer_backward", std::vector<c10::IValue>({probs, grad}));
+  auto out = at::empty_like(probs);
+  const int64_t m = probs.size(2);
+  kernel->pointer_backward(probs.data_ptr<float>(), tanh.data_ptr<float>(), grad.data_ptr<float>(), probs.numel() / m, m,
+                           static_cast<float>(clip), d, out.data_ptr<float>());
   return out;
 }
 

@@ -24,8 +24,8 @@ bool fused_backward_available();
 /// not asked for, and at which instruction set (kernels/cpu_isa.h): what nco-eval logs.
 std::string describe_decoder_arithmetic(bool fast);
 
-/// The same for a training run (train.fast_attention, train.fast_encoder): what its log says ran.
-std::string describe_training_arithmetic(bool fast_attention, bool fast_encoder);
+/// The same for a training run (train.fast_attention, train.fast_encoder, train.fast_pointer): what its log says ran.
+std::string describe_training_arithmetic(bool fast_attention, bool fast_encoder, bool fast_pointer = false);
 /// The active instruction set's name (NCO_ISA, capped by the CPU): "avx512", "avx2", "portable".
 std::string active_isa_name();
 
@@ -74,5 +74,21 @@ std::vector<at::Tensor> fast_glimpse_backward(const at::Tensor& q, const at::Ten
 /// does not apply.
 at::Tensor fast_pointer(const at::Tensor& state, const at::Tensor& keys, const at::Tensor& node_bias, const at::Tensor& mask,
                         double clip, const kernels::FastAttentionKernels* with = nullptr);
+
+/// fast_pointer's probabilities and, with keep_tanh, the tanh of its scaled scores (B, P, M): what
+/// training's fast pointer (train.fast_pointer) keeps for its backward. Undefined where the kernel
+/// does not apply (as fast_pointer).
+struct FastPointer {
+  at::Tensor probs, tanh;
+};
+FastPointer fast_pointer_saving(const at::Tensor& state, const at::Tensor& keys, const at::Tensor& node_bias,
+                                const at::Tensor& mask, double clip, bool keep_tanh,
+                                const kernels::FastAttentionKernels* with = nullptr);
+
+/// The gradient of fast_pointer's scores state . keys + node_bias (B, P, M) from its probabilities,
+/// its tanh and the probabilities' gradient, all (B, P, M) contiguous (kernels::pointer_backward);
+/// the state's and keys' gradients are two products of it. Undefined where the kernel does not apply.
+at::Tensor fast_pointer_score_gradient(const at::Tensor& probs, const at::Tensor& tanh, const at::Tensor& grad, double clip,
+                                       int64_t d, const kernels::FastAttentionKernels* with = nullptr);
 
 }  // namespace nco::model

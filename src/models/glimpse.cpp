@@ -341,39 +341,85 @@ bool use_fused_training_pointer() { return training_pointer().usable; }
 // expensive half (a product over the embedding). The cheap half, the probabilities from the tanh,
 // is recomputed in the backward either way.
 //
+// `fast` (train.fast_pointer): nco's fused kernel (fast_decoder.h) instead, keeping its tanh and
+// its probabilities while the budget lasts (else the backward runs the kernel again, which gives
+// the forward's bits), and the backward's score gradient from those two without an exponential.
+//
 // With a node bias (a folded head combine's, decoder.h) the same, as a second Function: autograd
 // takes no undefined inputs, and the bias has a gradient of its own.
 at::Tensor pointer_forward_saving(torch::autograd::AutogradContext* ctx, const at::Tensor& state, const at::Tensor& keys,
-                                  const at::Tensor& node_bias, const at::Tensor& additive, const at::Tensor& kept, double clip) {
+                                  const at::Tensor& node_bias, const at::Tensor& additive, const at::Tensor& kept, double clip,
+                                  bool fast) {
   const int64_t tanh_bytes = state.size(0) * state.size(1) * keys.size(2) * static_cast<int64_t>(sizeof(float));
+  FastPointer fused;
+  if (fast) {
+    const bool keep = SavedActivationBudget::reserve(2 * tanh_bytes);
+    fused = fast_pointer_saving(state, keys, node_bias, additive, clip, keep);
+    if (fused.probs.defined()) {
+      ctx->saved_data["clip"] = clip;
+      ctx->saved_data["kept_tanh"] = keep;
+      ctx->saved_data["fast"] = true;
+      std::vector<at::Tensor> saved{state, keys, additive};
+      if (keep) {
+        saved.push_back(fused.tanh);
+        saved.push_back(fused.probs);
+      }
+      if (node_bias.defined()) saved.push_back(node_bias);
+      ctx->save_for_backward(saved);
+      return fused.probs;
+    }
+  }
   const bool keep = SavedActivationBudget::reserve(tanh_bytes);
   ctx->saved_data["clip"] = clip;
   ctx->saved_data["kept_tanh"] = keep;
+  ctx->saved_data["fast"] = false;
   std::vector<at::Tensor> saved{state, keys, kept};
   // One pass per row where it gives the plain bits (probed), else the tensor operations.
-  FusedPointer fused;
-  if (use_fused_training_pointer()) fused = fused_pointer_saving(state, keys, node_bias, additive, clip, keep);
-  const auto t = fused.probs.defined() ? fused.tanh : pointer_tanh(state, keys, node_bias);
+  FusedPointer official;
+  if (use_fused_training_pointer()) official = fused_pointer_saving(state, keys, node_bias, additive, clip, keep);
+  const auto t = official.probs.defined() ? official.tanh : pointer_tanh(state, keys, node_bias);
   if (keep) saved.push_back(t);
   if (node_bias.defined()) saved.push_back(node_bias);
   ctx->save_for_backward(saved);
-  return fused.probs.defined() ? fused.probs : pointer_from_tanh(t, additive, clip);
+  return official.probs.defined() ? official.probs : pointer_from_tanh(t, additive, clip);
+}
+
+// The gradient of the scores state . keys + node_bias under train.fast_pointer.
+at::Tensor fast_score_gradient(torch::autograd::AutogradContext* ctx, const torch::autograd::variable_list& saved,
+                               const at::Tensor& grad, const at::Tensor& node_bias) {
+  const auto &state = saved[0], &keys = saved[1], &additive = saved[2];
+  const double clip = ctx->saved_data["clip"].toDouble();
+  FastPointer kept;
+  if (ctx->saved_data["kept_tanh"].toBool()) {
+    kept.tanh = saved[3];
+    kept.probs = saved[4];
+  } else {
+    kept = fast_pointer_saving(state, keys, node_bias, additive, clip, true);
+  }
+  auto g = fast_pointer_score_gradient(kept.probs, kept.tanh, grad.contiguous(), clip, state.size(2));
+  TORCH_INTERNAL_ASSERT(g.defined(), "the fast pointer's backward refused the forward's own operands");
+  return g;
 }
 
 // The gradients of the state, the keys and (where given) the node bias.
 torch::autograd::tensor_list pointer_backward(torch::autograd::AutogradContext* ctx, const at::Tensor& grad, bool biased) {
   const auto saved = ctx->get_saved_variables();
-  const auto &state = saved[0], &keys = saved[1], &kept = saved[2];
-  const bool kept_tanh = ctx->saved_data["kept_tanh"].toBool();
+  const auto &state = saved[0], &keys = saved[1];
   const auto node_bias = biased ? saved.back() : at::Tensor();
-  const double clip = ctx->saved_data["clip"].toDouble();
-  const double scale = std::sqrt(static_cast<double>(state.size(2)));
-  const auto t = kept_tanh ? saved[3] : pointer_tanh(state, keys, node_bias);
   at::Tensor grad_scores;
-  if (use_fused_training_pointer()) {
-    grad_scores = fused_pointer_score_gradient(t, kept, grad.contiguous(), clip, state.size(2), training_pointer().contracted_sum);
+  if (ctx->saved_data["fast"].toBool()) {
+    grad_scores = fast_score_gradient(ctx, saved, grad, node_bias);
+  } else {
+    const auto& kept = saved[2];
+    const bool kept_tanh = ctx->saved_data["kept_tanh"].toBool();
+    const double clip = ctx->saved_data["clip"].toDouble();
+    const double scale = std::sqrt(static_cast<double>(state.size(2)));
+    const auto t = kept_tanh ? saved[3] : pointer_tanh(state, keys, node_bias);
+    if (use_fused_training_pointer()) {
+      grad_scores = fused_pointer_score_gradient(t, kept, grad.contiguous(), clip, state.size(2), training_pointer().contracted_sum);
+    }
+    if (!grad_scores.defined()) grad_scores = plain_pointer_score_gradient(t, kept, grad, clip, scale);
   }
-  if (!grad_scores.defined()) grad_scores = plain_pointer_score_gradient(t, kept, grad, clip, scale);
   const auto grad_state = batched_matmul_any(grad_scores, keys.transpose(1, 2));
   const auto grad_keys = batched_matmul_any(state.transpose(1, 2), grad_scores);
   return {grad_state, grad_keys, biased ? grad_scores.sum(1, true) : at::Tensor()};
@@ -382,24 +428,25 @@ torch::autograd::tensor_list pointer_backward(torch::autograd::AutogradContext* 
 class RecomputingPointer : public torch::autograd::Function<RecomputingPointer> {
  public:
   static at::Tensor forward(torch::autograd::AutogradContext* ctx, const at::Tensor& state, const at::Tensor& keys,
-                            const at::Tensor& additive, const at::Tensor& kept, double clip) {
-    return pointer_forward_saving(ctx, state, keys, at::Tensor(), additive, kept, clip);
+                            const at::Tensor& additive, const at::Tensor& kept, double clip, bool fast) {
+    return pointer_forward_saving(ctx, state, keys, at::Tensor(), additive, kept, clip, fast);
   }
   static torch::autograd::tensor_list backward(torch::autograd::AutogradContext* ctx, torch::autograd::tensor_list grads) {
     const auto g = pointer_backward(ctx, grads[0], false);
-    return {g[0], g[1], at::Tensor(), at::Tensor(), at::Tensor()};
+    return {g[0], g[1], at::Tensor(), at::Tensor(), at::Tensor(), at::Tensor()};
   }
 };
 
 class RecomputingBiasedPointer : public torch::autograd::Function<RecomputingBiasedPointer> {
  public:
   static at::Tensor forward(torch::autograd::AutogradContext* ctx, const at::Tensor& state, const at::Tensor& keys,
-                            const at::Tensor& node_bias, const at::Tensor& additive, const at::Tensor& kept, double clip) {
-    return pointer_forward_saving(ctx, state, keys, node_bias, additive, kept, clip);
+                            const at::Tensor& node_bias, const at::Tensor& additive, const at::Tensor& kept, double clip,
+                            bool fast) {
+    return pointer_forward_saving(ctx, state, keys, node_bias, additive, kept, clip, fast);
   }
   static torch::autograd::tensor_list backward(torch::autograd::AutogradContext* ctx, torch::autograd::tensor_list grads) {
     const auto g = pointer_backward(ctx, grads[0], true);
-    return {g[0], g[1], g[2], at::Tensor(), at::Tensor(), at::Tensor()};
+    return {g[0], g[1], g[2], at::Tensor(), at::Tensor(), at::Tensor(), at::Tensor()};
   }
 };
 
@@ -411,7 +458,7 @@ NodeMask NodeMask::of(const at::Tensor& mask) {
 }
 
 at::Tensor pointer_probs(const at::Tensor& state, const at::Tensor& keys, const NodeMask& mask, double clip,
-                         const at::Tensor& node_bias, DecoderArithmetic arithmetic) {
+                         const at::Tensor& node_bias, DecoderArithmetic arithmetic, bool fast_under_autograd) {
   const bool tracked = at::GradMode::is_enabled() &&
                        (state.requires_grad() || keys.requires_grad() || (node_bias.defined() && node_bias.requires_grad()));
   if (arithmetic == DecoderArithmetic::Reference) return plain_pointer(state, keys, mask.additive, clip, node_bias);
@@ -424,8 +471,9 @@ at::Tensor pointer_probs(const at::Tensor& state, const at::Tensor& keys, const 
     if (out.defined()) return out;
   }
   if (!tracked) return plain_pointer(state, keys, mask.additive, clip, node_bias);
-  if (node_bias.defined()) return RecomputingBiasedPointer::apply(state, keys, node_bias, mask.additive, mask.kept(), clip);
-  return RecomputingPointer::apply(state, keys, mask.additive, mask.kept(), clip);
+  const bool fast = fast_under_autograd && arithmetic == DecoderArithmetic::Fast && fast_attention_available();
+  if (node_bias.defined()) return RecomputingBiasedPointer::apply(state, keys, node_bias, mask.additive, mask.kept(), clip, fast);
+  return RecomputingPointer::apply(state, keys, mask.additive, mask.kept(), clip, fast);
 }
 
 at::Tensor pointer_probs(const at::Tensor& state, const at::Tensor& keys, const at::Tensor& mask, double clip,

@@ -43,12 +43,15 @@ struct NodeMask {
 };
 
 // With the step's mask built once (NodeMask) and the arithmetic chosen: Official is what the
-// tensor-mask overloads below promise bit for bit; Fast is fast_decoder.h where it applies.
+// tensor-mask overloads below promise bit for bit; Fast is fast_decoder.h where it applies
+// (without autograd; under autograd the glimpse's fused forward and backward, and the pointer's
+// only with fast_under_autograd, train.fast_pointer).
 
 at::Tensor glimpse(const at::Tensor& q, const GlimpseKeys& keys, const NodeMask& mask,
                    DecoderArithmetic arithmetic = DecoderArithmetic::Official);
 at::Tensor pointer_probs(const at::Tensor& state, const at::Tensor& keys, const NodeMask& mask, double clip,
-                         const at::Tensor& node_bias = {}, DecoderArithmetic arithmetic = DecoderArithmetic::Official);
+                         const at::Tensor& node_bias = {}, DecoderArithmetic arithmetic = DecoderArithmetic::Official,
+                         bool fast_under_autograd = false);
 
 /// q (B, H, P, d); `mask` (B, P, M): bool, true where a node may be attended (0 / -inf), or a
 /// float mask added to the scores as it is (CaDA's 0 / 1 bias). Returns (B, P, H*d), bitwise

@@ -74,8 +74,9 @@ std::shared_ptr<RoutingModelImpl> replicate(const RoutingModelImpl& model) {
   return copy;
 }
 
-void RoutingModelImpl::set_arithmetic(DecoderArithmetic arithmetic, bool fused_encoder_under_autograd) {
-  light_decoder().set_arithmetic(arithmetic);
+void RoutingModelImpl::set_arithmetic(DecoderArithmetic arithmetic, bool fused_encoder_under_autograd,
+                                      bool fused_pointer_under_autograd) {
+  light_decoder().set_arithmetic(arithmetic, fused_pointer_under_autograd);
   set_attention_arithmetic(*this, arithmetic, fused_encoder_under_autograd);
 }
 

@@ -38,8 +38,10 @@ class RoutingModelImpl : public torch::nn::Module {
   /// The arithmetic of the decoder's glimpse and pointer and of the encoders' self-attention
   /// (arithmetic.h); a rollout sets it before it encodes. `fused_encoder_under_autograd`: with
   /// Fast, the encoders' self-attention takes the fused kernels while gradients are recorded too
-  /// (train.fast_encoder).
-  void set_arithmetic(DecoderArithmetic arithmetic, bool fused_encoder_under_autograd = false);
+  /// (train.fast_encoder); `fused_pointer_under_autograd`: the decoder's pointer likewise
+  /// (train.fast_pointer).
+  void set_arithmetic(DecoderArithmetic arithmetic, bool fused_encoder_under_autograd = false,
+                      bool fused_pointer_under_autograd = false);
 
   /// The architecture it was built from (set by build_model).
   const ModelConfig& config() const { return config_; }

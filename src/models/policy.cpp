@@ -56,7 +56,7 @@ RolloutRun::RolloutRun(RoutingModelImpl& model, const Instance& instance, const 
     : state_(std::make_unique<State>(model, instance, options, env_options_of(options))) {
   State& s = *state_;
   model.light_decoder().set_factored(options.factored);
-  model.set_arithmetic(options.arithmetic, options.fast_encoder);
+  model.set_arithmetic(options.arithmetic, options.fast_encoder, options.fast_pointer);
   model.begin(instance, options.gen);
   const int64_t b = s.env.batch(), p = s.env.pomo();
   s.probs_of_chosen.push_back(torch::ones({b, p}));  // the initial depot

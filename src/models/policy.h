@@ -37,6 +37,8 @@ struct RolloutOptions {
   /// With Fast: the encoders' self-attention in the fused kernels under autograd too
   /// (train.fast_encoder; RoutingModelImpl::set_arithmetic).
   bool fast_encoder = false;
+  /// With Fast: the decoder's pointer in the fused kernel under autograd too (train.fast_pointer).
+  bool fast_pointer = false;
   /// Called at every decoding step with the state the model saw, its probabilities (B, P, N+1)
   /// and the chosen action (B, P), before the env moves: what analyses of the decoder read.
   std::function<void(const Env& env, const at::Tensor& probs, const at::Tensor& action)> observe;

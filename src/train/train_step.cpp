@@ -65,6 +65,7 @@ model::RolloutOptions sampling(const EnvConfig& env, const TrainConfig& train, a
   o.factored = train.factored_decoding;
   o.arithmetic = train.fast_attention ? model::DecoderArithmetic::Fast : model::DecoderArithmetic::Official;
   o.fast_encoder = train.fast_attention && train.fast_encoder;
+  o.fast_pointer = train.fast_attention && train.fast_pointer;
   return o;
 }
 

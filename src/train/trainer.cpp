@@ -356,7 +356,7 @@ TrainResult Run::go() {
                model_config_.backbone, attention_mask_name(model_config_.strategy.mask) + "/" + model_config_.strategy.context,
                protocol_name(env_.protocol), model::parameter_count(*model_), at::get_num_threads(), env_.variants.size(),
                env_.size, train_.batch_size, train_.instances_per_epoch, train_.epochs);
-  spdlog::info("training arithmetic: {}", model::describe_training_arithmetic(train_.fast_attention, train_.fast_encoder));
+  spdlog::info("training arithmetic: {}", model::describe_training_arithmetic(train_.fast_attention, train_.fast_encoder, train_.fast_pointer));
   install_stop_handlers();
   const int64_t per_epoch = train_.batches_per_epoch();
   Progress progress(train_.epochs * per_epoch, position_.step);

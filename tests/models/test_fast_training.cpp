@@ -343,3 +343,105 @@ TEST_CASE("the fused glimpse backward gives the same bits at AVX2 + FMA and at A
     }
   }
 }
+
+namespace {
+
+// The pointer's score gradient ds = p (g - S) c (1 - t^2) / sqrt(d), S = sum_j g_j p_j, exactly
+// (in double) from the probabilities p and tanh t the kernel is handed, and a bound on the
+// kernel's float error from the arithmetic: S is a sum of M products (at most M + 1 roundings of
+// the running magnitude sum_j |g_j p_j|); g - S one rounding; then four products (the scale
+// clip / sqrt(d) rounded once, (1 - t^2) by one fused multiply-add), each one rounding of the result.
+std::pair<at::Tensor, at::Tensor> exact_pointer_score_gradient(const at::Tensor& p, const at::Tensor& t, const at::Tensor& g,
+                                                               double clip, int64_t d) {
+  const auto P = p.to(torch::kDouble), T = t.to(torch::kDouble), G = g.to(torch::kDouble);
+  const int64_t m = p.size(2);
+  const double factor = clip / std::sqrt(static_cast<double>(d));
+  const auto s = (G * P).sum(2, true);
+  const auto ds = P * (G - s) * factor * (1 - T * T);
+  const auto err_s = static_cast<double>(m + 1) * kU * (G * P).abs().sum(2, true);
+  const auto bound = P.abs() * factor * (1 - T * T).abs() * (err_s + kU * (G - s).abs()) + 6 * kU * ds.abs();
+  return {ds, bound};
+}
+
+}  // namespace
+
+TEST_CASE("the fused pointer backward gives the exact score gradient to float round-off at every instruction set",
+          "[models][fast]") {
+  std::vector<std::pair<const char*, const kernels::FastAttentionKernels*>> sets;
+  for (const auto isa : {kernels::Isa::Avx2, kernels::Isa::Avx512}) {
+    if (const auto* k = kernels::fast_attention_kernels(isa)) sets.emplace_back(kernels::isa_name(isa), k);
+  }
+  if (sets.empty()) NCO_SKIP(Missing::Tool, "no fast kernels at this instruction set (AVX2 or AVX-512 needed)");
+  torch::NoGradGuard no_grad;
+  torch::manual_seed(43);
+  for (const int64_t m : {1, 5, 16, 17, 51, 101}) {
+    for (const int64_t p : {1, 7, 50}) {
+      DYNAMIC_SECTION("M = " << m << ", P = " << p) {
+        const int64_t b = 2, d = 128;
+        const auto state = torch::randn({b, p, d});
+        const auto keys = torch::randn({b, d, m}) * 1.5;
+        const auto allowed = allowed_for_backward(b, p, m);
+        const auto g = torch::randn({b, p, m});
+        // The forward's probabilities and tanh, from the fast kernel itself (what training keeps).
+        const auto fwd = fast_pointer_saving(state, keys, {}, additive_mask(allowed), 10.0, true);
+        REQUIRE(fwd.tanh.defined());
+        CHECK(torch::equal(fwd.probs, fast_pointer(state, keys, {}, additive_mask(allowed), 10.0)));
+        const auto [exact, bound] = exact_pointer_score_gradient(fwd.probs, fwd.tanh, g, 10.0, d);
+        for (const auto& [isa, k] : sets) {
+          const auto got = fast_pointer_score_gradient(fwd.probs, fwd.tanh, g, 10.0, d, k);
+          REQUIRE(got.defined());
+          const auto excess = ((got.to(torch::kDouble) - exact).abs() - bound).max().item<double>();
+          INFO(isa << ": max |fused - exact| = " << (got.to(torch::kDouble) - exact).abs().max().item<double>());
+          CHECK(excess <= 0);
+          // A masked node's probability is exactly 0, and so is its gradient.
+          CHECK((got.masked_select(~allowed) == 0).all().item<bool>());
+        }
+      }
+    }
+  }
+}
+
+TEST_CASE("the pointer under autograd takes the fused kernels only with fast_under_autograd, kept or recomputed alike",
+          "[models][fast]") {
+  if (!fast_attention_available()) NCO_SKIP(Missing::Tool, "no fast kernels at this instruction set (AVX2 or AVX-512 needed)");
+  torch::manual_seed(47);
+  const int64_t b = 3, p = 50, d = 128, m = 51;
+  const auto state = torch::randn({b, p, d}).requires_grad_();
+  const auto keys = (torch::randn({b, d, m}) * 1.5).requires_grad_();
+  const auto bias = torch::randn({b, 1, m}).requires_grad_();
+  const auto allowed = allowed_for_backward(b, p, m);
+  const auto g = torch::randn({b, p, m});
+  const auto grads = [&](DecoderArithmetic arithmetic, bool fused) {
+    const auto out = pointer_probs(state, keys, NodeMask::of(allowed), 10.0, bias, arithmetic, fused);
+    auto gr = torch::autograd::grad({out}, {state, keys, bias}, {g});
+    gr.insert(gr.begin(), out.detach());
+    return gr;
+  };
+  const auto official = grads(DecoderArithmetic::Official, false);
+  // train.fast_attention without train.fast_pointer: the official pointer, bit for bit.
+  const auto fast_glimpse_only = grads(DecoderArithmetic::Fast, false);
+  for (int i = 0; i < 4; ++i) CHECK(torch::equal(fast_glimpse_only[i], official[i]));
+  // With it: the fused forward and backward; outside a step's scope nothing is kept (the backward
+  // runs the forward kernel again), inside it the tanh and probabilities are: the same bits.
+  const auto recomputed = grads(DecoderArithmetic::Fast, true);
+  std::vector<at::Tensor> kept;
+  {
+    const SavedActivationBudget scope(int64_t{1} << 30);
+    kept = grads(DecoderArithmetic::Fast, true);
+    CHECK(SavedActivationBudget::reserved() > 0);
+  }
+  for (int i = 0; i < 4; ++i) CHECK(torch::equal(kept[i], recomputed[i]));
+  // What the pieces give by hand: the kernel's probabilities, its score gradient, two products.
+  {
+    const torch::NoGradGuard no_grad;
+    const auto fwd = fast_pointer_saving(state.detach(), keys.detach(), bias.detach(), additive_mask(allowed), 10.0, true);
+    CHECK(torch::equal(recomputed[0], fwd.probs));
+    const auto ds = fast_pointer_score_gradient(fwd.probs, fwd.tanh, g, 10.0, d);
+    CHECK(torch::equal(recomputed[1], torch::bmm(ds, keys.detach().transpose(1, 2))));
+    CHECK(torch::equal(recomputed[3], ds.sum(1, true)));
+  }
+  // Not the official bits, the same function: the probabilities within the forward's bound (the
+  // fast pointer test's), and not equal (else this test could not tell the paths apart).
+  CHECK_FALSE(torch::equal(recomputed[1], official[1]));
+  CHECK(max_abs_difference(recomputed[0], official[0]) <= 2e-6);
+}

@@ -332,11 +332,16 @@ TEST_CASE("one training step equals the official Trainer._train_one_batch", "[tr
           // shorter than the gradient's).
           // And with the encoders' self-attention fused too (train.fast_encoder), where heads are
           // 16 wide; the same tolerances again (its sums are per head and row as well).
-          enum class Fused { None, Decoder, DecoderAndEncoder };
-          for (const Fused fused : {Fused::None, Fused::Decoder, Fused::DecoderAndEncoder}) {
+          // And with the pointer fused as well (train.fast_pointer): its sums are per row, over the
+          // embedding (forward) and the nodes (backward), as the official pointer's.
+          enum class Fused { None, Decoder, DecoderAndEncoder, DecoderEncoderAndPointer };
+          for (const Fused fused : {Fused::None, Fused::Decoder, Fused::DecoderAndEncoder, Fused::DecoderEncoderAndPointer}) {
             const bool fast = fused != Fused::None;
             if (fast && !model::fast_attention_available()) continue;
-            const char* mode = fused == Fused::None ? "" : fused == Fused::Decoder ? " (fast attention)" : " (fast attention and encoder)";
+            const char* mode = fused == Fused::None                ? ""
+                               : fused == Fused::Decoder           ? " (fast attention)"
+                               : fused == Fused::DecoderAndEncoder ? " (fast attention and encoder)"
+                                                                   : " (fast attention, encoder and pointer)";
             DYNAMIC_SECTION(case_name << label << mode << ": teacher-forcing the official tours gives the official update") {
               const auto m = model::load_official(shared_golden() + sm.dir + "/weights.pt", sm.backbone);
               auto optimizer = train::make_optimizer(tc, *m.model);
@@ -345,7 +350,8 @@ TEST_CASE("one training step equals the official Trainer._train_one_batch", "[tr
               o.forced_actions = tours;
               o.factored = factored;
               if (fast) o.arithmetic = model::DecoderArithmetic::Fast;
-              o.fast_encoder = fused == Fused::DecoderAndEncoder;
+              o.fast_encoder = fused == Fused::DecoderAndEncoder || fused == Fused::DecoderEncoderAndPointer;
+              o.fast_pointer = fused == Fused::DecoderEncoderAndPointer;
               const model::Rollout r = model::rollout(*m.model, batch, o);
               const auto before = snapshot(*m.model);
               const auto stats = train::reinforce_update(*m.model, *optimizer, nullptr, tc, batch, r);

@@ -200,7 +200,7 @@ void glimpse(const float* q, int64_t q_head_stride, int64_t q_row_stride, const 
 }
 
 void pointer(const float* state, int64_t rows, int64_t d, const float* keys, int64_t keys_stride, const float* node_bias,
-                  const float* mask, int64_t width, float clip, float* probs) {
+                  const float* mask, int64_t width, float clip, float* probs, float* tanh_out) {
   const Columns cols(width);
   const __m512 inverse_scale = _mm512_set1_ps(1.0f / std::sqrt(static_cast<float>(d)));
   const __m512 clip_v = _mm512_set1_ps(clip);
@@ -217,7 +217,9 @@ void pointer(const float* state, int64_t rows, int64_t d, const float* keys, int
       if (r >= valid) return;
       if (node_bias != nullptr) acc = _mm512_add_ps(acc, _mm512_maskz_loadu_ps(lanes, node_bias + t * kLanes));
       const __m512 m = _mm512_mask_loadu_ps(minus_inf, lanes, mask + (p0 + r) * width + t * kLanes);
-      const __m512 logit = _mm512_fmadd_ps(clip_v, tanh16(_mm512_mul_ps(acc, inverse_scale)), m);
+      const __m512 th = tanh16(_mm512_mul_ps(acc, inverse_scale));
+      if (tanh_out != nullptr) _mm512_mask_storeu_ps(tanh_out + (p0 + r) * width + t * kLanes, lanes, th);
+      const __m512 logit = _mm512_fmadd_ps(clip_v, th, m);
       _mm512_mask_storeu_ps(probs + (p0 + r) * width + t * kLanes, lanes, logit);
       row_max[r] = _mm512_max_ps(row_max[r], logit);
     });
@@ -232,10 +234,37 @@ void pointer(const float* state, int64_t rows, int64_t d, const float* keys, int
   }
 }
 
+void pointer_backward(const float* probs, const float* tanh, const float* grad, int64_t rows, int64_t width, float clip,
+                      int64_t d, float* grad_scores) {
+  const Columns cols(width);
+  const __m512 factor = _mm512_set1_ps(clip / std::sqrt(static_cast<float>(d)));
+  const __m512 one = _mm512_set1_ps(1.0f);
+  for (int64_t p = 0; p < rows; ++p) {
+    const float* pr = probs + p * width;
+    const float* t = tanh + p * width;
+    const float* g = grad + p * width;
+    float* out = grad_scores + p * width;
+    __m512 sum = _mm512_setzero_ps();
+    for (int64_t j = 0; j < cols.registers; ++j) {
+      const __mmask16 lanes = cols.lanes(j);
+      sum = _mm512_fmadd_ps(_mm512_maskz_loadu_ps(lanes, g + j * kLanes), _mm512_maskz_loadu_ps(lanes, pr + j * kLanes), sum);
+    }
+    const __m512 total = _mm512_set1_ps(_mm512_reduce_add_ps(sum));
+    for (int64_t j = 0; j < cols.registers; ++j) {
+      const __mmask16 lanes = cols.lanes(j);
+      const __m512 tj = _mm512_maskz_loadu_ps(lanes, t + j * kLanes);
+      const __m512 dlogit = _mm512_mul_ps(_mm512_sub_ps(_mm512_maskz_loadu_ps(lanes, g + j * kLanes), total),
+                                          _mm512_maskz_loadu_ps(lanes, pr + j * kLanes));
+      _mm512_mask_storeu_ps(out + j * kLanes, lanes, _mm512_mul_ps(_mm512_mul_ps(dlogit, factor), _mm512_fnmadd_ps(tj, tj, one)));
+    }
+  }
+}
+
 #define NCO_KERNEL_UNIT
 #include "models/kernels/glimpse_backward_impl.h"
 
-const FastAttentionKernels kAvx512{glimpse_workspace, glimpse, pointer, glimpse_backward_workspace, glimpse_backward};
+const FastAttentionKernels kAvx512{glimpse_workspace, glimpse, pointer, pointer_backward, glimpse_backward_workspace,
+                                   glimpse_backward};
 
 }  // namespace
 

@@ -39,6 +39,14 @@ namespace nco::model::kernels {
 ///   probs[p] = softmax(clip * tanh((state[p] . keys + node_bias) / sqrt(d)) + mask[p])
 /// state (rows, d) contiguous, d a multiple of 16; keys (d, width) with rows `keys_stride` apart;
 /// node_bias (width) or null; mask (rows, width) additive; probs (rows, width) contiguous.
+/// `tanh_out`, where not null, receives tanh((state[p] . keys + node_bias) / sqrt(d)), (rows,
+/// width) contiguous: what training's fast pointer keeps for its backward (train.fast_pointer).
+///
+/// pointer_backward: the gradient of the pointer's scores (state . keys + node_bias, before the
+/// division by sqrt(d)) from the forward's probabilities and tanh (rows, width) and the
+/// probabilities' gradient grad (rows, width), all contiguous:
+///   grad_scores[p] = (grad[p] - sum_j grad[p, j] probs[p, j]) probs[p] clip (1 - tanh[p]^2) / sqrt(d)
+/// (softmax's and tanh's derivatives; a masked node has probability exactly 0, so its gradient is 0).
 ///
 /// glimpse_backward: the glimpse's gradients for one instance from the forward's attention weights
 /// (heads, rows, width) contiguous and the output's gradient grad_out (rows, heads * 16)
@@ -53,7 +61,9 @@ struct FastAttentionKernels {
                   const float* mask, int64_t heads, int64_t rows, int64_t width, float* workspace, float* out,
                   float* weights);
   void (*pointer)(const float* state, int64_t rows, int64_t d, const float* keys, int64_t keys_stride, const float* node_bias,
-                  const float* mask, int64_t width, float clip, float* probs);
+                  const float* mask, int64_t width, float clip, float* probs, float* tanh_out);
+  void (*pointer_backward)(const float* probs, const float* tanh, const float* grad, int64_t rows, int64_t width, float clip,
+                           int64_t d, float* grad_scores);
   int64_t (*glimpse_backward_workspace)(int64_t rows, int64_t width);
   void (*glimpse_backward)(const float* q, int64_t q_head_stride, int64_t q_row_stride, const float* keys,
                            const float* values_t, const float* weights, const float* grad_out, int64_t heads, int64_t rows,

@@ -216,7 +216,7 @@ void glimpse(const float* q, int64_t q_head_stride, int64_t q_row_stride, const 
 }
 
 void pointer(const float* state, int64_t rows, int64_t d, const float* keys, int64_t keys_stride, const float* node_bias,
-             const float* mask, int64_t width, float clip, float* probs) {
+             const float* mask, int64_t width, float clip, float* probs, float* tanh_out) {
   const Columns cols(width);
   const __m256 inverse_scale = _mm256_set1_ps(1.0f / std::sqrt(static_cast<float>(d)));
   const __m256 clip_v = _mm256_set1_ps(clip);
@@ -231,7 +231,9 @@ void pointer(const float* state, int64_t rows, int64_t d, const float* keys, int
       if (r >= valid) return;
       if (node_bias != nullptr) acc = _mm256_add_ps(acc, _mm256_maskload_ps(node_bias + t * kLanes, lanes));
       const __m256 m = mask_register(mask + (p0 + r) * width, t, lanes);
-      const __m256 logit = _mm256_fmadd_ps(clip_v, tanh8(_mm256_mul_ps(acc, inverse_scale)), m);
+      const __m256 th = tanh8(_mm256_mul_ps(acc, inverse_scale));
+      if (tanh_out != nullptr) _mm256_maskstore_ps(tanh_out + (p0 + r) * width + t * kLanes, lanes, th);
+      const __m256 logit = _mm256_fmadd_ps(clip_v, th, m);
       _mm256_maskstore_ps(probs + (p0 + r) * width + t * kLanes, lanes, logit);
       row_max[r] = _mm256_max_ps(row_max[r], logit);
     });
@@ -246,11 +248,38 @@ void pointer(const float* state, int64_t rows, int64_t d, const float* keys, int
   }
 }
 
+void pointer_backward(const float* probs, const float* tanh, const float* grad, int64_t rows, int64_t width, float clip,
+                      int64_t d, float* grad_scores) {
+  const Columns cols(width);
+  const __m256 factor = _mm256_set1_ps(clip / std::sqrt(static_cast<float>(d)));
+  const __m256 one = _mm256_set1_ps(1.0f);
+  for (int64_t p = 0; p < rows; ++p) {
+    const float* pr = probs + p * width;
+    const float* t = tanh + p * width;
+    const float* g = grad + p * width;
+    float* out = grad_scores + p * width;
+    __m256 sum = _mm256_setzero_ps();
+    for (int64_t j = 0; j < cols.registers; ++j) {
+      const __m256i lanes = cols.lanes(j);
+      sum = _mm256_fmadd_ps(_mm256_maskload_ps(g + j * kLanes, lanes), _mm256_maskload_ps(pr + j * kLanes, lanes), sum);
+    }
+    const __m256 total = _mm256_set1_ps(horizontal_sum(sum));
+    for (int64_t j = 0; j < cols.registers; ++j) {
+      const __m256i lanes = cols.lanes(j);
+      const __m256 tj = _mm256_maskload_ps(t + j * kLanes, lanes);
+      const __m256 dlogit = _mm256_mul_ps(_mm256_sub_ps(_mm256_maskload_ps(g + j * kLanes, lanes), total),
+                                          _mm256_maskload_ps(pr + j * kLanes, lanes));
+      _mm256_maskstore_ps(out + j * kLanes, lanes, _mm256_mul_ps(_mm256_mul_ps(dlogit, factor), _mm256_fnmadd_ps(tj, tj, one)));
+    }
+  }
+}
+
 // The glimpse backward: the AVX-512 unit's code at this width (the same bits as there).
 #define NCO_KERNEL_UNIT
 #include "models/kernels/glimpse_backward_impl.h"
 
-const FastAttentionKernels kAvx2{glimpse_workspace, glimpse, pointer, glimpse_backward_workspace, glimpse_backward};
+const FastAttentionKernels kAvx2{glimpse_workspace, glimpse, pointer, pointer_backward, glimpse_backward_workspace,
+                                 glimpse_backward};
 
 }  // namespace
 
