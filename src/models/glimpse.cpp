@@ -359,7 +359,7 @@ at::Tensor pointer_forward_saving(torch::autograd::AutogradContext* ctx, const a
       ctx->saved_data["clip"] = clip;
       ctx->saved_data["kept_tanh"] = keep;
       ctx->saved_data["fast"] = true;
-      std::vector<at::Tensor> saved{state, keys, additive};
+      std::vector<at::Tensor> saved{state, keys, kept};  // the boolean mask where there is one: a quarter of the float one
       if (keep) {
         saved.push_back(fused.tanh);
         saved.push_back(fused.probs);
@@ -387,14 +387,14 @@ at::Tensor pointer_forward_saving(torch::autograd::AutogradContext* ctx, const a
 // The gradient of the scores state . keys + node_bias under train.fast_pointer.
 at::Tensor fast_score_gradient(torch::autograd::AutogradContext* ctx, const torch::autograd::variable_list& saved,
                                const at::Tensor& grad, const at::Tensor& node_bias) {
-  const auto &state = saved[0], &keys = saved[1], &additive = saved[2];
+  const auto &state = saved[0], &keys = saved[1];
   const double clip = ctx->saved_data["clip"].toDouble();
   FastPointer kept;
   if (ctx->saved_data["kept_tanh"].toBool()) {
     kept.tanh = saved[3];
     kept.probs = saved[4];
   } else {
-    kept = fast_pointer_saving(state, keys, node_bias, additive, clip, true);
+    kept = fast_pointer_saving(state, keys, node_bias, as_additive_mask(saved[2]), clip, true);
   }
   auto g = fast_pointer_score_gradient(kept.probs, kept.tanh, grad.contiguous(), clip, state.size(2));
   TORCH_INTERNAL_ASSERT(g.defined(), "the fast pointer's backward refused the forward's own operands");
