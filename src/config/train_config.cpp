@@ -50,11 +50,14 @@ void add_train_keys(ConfigSchema& s) {
          "the official bits. false: the encoder at the official operations (the default until 2026-12-24; stored runs "
          "without this key ran so)",
          {}, false, "false"});
-  s.add({"train.fast_pointer", ValueType::Bool, "false",
+  s.add({"train.fast_pointer", ValueType::Bool, "true",
          "with train.fast_attention: the decoder's pointer in nco's fused kernel during training too (models/fast_decoder.h: "
          "the scores, tanh and softmax in one pass per block of rows, kept for the backward, whose score gradient needs no "
-         "exponential; AVX-512, or AVX2 + FMA). The same gradients to float round-off (tests/models/test_fast_training.cpp), "
-         "not the official bits; MVMoE's mixture pointer stays at the official operations. false: the official operations"});
+         "exponential; AVX-512, or AVX2 + FMA). The same gradients to float round-off (tests/models/test_fast_training.cpp) "
+         "and models as good at the same seeds (results/cpu_fast_pointer/), not the official bits; MVMoE's mixture pointer "
+         "stays at the official operations. false: the official operations (the default until 2026-12-25; stored runs "
+         "without this key ran so)",
+         {}, false, "false"});
   s.add({"train.nproc", ValueType::Int, "1",
          "data-parallel processes on this machine (what nco-train --nproc sets; a sweep point's training then runs "
          "nco-train with as many workers)"});

@@ -26,7 +26,7 @@ struct TrainConfig {
   bool factored_decoding = true;        ///< decoder linears of node embeddings once per batch (DecoderImpl::set_factored)
   bool fast_attention = false;          ///< the glimpse's fused kernels in training (DecoderArithmetic::Fast under autograd)
   bool fast_encoder = true;             ///< with fast_attention, the encoders' self-attention fused under autograd too
-  bool fast_pointer = false;            ///< with fast_attention, the decoder's pointer fused under autograd too
+  bool fast_pointer = true;             ///< with fast_attention, the decoder's pointer fused under autograd too
   bool per_instance_variants = false;  ///< mixed batches (RouteFinder) or one variant per batch (MVMoE)
   std::string reward_normalization = "none";  ///< none | exponential (RouteFinder)
   double reward_norm_alpha = 0.25;

@@ -1,0 +1,6 @@
+status: done
+fingerprint: 3310918add01b657e6a932417b42f3496021676c3321b03c87c3e8e46ba32235
+parameters: 166656
+train_seconds: 759.207885675
+eval_seconds: 657.199252854
+weights_sha256: e12a37d50ef522e1f760510e858ca80bb578e03e7aee22f5c0defeab609b3ea3

@@ -1,0 +1,6 @@
+status: done
+fingerprint: 763821ac10d5866d89b931fe6b12c5f59119f9f2d6e284067d54055a03eb2198
+parameters: 166656
+train_seconds: 752.24077876
+eval_seconds: 709.729528159
+weights_sha256: c9e995cead8b787c3008c7426b9ca6bdf9f1df1320f65de260cc77f6961f069d

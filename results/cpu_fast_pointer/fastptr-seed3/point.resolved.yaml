@@ -1,0 +1,26 @@
+stages.train: true
+stages.eval: true
+stages.eval.data: []
+stages.eval.reference: []
+stages.eval.variant: ''
+seed: 3
+run.name: cpu_reproduction
+run.dir: results/cpu_fast_pointer/fastptr-seed3
+env.variants: [CVRP, OVRP, VRPB, VRPL, VRPTW, OVRPTW]
+model.embedding_dim: 64
+model.heads: 4
+model.encoder_layers: 3
+model.ff_hidden: 256
+train.epochs: 8
+train.instances_per_epoch: 2560
+train.lr: 0.001
+train.milestones: [7]
+train.fast_attention: true
+train.fast_encoder: true
+train.fast_pointer: true
+train.variant_sampling: per_batch
+train.checkpoint_every_steps: 20
+train.validate_every: 4
+train.validation_size: 64
+eval.suite: mvmoe50
+eval.num: 200

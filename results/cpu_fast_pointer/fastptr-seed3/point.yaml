@@ -1,0 +1,6 @@
+status: done
+fingerprint: 4362c7663d608ead7cacb96fa0be675f977b459c3e47d20a7eb7d601cfd9937a
+parameters: 166656
+train_seconds: 573.780869033
+eval_seconds: 595.142407956
+weights_sha256: d570d43ff329794fc8aadc4b7def1e65ae8bbe34e6535bbb6144d6e4f1c9c23f
