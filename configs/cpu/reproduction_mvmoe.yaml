@@ -24,9 +24,10 @@ train:
   threads: 1
   # The campaign's points trained with the official decoder and encoder arithmetic, the default
   # until 2026-12-24; it keeps it, so every point of a table has one arithmetic (results/
-  # cpu_fast_training/ and cpu_fast_encoder/ compare them at the same seeds).
+  # cpu_fast_training/, cpu_fast_encoder/ and cpu_fast_pointer/ compare them at the same seeds).
   fast_attention: false
   fast_encoder: false
+  fast_pointer: false
   log_every: 10
   checkpoint_every: 0
   checkpoint_every_steps: 20
