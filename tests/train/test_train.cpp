@@ -106,10 +106,11 @@ TEST_CASE("the activation budget changes no number, in either arithmetic and wit
                                            "train.saved_activations_mib=" + budget}),
                                      run, false)
                             .digest;
-    // The log says which arithmetic ran (train.fast_encoder at its default, true: the encoders'
-    // attention keeps or recomputes its weights from the same budget).
-    CHECK(read_file(run.file("log.txt")).find("training arithmetic: " + model::describe_training_arithmetic(fast == "true", true)) !=
-          std::string::npos);
+    // The log says which arithmetic ran (train.fast_encoder and train.fast_pointer at their
+    // defaults, true: the encoders' attention and the pointer keep or recompute their activations
+    // from the same budget).
+    CHECK(read_file(run.file("log.txt"))
+              .find("training arithmetic: " + model::describe_training_arithmetic(fast == "true", true, true)) != std::string::npos);
     return digest;
   };
   for (const std::string fast : {"false", "true"}) {
