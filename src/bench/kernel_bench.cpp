@@ -70,10 +70,12 @@ std::vector<KernelTiming> time_kernels(const KernelBenchShape& shape, int repeat
     const model::kernels::FastAttentionKernels* k = model::kernels::fast_attention_kernels(isa);
     if (k == nullptr) continue;
     std::vector<float> workspace(static_cast<std::size_t>(k->glimpse_workspace(m)));
-    std::vector<float> out(static_cast<std::size_t>(p * h * kHead)), weights(static_cast<std::size_t>(h * p * m));
+    // Kept weights in the backward's padded rows, as training keeps them.
+    const int64_t weights_stride = k->glimpse_weights_stride(m);
+    std::vector<float> out(static_cast<std::size_t>(p * h * kHead)), weights(static_cast<std::size_t>(h * p * weights_stride));
     const auto forward = [&](float* kept) {
       k->glimpse(q.data(), p * kHead, kHead, keys_t.data(), values.data(), mask.data(), h, p, m, workspace.data(), out.data(),
-                 kept);
+                 kept, weights_stride);
     };
     const auto report = [&](const std::string& kernel, double seconds, double flops) {
       timings.push_back({kernel, model::kernels::isa_name(isa), seconds, flops});
@@ -86,7 +88,7 @@ std::vector<KernelTiming> time_kernels(const KernelBenchShape& shape, int repeat
     std::vector<float> grad_q(q.size()), grad_keys_t(keys_t.size()), grad_values_t(values.size());
     const double backward = seconds_per_call(
         [&] {
-          k->glimpse_backward(q.data(), p * kHead, kHead, keys.data(), values_t.data(), weights.data(), grad_out.data(), h, p, m,
+          k->glimpse_backward(q.data(), p * kHead, kHead, keys.data(), values_t.data(), weights.data(), weights_stride, grad_out.data(), h, p, m,
                               backward_workspace.data(), grad_q.data(), grad_keys_t.data(), grad_values_t.data());
         },
         repeats);

@@ -71,7 +71,13 @@ at::Tensor run_fast_glimpse(const at::Tensor& q, const at::Tensor& keys_t, const
   if (!shapes || !layouts || !floats({&q, &keys_t, &values, &mask})) return {};
   RECORD_FUNCTION("nco::fast_glimpse", std::vector<c10::IValue>({q, keys_t, values}));
   auto out = at::empty({b, p, h * d}, q.options());
-  if (weights != nullptr) *weights = at::empty({b, h, p, m}, q.options());
+  // Kept weights in the backward's padded rows (zero beyond m), which it then reads in place.
+  const int64_t weights_stride = k->glimpse_weights_stride != nullptr ? k->glimpse_weights_stride(m) : m;
+  at::Tensor padded_weights;
+  if (weights != nullptr) {
+    padded_weights = at::empty({b, h, p, weights_stride}, q.options());
+    *weights = weights_stride == m ? padded_weights : padded_weights.narrow(3, 0, m);
+  }
   const float* q_data = q.data_ptr<float>();
   // The kernel's block of attention weights: allocated here, not in the kernel units.
   thread_local std::vector<float> workspace;
@@ -82,11 +88,12 @@ at::Tensor run_fast_glimpse(const at::Tensor& q, const at::Tensor& keys_t, const
   const float* values_data = values.data_ptr<float>();
   const float* mask_data = mask.data_ptr<float>();
   float* out_data = out.data_ptr<float>();
-  float* weights_data = weights != nullptr ? weights->data_ptr<float>() : nullptr;
+  float* weights_data = weights != nullptr ? padded_weights.data_ptr<float>() : nullptr;
   for (int64_t i = 0; i < b; ++i) {
     k->glimpse(q_data + i * q.stride(0), q.stride(1), q.stride(2), keys_data + i * keys_t.stride(0),
                values_data + i * values.stride(0), mask_data + i * mask.stride(0), h, p, m, workspace.data(),
-               out_data + i * out.stride(0), weights_data != nullptr ? weights_data + i * h * p * m : nullptr);
+               out_data + i * out.stride(0), weights_data != nullptr ? weights_data + i * h * p * weights_stride : nullptr,
+               weights_stride);
   }
   return out;
 }
@@ -105,6 +112,11 @@ std::pair<at::Tensor, at::Tensor> fast_glimpse_with_weights(const at::Tensor& q,
   auto out = run_fast_glimpse(q, keys_t, values, mask, with, &weights);
   if (!out.defined()) return {};
   return {out, weights};
+}
+
+int64_t fast_glimpse_weights_row(int64_t m) {
+  const kernels::FastAttentionKernels* k = kernels::active_fast_attention();
+  return k != nullptr && k->glimpse_weights_stride != nullptr ? k->glimpse_weights_stride(m) : m;
 }
 
 GlimpseBackwardOperands glimpse_backward_operands(const at::Tensor& keys_t, const at::Tensor& values) {
@@ -126,12 +138,16 @@ std::vector<at::Tensor> fast_glimpse_backward(const at::Tensor& q, const Glimpse
                       values_t.size(0) == b && values_t.size(1) == h && values_t.size(2) == d && values_t.size(3) == m &&
                       weights.size(0) == b && weights.size(1) == h && weights.size(2) == p && weights.size(3) == m &&
                       grad_out.size(0) == b && grad_out.size(1) == p && grad_out.size(2) == h * d && m > 0 && p > 0;
-  const bool layouts = q.stride(3) == 1 && keys.is_contiguous() && values_t.is_contiguous() && weights.is_contiguous() &&
+  // The weights contiguous, or in rows padded as fast_glimpse_with_weights writes them.
+  const int64_t weights_stride = weights.stride(2);
+  const bool weights_layout = weights.stride(3) == 1 && weights_stride >= m && weights.stride(1) == p * weights_stride &&
+                              weights.stride(0) == h * p * weights_stride;
+  const bool layouts = q.stride(3) == 1 && keys.is_contiguous() && values_t.is_contiguous() && weights_layout &&
                        grad_out.is_contiguous();
   if (!shapes || !layouts || !floats({&q, &keys, &values_t, &weights, &grad_out})) return {};
   // values_t (B, H, 16, M) second: the FLOP counter reads q k^T's shape from the first two.
   RECORD_FUNCTION("nco::fast_glimpse_backward", std::vector<c10::IValue>({q, values_t, keys}));
-  auto grad_q = at::empty({b, h, p, d}, q.options());
+  auto grad_q = at::empty({b, p, h, d}, q.options());
   auto grad_keys_t = at::empty_like(values_t);
   auto grad_values_t = at::empty_like(values_t);
   thread_local std::vector<float> workspace;
@@ -146,11 +162,11 @@ std::vector<at::Tensor> fast_glimpse_backward(const at::Tensor& q, const Glimpse
   float* grad_values_data = grad_values_t.data_ptr<float>();
   for (int64_t i = 0; i < b; ++i) {
     k->glimpse_backward(q_data + i * q.stride(0), q.stride(1), q.stride(2), keys_data + i * keys.stride(0),
-                        values_t_data + i * values_t.stride(0), weights_data + i * weights.stride(0),
+                        values_t_data + i * values_t.stride(0), weights_data + i * weights.stride(0), weights_stride,
                         grad_out_data + i * grad_out.stride(0), h, p, m, workspace.data(), grad_q_data + i * grad_q.stride(0),
                         grad_keys_data + i * grad_keys_t.stride(0), grad_values_data + i * grad_values_t.stride(0));
   }
-  return {grad_q, grad_keys_t, grad_values_t};
+  return {grad_q.transpose(1, 2), grad_keys_t, grad_values_t};
 }
 
 std::vector<at::Tensor> fast_glimpse_backward(const at::Tensor& q, const at::Tensor& keys_t, const at::Tensor& values,

@@ -37,11 +37,16 @@ std::string active_isa_name();
 at::Tensor fast_glimpse(const at::Tensor& q, const at::Tensor& keys_t, const at::Tensor& values, const at::Tensor& mask,
                         const kernels::FastAttentionKernels* with = nullptr);
 
-/// fast_glimpse and its attention weights softmax(q k^T / 4 + mask), (B, H, P, M) contiguous:
-/// what training keeps for fast_glimpse_backward. Both undefined where the kernel does not apply.
+/// fast_glimpse and its attention weights softmax(q k^T / 4 + mask), (B, H, P, M): what training
+/// keeps for fast_glimpse_backward. Their rows are the backward's padded rows (the kernels'
+/// glimpse_weights_stride, zero beyond M: it reads them in place), so the tensor is a narrowed view
+/// where M is not a whole number of the kernel's tiles. Both undefined where the kernel does not apply.
 std::pair<at::Tensor, at::Tensor> fast_glimpse_with_weights(const at::Tensor& q, const at::Tensor& keys_t,
                                                             const at::Tensor& values, const at::Tensor& mask,
                                                             const kernels::FastAttentionKernels* with = nullptr);
+
+/// The floats per row of the weights fast_glimpse_with_weights keeps at width m (its padded rows).
+int64_t fast_glimpse_weights_row(int64_t m);
 
 /// fast_glimpse_backward's operands in the layouts its products read: the keys node by node
 /// (B, H, M, 16) and the values transposed (B, H, 16, M), both contiguous. A decoder lays them out
@@ -55,9 +60,11 @@ struct GlimpseBackwardOperands {
 GlimpseBackwardOperands glimpse_backward_operands(const at::Tensor& keys_t, const at::Tensor& values);
 
 /// The gradients {q, keys_t, values_t} of fast_glimpse's function (the official glimpse's, to
-/// float round-off) from the forward's attention weights (B, H, P, M) contiguous and the output's
-/// gradient (B, P, H*16); q as for fast_glimpse. The q gradient is (B, H, P, 16), the others
-/// (B, H, 16, M), all contiguous. Empty where the kernel does not apply (as fast_glimpse).
+/// float round-off) from the forward's attention weights (B, H, P, M), contiguous or as
+/// fast_glimpse_with_weights returns them, and the output's gradient (B, P, H*16); q as for
+/// fast_glimpse. The q gradient is (B, H, P, 16) as a transposed view of a contiguous (B, P, H, 16),
+/// the layout the heads were cut from (so that autograd's way back to (B, P, H*16) copies nothing);
+/// the others (B, H, 16, M) contiguous. Empty where the kernel does not apply (as fast_glimpse).
 std::vector<at::Tensor> fast_glimpse_backward(const at::Tensor& q, const GlimpseBackwardOperands& operands,
                                               const at::Tensor& weights, const at::Tensor& grad_out,
                                               const kernels::FastAttentionKernels* with = nullptr);

@@ -155,7 +155,8 @@ class RecomputingGlimpse : public torch::autograd::Function<RecomputingGlimpse> 
                             const at::Tensor& additive, const at::Tensor& kept, bool fast, bool laid_out) {
     const GlimpseKeys keys{keys_t, values, {}, {}};
     ctx->saved_data["laid_out"] = laid_out;
-    const int64_t weight_bytes = q.size(0) * q.size(1) * q.size(2) * keys_t.size(3) * static_cast<int64_t>(sizeof(float));
+    const int64_t row = fast ? fast_glimpse_weights_row(keys_t.size(3)) : keys_t.size(3);
+    const int64_t weight_bytes = q.size(0) * q.size(1) * q.size(2) * row * static_cast<int64_t>(sizeof(float));
     // Per byte, the weights save far less than the pointer's tanh (H times its size for about
     // the same time), so they may fill only half the budget: the pointer keeps the rest.
     const bool keep = SavedActivationBudget::reserve(weight_bytes, 0.5);
@@ -214,7 +215,7 @@ class RecomputingGlimpse : public torch::autograd::Function<RecomputingGlimpse> 
       const auto g = fast_glimpse_backward(q, keys.keys_t, keys.values, forward_weights, grads[0].contiguous());
       if (!g.empty()) return {g[0], g[1], g[2], none, none, none, none, none, none};
     }
-    const auto weights = forward_weights.view({b * h, n, m});
+    const auto weights = forward_weights.reshape({b * h, n, m});  // fused weights come in padded rows
     // The output was weights @ values with the heads moved back and concatenated: undo that first.
     const auto grad_heads = grads[0].reshape({b, n, h, d}).transpose(1, 2).contiguous().view({b * h, n, d});
     const auto values = keys.values.view({b * h, m, d});

@@ -344,6 +344,47 @@ TEST_CASE("the fused glimpse backward gives the same bits at AVX2 + FMA and at A
   }
 }
 
+TEST_CASE("the fused glimpse backward reads the kept weights' padded rows in place, with the copied rows' bits", "[models][fast]") {
+  // The forward keeps its weights in the backward's padded rows (zero beyond the width) so that the
+  // backward reads them where they are; from the same weights made contiguous it copies them into
+  // such rows first. Both must give the same bits, at every instruction set and at widths with and
+  // without padding; and the query's gradient comes in the layout the heads were cut from.
+  bool ran = false;
+  for (const auto isa : {kernels::Isa::Avx2, kernels::Isa::Avx512}) {
+    const auto* k = kernels::fast_attention_kernels(isa);
+    if (k == nullptr || k->glimpse_backward == nullptr) continue;
+    ran = true;
+    torch::manual_seed(43);
+    for (const int64_t m : {1, 17, 32, 40, 51, 64, 101}) {
+      DYNAMIC_SECTION(kernels::isa_name(isa) << ", M = " << m) {
+        const int64_t b = 2, h = 4, p = 9, d = 16;
+        const auto q = (torch::randn({b, p, h, d}) * 2).transpose(1, 2);
+        const auto keys_t = torch::randn({b, h, d, m}) * 2;
+        const auto values = torch::randn({b, h, m, d});
+        const auto allowed = allowed_for_backward(b, p, m);
+        const auto [out, kept] = fast_glimpse_with_weights(q, keys_t, values, additive_mask(allowed), k);
+        REQUIRE(kept.defined());
+        const int64_t row = k->glimpse_weights_stride(m);
+        CHECK(kept.stride(2) == row);
+        CHECK(row % 16 == 0);
+        // The padding the backward relies on: every float beyond the width is exactly 0.
+        const auto full = kept.as_strided({b, h, p, row}, {h * p * row, p * row, row, 1});
+        if (row > m) CHECK(torch::equal(full.narrow(3, m, row - m), torch::zeros({b, h, p, row - m})));
+        const auto g = torch::randn({b, p, h * d});
+        const auto operands = glimpse_backward_operands(keys_t, values);
+        const auto in_place = fast_glimpse_backward(q, operands, kept, g, k);
+        const auto copied = fast_glimpse_backward(q, operands, kept.contiguous(), g, k);
+        REQUIRE(in_place.size() == 3);
+        REQUIRE(copied.size() == 3);
+        for (int i = 0; i < 3; ++i) CHECK(torch::equal(in_place[i], copied[i]));
+        CHECK(in_place[0].sizes() == q.sizes());
+        CHECK(in_place[0].transpose(1, 2).is_contiguous());
+      }
+    }
+  }
+  if (!ran) NCO_SKIP(Missing::Tool, "no fused glimpse backward at any instruction set on this CPU");
+}
+
 namespace {
 
 // The pointer's score gradient ds = p (g - S) c (1 - t^2) / sqrt(d), S = sum_j g_j p_j, exactly

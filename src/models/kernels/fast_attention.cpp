@@ -133,7 +133,8 @@ void block_rows(const float* first, int64_t stride, int64_t valid, const float* 
 int64_t glimpse_workspace(int64_t width) { return kRows * Columns(width).registers * kLanes; }
 
 void glimpse(const float* q, int64_t q_head_stride, int64_t q_row_stride, const float* keys_t, const float* values,
-                  const float* mask, int64_t heads, int64_t rows, int64_t width, float* workspace, float* out, float* weights) {
+                  const float* mask, int64_t heads, int64_t rows, int64_t width, float* workspace, float* out, float* weights,
+                  int64_t weights_stride) {
   const Columns cols(width);
   const int64_t padded = cols.registers * kLanes;
   float* w = workspace;
@@ -184,15 +185,23 @@ void glimpse(const float* q, int64_t q_head_stride, int64_t q_row_stride, const 
         const __m512 o = _mm512_mul_ps(_mm512_add_ps(acc[r][0], acc[r][1]), _mm512_set1_ps(inverse_sum[r]));
         _mm512_storeu_ps(out + (p0 + r) * heads * kLanes + h * kLanes, o);
       }
-      // Training keeps the normalised weights for the backward: (heads, rows, width).
+      // Training keeps the normalised weights for the backward: (heads, rows, weights_stride),
+      // padded rows zero beyond the width (the block's lanes there hold -inf scores).
       if (weights != nullptr) {
+        const bool pad = weights_stride != width;
         for (int64_t r = 0; r < valid; ++r) {
           const __m512 inverse = _mm512_set1_ps(inverse_sum[r]);
-          float* row = weights + (h * rows + p0 + r) * width;
+          float* row = weights + (h * rows + p0 + r) * weights_stride;
           for (int64_t t = 0; t < cols.registers; ++t) {
             const __mmask16 lanes = cols.lanes(t);
-            _mm512_mask_storeu_ps(row + t * kLanes, lanes, _mm512_mul_ps(_mm512_loadu_ps(w + r * padded + t * kLanes), inverse));
+            const __m512 x = _mm512_loadu_ps(w + r * padded + t * kLanes);
+            if (pad) {
+              _mm512_storeu_ps(row + t * kLanes, _mm512_maskz_mul_ps(lanes, x, inverse));
+            } else {
+              _mm512_mask_storeu_ps(row + t * kLanes, lanes, _mm512_mul_ps(x, inverse));
+            }
           }
+          for (int64_t j = pad ? padded : weights_stride; j < weights_stride; ++j) row[j] = 0.0f;
         }
       }
     }
@@ -264,7 +273,7 @@ void pointer_backward(const float* probs, const float* tanh, const float* grad, 
 #include "models/kernels/glimpse_backward_impl.h"
 
 const FastAttentionKernels kAvx512{glimpse_workspace, glimpse, pointer, pointer_backward, glimpse_backward_workspace,
-                                   glimpse_backward};
+                                   glimpse_weights_stride, glimpse_backward};
 
 }  // namespace
 

@@ -33,7 +33,9 @@ namespace nco::model::kernels {
 /// finite bias), all contiguous; out (rows, heads * 16) contiguous. `workspace` holds
 /// glimpse_workspace(width) floats (the caller's, so that the kernel units allocate nothing).
 /// `weights`, where not null, receives the attention weights softmax(q . keys_t / 4 + mask),
-/// (heads, rows, width) contiguous: what training keeps for the backward.
+/// (heads, rows, weights_stride): what training keeps for the backward. weights_stride is the
+/// width (contiguous rows) or glimpse_weights_stride(width), the backward's own padded row, whose
+/// floats beyond the width are then written 0 so that the backward reads the rows in place.
 ///
 /// pointer: one instance's pointer probabilities
 ///   probs[p] = softmax(clip * tanh((state[p] . keys + node_bias) / sqrt(d)) + mask[p])
@@ -49,25 +51,30 @@ namespace nco::model::kernels {
 /// (softmax's and tanh's derivatives; a masked node has probability exactly 0, so its gradient is 0).
 ///
 /// glimpse_backward: the glimpse's gradients for one instance from the forward's attention weights
-/// (heads, rows, width) contiguous and the output's gradient grad_out (rows, heads * 16)
+/// (heads, rows, weights_stride) and the output's gradient grad_out (rows, heads * 16)
 /// contiguous; q as for glimpse, the keys node by node (heads, width, 16) and the values
-/// transposed (heads, 16, width), both contiguous: the layouts its products read. Writes grad_q
-/// (heads, rows, 16), grad_keys_t and grad_values_t (heads, 16, width), all contiguous; `workspace` holds
+/// transposed (heads, 16, width), both contiguous: the layouts its products read. Weights rows of
+/// glimpse_weights_stride(width) floats, zero beyond the width (as glimpse writes them), are read
+/// in place; contiguous ones (weights_stride = width) are first copied into padded rows, the same
+/// bits. Writes grad_q (rows, heads, 16), the layout of the query the heads were cut from, and
+/// grad_keys_t and grad_values_t (heads, 16, width), all contiguous; `workspace` holds
 /// glimpse_backward_workspace(rows, width) floats. Both units have it, from one source
 /// (glimpse_backward_impl.h), with the same bits; null only in a unit built without it.
 struct FastAttentionKernels {
   int64_t (*glimpse_workspace)(int64_t width);
   void (*glimpse)(const float* q, int64_t q_head_stride, int64_t q_row_stride, const float* keys_t, const float* values,
                   const float* mask, int64_t heads, int64_t rows, int64_t width, float* workspace, float* out,
-                  float* weights);
+                  float* weights, int64_t weights_stride);
   void (*pointer)(const float* state, int64_t rows, int64_t d, const float* keys, int64_t keys_stride, const float* node_bias,
                   const float* mask, int64_t width, float clip, float* probs, float* tanh_out);
   void (*pointer_backward)(const float* probs, const float* tanh, const float* grad, int64_t rows, int64_t width, float clip,
                            int64_t d, float* grad_scores);
   int64_t (*glimpse_backward_workspace)(int64_t rows, int64_t width);
+  int64_t (*glimpse_weights_stride)(int64_t width);
   void (*glimpse_backward)(const float* q, int64_t q_head_stride, int64_t q_row_stride, const float* keys,
-                           const float* values_t, const float* weights, const float* grad_out, int64_t heads, int64_t rows,
-                           int64_t width, float* workspace, float* grad_q, float* grad_keys_t, float* grad_values_t);
+                           const float* values_t, const float* weights, int64_t weights_stride, const float* grad_out,
+                           int64_t heads, int64_t rows, int64_t width, float* workspace, float* grad_q, float* grad_keys_t,
+                           float* grad_values_t);
 };
 
 /// Each instruction set's kernels (fast_attention.cpp: AVX-512 F + DQ; fast_attention_avx2.cpp:

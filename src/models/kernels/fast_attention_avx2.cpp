@@ -155,7 +155,8 @@ void block_rows(const float* first, int64_t stride, int64_t valid, const float* 
 int64_t glimpse_workspace(int64_t width) { return kRows * Columns(width).registers * kLanes; }
 
 void glimpse(const float* q, int64_t q_head_stride, int64_t q_row_stride, const float* keys_t, const float* values,
-             const float* mask, int64_t heads, int64_t rows, int64_t width, float* workspace, float* out, float* weights) {
+             const float* mask, int64_t heads, int64_t rows, int64_t width, float* workspace, float* out, float* weights,
+             int64_t weights_stride) {
   const Columns cols(width);
   const int64_t padded = cols.registers * kLanes;
   float* w = workspace;
@@ -200,15 +201,23 @@ void glimpse(const float* q, int64_t q_head_stride, int64_t q_row_stride, const 
         _mm256_storeu_ps(o, _mm256_mul_ps(acc[r][0], inverse));
         _mm256_storeu_ps(o + kLanes, _mm256_mul_ps(acc[r][1], inverse));
       }
-      // Training keeps the normalised weights for the backward: (heads, rows, width).
+      // Training keeps the normalised weights for the backward: (heads, rows, weights_stride),
+      // padded rows zero beyond the width (the block's lanes there hold -inf scores).
       if (weights != nullptr) {
+        const bool pad = weights_stride != width;
         for (int64_t r = 0; r < valid; ++r) {
           const __m256 inverse = _mm256_set1_ps(inverse_sum[r]);
-          float* row = weights + (h * rows + p0 + r) * width;
+          float* row = weights + (h * rows + p0 + r) * weights_stride;
           for (int64_t t = 0; t < cols.registers; ++t) {
             const __m256i lanes = cols.lanes(t);
-            _mm256_maskstore_ps(row + t * kLanes, lanes, _mm256_mul_ps(_mm256_loadu_ps(w + r * padded + t * kLanes), inverse));
+            const __m256 x = _mm256_mul_ps(_mm256_loadu_ps(w + r * padded + t * kLanes), inverse);
+            if (pad) {
+              _mm256_storeu_ps(row + t * kLanes, _mm256_and_ps(x, _mm256_castsi256_ps(lanes)));
+            } else {
+              _mm256_maskstore_ps(row + t * kLanes, lanes, x);
+            }
           }
+          for (int64_t j = pad ? padded : weights_stride; j < weights_stride; ++j) row[j] = 0.0f;
         }
       }
     }
@@ -279,7 +288,7 @@ void pointer_backward(const float* probs, const float* tanh, const float* grad, 
 #include "models/kernels/glimpse_backward_impl.h"
 
 const FastAttentionKernels kAvx2{glimpse_workspace, glimpse, pointer, pointer_backward, glimpse_backward_workspace,
-                                 glimpse_backward};
+                                 glimpse_weights_stride, glimpse_backward};
 
 }  // namespace
 

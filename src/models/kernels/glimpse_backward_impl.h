@@ -105,6 +105,9 @@ inline void copy_padded_row(const float* src, int64_t width, int64_t wp, float* 
   for (; j < wp; ++j) dst[j] = 0.0f;
 }
 
+// The row length of the weights the backward reads in place (the forward writes them so).
+int64_t glimpse_weights_stride(int64_t width) { return padded_width(width); }
+
 // Floats of workspace, padded: the values transposed (16 x W), the weights and dS of every row
 // (R x W each), one outer product (16 x W) and every row's 16 partial sums of c (R x 16).
 int64_t glimpse_backward_workspace(int64_t rows, int64_t width) {
@@ -141,28 +144,31 @@ void outer_product_rows(const float* a, int64_t a_stride, const float* b, int64_
 }
 
 void glimpse_backward(const float* q, int64_t q_head_stride, int64_t q_row_stride, const float* keys, const float* values_t,
-                      const float* weights, const float* grad_out, int64_t heads, int64_t rows, int64_t width, float* workspace,
-                      float* grad_q, float* grad_keys_t, float* grad_values_t) {
+                      const float* weights, int64_t weights_stride, const float* grad_out, int64_t heads, int64_t rows,
+                      int64_t width, float* workspace, float* grad_q, float* grad_keys_t, float* grad_values_t) {
   constexpr int64_t d = kBackwardHead;
   const int64_t wp = padded_width(width), blocks = wp / d, rp = padded_rows(rows);
   float* values_tp = workspace;          // (16, wp)
-  float* w_all = values_tp + d * wp;     // (rp, wp)
-  float* ds_all = w_all + rp * wp;       // (rp, wp)
+  float* w_copy = values_tp + d * wp;    // (rp, wp), where the weights come contiguous
+  float* ds_all = w_copy + rp * wp;      // (rp, wp)
+  // Padded rows are read where they are: copying the kept weights, out of cache after a decoding
+  // step, into padded rows was a tenth of this function's time at N = 50.
+  const bool in_place = weights_stride == wp;
   float* outer = ds_all + rp * wp;       // (16, wp)
   float* partial_c = outer + d * wp;     // (rp, 16)
   for (int64_t h = 0; h < heads; ++h) {
     const float* kh = keys + h * width * d;
     const float* vt = values_t + h * d * width;
-    const float* wh = weights + h * rows * width;
+    const float* wh = weights + h * rows * weights_stride;
     const float* qh = q + h * q_head_stride;
     const float* gh = grad_out + h * d;  // row p at gh + p * heads * d
     // The operands come in the layouts the products read (node by node for the keys, coordinate
     // by coordinate for the values), laid out once per rollout by the caller: a transposition
     // here, at every decoding step, was a sixth of this function's time at N = 50.
     for (int64_t k = 0; k < d; ++k) copy_padded_row(vt + k * width, width, wp, values_tp + k * wp);
-    for (int64_t p = 0; p < rows; ++p) copy_padded_row(wh + p * width, width, wp, w_all + p * wp);
-    for (int64_t p = rows; p < rp; ++p) {
-      for (int64_t j = 0; j < wp; ++j) w_all[p * wp + j] = 0.0f;
+    const float* w_all = in_place ? wh : w_copy;  // rows `wp` apart, zero beyond the width
+    if (!in_place) {
+      for (int64_t p = 0; p < rows; ++p) copy_padded_row(wh + p * weights_stride, width, wp, w_copy + p * wp);
     }
     // dW, kDwRows rows at a time, into dS's rows, and each row's 16 partial sums of w dW
     // (0 at every padding: w is 0 there). A last odd row is computed twice (its gradient row read
@@ -233,7 +239,7 @@ void glimpse_backward(const float* q, int64_t q_head_stride, int64_t q_row_strid
         #pragma GCC unroll 16
         for (int r = 0; r < kDqRows; ++r) dq[r] += splat16(ds_all[(p0 + r) * wp + j]) * key;
       }
-      for (int r = 0; r < kDqRows && p0 + r < rows; ++r) store16(grad_q + (h * rows + p0 + r) * d, dq[r]);
+      for (int r = 0; r < kDqRows && p0 + r < rows; ++r) store16(grad_q + ((p0 + r) * heads + h) * d, dq[r]);
     }
     // dkeys^T = q^T dS, straight into keys_t's layout.
     outer_product_rows(qh, q_row_stride, ds_all, rows, wp, outer);
