@@ -82,6 +82,11 @@ std::vector<KernelTiming> time_kernels(const KernelBenchShape& shape, int repeat
     };
     report("glimpse", seconds_per_call([&] { forward(nullptr); }, repeats), 2 * product_flops);
     report("glimpse_keeping_weights", seconds_per_call([&] { forward(weights.data()); }, repeats), 2 * product_flops);
+    // What a backward recomputing the weights runs: the scores and softmax, no values product.
+    report("glimpse_weights_only", seconds_per_call([&] {
+             k->glimpse(q.data(), p * kHead, kHead, keys_t.data(), values.data(), mask.data(), h, p, m, workspace.data(),
+                        nullptr, weights.data(), weights_stride);
+           }, repeats), product_flops);
     if (k->glimpse_backward == nullptr) continue;
     forward(weights.data());  // the backward starts from the forward's own weights, as in training
     std::vector<float> backward_workspace(static_cast<std::size_t>(k->glimpse_backward_workspace(p, m)));

@@ -21,7 +21,7 @@ struct KernelBenchShape {
 
 /// One kernel at one instruction set: the fastest of `repeats` rounds of about 0.2 s each.
 struct KernelTiming {
-  std::string kernel;  ///< glimpse, glimpse_keeping_weights, glimpse_backward
+  std::string kernel;  ///< glimpse, glimpse_keeping_weights, glimpse_weights_only, glimpse_backward
   std::string isa;
   double seconds_per_call = 0;
   double flops_per_call = 0;  ///< counted multiply-add FLOPs: two products of q k^T's size forward, four backward

@@ -56,9 +56,11 @@ std::string describe_training_arithmetic(bool fast_attention, bool fast_encoder,
 
 namespace {
 
-// fast_glimpse, and where `weights` is given its attention weights (B, H, P, M) into it.
+// fast_glimpse, and where `weights` is given its attention weights (B, H, P, M) into it; without
+// `output` the weights alone (then an undefined tensor is returned where the kernel ran, and
+// `weights` is left undefined where it did not).
 at::Tensor run_fast_glimpse(const at::Tensor& q, const at::Tensor& keys_t, const at::Tensor& values, const at::Tensor& mask,
-                            const kernels::FastAttentionKernels* with, at::Tensor* weights) {
+                            const kernels::FastAttentionKernels* with, at::Tensor* weights, bool output = true) {
   const kernels::FastAttentionKernels* k = with != nullptr ? with : kernels::active_fast_attention();
   if (k == nullptr || q.dim() != 4 || keys_t.dim() != 4 || values.dim() != 4 || mask.dim() != 3) return {};
   const int64_t b = q.size(0), h = q.size(1), p = q.size(2), d = q.size(3), m = keys_t.size(3);
@@ -70,7 +72,7 @@ at::Tensor run_fast_glimpse(const at::Tensor& q, const at::Tensor& keys_t, const
   const bool layouts = q.stride(3) == 1 && keys_t.is_contiguous() && values.is_contiguous() && mask_layout;
   if (!shapes || !layouts || !floats({&q, &keys_t, &values, &mask})) return {};
   RECORD_FUNCTION("nco::fast_glimpse", std::vector<c10::IValue>({q, keys_t, values}));
-  auto out = at::empty({b, p, h * d}, q.options());
+  auto out = output ? at::empty({b, p, h * d}, q.options()) : at::Tensor();
   // Kept weights in the backward's padded rows (zero beyond m), which it then reads in place.
   const int64_t weights_stride = k->glimpse_weights_stride != nullptr ? k->glimpse_weights_stride(m) : m;
   at::Tensor padded_weights;
@@ -87,12 +89,12 @@ at::Tensor run_fast_glimpse(const at::Tensor& q, const at::Tensor& keys_t, const
   const float* keys_data = keys_t.data_ptr<float>();
   const float* values_data = values.data_ptr<float>();
   const float* mask_data = mask.data_ptr<float>();
-  float* out_data = out.data_ptr<float>();
+  float* out_data = output ? out.data_ptr<float>() : nullptr;
   float* weights_data = weights != nullptr ? padded_weights.data_ptr<float>() : nullptr;
   for (int64_t i = 0; i < b; ++i) {
     k->glimpse(q_data + i * q.stride(0), q.stride(1), q.stride(2), keys_data + i * keys_t.stride(0),
                values_data + i * values.stride(0), mask_data + i * mask.stride(0), h, p, m, workspace.data(),
-               out_data + i * out.stride(0), weights_data != nullptr ? weights_data + i * h * p * weights_stride : nullptr,
+               output ? out_data + i * out.stride(0) : nullptr, weights_data != nullptr ? weights_data + i * h * p * weights_stride : nullptr,
                weights_stride);
   }
   return out;
@@ -117,6 +119,13 @@ std::pair<at::Tensor, at::Tensor> fast_glimpse_with_weights(const at::Tensor& q,
 int64_t fast_glimpse_weights_row(int64_t m) {
   const kernels::FastAttentionKernels* k = kernels::active_fast_attention();
   return k != nullptr && k->glimpse_weights_stride != nullptr ? k->glimpse_weights_stride(m) : m;
+}
+
+at::Tensor fast_glimpse_weights(const at::Tensor& q, const at::Tensor& keys_t, const at::Tensor& values, const at::Tensor& mask,
+                                const kernels::FastAttentionKernels* with) {
+  at::Tensor weights;
+  run_fast_glimpse(q, keys_t, values, mask, with, &weights, /*output=*/false);
+  return weights;
 }
 
 GlimpseBackwardOperands glimpse_backward_operands(const at::Tensor& keys_t, const at::Tensor& values) {

@@ -45,6 +45,11 @@ std::pair<at::Tensor, at::Tensor> fast_glimpse_with_weights(const at::Tensor& q,
                                                             const at::Tensor& values, const at::Tensor& mask,
                                                             const kernels::FastAttentionKernels* with = nullptr);
 
+/// fast_glimpse_with_weights' weights alone, the same bits, without the values product: what a
+/// backward that did not keep them recomputes. Undefined where the kernel does not apply.
+at::Tensor fast_glimpse_weights(const at::Tensor& q, const at::Tensor& keys_t, const at::Tensor& values, const at::Tensor& mask,
+                                const kernels::FastAttentionKernels* with = nullptr);
+
 /// The floats per row of the weights fast_glimpse_with_weights keeps at width m (its padded rows).
 int64_t fast_glimpse_weights_row(int64_t m);
 

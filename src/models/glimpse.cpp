@@ -203,7 +203,7 @@ class RecomputingGlimpse : public torch::autograd::Function<RecomputingGlimpse> 
     if (ctx->saved_data["kept_weights"].toBool()) {
       forward_weights = saved[3];
     } else if (fast) {
-      forward_weights = fast_glimpse_with_weights(q, keys.keys_t, keys.values, as_additive_mask(saved[3])).second;
+      forward_weights = fast_glimpse_weights(q, keys.keys_t, keys.values, as_additive_mask(saved[3]));
     }
     if (!forward_weights.defined()) forward_weights = attention_weights(q, keys, as_additive_mask(saved[3]));
     const at::Tensor none;

@@ -672,15 +672,18 @@ TEST_CASE("nco-bench kernels times the fused kernels at every instruction set, w
     if (!text.empty()) lines.push_back(parse_json_line(text, "k.jsonl"));
   }
   if (lines.empty()) NCO_SKIP(Missing::Tool, "this CPU runs neither the AVX2 nor the AVX-512 kernels");
-  // Three kernels per instruction set and size: the forward, the forward keeping its weights, the backward.
-  REQUIRE(lines.size() % 6 == 0);
+  // Four kernels per instruction set and size: the forward, the forward keeping its weights, the
+  // weights alone (a backward's recomputation), the backward.
+  REQUIRE(lines.size() % 8 == 0);
   for (const auto& o : lines) {
     INFO(json_string(o, "workload"));
     const double p = json_number(o, "rows", 0), m = json_number(o, "width", 0), h = json_number(o, "heads", 0);
     CHECK(m == p + 1);
     CHECK(h == 8);
-    // Products of q k^T's size, 2 P M 16 FLOPs per head each: two forward, four backward.
-    const double products = json_string(o, "kernel") == "glimpse_backward" ? 4 : 2;
+    // Products of q k^T's size, 2 P M 16 FLOPs per head each: two forward (one for the weights
+    // alone), four backward.
+    const std::string kernel = json_string(o, "kernel");
+    const double products = kernel == "glimpse_backward" ? 4 : kernel == "glimpse_weights_only" ? 1 : 2;
     CHECK(json_number(o, "gflop_per_call", 0) == Approx(products * 2 * h * p * m * 16 / 1e9).epsilon(1e-5));
     CHECK(json_number(o, "us_per_call", 0) > 0);
     CHECK(json_number(o, "gflop_per_s", 0) ==

@@ -344,7 +344,7 @@ TEST_CASE("the fused glimpse backward gives the same bits at AVX2 + FMA and at A
   }
 }
 
-TEST_CASE("the fused glimpse backward reads the kept weights' padded rows in place, with the copied rows' bits", "[models][fast]") {
+TEST_CASE("the fused glimpse backward reads the kept or recomputed weights' padded rows in place, with the copied rows' bits", "[models][fast]") {
   // The forward keeps its weights in the backward's padded rows (zero beyond the width) so that the
   // backward reads them where they are; from the same weights made contiguous it copies them into
   // such rows first. Both must give the same bits, at every instruction set and at widths with and
@@ -377,6 +377,15 @@ TEST_CASE("the fused glimpse backward reads the kept weights' padded rows in pla
         REQUIRE(in_place.size() == 3);
         REQUIRE(copied.size() == 3);
         for (int i = 0; i < 3; ++i) CHECK(torch::equal(in_place[i], copied[i]));
+        // A backward that did not keep them recomputes the weights alone: the same bits, padding
+        // and all (its gradients are the kept weights' gradients).
+        const auto recomputed = fast_glimpse_weights(q, keys_t, values, additive_mask(allowed), k);
+        REQUIRE(recomputed.defined());
+        CHECK(recomputed.stride(2) == row);
+        CHECK(torch::equal(recomputed, kept));
+        const auto from_recomputed = fast_glimpse_backward(q, operands, recomputed, g, k);
+        REQUIRE(from_recomputed.size() == 3);
+        for (int i = 0; i < 3; ++i) CHECK(torch::equal(from_recomputed[i], in_place[i]));
         CHECK(in_place[0].sizes() == q.sizes());
         CHECK(in_place[0].transpose(1, 2).is_contiguous());
       }

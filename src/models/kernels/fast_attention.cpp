@@ -162,28 +162,31 @@ void glimpse(const float* q, int64_t q_head_stride, int64_t q_row_stride, const 
       float inverse_sum[kRows];
       #pragma GCC unroll 8
       for (int r = 0; r < kRows; ++r) inverse_sum[r] = exponentiate_row(w + r * padded, cols, row_max[r]);
-      // Values: the unnormalised weights times each node's 16 values, two accumulators per row
-      // (even and odd nodes) to keep 16 independent chains in flight; normalised at the end.
-      __m512 acc[kRows][2];
-      #pragma GCC unroll 8
-      for (auto& a : acc) a[0] = a[1] = _mm512_setzero_ps();
-      int64_t j = 0;
-      for (; j + 1 < width; j += 2) {
-        const __m512 v0 = _mm512_loadu_ps(v + j * kLanes), v1 = _mm512_loadu_ps(v + (j + 1) * kLanes);
+      // The output, unless only the weights are asked for (a backward recomputing them).
+      if (out != nullptr) {
+        // Values: the unnormalised weights times each node's 16 values, two accumulators per row
+        // (even and odd nodes) to keep 16 independent chains in flight; normalised at the end.
+        __m512 acc[kRows][2];
         #pragma GCC unroll 8
-        for (int r = 0; r < kRows; ++r) {
-          acc[r][0] = _mm512_fmadd_ps(_mm512_set1_ps(w[r * padded + j]), v0, acc[r][0]);
-          acc[r][1] = _mm512_fmadd_ps(_mm512_set1_ps(w[r * padded + j + 1]), v1, acc[r][1]);
+        for (auto& a : acc) a[0] = a[1] = _mm512_setzero_ps();
+        int64_t j = 0;
+        for (; j + 1 < width; j += 2) {
+          const __m512 v0 = _mm512_loadu_ps(v + j * kLanes), v1 = _mm512_loadu_ps(v + (j + 1) * kLanes);
+          #pragma GCC unroll 8
+          for (int r = 0; r < kRows; ++r) {
+            acc[r][0] = _mm512_fmadd_ps(_mm512_set1_ps(w[r * padded + j]), v0, acc[r][0]);
+            acc[r][1] = _mm512_fmadd_ps(_mm512_set1_ps(w[r * padded + j + 1]), v1, acc[r][1]);
+          }
         }
-      }
-      if (j < width) {
-        const __m512 v0 = _mm512_loadu_ps(v + j * kLanes);
-        #pragma GCC unroll 8
-        for (int r = 0; r < kRows; ++r) acc[r][0] = _mm512_fmadd_ps(_mm512_set1_ps(w[r * padded + j]), v0, acc[r][0]);
-      }
-      for (int64_t r = 0; r < valid; ++r) {
-        const __m512 o = _mm512_mul_ps(_mm512_add_ps(acc[r][0], acc[r][1]), _mm512_set1_ps(inverse_sum[r]));
-        _mm512_storeu_ps(out + (p0 + r) * heads * kLanes + h * kLanes, o);
+        if (j < width) {
+          const __m512 v0 = _mm512_loadu_ps(v + j * kLanes);
+          #pragma GCC unroll 8
+          for (int r = 0; r < kRows; ++r) acc[r][0] = _mm512_fmadd_ps(_mm512_set1_ps(w[r * padded + j]), v0, acc[r][0]);
+        }
+        for (int64_t r = 0; r < valid; ++r) {
+          const __m512 o = _mm512_mul_ps(_mm512_add_ps(acc[r][0], acc[r][1]), _mm512_set1_ps(inverse_sum[r]));
+          _mm512_storeu_ps(out + (p0 + r) * heads * kLanes + h * kLanes, o);
+        }
       }
       // Training keeps the normalised weights for the backward: (heads, rows, weights_stride),
       // padded rows zero beyond the width (the block's lanes there hold -inf scores).

@@ -30,7 +30,8 @@ namespace nco::model::kernels {
 ///   out[p, h*16 : h*16+16] = softmax(q[h, p] . keys_t[h] / 4 + mask[p]) . values[h]
 /// q: head h, row p at q + h * q_head_stride + p * q_row_stride (16 contiguous floats); keys_t
 /// (heads, 16, width), values (heads, width, 16), mask (rows, width) additive (0 / -inf, or any
-/// finite bias), all contiguous; out (rows, heads * 16) contiguous. `workspace` holds
+/// finite bias), all contiguous; out (rows, heads * 16) contiguous, or null where only the weights
+/// are asked for (a backward recomputing them: the same weights, without the values product). `workspace` holds
 /// glimpse_workspace(width) floats (the caller's, so that the kernel units allocate nothing).
 /// `weights`, where not null, receives the attention weights softmax(q . keys_t / 4 + mask),
 /// (heads, rows, weights_stride): what training keeps for the backward. weights_stride is the

@@ -181,25 +181,28 @@ void glimpse(const float* q, int64_t q_head_stride, int64_t q_row_stride, const 
       float inverse_sum[kRows];
 #pragma GCC unroll 8
       for (int r = 0; r < kRows; ++r) inverse_sum[r] = exponentiate_row(w + r * padded, cols, row_max[r]);
-      // Values: the unnormalised weights times each node's 16 values (two registers), normalised
-      // at the end; 8 independent accumulator chains.
-      __m256 acc[kRows][2];
-#pragma GCC unroll 8
-      for (auto& a : acc) a[0] = a[1] = _mm256_setzero_ps();
-      for (int64_t j = 0; j < width; ++j) {
-        const __m256 v0 = _mm256_loadu_ps(v + j * kHead), v1 = _mm256_loadu_ps(v + j * kHead + kLanes);
-#pragma GCC unroll 8
-        for (int r = 0; r < kRows; ++r) {
-          const __m256 weight = _mm256_broadcast_ss(w + r * padded + j);
-          acc[r][0] = _mm256_fmadd_ps(weight, v0, acc[r][0]);
-          acc[r][1] = _mm256_fmadd_ps(weight, v1, acc[r][1]);
+      // The output, unless only the weights are asked for (a backward recomputing them).
+      if (out != nullptr) {
+        // Values: the unnormalised weights times each node's 16 values (two registers), normalised
+        // at the end; 8 independent accumulator chains.
+        __m256 acc[kRows][2];
+  #pragma GCC unroll 8
+        for (auto& a : acc) a[0] = a[1] = _mm256_setzero_ps();
+        for (int64_t j = 0; j < width; ++j) {
+          const __m256 v0 = _mm256_loadu_ps(v + j * kHead), v1 = _mm256_loadu_ps(v + j * kHead + kLanes);
+  #pragma GCC unroll 8
+          for (int r = 0; r < kRows; ++r) {
+            const __m256 weight = _mm256_broadcast_ss(w + r * padded + j);
+            acc[r][0] = _mm256_fmadd_ps(weight, v0, acc[r][0]);
+            acc[r][1] = _mm256_fmadd_ps(weight, v1, acc[r][1]);
+          }
         }
-      }
-      for (int64_t r = 0; r < valid; ++r) {
-        const __m256 inverse = _mm256_set1_ps(inverse_sum[r]);
-        float* o = out + (p0 + r) * heads * kHead + h * kHead;
-        _mm256_storeu_ps(o, _mm256_mul_ps(acc[r][0], inverse));
-        _mm256_storeu_ps(o + kLanes, _mm256_mul_ps(acc[r][1], inverse));
+        for (int64_t r = 0; r < valid; ++r) {
+          const __m256 inverse = _mm256_set1_ps(inverse_sum[r]);
+          float* o = out + (p0 + r) * heads * kHead + h * kHead;
+          _mm256_storeu_ps(o, _mm256_mul_ps(acc[r][0], inverse));
+          _mm256_storeu_ps(o + kLanes, _mm256_mul_ps(acc[r][1], inverse));
+        }
       }
       // Training keeps the normalised weights for the backward: (heads, rows, weights_stride),
       // padded rows zero beyond the width (the block's lanes there hold -inf scores).
