@@ -93,8 +93,9 @@ std::vector<KernelTiming> time_kernels(const KernelBenchShape& shape, int repeat
     std::vector<float> grad_q(q.size()), grad_keys_t(keys_t.size()), grad_values_t(values.size());
     const double backward = seconds_per_call(
         [&] {
-          k->glimpse_backward(q.data(), p * kHead, kHead, keys.data(), values_t.data(), weights.data(), weights_stride, grad_out.data(), h, p, m,
-                              backward_workspace.data(), grad_q.data(), grad_keys_t.data(), grad_values_t.data());
+          k->glimpse_backward(q.data(), p * kHead, kHead, keys.data(), values_t.data(), weights.data(), weights_stride,
+                              grad_out.data(), h, p, m, backward_workspace.data(), grad_q.data(), grad_keys_t.data(),
+                              grad_values_t.data());
         },
         repeats);
     report("glimpse_backward", backward, 4 * product_flops);

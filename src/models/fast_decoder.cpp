@@ -94,8 +94,8 @@ at::Tensor run_fast_glimpse(const at::Tensor& q, const at::Tensor& keys_t, const
   for (int64_t i = 0; i < b; ++i) {
     k->glimpse(q_data + i * q.stride(0), q.stride(1), q.stride(2), keys_data + i * keys_t.stride(0),
                values_data + i * values.stride(0), mask_data + i * mask.stride(0), h, p, m, workspace.data(),
-               output ? out_data + i * out.stride(0) : nullptr, weights_data != nullptr ? weights_data + i * h * p * weights_stride : nullptr,
-               weights_stride);
+               output ? out_data + i * out.stride(0) : nullptr,
+               weights_data != nullptr ? weights_data + i * h * p * weights_stride : nullptr, weights_stride);
   }
   return out;
 }
