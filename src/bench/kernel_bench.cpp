@@ -73,22 +73,20 @@ std::vector<KernelTiming> time_kernels(const KernelBenchShape& shape, int repeat
     // Kept weights in the backward's padded rows, as training keeps them.
     const int64_t weights_stride = k->glimpse_weights_stride(m);
     std::vector<float> out(static_cast<std::size_t>(p * h * kHead)), weights(static_cast<std::size_t>(h * p * weights_stride));
-    const auto forward = [&](float* kept) {
-      k->glimpse(q.data(), p * kHead, kHead, keys_t.data(), values.data(), mask.data(), h, p, m, workspace.data(), out.data(),
+    const auto forward = [&](float* kept, float* output) {
+      k->glimpse(q.data(), p * kHead, kHead, keys_t.data(), values.data(), mask.data(), h, p, m, workspace.data(), output,
                  kept, weights_stride);
     };
     const auto report = [&](const std::string& kernel, double seconds, double flops) {
       timings.push_back({kernel, model::kernels::isa_name(isa), seconds, flops});
     };
-    report("glimpse", seconds_per_call([&] { forward(nullptr); }, repeats), 2 * product_flops);
-    report("glimpse_keeping_weights", seconds_per_call([&] { forward(weights.data()); }, repeats), 2 * product_flops);
+    report("glimpse", seconds_per_call([&] { forward(nullptr, out.data()); }, repeats), 2 * product_flops);
+    report("glimpse_keeping_weights", seconds_per_call([&] { forward(weights.data(), out.data()); }, repeats),
+           2 * product_flops);
     // What a backward recomputing the weights runs: the scores and softmax, no values product.
-    report("glimpse_weights_only", seconds_per_call([&] {
-             k->glimpse(q.data(), p * kHead, kHead, keys_t.data(), values.data(), mask.data(), h, p, m, workspace.data(),
-                        nullptr, weights.data(), weights_stride);
-           }, repeats), product_flops);
+    report("glimpse_weights_only", seconds_per_call([&] { forward(weights.data(), nullptr); }, repeats), product_flops);
     if (k->glimpse_backward == nullptr) continue;
-    forward(weights.data());  // the backward starts from the forward's own weights, as in training
+    forward(weights.data(), out.data());  // the backward starts from the forward's own weights, as in training
     std::vector<float> backward_workspace(static_cast<std::size_t>(k->glimpse_backward_workspace(p, m)));
     std::vector<float> grad_q(q.size()), grad_keys_t(keys_t.size()), grad_values_t(values.size());
     const double backward = seconds_per_call(

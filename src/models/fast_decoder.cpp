@@ -56,6 +56,11 @@ std::string describe_training_arithmetic(bool fast_attention, bool fast_encoder,
 
 namespace {
 
+// The row length of kept weights with kernels k: the backward's padded row where k says one.
+int64_t weights_row(const kernels::FastAttentionKernels* k, int64_t m) {
+  return k != nullptr && k->glimpse_weights_stride != nullptr ? k->glimpse_weights_stride(m) : m;
+}
+
 // fast_glimpse, and where `weights` is given its attention weights (B, H, P, M) into it; without
 // `output` the weights alone (then an undefined tensor is returned where the kernel ran, and
 // `weights` is left undefined where it did not).
@@ -74,7 +79,7 @@ at::Tensor run_fast_glimpse(const at::Tensor& q, const at::Tensor& keys_t, const
   RECORD_FUNCTION("nco::fast_glimpse", std::vector<c10::IValue>({q, keys_t, values}));
   auto out = output ? at::empty({b, p, h * d}, q.options()) : at::Tensor();
   // Kept weights in the backward's padded rows (zero beyond m), which it then reads in place.
-  const int64_t weights_stride = k->glimpse_weights_stride != nullptr ? k->glimpse_weights_stride(m) : m;
+  const int64_t weights_stride = weights_row(k, m);
   at::Tensor padded_weights;
   if (weights != nullptr) {
     padded_weights = at::empty({b, h, p, weights_stride}, q.options());
@@ -116,10 +121,7 @@ std::pair<at::Tensor, at::Tensor> fast_glimpse_with_weights(const at::Tensor& q,
   return {out, weights};
 }
 
-int64_t fast_glimpse_weights_row(int64_t m) {
-  const kernels::FastAttentionKernels* k = kernels::active_fast_attention();
-  return k != nullptr && k->glimpse_weights_stride != nullptr ? k->glimpse_weights_stride(m) : m;
-}
+int64_t fast_glimpse_weights_row(int64_t m) { return weights_row(kernels::active_fast_attention(), m); }
 
 at::Tensor fast_glimpse_weights(const at::Tensor& q, const at::Tensor& keys_t, const at::Tensor& values, const at::Tensor& mask,
                                 const kernels::FastAttentionKernels* with) {
